@@ -1,0 +1,1 @@
+"""Contacts between the hand's collision geometry and an object."""

@@ -1,0 +1,283 @@
+"""Hand description: load and validate ``config/<hand>.yaml``.
+
+Every length is in metres, every angle in radians, masses in kilograms. A finger
+is a planar serial chain in its own frame (``base_xyz``/``base_rpy`` in the palm
+frame): it starts straight along local +x and flexes about local +y, so that
+``seg_end = base + L (cos th, 0, -sin th)`` with cumulative angles (the study).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from handgrasp_ros.exceptions import ConfigError
+
+#: Finger order used everywhere (fingertip PoseArray, joint-state order, tables).
+FINGER_NAMES: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
+
+_LINK_SUFFIXES = {2: ("proximal", "distal"), 3: ("proximal", "middle", "distal")}
+_JOINT_SUFFIXES = {2: ("mcp", "ip"), 3: ("mcp", "pip", "dip")}
+
+
+@dataclass(frozen=True)
+class LinkMesh:
+    """A mesh file that replaces a link's procedural geometry (visual and collision)."""
+
+    path: Path
+    scale: float
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class FingerConfig:
+    """One finger: a planar chain of 2 (thumb) or 3 revolute joints coupled by a cam.
+
+    Attributes:
+        name: finger name, one of :data:`FINGER_NAMES`.
+        base_xyz: MCP joint position in the palm frame, m.
+        base_rpy: finger frame orientation in the palm frame, rad (URDF rpy).
+        link_lengths: proximal..distal link lengths, m.
+        link_radii: collision capsule radius per link, m.
+        joint_limits: (lower, upper) per joint, rad.
+        fold_to_mcp: MCP angle at full fold s = 1, rad (``theta_mcp = fold_to_mcp s``).
+        cam_multipliers: each joint after the MCP turns this times the joint before it.
+        cable_excursion: cable pulled for s = 0 -> 1 of this finger, m.
+        meshes: optional mesh per link name.
+    """
+
+    name: str
+    base_xyz: tuple[float, float, float]
+    base_rpy: tuple[float, float, float]
+    link_lengths: tuple[float, ...]
+    link_radii: tuple[float, ...]
+    joint_limits: tuple[tuple[float, float], ...]
+    fold_to_mcp: float
+    cam_multipliers: tuple[float, ...]
+    cable_excursion: float
+    meshes: Mapping[str, LinkMesh]
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.link_lengths)
+
+    @property
+    def link_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.name}_{s}" for s in _LINK_SUFFIXES[self.n_joints])
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.name}_{s}" for s in _JOINT_SUFFIXES[self.n_joints])
+
+    @property
+    def tip_frame(self) -> str:
+        return f"{self.name}_tip"
+
+    @property
+    def joint_per_fold(self) -> np.ndarray:
+        """dtheta/ds, rad per unit fold: the cam's constant gear ratios."""
+        ratios = [self.fold_to_mcp]
+        for k in self.cam_multipliers:
+            ratios.append(ratios[-1] * k)
+        return np.asarray(ratios)
+
+    @property
+    def mimic_multipliers(self) -> tuple[float, ...]:
+        """Each joint's angle as a multiple of the MCP angle (URDF ``<mimic>`` of MCP)."""
+        r = self.joint_per_fold
+        return tuple(float(x) for x in r / r[0])
+
+    def base_rotation(self) -> np.ndarray:
+        """Rotation palm <- finger frame (URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll))."""
+        return rpy_to_matrix(self.base_rpy)
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """The whole hand description, validated."""
+
+    name: str
+    palm_size: tuple[float, float, float]
+    palm_mass: float
+    wrist_lever_arm: float
+    full_fold_excursion: float
+    wrist_angle_range: tuple[float, float]
+    material_density: float
+    fingers: tuple[FingerConfig, ...]
+    source: Path | None = None
+
+    def finger(self, name: str) -> FingerConfig:
+        for f in self.fingers:
+            if f.name == name:
+                return f
+        raise ConfigError(f"unknown finger '{name}' (known: {', '.join(self.finger_names)})")
+
+    @property
+    def finger_names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in self.fingers)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """All joints in the suite's order: thumb, index, middle, ring, pinky; MCP first."""
+        return tuple(j for f in self.fingers for j in f.joint_names)
+
+
+def rpy_to_matrix(rpy: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    """URDF roll-pitch-yaw to a rotation matrix, R = Rz(y) Ry(p) Rx(r)."""
+    r, p, y = (float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def load_hand_config(path: str | Path | None = None) -> HandConfig:
+    """Read and validate a hand description; raise :class:`ConfigError` naming the bad field.
+
+    Without a path, the package's ``config/raptor_hand.yaml``.
+    """
+    if path is None or str(path) == "":
+        from handgrasp_ros.resources import default_hand_config
+
+        path = default_hand_config()
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ConfigError(f"cannot read hand config {path}: {e.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {str(e).splitlines()[0]}") from None
+    return parse_hand_config(data, source=path)
+
+
+def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
+    """Validate a hand description already parsed from YAML."""
+    where = f"{source}: " if source else ""
+
+    def fail(msg: str) -> ConfigError:
+        return ConfigError(where + msg)
+
+    def need(d: Mapping[str, Any], key: str, ctx: str) -> Any:
+        if not isinstance(d, Mapping) or key not in d:
+            raise fail(f"missing field '{ctx}{key}'")
+        return d[key]
+
+    def number(v: Any, field: str, *, positive: bool = False, nonneg: bool = False) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise fail(f"field '{field}' must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise fail(f"field '{field}' must be positive, got {v}")
+        if nonneg and v < 0:
+            raise fail(f"field '{field}' must be >= 0, got {v}")
+        return float(v)
+
+    def vector(v: Any, n: int, field: str, **kw: bool) -> tuple[float, ...]:
+        if not isinstance(v, (list, tuple)) or len(v) != n:
+            raise fail(f"field '{field}' must be a list of {n} numbers, got {v!r}")
+        return tuple(number(x, f"{field}[{i}]", **kw) for i, x in enumerate(v))
+
+    if not isinstance(data, Mapping):
+        raise fail("the hand config must be a mapping with 'palm', 'cable' and 'fingers'")
+    name = str(data.get("name", "hand"))
+    palm = need(data, "palm", "")
+    palm_size = vector(need(palm, "size", "palm."), 3, "palm.size", positive=True)
+    palm_mass = number(need(palm, "mass", "palm."), "palm.mass", positive=True)
+    cable = need(data, "cable", "")
+    lever = number(need(cable, "wrist_lever_arm", "cable."), "cable.wrist_lever_arm", positive=True)
+    full = number(need(cable, "full_fold_excursion", "cable."), "cable.full_fold_excursion", positive=True)
+    wr = vector(need(cable, "wrist_angle_range", "cable."), 2, "cable.wrist_angle_range")
+    if not wr[0] < wr[1]:
+        raise fail(f"field 'cable.wrist_angle_range' must be [lower, upper] with lower < upper, got {list(wr)}")
+    density = number(data.get("material_density", 1240.0), "material_density", positive=True)
+
+    fingers_raw = need(data, "fingers", "")
+    if not isinstance(fingers_raw, Mapping) or not fingers_raw:
+        raise fail("field 'fingers' must map finger names to their description")
+    for fname in fingers_raw:
+        if fname not in FINGER_NAMES:
+            raise fail(f"unknown finger name 'fingers.{fname}' (allowed: {', '.join(FINGER_NAMES)})")
+    base_dir = source.parent if source else Path.cwd()
+    fingers = []
+    for fname in FINGER_NAMES:
+        if fname not in fingers_raw:
+            continue
+        f = fingers_raw[fname]
+        ctx = f"fingers.{fname}."
+        lengths_raw = need(f, "link_lengths", ctx)
+        n = len(lengths_raw) if isinstance(lengths_raw, (list, tuple)) else -1
+        expected = 2 if fname == "thumb" else 3
+        if n != expected:
+            raise fail(f"field '{ctx}link_lengths' must list {expected} lengths for the {fname}, got {lengths_raw!r}")
+        lengths = vector(lengths_raw, n, ctx + "link_lengths", positive=True)
+        radii = vector(need(f, "link_radii", ctx), n, ctx + "link_radii", positive=True)
+        limits_raw = need(f, "joint_limits", ctx)
+        if not isinstance(limits_raw, (list, tuple)) or len(limits_raw) != n:
+            raise fail(f"field '{ctx}joint_limits' must list {n} [lower, upper] pairs, got {limits_raw!r}")
+        limits = []
+        for k, lim in enumerate(limits_raw):
+            lo, hi = vector(lim, 2, f"{ctx}joint_limits[{k}]")
+            if not lo < hi:
+                raise fail(f"field '{ctx}joint_limits[{k}]' is out of order: lower {lo} must be < upper {hi}")
+            limits.append((lo, hi))
+        cams = vector(need(f, "cam_multipliers", ctx), n - 1, ctx + "cam_multipliers", positive=True)
+        fold_to_mcp = number(need(f, "fold_to_mcp", ctx), ctx + "fold_to_mcp", positive=True)
+        excursion = number(f.get("cable_excursion", full), ctx + "cable_excursion", positive=True)
+        meshes = {}
+        link_names = tuple(f"{fname}_{s}" for s in _LINK_SUFFIXES[n])
+        for lname, m in (f.get("meshes") or {}).items():
+            mctx = f"{ctx}meshes.{lname}."
+            if lname not in link_names:
+                raise fail(f"field '{ctx}meshes.{lname}' names no link of the {fname} (links: {', '.join(link_names)})")
+            mpath = Path(str(need(m, "path", mctx)))
+            if not mpath.is_absolute():
+                mpath = (base_dir / mpath).resolve()
+            meshes[lname] = LinkMesh(
+                path=mpath,
+                scale=number(m.get("scale", 1.0), mctx + "scale", positive=True),
+                xyz=vector(m.get("xyz", [0, 0, 0]), 3, mctx + "xyz"),
+                rpy=vector(m.get("rpy", [0, 0, 0]), 3, mctx + "rpy"),
+            )
+        fingers.append(
+            FingerConfig(
+                name=fname,
+                base_xyz=vector(need(f, "base_xyz", ctx), 3, ctx + "base_xyz"),
+                base_rpy=vector(need(f, "base_rpy", ctx), 3, ctx + "base_rpy"),
+                link_lengths=lengths,
+                link_radii=radii,
+                joint_limits=tuple(limits),
+                fold_to_mcp=fold_to_mcp,
+                cam_multipliers=cams,
+                cable_excursion=excursion,
+                meshes=meshes,
+            )
+        )
+        # The cam must keep every joint inside its limits over s in [0, 1].
+        for k, (ratio, (lo, hi)) in enumerate(zip(fingers[-1].joint_per_fold, limits)):
+            if not (lo <= 0.0 + 1e-12 and ratio <= hi + 1e-12):
+                raise fail(
+                    f"field '{ctx}joint_limits[{k}]' = [{lo}, {hi}] does not contain the cam range "
+                    f"[0, {ratio:.6g}] rad of s in [0, 1]"
+                )
+    return HandConfig(
+        name=name,
+        palm_size=palm_size,
+        palm_mass=palm_mass,
+        wrist_lever_arm=lever,
+        full_fold_excursion=full,
+        wrist_angle_range=wr,
+        material_density=density,
+        fingers=tuple(fingers),
+        source=source,
+    )

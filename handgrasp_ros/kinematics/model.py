@@ -1,0 +1,154 @@
+"""Forward kinematics and Jacobians of the hand, with Pinocchio, from the generated URDF.
+
+Pinocchio orders joints by name, not by chain, so ``q`` is always filled through
+each joint's ``idx_q``; callers use the suite's joint order
+(:attr:`HandConfig.joint_names`: thumb, index, middle, ring, pinky; MCP first).
+Every vector is in the palm frame (the URDF root), metres.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from handgrasp_ros.exceptions import JointStateError, UrdfError
+from handgrasp_ros.hand.cable import CableModel
+from handgrasp_ros.hand.config import HandConfig, load_hand_config
+from handgrasp_ros.hand.urdf import generate_urdf
+
+
+class HandKinematics:
+    """The 14-DOF hand (no mimic: every joint free) for FK and Jacobians.
+
+    Args:
+        config: the hand description; the URDF is generated from it unless given.
+        urdf: URDF text to load instead (must describe the same joints).
+    """
+
+    def __init__(self, config: HandConfig | None = None, urdf: str | None = None) -> None:
+        self.config = config if config is not None else load_hand_config()
+        self.cable = CableModel(self.config)
+        self.urdf = urdf if urdf is not None else generate_urdf(self.config)
+        try:
+            self.model = pin.buildModelFromXML(self.urdf)
+        except (RuntimeError, ValueError) as e:
+            raise UrdfError(f"Pinocchio cannot load the URDF: {e}") from None
+        self.data = self.model.createData()
+        self.joint_names: tuple[str, ...] = self.config.joint_names
+        missing = [j for j in self.joint_names if not self.model.existJointName(j)]
+        if missing:
+            raise UrdfError(f"the URDF lacks joints {missing}")
+        # suite order -> Pinocchio q / v index
+        self._q_index = np.array([self.model.joints[self.model.getJointId(j)].idx_q for j in self.joint_names])
+        self._v_index = np.array([self.model.joints[self.model.getJointId(j)].idx_v for j in self.joint_names])
+        self._name_to_suite = {j: i for i, j in enumerate(self.joint_names)}
+        self.tip_frames = tuple(f.tip_frame for f in self.config.fingers)
+        self._tip_ids = [self.model.getFrameId(t) for t in self.tip_frames]
+        self.link_names = ("palm",) + tuple(l for f in self.config.fingers for l in f.link_names)
+        self._link_ids = {l: self.model.getFrameId(l) for l in self.link_names}
+        self._finger_of_link = {l: f.name for f in self.config.fingers for l in f.link_names}
+        self._q = pin.neutral(self.model)
+
+    @classmethod
+    def from_urdf_file(cls, path: str | Path, config: HandConfig | None = None) -> "HandKinematics":
+        return cls(config=config, urdf=Path(path).read_text())
+
+    # -- joint vectors ------------------------------------------------------------------
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    def q_from_angles(self, angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Pinocchio q from joint angles in the suite's order (rad)."""
+        a = np.asarray(angles, dtype=float)
+        if a.shape != (self.n_joints,):
+            raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
+        q = self._q.copy()
+        q[self._q_index] = a
+        return q
+
+    def angles_from_named(self, names: Sequence[str], positions: Sequence[float], *, require_all: bool = True) -> np.ndarray:
+        """Joint angles in suite order from a (names, positions) pair like a JointState.
+
+        Raises :class:`JointStateError` for unknown names, a length mismatch,
+        non-finite values or (with ``require_all``) missing joints.
+        """
+        if len(names) != len(positions):
+            raise JointStateError(f"{len(names)} joint names but {len(positions)} positions")
+        unknown = [n for n in names if n not in self._name_to_suite]
+        if unknown:
+            raise JointStateError(f"unknown joint names {unknown}")
+        pos = np.asarray(positions, dtype=float)
+        if not np.all(np.isfinite(pos)):
+            bad = [n for n, p in zip(names, pos) if not np.isfinite(p)]
+            raise JointStateError(f"non-finite positions for joints {bad}")
+        if require_all and len(set(names)) != self.n_joints:
+            missing = [j for j in self.joint_names if j not in set(names)]
+            raise JointStateError(f"joint state lacks joints {missing}")
+        out = np.zeros(self.n_joints)
+        for n, p in zip(names, pos):
+            out[self._name_to_suite[n]] = p
+        return out
+
+    def angles_from_folds(self, s: float | Sequence[float] | Mapping[str, float]) -> np.ndarray:
+        """Joint angles (suite order) for one fold or one fold per finger, through the cam."""
+        return self.cable.joint_angles(s)
+
+    # -- forward kinematics -------------------------------------------------------------
+    def _fk(self, angles: np.ndarray) -> None:
+        pin.framesForwardKinematics(self.model, self.data, self.q_from_angles(angles))
+
+    def fingertip_positions(self, angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(5, 3) fingertip positions, palm frame, m, in finger order."""
+        self._fk(np.asarray(angles, dtype=float))
+        return np.array([self.data.oMf[i].translation for i in self._tip_ids])
+
+    def fingertip_poses(self, angles: Sequence[float] | np.ndarray) -> list[np.ndarray]:
+        """Fingertip poses (4x4 homogeneous, palm <- tip) in finger order."""
+        self._fk(np.asarray(angles, dtype=float))
+        return [self.data.oMf[i].homogeneous.copy() for i in self._tip_ids]
+
+    def link_poses(self, angles: Sequence[float] | np.ndarray) -> dict[str, np.ndarray]:
+        """Pose (4x4, palm <- link) of every link, including ``palm``."""
+        self._fk(np.asarray(angles, dtype=float))
+        return {l: self.data.oMf[i].homogeneous.copy() for l, i in self._link_ids.items()}
+
+    # -- Jacobians ----------------------------------------------------------------------
+    def _frame_jacobian(self, angles: np.ndarray, frame_id: int) -> np.ndarray:
+        q = self.q_from_angles(angles)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        J = pin.getFrameJacobian(self.model, self.data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        return J[:, self._v_index]  # suite column order
+
+    def tip_jacobian(self, finger: str, angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(3, 14) linear Jacobian of a fingertip, palm frame, m/rad, suite column order."""
+        fid = self._tip_ids[self.config.finger_names.index(finger)]
+        return self._frame_jacobian(np.asarray(angles, dtype=float), fid)[:3]
+
+    def point_jacobian(self, link: str, point: Sequence[float], angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(3, 14) linear Jacobian of a point fixed to a link (given in the palm frame).
+
+        v_p = v_o + omega x (p - o)  =>  J_p = J_v - [p - o]_x J_omega.
+        """
+        J = self._frame_jacobian(np.asarray(angles, dtype=float), self._link_ids[link])
+        r = np.asarray(point, dtype=float) - self.data.oMf[self._link_ids[link]].translation
+        return J[:3] - pin.skew(r) @ J[3:]
+
+    def finger_of_link(self, link: str) -> str:
+        """The finger a link belongs to (``palm`` for the palm)."""
+        return self._finger_of_link.get(link, "palm")
+
+    def fold_jacobian(self, finger: str, angles: Sequence[float] | np.ndarray, link: str | None = None,
+                      point: Sequence[float] | None = None) -> np.ndarray:
+        """(3,) velocity of a finger point per unit fold, m: ``J_i dtheta/ds``.
+
+        Without ``link``/``point`` this is the fingertip's; otherwise the given point
+        fixed to ``link`` (palm frame). Only the finger's own columns contribute.
+        """
+        J = self.tip_jacobian(finger, angles) if link is None else self.point_jacobian(link, point, angles)  # type: ignore[arg-type]
+        sl = self.cable.finger_slice(finger)
+        return J[:, sl] @ self.cable.joint_per_fold(finger)

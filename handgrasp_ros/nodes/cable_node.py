@@ -1,0 +1,120 @@
+"""cable_node: body input (wrist angle or cable excursion) -> fold -> all 14 joint states.
+
+Subscribes ``/hand/wrist_angle`` and ``/hand/cable_excursion`` (std_msgs/Float64), or
+plays a built-in profile (``profile``: hold | ramp | sine). Publishes
+``/hand/joint_states`` at ``rate_hz`` (and at once on every accepted input),
+``/hand/fold`` and ``/robot_description`` (transient local).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float64, String
+from sensor_msgs.msg import JointState
+
+from handgrasp_ros import topics
+from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.hand.cable import CableModel
+from handgrasp_ros.hand.config import load_hand_config
+from handgrasp_ros.hand.profiles import fold_profile
+from handgrasp_ros.hand.urdf import generate_urdf
+from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.qos import LATCHED, STREAM
+
+
+class CableNode(Node):
+    def __init__(self) -> None:
+        super().__init__("cable_node")
+        self.declare_parameter("hand_config", "")
+        self.declare_parameter("rate_hz", 100.0)
+        self.declare_parameter("profile", "")
+        self.declare_parameter("profile_period", 4.0)
+        self.declare_parameter("profile_amplitude", 1.0)
+        self.declare_parameter("initial_fold", 0.0)
+        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.cable = CableModel(config)
+        self.joint_names = config.joint_names
+        self.bad = BadInputLog(self.get_logger())
+        self.fold = float(self.get_parameter("initial_fold").value)
+        self.profile = str(self.get_parameter("profile").value)
+        self.period = float(self.get_parameter("profile_period").value)
+        self.amplitude = float(self.get_parameter("profile_amplitude").value)
+        if self.profile:
+            fold_profile(self.profile, 0.0, self.period, self.amplitude)  # validates the parameters
+        rate = float(self.get_parameter("rate_hz").value)
+        if not (math.isfinite(rate) and rate > 0):
+            raise HandgraspError(f"parameter rate_hz must be > 0, got {rate}")
+
+        self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, STREAM)
+        self.pub_fold = self.create_publisher(Float64, topics.FOLD, STREAM)
+        self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED)
+        self.pub_urdf.publish(String(data=generate_urdf(config)))
+        self.create_subscription(Float64, topics.WRIST_ANGLE, self.on_wrist_angle, STREAM)
+        self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, STREAM)
+        self._t0 = self.get_clock().now()
+        self._published_since_tick = False
+        self.create_timer(1.0 / rate, self.on_timer)
+        self.get_logger().info(
+            f"cable_node: {len(self.joint_names)} joints at {rate:g} Hz"
+            + (f", profile {self.profile} (period {self.period:g} s, amplitude {self.amplitude:g})" if self.profile else "")
+        )
+
+    def _accept(self, kind: str, convert, value: float) -> None:
+        try:
+            cmd = convert(value)
+        except HandgraspError as e:
+            self.bad.drop(kind, str(e))
+            return
+        if cmd.clamped:
+            self.bad.warn_once(f"{kind} clamped", f"fold {cmd.s_unclamped:.4f} clamped to {cmd.s:.4f}")
+        self.profile = ""  # a person's input takes over from any demo profile
+        self.fold = cmd.s
+        self.publish()
+
+    def on_wrist_angle(self, msg: Float64) -> None:
+        self._accept("wrist angle", self.cable.fold_from_wrist_angle, msg.data)
+
+    def on_excursion(self, msg: Float64) -> None:
+        self._accept("cable excursion", self.cable.fold_from_excursion, msg.data)
+
+    def on_timer(self) -> None:
+        if self.profile:
+            t = (self.get_clock().now() - self._t0).nanoseconds * 1e-9
+            self.fold = fold_profile(self.profile, t, self.period, self.amplitude)
+            self.publish()
+        elif not self._published_since_tick:
+            self.publish()
+        self._published_since_tick = False
+
+    def publish(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self.pub_js.publish(make_joint_state(self.joint_names, self.cable.joint_angles(self.fold), stamp))
+        self.pub_fold.publish(Float64(data=self.fold))
+        self._published_since_tick = True
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = CableNode()
+    except HandgraspError as e:
+        print(f"cable_node: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,29 @@
+"""Where the package's data files are: the source tree or an installed share/ folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+_SRC_ROOT = Path(__file__).resolve().parents[1]
+
+
+def share_dir() -> Path:
+    """The folder holding ``config/``, ``urdf/`` and ``msg_examples/``.
+
+    In a source checkout that is the repository root; in a colcon install it is
+    ``<prefix>/share/handgrasp_ros`` (found through the ament index when present).
+    """
+    if (_SRC_ROOT / "config" / "raptor_hand.yaml").is_file():
+        return _SRC_ROOT
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("handgrasp_ros"))
+    except Exception:  # noqa: BLE001 - ament index absent or package not indexed
+        import sys
+
+        return Path(sys.prefix) / "share" / "handgrasp_ros"
+
+
+def default_hand_config() -> Path:
+    return share_dir() / "config" / "raptor_hand.yaml"

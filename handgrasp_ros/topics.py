@@ -1,0 +1,63 @@
+"""The suite's ROS API as data: topic names and message types (see DESIGN.md).
+
+Pure data (no rclpy), so the core, the nodes, the bag tools and the tests all
+read the same contract.
+"""
+
+from __future__ import annotations
+
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+
+WRIST_ANGLE = "/hand/wrist_angle"
+CABLE_EXCURSION = "/hand/cable_excursion"
+FOLD = "/hand/fold"
+JOINT_STATES = "/hand/joint_states"
+ROBOT_DESCRIPTION = "/robot_description"
+FINGERTIPS = "/hand/fingertips"
+IK_JOINT_STATES = "/hand/ik/joint_states"
+GRASP_JOINT_STATES = "/grasp/joint_states"
+CONTACTS = "/grasp/contacts"
+WRENCH_NET = "/grasp/wrench/net"
+CABLE_TENSION = "/grasp/cable_tension"
+FORCE_CLOSURE = "/grasp/force_closure"
+VERDICT = "/grasp/verdict"
+MARKERS = "/grasp/markers"
+OBJECT_MESH = "/grasp/object"
+OBJECT_POSE = "/grasp/object_pose"
+
+
+def ik_target(finger: str) -> str:
+    return f"/hand/ik/{finger}/target"
+
+
+def finger_wrench(finger: str) -> str:
+    return f"/grasp/wrench/{finger}"
+
+
+#: Every topic of the suite -> its ROS type name (as rosbags and rclpy spell it).
+TOPIC_TYPES: dict[str, str] = {
+    WRIST_ANGLE: "std_msgs/msg/Float64",
+    CABLE_EXCURSION: "std_msgs/msg/Float64",
+    FOLD: "std_msgs/msg/Float64",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    FINGERTIPS: "geometry_msgs/msg/PoseArray",
+    IK_JOINT_STATES: "sensor_msgs/msg/JointState",
+    GRASP_JOINT_STATES: "sensor_msgs/msg/JointState",
+    CONTACTS: "sensor_msgs/msg/PointCloud2",
+    WRENCH_NET: "geometry_msgs/msg/WrenchStamped",
+    CABLE_TENSION: "std_msgs/msg/Float64",
+    FORCE_CLOSURE: "std_msgs/msg/Bool",
+    VERDICT: "diagnostic_msgs/msg/DiagnosticArray",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    OBJECT_MESH: "shape_msgs/msg/Mesh",
+    OBJECT_POSE: "geometry_msgs/msg/PoseStamped",
+    **{ik_target(f): "geometry_msgs/msg/PointStamped" for f in FINGERS},
+    **{finger_wrench(f): "geometry_msgs/msg/WrenchStamped" for f in FINGERS},
+}
+
+#: Topics published with transient-local durability (late subscribers get the last one).
+LATCHED = frozenset({ROBOT_DESCRIPTION, FORCE_CLOSURE})
+
+#: The frame of every geometric quantity the suite publishes.
+PALM_FRAME = "palm"

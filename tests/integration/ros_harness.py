@@ -1,0 +1,149 @@
+"""Helpers for integration tests: node processes from a colcon install, and a listener node."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+PY_VER = f"python{sys.version_info.major}.{sys.version_info.minor}"
+
+
+def install_env(install: Path) -> dict[str, str]:
+    """The environment ``source install/setup.bash`` would give, for the venv's ROS."""
+    pkg = install / "handgrasp_ros"
+    env = dict(os.environ)
+    env["AMENT_PREFIX_PATH"] = f"{pkg}:{sys.prefix}"
+    env["PYTHONPATH"] = str(pkg / "lib" / PY_VER / "site-packages")
+    env["PATH"] = f"{Path(sys.executable).parent}:{env.get('PATH', '')}"
+    env["PYTHONUNBUFFERED"] = "1"
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
+class NodeProcess:
+    """A node executable from ``<install>/handgrasp_ros/lib/handgrasp_ros/`` in its own process."""
+
+    def __init__(self, name: str, proc: subprocess.Popen, log: Path) -> None:
+        self.name, self.proc, self.log_path = name, proc, log
+
+    @classmethod
+    def start(cls, install: Path, name: str, env: dict[str, str], ros_args: Sequence[str] = (),
+              params_file: Path | None = None) -> "NodeProcess":
+        exe = install / "handgrasp_ros" / "lib" / "handgrasp_ros" / name
+        args = [str(exe)]
+        if ros_args or params_file:
+            args.append("--ros-args")
+            for a in ros_args:
+                args += ["-p", a]
+            if params_file:
+                args += ["--params-file", str(params_file)]
+        log = install.parent / f"{name}-{time.monotonic_ns()}.log"
+        fh = open(log, "w")
+        proc = subprocess.Popen(args, env=env, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+        return cls(name, proc, log)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, timeout: float = 5.0) -> int:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        return self.proc.returncode
+
+
+class Listener:
+    """A test-side node that records messages per topic and publishes, spinning in a thread."""
+
+    def __init__(self) -> None:
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = rclpy.create_node(f"test_listener_{os.getpid()}")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.messages: dict[str, list[Any]] = defaultdict(list)
+        self.lock = threading.Lock()
+        self._subs: dict[str, Any] = {}
+        self._pubs: dict[str, Any] = {}
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def subscribe(self, topic: str, msg_type: type, latched: bool = False, depth: int = 1000) -> None:
+        if topic in self._subs:
+            return
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+        def cb(msg, topic=topic):
+            with self.lock:
+                self.messages[topic].append(msg)
+
+        self._subs[topic] = self.node.create_subscription(msg_type, topic, cb, qos)
+
+    def unsubscribe(self, topic: str) -> None:
+        sub = self._subs.pop(topic, None)
+        if sub is not None:
+            self.node.destroy_subscription(sub)
+        self.clear(topic)
+
+    def publisher(self, topic: str, msg_type: type, depth: int = 1000):
+        if topic not in self._pubs:
+            self._pubs[topic] = self.node.create_publisher(msg_type, topic, depth)
+        return self._pubs[topic]
+
+    def wait_for_subscribers(self, topic: str, timeout: float = 10.0) -> None:
+        pub = self._pubs[topic]
+        deadline = time.monotonic() + timeout
+        while pub.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no subscriber appeared on {topic} within {timeout} s")
+            time.sleep(0.02)
+
+    def get(self, topic: str) -> list[Any]:
+        with self.lock:
+            return list(self.messages[topic])
+
+    def clear(self, topic: str | None = None) -> None:
+        with self.lock:
+            if topic is None:
+                self.messages.clear()
+            else:
+                self.messages[topic] = []
+
+    def wait_for(self, topic: str, predicate: Callable[[list[Any]], bool] = bool, timeout: float = 15.0,
+                 procs: Sequence["NodeProcess"] = ()) -> list[Any]:
+        """Wait until ``predicate(messages on topic)`` holds; fail early if a node process died."""
+        deadline = time.monotonic() + timeout
+        while True:
+            msgs = self.get(topic)
+            if predicate(msgs):
+                return msgs
+            for p in procs:
+                if not p.alive():
+                    raise AssertionError(f"{p.name} exited with {p.proc.returncode}:\n{p.log()[-3000:]}")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"condition on {topic} not met within {timeout} s ({len(msgs)} messages)")
+            time.sleep(0.02)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown()
