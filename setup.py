@@ -6,6 +6,12 @@ package_name = "handgrasp_ros"
 
 NODES = {
     "cable_node": "handgrasp_ros.nodes.cable_node:main",
+    "kinematics_node": "handgrasp_ros.nodes.kinematics_node:main",
+    "contact_node": "handgrasp_ros.nodes.contact_node:main",
+    "grasp_node": "handgrasp_ros.nodes.grasp_node:main",
+    "rerun_node": "handgrasp_ros.nodes.rerun_node:main",
+    "bag_player": "handgrasp_ros.nodes.bag_player:main",
+    "bag_recorder": "handgrasp_ros.nodes.bag_recorder:main",
 }
 
 setup(
