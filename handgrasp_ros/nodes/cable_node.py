@@ -58,6 +58,8 @@ class CableNode(Node):
         self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, STREAM)
         self._t0 = self.get_clock().now()
         self._published_since_tick = False
+        self.published = 0
+        self._first_stamp = self._last_stamp = None
         self.create_timer(1.0 / rate, self.on_timer)
         self.get_logger().info(
             f"cable_node: {len(self.joint_names)} joints at {rate:g} Hz"
@@ -92,10 +94,19 @@ class CableNode(Node):
         self._published_since_tick = False
 
     def publish(self) -> None:
-        stamp = self.get_clock().now().to_msg()
-        self.pub_js.publish(make_joint_state(self.joint_names, self.cable.joint_angles(self.fold), stamp))
+        now = self.get_clock().now()
+        self.pub_js.publish(make_joint_state(self.joint_names, self.cable.joint_angles(self.fold), now.to_msg()))
         self.pub_fold.publish(Float64(data=self.fold))
         self._published_since_tick = True
+        self.published += 1
+        self._last_stamp = now.nanoseconds
+        if self._first_stamp is None:
+            self._first_stamp = self._last_stamp
+
+    def summary(self) -> str:
+        dropped = ", ".join(f"{k}: {v}" for k, v in self.bad.counts.items()) or "none"
+        return (f"published {self.published} joint states, stamps {self._first_stamp} to {self._last_stamp} ns; "
+                f"dropped inputs: {dropped}")
 
 
 def main(args: list[str] | None = None) -> int:
@@ -111,6 +122,7 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        print(f"cable_node: {node.summary()}", flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from tests.integration.ros_harness import Listener, NodeProcess, install_env
+from tests.integration.ros_harness import Listener, NodeProcess, colcon_build, install_env
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -19,18 +16,11 @@ REPO = Path(__file__).resolve().parents[2]
 def colcon_install(tmp_path_factory) -> Path:
     """``colcon build`` of this package into a temporary workspace; returns the install prefix."""
     ws = tmp_path_factory.mktemp("colcon_ws")
-    colcon = Path(sys.executable).parent / "colcon"
-    if not colcon.exists():
-        pytest.fail(f"colcon is not installed next to {sys.executable}")
-    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix)
-    proc = subprocess.run(
-        [str(colcon), "build", "--base-paths", str(REPO), "--build-base", str(ws / "build"),
-         "--install-base", str(ws / "install"), "--event-handlers", "console_direct-"],
-        cwd=ws, env=env, capture_output=True, text=True, timeout=300,
-    )
-    if proc.returncode != 0:
-        pytest.fail(f"colcon build failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    yield ws / "install"
+    try:
+        install = colcon_build(REPO, ws)
+    except RuntimeError as e:
+        pytest.fail(str(e))
+    yield install
     shutil.rmtree(ws, ignore_errors=True)
 
 

@@ -19,6 +19,25 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 PY_VER = f"python{sys.version_info.major}.{sys.version_info.minor}"
 
 
+def colcon_build(repo: Path, ws: Path) -> Path:
+    """``colcon build`` of the package at ``repo`` into workspace ``ws``; returns the install prefix.
+
+    Raises RuntimeError with colcon's output tail when the build fails.
+    """
+    colcon = Path(sys.executable).parent / "colcon"
+    if not colcon.exists():
+        raise RuntimeError(f"colcon is not installed next to {sys.executable}")
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix)
+    proc = subprocess.run(
+        [str(colcon), "build", "--base-paths", str(repo), "--build-base", str(ws / "build"),
+         "--install-base", str(ws / "install"), "--event-handlers", "console_direct-"],
+        cwd=ws, env=env, capture_output=True, text=True, timeout=300,
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(f"colcon build failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return ws / "install"
+
+
 def install_env(install: Path) -> dict[str, str]:
     """The environment ``source install/setup.bash`` would give, for the venv's ROS."""
     pkg = install / "handgrasp_ros"

@@ -1,0 +1,1 @@
+"""Benchmarks (not tests): each module has run() -> dict and prints a table when run."""

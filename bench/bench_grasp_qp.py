@@ -1,0 +1,118 @@
+"""Benchmark of the grasp QP and analysis (a script, not a test).
+
+``run()`` returns a dict; ``python bench/bench_grasp_qp.py`` prints a table.
+Problems: ~200 random feasible 5-contact hard-finger sets (contacts on a 3 cm sphere,
+inward-ish normals, random gravity direction, 0.05-0.5 kg), mu = 0.5.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from scipy.optimize import minimize  # noqa: E402
+
+from handgrasp_ros.grasp import analyse_grasp, gravity_wrench, grasp_map  # noqa: E402
+from handgrasp_ros.grasp.contact_frame import contact_bases  # noqa: E402
+from handgrasp_ros.grasp.contact_model import HARD_FINGER  # noqa: E402
+from handgrasp_ros.grasp.equilibrium import min_norm_forces  # noqa: E402
+from grasp_helpers import random_contacts  # noqa: E402
+from test_grasp_equilibrium import socp_min_norm  # noqa: E402
+
+MU = 0.5
+
+
+def _problems(n=200, seed=0):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        cs = random_contacts(5, rng)
+        p = np.array([c.point for c in cs])
+        nn = np.array([c.normal for c in cs])
+        G = grasp_map(p, nn, np.zeros(3))
+        mass = rng.uniform(0.05, 0.5)
+        w = gravity_wrench(mass, rng.normal(size=3))
+        exact = socp_min_norm(G, w, MU)
+        if exact is None or exact > 50 * np.linalg.norm(w[:3]):
+            continue
+        out.append((cs, G, contact_bases(nn), w, exact, mass))
+    return out
+
+
+def run(n: int = 200) -> dict:
+    probs = _problems(n)
+    res: dict = {"n_problems": len(probs)}
+    for m in (4, 8, 16):
+        cone = HARD_FINGER.cone(MU, m)
+        gaps, times = [], []
+        for _, G, B, w, exact, _ in probs:
+            t0 = time.perf_counter()
+            r = min_norm_forces(G, B, HARD_FINGER, cone, w)
+            times.append(time.perf_counter() - t0)
+            if r.feasible:
+                gaps.append(np.linalg.norm(r.f) / exact - 1.0)
+        res[f"osqp_m{m}"] = {"median_gap": float(np.median(gaps)), "max_gap": float(np.max(gaps)),
+                             "feasible": len(gaps), "median_time_s": float(np.median(times))}
+    ct = []
+    for _, G, _, w, _, _ in probs:
+        t0 = time.perf_counter()
+        socp_min_norm(G, w, MU)
+        ct.append(time.perf_counter() - t0)
+    res["clarabel_socp"] = {"median_time_s": float(np.median(ct))}
+    # SLSQP on the same pyramid (m = 8) problems
+    cone = HARD_FINGER.cone(MU, 8)
+    Ab = np.kron(np.eye(5), cone.A)
+    st, sgap = [], []
+    for _, G, _, w, exact, _ in probs[:50]:
+        t0 = time.perf_counter()
+        s = minimize(lambda f: f @ f, np.tile([1.0, 0, 0], 5), jac=lambda f: 2 * f, method="SLSQP",
+                     constraints=[{"type": "eq", "fun": lambda f: G @ f + w, "jac": lambda f: G},
+                                  {"type": "ineq", "fun": lambda f: -Ab @ f, "jac": lambda f: -Ab}],
+                     options={"ftol": 1e-12, "maxiter": 500})
+        st.append(time.perf_counter() - t0)
+        if s.success:
+            sgap.append(np.linalg.norm(s.x) / exact - 1.0)
+    res["slsqp_m8"] = {"median_time_s": float(np.median(st)),
+                       "time_ratio_vs_osqp": float(np.median(st) / res["osqp_m8"]["median_time_s"]),
+                       "median_gap": float(np.median(sgap)) if sgap else float("nan")}
+    full, eps_t = [], []
+    for cs, *_rest in probs:
+        mass = _rest[-1]
+        t0 = time.perf_counter()
+        analyse_grasp(cs, np.zeros(3), mass, compute_epsilon=False)
+        full.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        r = analyse_grasp(cs, np.zeros(3), mass, compute_epsilon=True)
+        eps_t.append(r.timings_s["quality"])
+    res["analyse_grasp_no_eps_s"] = {"median": float(np.median(full)), "min": float(np.min(full)),
+                                     "max": float(np.max(full))}
+    res["epsilon_s"] = {"median": float(np.median(eps_t)), "min": float(np.min(eps_t)),
+                        "max": float(np.max(eps_t))}
+    return res
+
+
+def main() -> None:
+    r = run()
+    print(f"{r['n_problems']} feasible random 5-contact problems, mu = {MU}")
+    print(f"{'solver':<16}{'median gap':>12}{'max gap':>12}{'feasible':>10}{'median t (us)':>15}")
+    for m in (4, 8, 16):
+        o = r[f"osqp_m{m}"]
+        print(f"{'OSQP m=' + str(m):<16}{o['median_gap']:>12.4%}{o['max_gap']:>12.4%}{o['feasible']:>10}"
+              f"{o['median_time_s'] * 1e6:>15.1f}")
+    print(f"{'Clarabel SOCP':<16}{'0 (ref)':>12}{'':>12}{'':>10}{r['clarabel_socp']['median_time_s'] * 1e6:>15.1f}")
+    s = r["slsqp_m8"]
+    print(f"{'SLSQP m=8':<16}{s['median_gap']:>12.4%}{'':>12}{'':>10}{s['median_time_s'] * 1e6:>15.1f}"
+          f"   ({s['time_ratio_vs_osqp']:.1f}x OSQP)")
+    for key, label in (("analyse_grasp_no_eps_s", "analyse_grasp, no epsilon"), ("epsilon_s", "epsilon (qhull)")):
+        v = r[key]
+        print(f"{label:<28} median {v['median'] * 1e3:.3f} ms  min {v['min'] * 1e3:.3f}  max {v['max'] * 1e3:.3f}")
+
+
+if __name__ == "__main__":
+    main()

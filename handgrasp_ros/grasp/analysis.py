@@ -1,0 +1,310 @@
+"""One call that analyses a grasp: forces, cables, force closure, quality, verdict.
+
+Frames and units: every geometric quantity is in the palm frame, SI (m, kg, N, N m).
+Wrenches are [force; torque about the object centroid] applied TO the object.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.exceptions import GraspInputError
+from handgrasp_ros.grasp.cable_tension import TensionResult, min_tension_forces
+from handgrasp_ros.grasp.contact_frame import contact_bases
+from handgrasp_ros.grasp.contact_model import contact_blocks, get_model
+from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces
+from handgrasp_ros.grasp.force_closure import force_closure, primitive_wrenches, wrench_rank
+from handgrasp_ros.grasp.grasp_map import grasp_map_from_blocks
+from handgrasp_ros.grasp.quality import epsilon_and_volume, sigma_min
+from handgrasp_ros.grasp.verdict import ReasonCode, decide
+
+#: Tolerance on |n| - 1 for contact normals (they are re-normalised within it).
+NORMAL_TOL: float = 1e-3
+
+
+@dataclass(frozen=True)
+class ContactForce:
+    """The force one contact applies to the object (palm frame).
+
+    Attributes: finger, link; force_N (3,) total; normal_N (scalar f_n >= 0);
+    tangential_N (3,) friction part; torsion_Nm (soft finger moment about n).
+    """
+
+    finger: str
+    link: str
+    force_N: np.ndarray
+    normal_N: float
+    tangential_N: np.ndarray
+    torsion_Nm: float
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Everything :func:`analyse_grasp` found.
+
+    Attributes:
+        contacts: the contacts analysed.
+        forces: min-norm force per contact (:class:`ContactForce`), empty without contacts.
+        equilibrium: min-norm :class:`EquilibriumResult` (None without contacts).
+        tension: least-tension :class:`TensionResult` (None unless j_s/dx_ds given
+            and equilibrium is feasible).
+        force_closure: force-closure test result; force_closure_margin its LP margin in [0, 1].
+        epsilon: Ferrari-Canny L1 epsilon (scaled wrenches, N); None when not computed.
+        volume: hull volume (scaled wrench space); None when not computed.
+        sigma_min: smallest singular value of the torque-scaled G.
+        torque_scale_m: L used to scale torques, ``[f; tau / L]``, m.
+        holds, reason, reason_code: the verdict (see verdict.py).
+        w_ext: (6,) external wrench balanced (gravity + extra), N / N m.
+        model, mu, cone_facets: the contact model used.
+        timings_s: wall time per stage, s (keys: inputs, grasp_map, equilibrium,
+            tension, force_closure, quality, total).
+    """
+
+    contacts: tuple[Contact, ...]
+    forces: tuple[ContactForce, ...]
+    equilibrium: EquilibriumResult | None
+    tension: TensionResult | None
+    force_closure: bool
+    force_closure_margin: float
+    epsilon: float | None
+    volume: float | None
+    sigma_min: float
+    torque_scale_m: float
+    holds: bool
+    reason: str
+    reason_code: ReasonCode
+    w_ext: np.ndarray
+    model: str
+    mu: float
+    cone_facets: int
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def level(self) -> str:
+        """Diagnostic level: ``OK`` (holds, force closure), ``WARN`` (holds only), ``ERROR``."""
+        if not self.holds:
+            return "ERROR"
+        return "OK" if self.force_closure and self.reason_code is ReasonCode.OK else "WARN"
+
+    @property
+    def total_tension_N(self) -> float | None:
+        """Least total cable tension, N (None when cables were not analysed)."""
+        return None if self.tension is None else self.tension.total_N
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (plain floats, lists, str, bool, None; NaN stays NaN)."""
+        def f(x):
+            return None if x is None else float(x)
+
+        eq = self.equilibrium
+        d = {
+            "holds": bool(self.holds),
+            "reason": self.reason,
+            "reason_code": self.reason_code.value,
+            "level": self.level,
+            "model": self.model,
+            "mu": float(self.mu),
+            "cone_facets": int(self.cone_facets),
+            "num_contacts": len(self.contacts),
+            "contacts": [
+                {"point": [float(v) for v in c.point], "normal": [float(v) for v in c.normal],
+                 "finger": c.finger, "link": c.link, "face": int(c.face), "depth": float(c.depth),
+                 "part": int(c.part), "feature": c.feature}
+                for c in self.contacts
+            ],
+            "forces": [
+                {"finger": cf.finger, "link": cf.link, "force_N": [float(v) for v in cf.force_N],
+                 "normal_N": float(cf.normal_N), "tangential_N": [float(v) for v in cf.tangential_N],
+                 "tangential_magnitude_N": float(np.linalg.norm(cf.tangential_N)),
+                 "torsion_Nm": float(cf.torsion_Nm)}
+                for cf in self.forces
+            ],
+            "w_ext": [float(v) for v in self.w_ext],
+            "equilibrium": None if eq is None else {
+                "feasible": bool(eq.feasible), "status": eq.status, "iterations": int(eq.iterations),
+                "solve_time_s": float(eq.solve_time_s), "residual_N": float(eq.residual_N),
+            },
+            "tension": None,
+            "force_closure": bool(self.force_closure),
+            "force_closure_margin": float(self.force_closure_margin),
+            "epsilon": f(self.epsilon),
+            "volume": f(self.volume),
+            "sigma_min": float(self.sigma_min),
+            "torque_scale_m": float(self.torque_scale_m),
+            "timings_s": {k: float(v) for k, v in self.timings_s.items()},
+        }
+        t = self.tension
+        if t is not None:
+            d["tension"] = {
+                "fingers": list(t.fingers),
+                "tensions_N": {k: float(v) for k, v in t.tensions_N.items()},
+                "total_N": float(t.total_N),
+                "min_norm_tensions_N": {k: float(v) for k, v in t.min_norm_tensions_N.items()},
+                "min_norm_total_N": float(t.min_norm_total_N),
+                "limit_N": float(t.limit_N), "ratio": float(t.ratio), "within_limit": bool(t.within_limit),
+                "feasible": bool(t.feasible), "status": t.equilibrium.status,
+                "wearer_max_cable_force_N": float(t.wearer_max_cable_force_N),
+                "fatigue_free_fraction": float(t.fatigue_free_fraction),
+                "solve_time_s": float(t.equilibrium.solve_time_s),
+                "residual_N": float(t.equilibrium.residual_N),
+            }
+        return d
+
+
+def _vec3(x, what: str) -> np.ndarray:
+    v = np.asarray(x, dtype=float).reshape(-1)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise GraspInputError(f"{what} must be a finite 3-vector, got {x!r}")
+    return v
+
+
+def _contact_arrays(contacts: Sequence[Contact]) -> tuple[np.ndarray, np.ndarray]:
+    k = len(contacts)
+    for i, c in enumerate(contacts):
+        if not isinstance(c, Contact):
+            raise GraspInputError(f"contact {i} is a {type(c).__name__}, not a Contact")
+    try:
+        P = np.array([c.point for c in contacts], dtype=float).reshape(k, 3)
+        N = np.array([c.normal for c in contacts], dtype=float).reshape(k, 3)
+    except ValueError as e:
+        raise GraspInputError(f"contact points and normals must be 3-vectors ({e})") from None
+    bad = np.nonzero(~np.all(np.isfinite(P) & np.isfinite(N), axis=1))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise GraspInputError(f"contact {i} ({contacts[i].link}) has a non-finite point or normal")
+    nn = np.sqrt(np.einsum("ki,ki->k", N, N))
+    bad = np.nonzero(np.abs(nn - 1.0) > NORMAL_TOL)[0]
+    if bad.size:
+        i = int(bad[0])
+        raise GraspInputError(f"contact {i} ({contacts[i].link}) normal has length {nn[i]:.6g}, not 1")
+    return P, N / nn[:, None]
+
+
+def analyse_grasp(
+    contacts: Sequence[Contact],
+    centroid,
+    mass: float,
+    *,
+    j_s=None,
+    dx_ds: Mapping[str, float] | None = None,
+    gravity_direction=(0.0, 0.0, -1.0),
+    mu: float = 0.5,
+    model: str = "hard_finger",
+    cone_facets: int = 8,
+    extra_wrench=None,
+    characteristic_length: float | None = None,
+    compute_epsilon: bool | None = None,
+    wearer_max_cable_force_N: float = 200.0,
+    fatigue_free_fraction: float = 0.2,
+    torsion_gamma_m: float | None = None,
+) -> GraspResult:
+    """Analyse a grasp: min-norm forces, cable tensions, force closure, quality, verdict.
+
+    Args:
+        contacts: contacts (palm frame; inward normals).
+        centroid: object centroid = centre of mass = torque reference, palm frame, m.
+        mass: object mass, kg.
+        j_s: (k, 3) per contact: contact-point velocity per unit fold, palm frame, m
+            (rows of palm contacts are ignored). Enables the cable analysis.
+        dx_ds: per finger: cable excursion per unit fold, m (> 0). Required with j_s.
+        gravity_direction: gravity direction in the palm frame (normalised).
+        mu: Coulomb friction coefficient.
+        model: ``frictionless``, ``hard_finger`` (default) or ``soft_finger``.
+        cone_facets: facets m of the inscribed friction pyramid.
+        extra_wrench: optional (6,) extra external wrench on the object [N; N m about
+            the centroid], added to gravity.
+        characteristic_length: torque scale L, m (default: the largest contact
+            distance from the centroid, i.e. the object radius seen by the hand).
+        compute_epsilon: True always, False never, None (default) only when force closure.
+        wearer_max_cable_force_N: the wearer's maximum cable force, N.
+        fatigue_free_fraction: sustainable fraction of it (limit = product).
+        torsion_gamma_m: soft-finger torsional coefficient, m (default 0.005).
+
+    Returns:
+        :class:`GraspResult`. Raises GraspInputError only for malformed input; an
+        infeasible grasp or a solver failure is a result with a reason.
+    """
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    contacts = tuple(contacts)
+    c = _vec3(centroid, "object centroid")
+    if not np.isfinite(mu) or mu < 0:
+        raise GraspInputError(f"friction coefficient mu must be finite and >= 0, got {mu}")
+    mdl = get_model(model, torsion_gamma_m)
+    w_ext = gravity_wrench(mass, gravity_direction)
+    if extra_wrench is not None:
+        ew = np.asarray(extra_wrench, dtype=float).reshape(-1)
+        if ew.shape != (6,) or not np.all(np.isfinite(ew)):
+            raise GraspInputError(f"extra_wrench must be a finite 6-vector [N; N m], got {extra_wrench!r}")
+        w_ext = w_ext + ew
+    if j_s is not None and dx_ds is None:
+        raise GraspInputError("j_s given without dx_ds (cable excursion per unit fold per finger, m)")
+    P, N = _contact_arrays(contacts)
+    k = len(contacts)
+    r = P - c
+    if characteristic_length is None:
+        L = float(np.max(np.linalg.norm(r, axis=1))) if k else 1.0
+        L = L if L > 1e-9 else 1.0
+    else:
+        L = float(characteristic_length)
+        if not np.isfinite(L) or L <= 0:
+            raise GraspInputError(f"characteristic_length must be > 0 m, got {characteristic_length}")
+    t1 = time.perf_counter()
+    timings["inputs"] = t1 - t0
+    common = dict(w_ext=w_ext, model=mdl.name, mu=float(mu), cone_facets=int(cone_facets), torque_scale_m=L)
+
+    if k == 0:
+        holds, code, reason = decide([], mdl.name, mdl.min_contacts, None, None, False, 0)
+        timings["total"] = time.perf_counter() - t0
+        return GraspResult(contacts=contacts, forces=(), equilibrium=None, tension=None, force_closure=False,
+                           force_closure_margin=0.0, epsilon=None, volume=None, sigma_min=0.0, holds=holds,
+                           reason=reason, reason_code=code, timings_s=timings, **common)
+
+    cone = mdl.cone(mu, cone_facets)
+    B = contact_bases(N)
+    G = grasp_map_from_blocks(contact_blocks(mdl, B, r))
+    t2 = time.perf_counter()
+    timings["grasp_map"] = t2 - t1
+
+    eq = min_norm_forces(G, B, mdl, cone, w_ext)
+    t3 = time.perf_counter()
+    timings["equilibrium"] = t3 - t2
+
+    tension = None
+    if j_s is not None and eq.feasible:
+        tension = min_tension_forces(
+            G, B, mdl, cone, w_ext, j_s, [ct.finger for ct in contacts], dx_ds, min_norm=eq,
+            wearer_max_cable_force_N=wearer_max_cable_force_N, fatigue_free_fraction=fatigue_free_fraction)
+    t4 = time.perf_counter()
+    timings["tension"] = t4 - t3
+
+    W = primitive_wrenches(G, cone, k)
+    fc, margin = force_closure(W)
+    rank = wrench_rank(W)
+    t5 = time.perf_counter()
+    timings["force_closure"] = t5 - t4
+
+    want_eps = fc if compute_epsilon is None else bool(compute_epsilon)
+    eps = vol = None
+    if want_eps:
+        eps, vol = epsilon_and_volume(W, L) if fc else (0.0, epsilon_and_volume(W, L)[1])
+    smin = sigma_min(G, L)
+    t6 = time.perf_counter()
+    timings["quality"] = t6 - t5
+
+    labels = [ct.link for ct in contacts]
+    holds, code, reason = decide(labels, mdl.name, mdl.min_contacts, eq, tension, fc, rank)
+    forces = tuple(
+        ContactForce(finger=ct.finger, link=ct.link, force_N=eq.forces[i], normal_N=float(eq.normal_forces[i]),
+                     tangential_N=eq.tangential_forces[i], torsion_Nm=float(eq.torsion_moments[i]))
+        for i, ct in enumerate(contacts)
+    )
+    timings["total"] = time.perf_counter() - t0
+    return GraspResult(contacts=contacts, forces=forces, equilibrium=eq, tension=tension, force_closure=fc,
+                       force_closure_margin=margin, epsilon=eps, volume=vol, sigma_min=smin, holds=holds,
+                       reason=reason, reason_code=code, timings_s=timings, **common)

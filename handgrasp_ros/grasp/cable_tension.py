@@ -1,0 +1,207 @@
+"""Cable tensions that balance the contact forces (body power, virtual work).
+
+Each finger i is one coupled degree of freedom (fold s) pulled by its own cable.
+For contact c on finger i the caller gives ``j_s_c`` (3,): the palm-frame velocity
+of the contact point per unit fold (m per unit fold, ``J_c dtheta/ds``), and per
+finger ``dx_ds_i`` (> 0): cable excursion per unit fold (m). The force ``f_c`` the
+finger applies to the object loads the fold by virtual work (DESIGN.md, "The cable")
+
+    tau_s,i = sum_{c on i} j_s_c . f_c        (N m per unit fold)
+    T_i     = tau_s,i / dx_ds_i               (N), and a cable only pulls: T_i >= 0.
+
+Palm contacts (finger ``palm``) carry no cable. The soft-finger torsional moment is
+assumed to do no work on the fold (it is not part of tau_s).
+
+Least-tension forces (a second OSQP problem, same constraint rows as equilibrium):
+
+    min_f  sum_i T_i(f) + (delta / 2) ||f||^2
+    s.t.   G f = -w_ext,  A_c f_c <= 0,  T_i(f) >= 0
+
+The objective is linear; the tiny regulariser ``delta = 1e-6 ||c|| / max(|F_ext|, 1 N)``
+(c the objective gradient, F_ext the external force) makes the QP strictly convex with
+a unique solution and changes the total tension by a relative ~1e-6 at most.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from handgrasp_ros.exceptions import GraspInputError
+from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+from handgrasp_ros.grasp.equilibrium import EquilibriumResult, constraint_rows, forces_from_local
+from handgrasp_ros.grasp.qp_cache import cached_qp
+
+#: Finger name of contacts that carry no cable.
+PALM = "palm"
+#: Relative weight of the strict-convexity regulariser in the least-tension QP.
+REGULARISATION_REL: float = 1e-6
+
+
+@dataclass(frozen=True)
+class TensionResult:
+    """Least-total-tension contact forces and the cable tensions they need.
+
+    Attributes:
+        fingers: fingers with a cable, in order of first contact.
+        tensions_N: per-finger cable tension T_i of the least-tension solution, N.
+        total_N: sum of ``tensions_N``, N (what the wearer must pull).
+        min_norm_tensions_N: per-finger tensions of the min-norm (study) forces, N.
+        min_norm_total_N: their sum, N.
+        limit_N: fatigue-free limit = fatigue_free_fraction x wearer_max_cable_force_N.
+        ratio: total_N / limit_N (> 1: over the limit).
+        within_limit: ``feasible and total_N <= limit_N``.
+        feasible: the least-tension QP solved (forces hold the object with T_i >= 0).
+        wearer_max_cable_force_N, fatigue_free_fraction: the wearer parameters.
+        regularisation: the delta used (1/N).
+        equilibrium: the least-tension forces as an :class:`EquilibriumResult`.
+    """
+
+    fingers: tuple[str, ...]
+    tensions_N: dict[str, float]
+    total_N: float
+    min_norm_tensions_N: dict[str, float]
+    min_norm_total_N: float
+    limit_N: float
+    ratio: float
+    within_limit: bool
+    feasible: bool
+    wearer_max_cable_force_N: float
+    fatigue_free_fraction: float
+    regularisation: float
+    equilibrium: EquilibriumResult
+
+
+def _check_inputs(j_s, finger_of_contact: Sequence[str], dx_ds: Mapping[str, float]):
+    J = np.asarray(j_s, dtype=float)
+    k = len(finger_of_contact)
+    if J.shape != (k, 3) or not np.all(np.isfinite(J)):
+        raise GraspInputError(f"j_s must be a finite ({k}, 3) array (m per unit fold), got shape {J.shape}")
+    fingers = tuple(dict.fromkeys(f for f in finger_of_contact if f != PALM))
+    for fi in fingers:
+        if fi not in dx_ds:
+            raise GraspInputError(f"dx_ds has no cable excursion rate for finger {fi!r}")
+        v = float(dx_ds[fi])
+        if not np.isfinite(v) or v <= 0:
+            raise GraspInputError(f"dx_ds[{fi!r}] must be finite and > 0 m per unit fold, got {v}")
+    return J, fingers
+
+
+def finger_tensions(
+    f: np.ndarray,
+    j_s: np.ndarray,
+    finger_of_contact: Sequence[str],
+    dx_ds: Mapping[str, float],
+) -> dict[str, float]:
+    """Cable tension per finger, ``T_i = sum_{c on i} j_s_c . f_c / dx_ds_i`` (N).
+
+    Args:
+        f: (k, 3) palm-frame forces applied TO the object by each contact, N.
+        j_s: (k, 3) contact-point velocity per unit fold, palm frame, m.
+        finger_of_contact: (k,) finger name per contact (``palm`` = no cable).
+        dx_ds: cable excursion per unit fold per finger, m.
+    """
+    J, fingers = _check_inputs(j_s, finger_of_contact, dx_ds)
+    F = np.asarray(f, dtype=float).reshape(J.shape)
+    tau = np.einsum("ki,ki->k", J, F)
+    out = {fi: 0.0 for fi in fingers}
+    for c, fi in enumerate(finger_of_contact):
+        if fi != PALM:
+            out[fi] += float(tau[c]) / float(dx_ds[fi])
+    return out
+
+
+def tension_rows(bases: np.ndarray, d: int, J: np.ndarray, finger_of_contact: Sequence[str],
+                 fingers: tuple[str, ...], dx_ds: Mapping[str, float]) -> np.ndarray:
+    """R (n_fingers, d k) with ``T = R f`` for stacked local forces f."""
+    k = bases.shape[0]
+    R = np.zeros((len(fingers), k * d))
+    idx = {fi: i for i, fi in enumerate(fingers)}
+    # j_s . (B f_local) = (B^T j_s) . f_local on the (n, t1, t2) components.
+    local = np.einsum("kij,ki->kj", bases, J)
+    for c, fi in enumerate(finger_of_contact):
+        if fi != PALM:
+            R[idx[fi], c * d: c * d + min(d, 3)] = local[c, : min(d, 3)] / float(dx_ds[fi])
+    return R
+
+
+def min_tension_forces(
+    G: np.ndarray,
+    bases: np.ndarray,
+    model: ContactModel,
+    cone: LinearCone,
+    w_ext: np.ndarray,
+    j_s: np.ndarray,
+    finger_of_contact: Sequence[str],
+    dx_ds: Mapping[str, float],
+    *,
+    min_norm: EquilibriumResult | None = None,
+    wearer_max_cable_force_N: float = 200.0,
+    fatigue_free_fraction: float = 0.2,
+) -> TensionResult:
+    """Least-total-tension forces holding the object, and the tensions (see module doc).
+
+    Args:
+        G, bases, model, cone: as for :func:`~handgrasp_ros.grasp.equilibrium.min_norm_forces`.
+        w_ext: (6,) external wrench, palm frame, about the reference.
+        j_s: (k, 3) contact velocity per unit fold, palm frame, m.
+        finger_of_contact: finger per contact; ``palm`` contacts carry no cable.
+        dx_ds: cable excursion per unit fold per finger, m (> 0).
+        min_norm: the min-norm solution, to report its tensions too.
+        wearer_max_cable_force_N: the wearer's maximum cable force, N.
+        fatigue_free_fraction: fraction of it sustainable without fatigue (0, 1].
+    """
+    if not (np.isfinite(wearer_max_cable_force_N) and wearer_max_cable_force_N > 0):
+        raise GraspInputError(f"wearer_max_cable_force_N must be > 0 N, got {wearer_max_cable_force_N}")
+    if not (np.isfinite(fatigue_free_fraction) and 0 < fatigue_free_fraction <= 1):
+        raise GraspInputError(f"fatigue_free_fraction must be in (0, 1], got {fatigue_free_fraction}")
+    J, fingers = _check_inputs(j_s, finger_of_contact, dx_ds)
+    k = bases.shape[0]
+    d = model.dim
+    w = np.asarray(w_ext, dtype=float).reshape(6)
+    R = tension_rows(bases, d, J, finger_of_contact, fingers, dx_ds)
+    A0, mask0 = constraint_rows(G, cone, k)
+    A = np.vstack((A0, R))
+    n_cone = A0.shape[0] - 6
+    nf = len(fingers)
+    l = np.concatenate((-w, np.full(n_cone, -np.inf), np.zeros(nf)))
+    u = np.concatenate((-w, np.zeros(n_cone), np.full(nf, np.inf)))
+    c = R.sum(axis=0)
+    delta = REGULARISATION_REL * max(float(np.linalg.norm(c)), 1e-12) / max(float(np.linalg.norm(w[:3])), 1.0)
+    groups = tuple(fingers.index(fi) if fi != PALM else -1 for fi in finger_of_contact)
+    key = ("min_tension", model.name, k, cone.A.shape[0], groups)
+
+    def mask():
+        Rm = np.zeros((nf, k * d), dtype=bool)
+        for cidx, g in enumerate(groups):
+            if g >= 0:
+                Rm[g, cidx * d: cidx * d + min(d, 3)] = True
+        return np.vstack((mask0, Rm))
+
+    qp = cached_qp(key, mask)
+    # Scaled objective: (1/delta) c'f + 1/2 ||f||^2 has the same minimiser, P = I.
+    sol = qp.solve(np.ones(k * d), c / delta, A, l, u)
+    eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)
+    T = R @ eq.f if eq.feasible else np.full(nf, np.nan)
+    if eq.feasible and nf and T.min() < -1e-9 * max(1.0, float(np.abs(T).max())):
+        eq = forces_from_local(sol.x, bases, d, w, G, f"solved, but a cable pushes (T = {T.min():.3g} N)",
+                               sol.iterations, sol.solve_time_s, False)
+    T = np.maximum(T, 0.0) if eq.feasible else T
+    tensions = {fi: float(T[i]) for i, fi in enumerate(fingers)}
+    total = float(T.sum()) if eq.feasible else float("nan")
+    if min_norm is not None and min_norm.feasible:
+        Tm = R @ min_norm.f
+        mn = {fi: float(Tm[i]) for i, fi in enumerate(fingers)}
+        mn_total = float(Tm.sum())
+    else:
+        mn = {fi: float("nan") for fi in fingers}
+        mn_total = float("nan")
+    limit = fatigue_free_fraction * wearer_max_cable_force_N
+    return TensionResult(
+        fingers=fingers, tensions_N=tensions, total_N=total, min_norm_tensions_N=mn, min_norm_total_N=mn_total,
+        limit_N=limit, ratio=total / limit, within_limit=bool(eq.feasible and total <= limit),
+        feasible=eq.feasible, wearer_max_cable_force_N=float(wearer_max_cable_force_N),
+        fatigue_free_fraction=float(fatigue_free_fraction), regularisation=delta, equilibrium=eq,
+    )

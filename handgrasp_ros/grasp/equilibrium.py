@@ -1,0 +1,171 @@
+"""Smallest contact forces that hold the object (the study's equilibrium QP).
+
+    min_f ||f||^2   s.t.   G f = -w_ext,   A_i f_i <= 0  (linearised cone, incl. f_n >= 0)
+
+(the minimum-norm static equilibrium, e.g. Prattichizzo & Trinkle, Springer
+Handbook of Robotics, ch. 28, eq. 28.12 with a quadratic cost). ``f`` is in local
+contact coordinates (d per contact); with B orthonormal, ||f|| is the palm-frame
+force norm (soft finger: plus the torsional moments, N m, weighted 1 N per N m).
+
+``w_ext`` is the external wrench on the object, [force; torque about the reference],
+palm frame: gravity (:func:`gravity_wrench`) plus an optional extra 6-vector.
+Solved with OSQP, set up once per problem shape and then updated (see qp_cache).
+An infeasible grasp is a result (``feasible=False``, status ``primal infeasible``),
+never an exception.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handgrasp_ros.exceptions import GraspInputError
+from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+from handgrasp_ros.grasp.qp_cache import block_diag_mask, cached_qp
+
+#: Standard gravity, m/s^2.
+STANDARD_GRAVITY: float = 9.80665
+#: Largest equilibrium residual ||G f + w_ext|| (N, N m mixed) accepted as "solved".
+RESIDUAL_TOL_N: float = 1e-6
+#: Largest cone-row violation accepted, relative to the largest force component.
+CONE_TOL_REL: float = 1e-8
+
+
+def gravity_wrench(
+    mass: float,
+    direction=(0.0, 0.0, -1.0),
+    g: float = STANDARD_GRAVITY,
+    com_offset=None,
+) -> np.ndarray:
+    """Gravity wrench on the object, ``w_g = [m g d; r_com x m g d]`` (palm frame).
+
+    Args:
+        mass: object mass, kg (finite, >= 0).
+        direction: gravity direction d in the palm frame (normalised here; the hand
+            can be held in any orientation). Default (0, 0, -1).
+        g: gravitational acceleration, m/s^2.
+        com_offset: centre of mass minus the torque reference, palm frame, m
+            (default zero: the reference is the centroid = centre of mass).
+
+    Returns:
+        (6,) [force N; torque N m about the reference].
+    """
+    if not np.isfinite(mass) or mass < 0:
+        raise GraspInputError(f"object mass must be finite and >= 0 kg, got {mass}")
+    d = np.asarray(direction, dtype=float).reshape(-1)
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
+        raise GraspInputError(f"gravity direction must be a finite non-zero 3-vector, got {direction!r}")
+    F = mass * g * d / np.linalg.norm(d)
+    r = np.zeros(3) if com_offset is None else np.asarray(com_offset, dtype=float).reshape(3)
+    return np.concatenate((F, np.cross(r, F)))
+
+
+@dataclass(frozen=True)
+class EquilibriumResult:
+    """Contact forces holding the object (min-norm, or min-tension in cable_tension).
+
+    Attributes:
+        feasible: OSQP solved and ``residual_N <= 1e-6``.
+        status: OSQP status string (``solved``, ``primal infeasible``, ...), with a
+            note appended when the residual check fails.
+        iterations: ADMM iterations.
+        solve_time_s: wall time of ``solve()``, s.
+        residual_N: ``||G f + w_ext||`` (force N and torque N m stacked).
+        f: (d k,) stacked local forces.
+        f_local: (k, d) local coordinates ``(f_n, f_t1, f_t2[, m_n])`` per contact.
+        forces: (k, 3) palm-frame force applied TO the object by each contact, N.
+        normal_forces: (k,) ``f_n``, N (>= 0).
+        tangential_forces: (k, 3) palm-frame tangential (friction) part, N.
+        torsion_moments: (k,) soft-finger moment about n, N m (0 otherwise).
+        w_ext: (6,) external wrench balanced.
+    """
+
+    feasible: bool
+    status: str
+    iterations: int
+    solve_time_s: float
+    residual_N: float
+    f: np.ndarray
+    f_local: np.ndarray
+    forces: np.ndarray
+    normal_forces: np.ndarray
+    tangential_forces: np.ndarray
+    torsion_moments: np.ndarray
+    w_ext: np.ndarray
+
+    @property
+    def infeasible(self) -> bool:
+        """True when OSQP proved (certificate) that no admissible forces exist."""
+        return self.status.startswith("primal infeasible")
+
+
+def constraint_rows(G: np.ndarray, cone: LinearCone, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Dense constraint matrix ``[G; blockdiag(A_cone)]`` and its pattern mask."""
+    rows, d = cone.A.shape
+    Ac = np.kron(np.eye(k), cone.A)
+    mask = np.vstack((np.ones((6, k * d), dtype=bool), block_diag_mask(k, rows, d)))
+    return np.vstack((G, Ac)), mask
+
+
+def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarray, G: np.ndarray, status: str,
+                      iterations: int, solve_time_s: float, ok: bool,
+                      cone_A: np.ndarray | None = None) -> EquilibriumResult:
+    """Package a stacked local force vector into an :class:`EquilibriumResult`."""
+    k = bases.shape[0]
+    fl = f.reshape(k, d)
+    if np.all(np.isfinite(f)):
+        residual = float(np.linalg.norm(G @ f + w_ext))
+    else:
+        residual = float("inf")
+    feasible = ok and status == "solved" and residual <= RESIDUAL_TOL_N
+    if ok and status == "solved" and not feasible:
+        status = f"solved, but residual {residual:.3g} exceeds {RESIDUAL_TOL_N:g}"
+    if feasible and cone_A is not None:
+        # cone rows A_i f_i <= 0, relative tolerance on the force scale
+        viol = float((fl @ cone_A.T).max())
+        if viol > CONE_TOL_REL * max(float(np.abs(fl).max()), 1e-12):
+            feasible = False
+            status = f"solved, but a cone constraint is violated by {viol:.3g}"
+    fn = fl[:, 0].copy()
+    normal = bases[:, :, 0] * fn[:, None]
+    if d >= 3:
+        tangential = np.einsum("kij,kj->ki", bases[:, :, 1:3], fl[:, 1:3])
+    else:
+        tangential = np.zeros((k, 3))
+    torsion = fl[:, 3].copy() if d == 4 else np.zeros(k)
+    return EquilibriumResult(
+        feasible=feasible, status=status, iterations=iterations, solve_time_s=solve_time_s,
+        residual_N=residual, f=f, f_local=fl, forces=normal + tangential, normal_forces=fn,
+        tangential_forces=tangential, torsion_moments=torsion, w_ext=w_ext,
+    )
+
+
+def min_norm_forces(
+    G: np.ndarray,
+    bases: np.ndarray,
+    model: ContactModel,
+    cone: LinearCone,
+    w_ext: np.ndarray,
+    cone_facets: int = 8,
+) -> EquilibriumResult:
+    """Solve ``min ||f||^2 s.t. G f = -w_ext, A_i f_i <= 0`` with a cached OSQP problem.
+
+    Args:
+        G: (6, d k) grasp map.
+        bases: (k, 3, 3) contact bases (palm frame), to express forces in the palm frame.
+        model: the contact model (gives d).
+        cone: its linearised cone (same for every contact).
+        w_ext: (6,) external wrench on the object, palm frame, about the reference.
+        cone_facets: facet count m, part of the cache key.
+    """
+    k = bases.shape[0]
+    d = model.dim
+    w = np.asarray(w_ext, dtype=float).reshape(6)
+    A, mask = constraint_rows(G, cone, k)
+    n_cone = A.shape[0] - 6
+    l = np.concatenate((-w, np.full(n_cone, -np.inf)))
+    u = np.concatenate((-w, np.zeros(n_cone)))
+    qp = cached_qp(("min_norm", model.name, k, cone.A.shape[0]), lambda: mask)
+    sol = qp.solve(np.ones(k * d), np.zeros(k * d), A, l, u)
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)

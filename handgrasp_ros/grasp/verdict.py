@@ -1,0 +1,101 @@
+"""The grasp verdict: does it hold, and one human reason why (not).
+
+Rules, checked in this order (the first that applies gives ``reason_code``):
+
+1. ``NO_CONTACT``: no contact at all -> does not hold.
+2. ``SOLVER_FAILURE``: OSQP ended without a verified answer (status quoted).
+3. ``GRAVITY_NOT_RESISTIBLE``: OSQP proved the min-norm QP infeasible: the external
+   (gravity + extra) wrench is not in the span of the contacts' friction cones; or,
+   with cables, it is only balanced with some cable pushing (T_i < 0).
+4. ``TENSION_OVER_LIMIT``: the least total cable tension exceeds the wearer's
+   fatigue-free limit ``fatigue_free_fraction x wearer_max_cable_force_N``.
+5. ``TOO_FEW_CONTACTS``: it holds, but with fewer than ``MIN_GRASP_CONTACTS`` = 2
+   contacts (any contact model) it is no grasp: the object only rests on one contact
+   and can never be force closure. ``holds`` stays True (the object does not fall),
+   the level is WARN.
+6. ``OK``: it holds; the reason says whether it is force closure and, if not, why.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+#: Fewest contacts that make a grasp (below this the object can only rest on it).
+MIN_GRASP_CONTACTS: int = 2
+
+
+class ReasonCode(str, Enum):
+    """Why a grasp holds or not (JSON value = the lower-case name)."""
+
+    OK = "ok"
+    NO_CONTACT = "no_contact"
+    TOO_FEW_CONTACTS = "too_few_contacts"
+    GRAVITY_NOT_RESISTIBLE = "gravity_not_resistible"
+    TENSION_OVER_LIMIT = "tension_over_limit"
+    SOLVER_FAILURE = "solver_failure"
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def decide(
+    labels: list[str],
+    model_name: str,
+    model_min_contacts: int,
+    eq,
+    tension,
+    force_closure: bool,
+    rank_G: int,
+) -> tuple[bool, ReasonCode, str]:
+    """Apply the rules of the module doc.
+
+    Args:
+        labels: one label per contact (its link name).
+        model_name: contact model name.
+        model_min_contacts: fewest contacts for force closure with that model.
+        eq: the min-norm :class:`EquilibriumResult` (None when there are no contacts).
+        tension: the :class:`TensionResult` or None when cables were not given.
+        force_closure: result of the force-closure test.
+        rank_G: numerical rank of the primitive wrenches.
+
+    Returns:
+        ``(holds, reason_code, reason)``.
+    """
+    k = len(labels)
+    who = f"{_plural(k, 'contact')} ({', '.join(labels)})"
+    if k == 0:
+        return False, ReasonCode.NO_CONTACT, "no contact between the hand and the object"
+    if not eq.feasible:
+        if eq.infeasible:
+            msg = f"gravity wrench is not in the span of the friction cones of {who}"
+            if k < MIN_GRASP_CONTACTS:
+                msg += "; a single contact can only hold an object resting on it"
+            return False, ReasonCode.GRAVITY_NOT_RESISTIBLE, msg
+        return False, ReasonCode.SOLVER_FAILURE, f"OSQP status: {eq.status}"
+    if tension is not None:
+        if not tension.feasible:
+            st = tension.equilibrium.status
+            if tension.equilibrium.infeasible or "cable pushes" in st:
+                return (False, ReasonCode.GRAVITY_NOT_RESISTIBLE,
+                        f"the contact forces of {who} balance gravity only with a cable pushing: "
+                        f"no solution with every cable tension T_i >= 0")
+            return False, ReasonCode.SOLVER_FAILURE, f"OSQP status (least-tension problem): {st}"
+        if not tension.within_limit:
+            return (False, ReasonCode.TENSION_OVER_LIMIT,
+                    f"total cable tension {tension.total_N:.1f} N exceeds the wearer's fatigue-free limit "
+                    f"{tension.limit_N:.1f} N ({100 * tension.fatigue_free_fraction:.0f}% of "
+                    f"{tension.wearer_max_cable_force_N:.0f} N)")
+    if k < MIN_GRASP_CONTACTS:
+        return (True, ReasonCode.TOO_FEW_CONTACTS,
+                f"holds against gravity but is not force closure: only {who}; a grasp needs at least "
+                f"{MIN_GRASP_CONTACTS} contacts, the object merely rests on it")
+    if force_closure:
+        return True, ReasonCode.OK, f"holds; force closure with {who}"
+    if k < model_min_contacts:
+        why = f"{_plural(k, 'contact')} < {model_min_contacts}, the fewest for force closure with {model_name} contacts"
+    elif rank_G < 6:
+        why = f"the contact wrenches span only {rank_G} of 6 dimensions"
+    else:
+        why = "the origin is not strictly inside the convex hull of the primitive contact wrenches"
+    return True, ReasonCode.OK, f"holds against gravity but is not force closure: {why}"

@@ -1,0 +1,35 @@
+"""Shared builders for the grasp tests (not a test module)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from handgrasp_ros.contacts.contact import Contact
+
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+
+
+def random_contacts(k: int, rng: np.random.Generator, radius: float = 0.03, spread: float = 0.3):
+    """k contacts on a sphere of ``radius`` about the origin, normals inward-ish."""
+    p = rng.normal(size=(k, 3))
+    p *= radius / np.linalg.norm(p, axis=1)[:, None]
+    n = -p / radius + spread * rng.normal(size=(k, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    return [Contact(point=p[i], normal=n[i], finger=FINGERS[i % 5], link=f"{FINGERS[i % 5]}_distal")
+            for i in range(k)]
+
+
+def contact(point, normal, finger="index", link=None):
+    n = np.asarray(normal, float)
+    return Contact(point=np.asarray(point, float), normal=n / np.linalg.norm(n), finger=finger,
+                   link=link or f"{finger}_distal")
+
+
+def equator_contacts(radius=0.03, z=0.0):
+    """Three contacts at 120 degrees on a sphere's equator, normals to the centre."""
+    out = []
+    for i, f in enumerate(("thumb", "index", "middle")):
+        a = 2 * np.pi * i / 3
+        p = radius * np.array([np.cos(a), np.sin(a), z])
+        out.append(contact(p, -p, f))
+    return out

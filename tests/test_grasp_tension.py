@@ -1,0 +1,64 @@
+import numpy as np
+
+from handgrasp_ros.grasp import analyse_grasp
+from handgrasp_ros.grasp.cable_tension import finger_tensions
+from grasp_helpers import equator_contacts
+
+DX = {"thumb": 0.02, "index": 0.02, "middle": 0.025}
+
+
+def _js(cs):
+    # each finger folds its contact point towards the object centre (inward) plus a twist
+    return np.array([0.01 * c.normal + 0.004 * np.cross(c.normal, [0, 0, 1]) + 0.006 * np.array([0, 0, i - 1.0])
+                     for i, c in enumerate(cs)])
+
+
+def test_min_tension_not_above_min_norm_and_nonnegative():
+    cs = equator_contacts()
+    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX)
+    t = r.tension
+    assert t is not None and t.feasible and r.holds
+    assert all(v >= -1e-9 for v in t.tensions_N.values())
+    assert all(v >= -1e-9 for v in t.min_norm_tensions_N.values())
+    assert t.total_N <= t.min_norm_total_N + 1e-9
+    assert t.equilibrium.residual_N <= 1e-6
+    # finger_tensions on the min-norm forces reproduces the reported min-norm tensions
+    ft = finger_tensions(r.equilibrium.forces, _js(cs), [c.finger for c in cs], DX)
+    for f, v in ft.items():
+        assert v == np.float64(t.min_norm_tensions_N[f]) or abs(v - t.min_norm_tensions_N[f]) < 1e-12
+    assert t.limit_N == 40.0
+
+
+def test_tension_over_limit_when_wearer_weaker():
+    cs = equator_contacts()
+    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX, wearer_max_cable_force_N=0.5)
+    assert not r.holds and r.reason_code.value == "tension_over_limit"
+    assert "exceeds the wearer's fatigue-free limit 0.1 N (20% of 0 N)" in r.reason or "fatigue-free" in r.reason
+    assert r.tension.ratio > 1
+
+
+def test_palm_contact_carries_no_cable():
+    cs = equator_contacts()
+    from dataclasses import replace
+    cs[2] = replace(cs[2], finger="palm", link="palm")
+    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX)
+    assert set(r.tension.fingers) == {"thumb", "index"}
+
+
+def test_min_tension_random_five_contacts():
+    from grasp_helpers import FINGERS, random_contacts
+    rng = np.random.default_rng(4)
+    dx = {f: 0.02 for f in FINGERS}
+    both = strict = 0
+    for _ in range(60):
+        cs = random_contacts(5, rng)
+        js = np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3))
+        r = analyse_grasp(cs, np.zeros(3), 0.2, j_s=js, dx_ds=dx, compute_epsilon=False)
+        t = r.tension
+        if t is None or not t.feasible or not np.isfinite(t.min_norm_total_N) or min(t.min_norm_tensions_N.values()) < 0:
+            continue
+        both += 1
+        assert all(v >= -1e-9 for v in t.tensions_N.values())
+        assert t.total_N <= t.min_norm_total_N + 1e-7 * max(1.0, t.min_norm_total_N)
+        strict += t.total_N < 0.99 * t.min_norm_total_N
+    assert both >= 5 and strict >= 1

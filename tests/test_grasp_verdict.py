@@ -1,0 +1,69 @@
+import json
+
+import numpy as np
+import pytest
+
+from handgrasp_ros.exceptions import GraspInputError
+from handgrasp_ros.grasp import ReasonCode, analyse_grasp
+from grasp_helpers import contact, equator_contacts, random_contacts
+
+
+def test_no_contacts():
+    r = analyse_grasp([], np.zeros(3), 0.1)
+    assert not r.holds and r.reason_code is ReasonCode.NO_CONTACT and r.reason
+    json.dumps(r.to_dict())
+
+
+def test_cube_from_below_holds_not_closure_then_flipped_gravity():
+    below = [contact([0, 0, -0.02], [0, 0, 1], "palm", "palm")]
+    r = analyse_grasp(below, np.zeros(3), 0.1)
+    assert r.holds and not r.force_closure
+    assert r.reason_code is ReasonCode.TOO_FEW_CONTACTS  # one contact: it rests, no grasp
+    assert r.reason.startswith("holds against gravity but is not force closure")
+    np.testing.assert_allclose(r.forces[0].force_N, [0, 0, 0.1 * 9.80665], atol=1e-6)
+    up = analyse_grasp(below, np.zeros(3), 0.1, gravity_direction=(0, 0, 1))
+    assert not up.holds and up.reason_code is ReasonCode.GRAVITY_NOT_RESISTIBLE
+    assert "palm" in up.reason and "not in the span" in up.reason
+
+
+def test_one_side_contact_and_infeasible_two():
+    r = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1)
+    assert not r.holds and r.reason_code is ReasonCode.GRAVITY_NOT_RESISTIBLE
+    # two contacts pushing the same way can't hold it
+    cs = [contact([0.02, 0, 0.01], [-1, 0, 0], "index"), contact([0.02, 0, -0.01], [-1, 0, 0], "thumb", "thumb_distal")]
+    r = analyse_grasp(cs, np.zeros(3), 0.1, mu=0.3)
+    assert not r.holds and r.reason_code is ReasonCode.GRAVITY_NOT_RESISTIBLE
+    assert "2 contacts (index_distal, thumb_distal)" in r.reason
+
+
+def test_holds_not_closure_reason_and_to_dict():
+    cs = equator_contacts()[:2]
+    r = analyse_grasp(cs, np.zeros(3), 0.01, mu=1.0, gravity_direction=(1, 0, 0))
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["reason"] == r.reason
+    if r.holds:
+        assert not r.force_closure and "not force closure" in r.reason and r.level == "WARN"
+    for key in ("holds", "reason_code", "forces", "equilibrium", "force_closure", "timings_s", "torque_scale_m"):
+        assert key in d
+
+
+def test_ok_closure_and_residual_on_random():
+    rng = np.random.default_rng(11)
+    n_hold = 0
+    for _ in range(30):
+        r = analyse_grasp(random_contacts(5, rng), np.zeros(3), 0.2)
+        assert r.reason
+        if r.holds:
+            n_hold += 1
+            assert r.equilibrium.residual_N <= 1e-6
+            assert np.all(r.equilibrium.normal_forces >= -1e-9)
+    assert n_hold > 5
+
+
+def test_malformed_input_raises():
+    with pytest.raises(GraspInputError):
+        analyse_grasp([contact([0, 0, 0], [0, 0, 1])], np.zeros(3), -1.0)
+    with pytest.raises(GraspInputError):
+        analyse_grasp(equator_contacts(), [0, 0], 0.1)
+    with pytest.raises(GraspInputError):
+        analyse_grasp(equator_contacts(), np.zeros(3), 0.1, j_s=np.zeros((3, 3)))
