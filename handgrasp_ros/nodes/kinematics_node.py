@@ -1,0 +1,178 @@
+"""kinematics_node: joint states -> fingertip poses; IK targets -> joint states.
+
+Subscribes
+  ``/hand/joint_states`` and ``/grasp/joint_states`` (sensor_msgs/JointState). Every accepted
+  message gives one ``/hand/fingertips`` (geometry_msgs/PoseArray, frame ``palm``, stamp
+  copied from the joint state, order thumb, index, middle, ring, pinky). The two topics are
+  kept as two separate configurations (free space and stopped at the object): a message
+  on either updates its own configuration and publishes its fingertips, so a listener that
+  needs to tell them apart should subscribe to the joint-state topic it cares about.
+  Partial joint states (a subset of the 14 names, any order) are accepted: the named
+  joints are updated, the others keep their last values (0 rad = open hand before the first
+  message).
+  ``/hand/ik/<finger>/target`` (geometry_msgs/PointStamped, m, frame ``palm`` or empty):
+  solved with constrained FABRIK; publishes ``/hand/ik/joint_states`` (sensor_msgs/JointState
+  with that finger's joint names, rad; stamp copied from the target, or now when it is 0) and
+  logs the residual and whether the target is reachable.
+
+Bad input — non-finite values, unknown or repeated joint names, names and positions of
+different lengths, an IK target in another frame — is dropped with a reason through
+:class:`BadInputLog` (logged once per kind, counted); the node keeps its last good state.
+
+Parameters: ``hand_config`` (path, "" = the package's), ``fabrik_tolerance`` (m),
+``fabrik_max_iterations``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+import rclpy
+from geometry_msgs.msg import PointStamped, Pose, PoseArray
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from handgrasp_ros import topics
+from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.hand.config import load_hand_config
+from handgrasp_ros.kinematics.fabrik import FabrikSolver
+from handgrasp_ros.kinematics.model import HandKinematics
+from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.qos import STREAM
+
+
+class JointStateRejected(ValueError):
+    """A joint-state message that cannot be used; ``kind`` names the class of fault."""
+
+    def __init__(self, kind: str, reason: str) -> None:
+        super().__init__(reason)
+        self.kind = kind
+
+
+class JointStateMerger:
+    """The last configuration of one joint-state source, updated from (possibly partial) messages.
+
+    Angles in rad, suite joint order. :meth:`update` raises :class:`ValueError` with the
+    reason (:class:`JointStateRejected`) and leaves the state untouched when the message is bad.
+    """
+
+    def __init__(self, joint_names: Sequence[str]) -> None:
+        self.joint_names = tuple(joint_names)
+        self._index = {n: i for i, n in enumerate(self.joint_names)}
+        self.angles = np.zeros(len(self.joint_names))
+
+    def update(self, names: Sequence[str], positions: Sequence[float]) -> np.ndarray:
+        if len(names) != len(positions):
+            raise JointStateRejected("wrong array lengths", f"wrong array lengths: {len(names)} names but {len(positions)} positions")
+        if not names:
+            raise JointStateRejected("empty", "no joint names")
+        unknown = [n for n in names if n not in self._index]
+        if unknown:
+            raise JointStateRejected("unknown joint names", f"unknown joint names {unknown}")
+        if len(set(names)) != len(names):
+            raise JointStateRejected("repeated joint names", f"repeated joint names in {list(names)}")
+        bad = [n for n, p in zip(names, positions) if not math.isfinite(p)]
+        if bad:
+            raise JointStateRejected("non-finite", f"non-finite positions for joints {bad}")
+        for n, p in zip(names, positions):
+            self.angles[self._index[n]] = p
+        return self.angles
+
+
+def _pose(T: np.ndarray) -> Pose:
+    """geometry_msgs/Pose from a 4x4 homogeneous transform (m)."""
+    p = Pose()
+    p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
+    x, y, z, w = pin.Quaternion(np.ascontiguousarray(T[:3, :3])).coeffs()
+    p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = float(x), float(y), float(z), float(w)
+    return p
+
+
+class KinematicsNode(Node):
+    def __init__(self) -> None:
+        super().__init__("kinematics_node")
+        self.declare_parameter("hand_config", "")
+        self.declare_parameter("fabrik_tolerance", 1e-4)
+        self.declare_parameter("fabrik_max_iterations", 30)
+        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.kin = HandKinematics(config)
+        self.ik = FabrikSolver(
+            config,
+            tolerance=float(self.get_parameter("fabrik_tolerance").value),
+            max_iterations=int(self.get_parameter("fabrik_max_iterations").value),
+        )
+        self.bad = BadInputLog(self.get_logger())
+        self.states = {t: JointStateMerger(self.kin.joint_names) for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES)}
+        self.pub_tips = self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM)
+        self.pub_ik = self.create_publisher(JointState, topics.IK_JOINT_STATES, STREAM)
+        for t in self.states:
+            self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), STREAM)
+        for f in config.finger_names:
+            self.create_subscription(PointStamped, topics.ik_target(f), lambda m, f=f: self.on_target(f, m), STREAM)
+        self.get_logger().info(
+            f"kinematics_node: {len(self.kin.joint_names)} joints, fingers {', '.join(config.finger_names)}; "
+            f"FABRIK tolerance {self.ik.tolerance:g} m, max {self.ik.max_iterations} iterations"
+        )
+
+    def on_joint_state(self, topic: str, msg: JointState) -> None:
+        try:
+            angles = self.states[topic].update(list(msg.name), list(msg.position))
+        except JointStateRejected as e:
+            self.bad.drop(f"joint state on {topic} ({e.kind})", str(e))
+            return
+        out = PoseArray()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = topics.PALM_FRAME
+        out.poses = [_pose(T) for T in self.kin.fingertip_poses(angles)]
+        self.pub_tips.publish(out)
+
+    def on_target(self, finger: str, msg: PointStamped) -> None:
+        frame = msg.header.frame_id
+        if frame not in ("", topics.PALM_FRAME):
+            self.bad.drop(f"{finger} IK target (frame)",
+                          f"frame '{frame}' is not '{topics.PALM_FRAME}' (no tf here: send targets in the palm frame)")
+            return
+        p = (msg.point.x, msg.point.y, msg.point.z)
+        if not all(math.isfinite(v) for v in p):
+            self.bad.drop(f"{finger} IK target (non-finite)", f"target {list(p)} is not finite")
+            return
+        try:
+            r = self.ik.solve(finger, p)
+        except HandgraspError as e:
+            self.bad.drop(f"{finger} IK target", str(e))
+            return
+        stamp = msg.header.stamp if (msg.header.stamp.sec or msg.header.stamp.nanosec) else self.get_clock().now().to_msg()
+        self.pub_ik.publish(make_joint_state(self.ik.config.finger(finger).joint_names, np.asarray(r.angles), stamp))
+        self.get_logger().info(
+            f"IK {finger}: target {[round(v, 6) for v in p]} m -> angles {[round(a, 6) for a in r.angles]} rad, "
+            f"residual {r.residual:.3g} m, {'reachable' if r.reachable else 'UNREACHABLE (nearest configuration)'}"
+            + (f", projected onto the finger plane ({r.off_plane_distance:.3g} m off)" if r.projected else "")
+            + f", {r.iterations} iterations"
+        )
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = KinematicsNode()
+    except HandgraspError as e:
+        print(f"kinematics_node: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

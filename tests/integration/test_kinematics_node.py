@@ -1,0 +1,135 @@
+"""kinematics_node built by colcon and run as its own process, as `ros2 run handgrasp_ros kinematics_node` would."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped, PoseArray
+from sensor_msgs.msg import JointState
+
+from handgrasp_ros import topics
+from handgrasp_ros.kinematics.fabrik import FingerChain
+
+
+def _joint_state(names, positions, sec=0, nanosec=0):
+    msg = JointState()
+    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
+    msg.name = list(names)
+    msg.position = [float(p) for p in positions]
+    return msg
+
+
+def _tips(msg: PoseArray) -> np.ndarray:
+    return np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses])
+
+
+@pytest.fixture
+def kin_node(start_node, listener, repo):
+    node = start_node("kinematics_node", params_file=repo / "config" / "kinematics_node.yaml")
+    listener.subscribe(topics.FINGERTIPS, PoseArray)
+    listener.subscribe(topics.IK_JOINT_STATES, JointState)
+    listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    return node
+
+
+def test_joint_states_give_fingertips_equal_to_core_fk(kin_node, listener, kin, hand_config):
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    rng = np.random.default_rng(5)
+    qs = [kin.angles_from_folds(float(s)) for s in rng.uniform(0, 1, 5)]
+    for i, q in enumerate(qs):
+        pub.publish(_joint_state(hand_config.joint_names, q, sec=100 + i, nanosec=7))
+    msgs = listener.wait_for(topics.FINGERTIPS, lambda m: len(m) >= len(qs), procs=[kin_node])
+    for i, (q, m) in enumerate(zip(qs, msgs)):
+        assert m.header.frame_id == "palm"
+        assert (m.header.stamp.sec, m.header.stamp.nanosec) == (100 + i, 7)
+        assert len(m.poses) == 5
+        np.testing.assert_allclose(_tips(m), kin.fingertip_positions(q), atol=1e-9)
+        # orientation: the unit quaternion of the fingertip frame
+        for p, T in zip(m.poses, kin.fingertip_poses(q)):
+            x, y, z, w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+            R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                          [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+            np.testing.assert_allclose(R, T[:3, :3], atol=1e-9)
+
+    # a partial joint state updates the named joints and keeps the others
+    listener.clear(topics.FINGERTIPS)
+    idx = [hand_config.joint_names.index(j) for j in hand_config.finger("index").joint_names]
+    q_partial = qs[-1].copy()
+    q_partial[idx] = [0.1, 0.2, 0.3]
+    pub.publish(_joint_state(hand_config.finger("index").joint_names, [0.1, 0.2, 0.3], sec=200))
+    m = listener.wait_for(topics.FINGERTIPS, procs=[kin_node])[-1]
+    np.testing.assert_allclose(_tips(m), kin.fingertip_positions(q_partial), atol=1e-9)
+
+    # /grasp/joint_states also gives fingertips
+    listener.clear(topics.FINGERTIPS)
+    gpub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.GRASP_JOINT_STATES)
+    gpub.publish(_joint_state(hand_config.joint_names, qs[0], sec=300))
+    m = listener.wait_for(topics.FINGERTIPS, procs=[kin_node])[-1]
+    np.testing.assert_allclose(_tips(m), kin.fingertip_positions(qs[0]), atol=1e-9)
+
+
+def test_bad_joint_states_are_dropped(kin_node, listener, kin, hand_config):
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    q = kin.angles_from_folds(0.3)
+    pub.publish(_joint_state(hand_config.joint_names, q, sec=1))
+    listener.wait_for(topics.FINGERTIPS, procs=[kin_node])
+    nan_q = q.copy()
+    nan_q[3] = float("nan")
+    pub.publish(_joint_state(hand_config.joint_names, nan_q, sec=2))
+    pub.publish(_joint_state(hand_config.joint_names, nan_q, sec=3))
+    pub.publish(_joint_state(["index_mcp", "wrist"], [0.1, 0.2], sec=4))
+    pub.publish(_joint_state(hand_config.joint_names, q[:5], sec=5))
+    pub.publish(_joint_state(hand_config.joint_names, q, sec=6))  # a good one after the bad ones
+    msgs = listener.wait_for(topics.FINGERTIPS, lambda m: any(x.header.stamp.sec == 6 for x in m), procs=[kin_node])
+    assert [m.header.stamp.sec for m in msgs] == [1, 6]
+    np.testing.assert_allclose(_tips(msgs[-1]), kin.fingertip_positions(q), atol=1e-9)
+    time.sleep(0.2)
+    log = kin_node.log()
+    assert log.count("dropped joint state on /hand/joint_states (non-finite)") == 1 and "non-finite positions" in log
+    assert "unknown joint names ['wrist']" in log
+    assert "wrong array lengths: 14 names but 5 positions" in log
+    assert kin_node.alive()
+
+
+def test_ik_target_gives_a_joint_state_that_hits_it(kin_node, listener, hand_config):
+    chain = FingerChain(hand_config.finger("middle"))
+    target = chain.tip_palm([0.5, 0.7, 0.4])
+    pub = listener.publisher(topics.ik_target("middle"), PointStamped)
+    listener.wait_for_subscribers(topics.ik_target("middle"))
+
+    def send(p, frame="palm", sec=0):
+        msg = PointStamped()
+        msg.header.frame_id = frame
+        msg.header.stamp = Time(sec=sec)
+        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in p)
+        pub.publish(msg)
+
+    send(target, sec=42)
+    m = listener.wait_for(topics.IK_JOINT_STATES, procs=[kin_node])[-1]
+    assert list(m.name) == list(hand_config.finger("middle").joint_names)
+    assert m.header.stamp.sec == 42
+    assert np.linalg.norm(np.asarray(chain.tip_palm(m.position)) - target) <= 1e-4
+    assert all(lo <= a <= hi for a, (lo, hi) in zip(m.position, hand_config.finger("middle").joint_limits))
+
+    # a target in another frame is rejected with a reason, and the node keeps running
+    listener.clear(topics.IK_JOINT_STATES)
+    send(target, frame="world")
+    send([float("nan"), 0.0, 0.0])
+    time.sleep(0.5)
+    assert listener.get(topics.IK_JOINT_STATES) == []
+    log = kin_node.log()
+    assert "dropped middle IK target (frame): frame 'world' is not 'palm'" in log
+    assert "not finite" in log
+    assert kin_node.alive()
+    # an unreachable target still answers, with the nearest configuration, and the log says so
+    send(chain.to_palm(0.5, 0.0), frame="")
+    m = listener.wait_for(topics.IK_JOINT_STATES, procs=[kin_node])[-1]
+    assert np.allclose(m.position, [0.0, 0.0, 0.0], atol=1e-9)
+    time.sleep(0.2)
+    assert "UNREACHABLE" in kin_node.log() and "residual" in kin_node.log()

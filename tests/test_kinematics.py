@@ -1,0 +1,87 @@
+"""Jacobians of HandKinematics against central finite differences (1e-6 relative).
+
+FK against the study's planar equations is tested in tests/test_fk_planar.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+H = 1e-6  # rad, central-difference step
+REL = 1e-6
+
+
+def _random_angles(rng, hand_config):
+    return np.concatenate([rng.uniform([l for l, _ in f.joint_limits], [h for _, h in f.joint_limits])
+                           for f in hand_config.fingers])
+
+
+def _close(J, J_fd):
+    scale = max(np.abs(J_fd).max(), 1e-12)
+    assert np.abs(J - J_fd).max() <= REL * scale, np.abs(J - J_fd).max() / scale
+
+
+def test_tip_jacobian_matches_finite_differences(kin, hand_config):
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = _random_angles(rng, hand_config)
+        for k, f in enumerate(hand_config.fingers):
+            J = kin.tip_jacobian(f.name, q)
+            assert J.shape == (3, kin.n_joints)
+            J_fd = np.zeros_like(J)
+            for j in range(kin.n_joints):
+                dq = np.zeros(kin.n_joints)
+                dq[j] = H
+                J_fd[:, j] = (kin.fingertip_positions(q + dq)[k] - kin.fingertip_positions(q - dq)[k]) / (2 * H)
+            _close(J, J_fd)
+            # only the finger's own columns move its tip
+            sl = kin.cable.finger_slice(f.name)
+            others = np.delete(J, np.arange(kin.n_joints)[sl], axis=1)
+            assert np.abs(others).max() == 0.0
+
+
+def _point_at(kin, q, link, p_local):
+    T = kin.link_poses(q)[link]
+    return T[:3, :3] @ p_local + T[:3, 3]
+
+
+def test_point_jacobian_matches_finite_differences(kin, hand_config):
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = _random_angles(rng, hand_config)
+        for f in hand_config.fingers:
+            for link in f.link_names:
+                p_local = rng.uniform(-0.01, 0.02, 3)
+                p = _point_at(kin, q, link, p_local)  # palm frame at q
+                J = kin.point_jacobian(link, p, q)
+                J_fd = np.zeros_like(J)
+                for j in range(kin.n_joints):
+                    dq = np.zeros(kin.n_joints)
+                    dq[j] = H
+                    J_fd[:, j] = (_point_at(kin, q + dq, link, p_local) - _point_at(kin, q - dq, link, p_local)) / (2 * H)
+                _close(J, J_fd)
+                assert kin.finger_of_link(link) == f.name
+
+
+@pytest.mark.parametrize("s", [0.0, 0.2, 0.55, 0.9])
+def test_fold_jacobian_matches_finite_differences(kin, hand_config, s):
+    rng = np.random.default_rng(5)
+    q = kin.angles_from_folds(s)
+    for k, f in enumerate(hand_config.fingers):
+        sl = kin.cable.finger_slice(f.name)
+        r = kin.cable.joint_per_fold(f.name)
+        dq = np.zeros(kin.n_joints)
+        dq[sl] = r * H
+        v = kin.fold_jacobian(f.name, q)
+        v_fd = (kin.fingertip_positions(q + dq)[k] - kin.fingertip_positions(q - dq)[k]) / (2 * H)
+        _close(v[:, None], v_fd[:, None])
+        # the same through the per-joint Jacobian: J_i dtheta/ds
+        np.testing.assert_allclose(v, kin.tip_jacobian(f.name, q)[:, sl] @ r, rtol=0, atol=1e-15)
+        # a point fixed to the distal link
+        link = f.link_names[-1]
+        p_local = rng.uniform(-0.005, 0.01, 3)
+        p = _point_at(kin, q, link, p_local)
+        vp = kin.fold_jacobian(f.name, q, link=link, point=p)
+        vp_fd = (_point_at(kin, q + dq, link, p_local) - _point_at(kin, q - dq, link, p_local)) / (2 * H)
+        _close(vp[:, None], vp_fd[:, None])
