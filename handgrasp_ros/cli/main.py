@@ -7,9 +7,10 @@ from typing import Callable, Sequence
 
 
 def _commands() -> dict[str, Callable[[Sequence[str]], int]]:
+    from handgrasp_ros.cli import evaluate
     from handgrasp_ros.hand import urdf
 
-    return {"urdf": urdf.main}
+    return {"urdf": urdf.main, "evaluate": evaluate.main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

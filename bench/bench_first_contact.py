@@ -1,0 +1,73 @@
+"""Benchmark: first contact of all 5 fingers, ours (conservative advancement, fcl) vs the study's grid.
+
+Same 100 random polyhedra (seeds 0..99, 16 points, half-extents 30 x 25 x 20 mm, centre at
+[0.08, 0, -0.045] m in the palm frame, in front of and under the fingers). Ours: any_link mode,
+capsule links, fcl scene built once per object (not timed), exact to 1e-5 m. Grid: the study's
+test along the cam path at theta_1 step 0.02 rad (vectorised numpy, line fingertip). Plus ours on
+a ~1000-face YCB collision mesh when ../shared/data is present.
+
+``python -m bench.bench_first_contact`` prints the figures; :func:`run` returns them.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.study_grid_contact import grid_first_contact
+from handgrasp_ros.contacts.first_contact import FirstContactSolver
+from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.objects import load_ycb, pose_from_position_rpy, random_polyhedron
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def _median_time(fn, repeat: int = 5) -> float:
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts))
+
+
+def run(n_objects: int = 100) -> dict:
+    kin = HandKinematics()
+    solver = FirstContactSolver(kin)
+    fingers = kin.config.finger_names
+    ours, grid, faces, touching = [], [], [], 0
+    for seed in range(n_objects):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
+        faces.append(len(obj.collision_parts[0].faces))
+        solver.scene(obj)  # build the fcl objects once (cached)
+        hc = solver.close_hand(obj)
+        touching += sum(r.s_contact is not None for r in hc.results.values())
+        ours.append(_median_time(lambda: solver.close_hand(obj)))
+        grid.append(_median_time(lambda: [grid_first_contact(kin, obj, f, 0.02) for f in fingers], repeat=3))
+    out = {
+        "objects": n_objects,
+        "faces_median": float(np.median(faces)),
+        "fingers_touching_per_object": touching / n_objects,
+        "ours_median_ms": 1e3 * float(np.median(ours)),
+        "grid_median_ms": 1e3 * float(np.median(grid)),
+        "grid_over_ours": float(np.median(grid) / np.median(ours)),
+    }
+    ycb = DATA / "ycb" / "YcbPear"
+    if ycb.is_dir():
+        pear = load_ycb(ycb, pose=pose_from_position_rpy([0.09, 0.0, -0.045]))
+        solver.scene(pear)
+        hc = solver.close_hand(pear)
+        out["ycb"] = "YcbPear"
+        out["ycb_faces"] = sum(len(p.faces) for p in pear.collision_parts)
+        out["ycb_fingers_touching"] = sum(r.s_contact is not None for r in hc.results.values())
+        out["ycb_ours_median_ms"] = 1e3 * _median_time(lambda: solver.close_hand(pear), repeat=21)
+        out["ycb_grid_median_ms"] = 1e3 * _median_time(
+            lambda: [grid_first_contact(kin, pear, f, 0.02) for f in fingers], repeat=5)
+    return out
+
+
+if __name__ == "__main__":
+    for k, v in run().items():
+        print(f"{k:32s} {v:.4g}" if isinstance(v, float) else f"{k:32s} {v}")

@@ -1,0 +1,134 @@
+"""``handgrasp evaluate``: close the hand on an object, analyse the grasp, print the verdict.
+
+Examples::
+
+    handgrasp evaluate cylinder:radius=0.035,length=0.1 --position 0.065 0 -0.052 --rpy 1.5708 0 0
+    handgrasp evaluate polyhedron:seed=7 --position 0.07 0 -0.045 --json
+    handgrasp evaluate ycb:YcbTennisBall --ycb-root ../shared/data/ycb --gravity 0 -1 0
+
+Exit code 0 for every analysed grasp (even one that does not hold); 2 with one line on
+stderr for bad input (a bad object, file or parameter).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from handgrasp_ros.exceptions import HandgraspError
+
+DEFAULT_YCB_ROOT = Path("../shared/data/ycb")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="handgrasp evaluate", description="Close the hand on an object and analyse the grasp.")
+    p.add_argument("object", help="cylinder:radius=R,length=L | box:size=XxYxZ | sphere:radius=R | capsule:... | "
+                                  "polyhedron:seed=N[,n_points=K] | ycb:<Folder> | a mesh file (STL/OBJ/PLY)")
+    p.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"), default=(0.065, 0.0, -0.052),
+                   help="object position in the palm frame, m (default: under the palm, in front)")
+    p.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"), default=(0.0, 0.0, 0.0),
+                   help="object orientation in the palm frame, rad (URDF roll-pitch-yaw)")
+    p.add_argument("--mass", type=float, help="object mass, kg (default: density x volume; YCB: its model.urdf)")
+    p.add_argument("--density", type=float, help="object density, kg/m^3 (default 1000)")
+    p.add_argument("--mesh-scale", type=float, help="mesh file units -> m (0.001 for a millimetre STL)")
+    p.add_argument("--ycb-root", type=Path, default=DEFAULT_YCB_ROOT, help="folder of YCB objects for ycb:<Folder>")
+    p.add_argument("--hand-config", type=Path, help="hand description YAML (default: the package's raptor_hand.yaml)")
+    p.add_argument("--fold", type=float, default=1.0, help="commanded fold s in [0, 1] (default 1: close fully)")
+    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link", help="first-contact rule")
+    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, 0.0, -1.0),
+                   help="gravity direction in the palm frame (default 0 0 -1: palm down)")
+    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
+    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
+    p.add_argument("--cone-facets", type=int, default=8, help="facets of the linearised friction cone (default 8)")
+    eps = p.add_mutually_exclusive_group()
+    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
+    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
+    p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
+    p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    return p
+
+
+def _check(args: argparse.Namespace) -> None:
+    if not 0.0 <= args.fold <= 1.0:
+        raise HandgraspError(f"--fold must be in [0, 1], got {args.fold}")
+    g = args.gravity
+    if not all(math.isfinite(x) for x in g) or math.hypot(*g) < 1e-9:
+        raise HandgraspError(f"--gravity must be a finite non-zero direction, got {list(g)}")
+    if not (math.isfinite(args.mu) and args.mu >= 0):
+        raise HandgraspError(f"--mu must be >= 0, got {args.mu}")
+    if args.cone_facets < 3:
+        raise HandgraspError(f"--cone-facets must be >= 3, got {args.cone_facets}")
+    if not (args.wearer_max_force > 0 and 0 < args.fatigue_fraction <= 1):
+        raise HandgraspError("--wearer-max-force must be > 0 N and --fatigue-fraction in (0, 1]")
+
+
+def object_spec(args: argparse.Namespace) -> dict:
+    from handgrasp_ros.objects.spec import parse_object_string
+
+    spec = parse_object_string(args.object, ycb_root=args.ycb_root)
+    spec["position"] = list(args.position)
+    spec["orientation_rpy"] = list(args.rpy)
+    for key, value in (("mass", args.mass), ("density", args.density), ("mesh_scale", args.mesh_scale)):
+        if value is not None:
+            spec[key] = value
+    return spec
+
+
+def format_table(d: dict) -> str:
+    """A readable report of one evaluation (the dict of GraspEvaluation.to_dict())."""
+    o = d["object"]
+    lines = [f"object   {o['name']} ({o['kind']}), mass {o['mass_kg']:.3f} kg, centroid "
+             + " ".join(f"{v:+.4f}" for v in o["centroid_m"]) + " m (palm frame)"]
+    lines.append(f"{'finger':<8} {'status':<22} {'s_contact':>9} {'s_stop':>7}  {'normal N':>9} {'tension N':>9}")
+    tension = (d.get("tension") or {}).get("tensions_N", {})
+    normal: dict[str, float] = {}
+    for f in d["forces"]:
+        normal[f["finger"]] = normal.get(f["finger"], 0.0) + f["normal_N"]
+    for name, fr in d["fingers"].items():
+        sc = "-" if fr["s_contact"] is None else f"{fr['s_contact']:.4f}"
+        lines.append(f"{name:<8} {fr['status']:<22} {sc:>9} {fr['s_stop']:7.4f}  "
+                     f"{normal.get(name, 0.0):9.3f} {tension.get(name, 0.0):9.3f}")
+    if "palm" in normal:
+        lines.append(f"{'palm':<8} {'contact':<22} {'-':>9} {'-':>7}  {normal['palm']:9.3f} {'-':>9}")
+    t = d.get("tension")
+    eps = "-" if d["epsilon"] is None else f"{d['epsilon']:.4g}"
+    lines.append(f"contacts {d['num_contacts']}   holds {'yes' if d['holds'] else 'no'}   "
+                 f"force closure {'yes' if d['force_closure'] else 'no'}   epsilon {eps}")
+    if t:
+        lines.append(f"cable    total {t['total_N']:.2f} N = {100 * t['ratio']:.0f}% of the wearer's fatigue-free "
+                     f"limit {t['limit_N']:.1f} N")
+    lines.append(f"verdict  {d['level']}: {d['reason']}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        _check(args)
+        from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+        from handgrasp_ros.hand.config import load_hand_config
+        from handgrasp_ros.kinematics.model import HandKinematics
+        from handgrasp_ros.objects.spec import load_object
+
+        kin = HandKinematics(load_hand_config(args.hand_config))
+        obj = load_object(object_spec(args), base_dir=Path.cwd())
+        settings = GraspSettings(
+            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
+            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
+        )
+        d = evaluate_grasp(kin, obj, settings).to_dict()
+    except HandgraspError as e:
+        print(f"handgrasp evaluate: error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(d, allow_nan=True) if args.json else format_table(d))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,176 @@
+"""contact_node: stop each finger where it first touches the object; publish the contacts.
+
+Subscribes ``/hand/joint_states`` (free-space joint angles), ``/grasp/object``
+(shape_msgs/Mesh, object frame, m) and ``/grasp/object_pose`` (geometry_msgs/PoseStamped,
+frame ``palm``). Publishes, for every accepted joint state (stamp copied):
+
+* ``/grasp/joint_states``: each finger stopped at its first contact, ``s_i = min(s, s_contact_i)``
+  where ``s`` is the finger's fold recovered from its incoming joint angles
+  (:meth:`CableModel.fold_from_joint_angles`); a finger that has not reached its contact keeps
+  its incoming angles;
+* ``/grasp/contacts``: sensor_msgs/PointCloud2, one point per contact present at that fold
+  (layout in :mod:`handgrasp_ros.nodes.contact_cloud`).
+
+First contacts are recomputed only when the object or its pose changes. Parameters: the object
+(:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
+``hand_config``. Bad input (NaN joint states, an empty or malformed mesh, an unknown frame) is
+logged once, counted and dropped.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, PointCloud2
+from shape_msgs.msg import Mesh
+
+from handgrasp_ros import topics
+from handgrasp_ros.contacts.first_contact import MODES, FirstContactSolver, HandClosure
+from handgrasp_ros.exceptions import HandgraspError, ObjectError
+from handgrasp_ros.hand.config import load_hand_config
+from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.object_params import declare_object_parameters, object_from_parameters
+from handgrasp_ros.nodes.qos import STREAM
+from handgrasp_ros.objects import GraspObject, from_arrays
+
+
+def pose_from_msg(msg: PoseStamped) -> np.ndarray:
+    """T_palm_object (4x4) of a PoseStamped; raises ObjectError on a bad frame or values."""
+    if msg.header.frame_id != topics.PALM_FRAME:
+        raise ObjectError(f"object pose frame {msg.header.frame_id!r} is not {topics.PALM_FRAME!r}")
+    p, o = msg.pose.position, msg.pose.orientation
+    t = np.array([p.x, p.y, p.z], dtype=float)
+    q = np.array([o.w, o.x, o.y, o.z], dtype=float)
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise ObjectError("object pose contains NaN or inf")
+    n = float(np.linalg.norm(q))
+    if n < 1e-9:
+        raise ObjectError("object pose orientation is a zero quaternion")
+    w, x, y, z = q / n
+    T = np.eye(4)
+    T[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
+    T[:3, 3] = t
+    return T
+
+
+class ContactNode(Node):
+    def __init__(self) -> None:
+        super().__init__("contact_node")
+        self.declare_parameter("hand_config", "")
+        self.declare_parameter("mode", "any_link")
+        self.declare_parameter("s_max", 1.0)
+        declare_object_parameters(self)
+        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.kin = HandKinematics(config)
+        self.cable = self.kin.cable
+        self.solver = FirstContactSolver(self.kin)
+        self.mode = str(self.get_parameter("mode").value)
+        if self.mode not in MODES:
+            raise HandgraspError(f"parameter mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        self.s_max = float(self.get_parameter("s_max").value)
+        if not (math.isfinite(self.s_max) and self.s_max > 0):
+            raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
+        self.bad = BadInputLog(self.get_logger())
+        self.obj: GraspObject | None = object_from_parameters(self)
+        self.closure: HandClosure | None = None
+        self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
+        self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
+        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, STREAM)
+        self.create_subscription(Mesh, topics.OBJECT_MESH, self.on_mesh, STREAM)
+        self.create_subscription(PoseStamped, topics.OBJECT_POSE, self.on_pose, STREAM)
+        self.get_logger().info(
+            f"contact_node: mode {self.mode}, object {self.obj!r}" if self.obj is not None
+            else f"contact_node: mode {self.mode}, no object yet (waiting for {topics.OBJECT_MESH})"
+        )
+
+    # ------------------------------------------------------------------ object input
+    def on_mesh(self, msg: Mesh) -> None:
+        try:
+            v = np.array([[p.x, p.y, p.z] for p in msg.vertices], dtype=float).reshape(-1, 3)
+            t = np.array([list(tr.vertex_indices) for tr in msg.triangles], dtype=np.int64).reshape(-1, 3)
+            mass = float(self.get_parameter("mass").value) or None
+            pose = self.obj.pose if self.obj is not None else np.eye(4)
+            obj = from_arrays(v, t, mass=mass, density=float(self.get_parameter("density").value),
+                              pose=pose, name="grasp_object")
+        except HandgraspError as e:
+            self.bad.drop("object mesh", str(e))
+            return
+        self.obj = obj
+        self.closure = None
+        self.get_logger().info(f"new object from {topics.OBJECT_MESH}: {obj!r}")
+
+    def on_pose(self, msg: PoseStamped) -> None:
+        try:
+            T = pose_from_msg(msg)
+            if self.obj is None:
+                raise ObjectError("an object pose arrived before any object")
+            obj = self.obj.with_pose(T)
+        except HandgraspError as e:
+            self.bad.drop("object pose", str(e))
+            return
+        self.obj = obj
+        self.closure = None
+
+    # ------------------------------------------------------------------ joint states
+    def on_joint_state(self, msg: JointState) -> None:
+        try:
+            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
+            folds = {f.name: self.cable.fold_from_joint_angles(f.name, angles[self.cable.finger_slice(f.name)])[0]
+                     for f in self.kin.config.fingers}
+        except HandgraspError as e:
+            self.bad.drop("joint state", str(e))
+            return
+        if self.obj is None:
+            return
+        if self.closure is None:
+            try:
+                self.closure = self.solver.close_hand(self.obj, self.s_max, self.mode)
+            except HandgraspError as e:
+                self.bad.drop("object", str(e))
+                return
+            for r in self.closure.results.values():
+                if r.status == "in_collision_at_open":
+                    self.bad.warn_once(f"{r.finger} in collision", r.message)
+        stopped = angles.copy()
+        for f, s in folds.items():
+            stop = self.closure.results[f].s_stop
+            if stop is not None and s > stop:
+                stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, stop)
+        stamp = msg.header.stamp
+        self.pub_js.publish(make_joint_state(self.kin.joint_names, stopped, stamp, frame_id=msg.header.frame_id))
+        self.pub_contacts.publish(contacts_to_cloud(self.closure.contacts_at(folds), self.kin.link_names, stamp,
+                                                    topics.PALM_FRAME))
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = ContactNode()
+    except HandgraspError as e:
+        print(f"contact_node: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""contact_node built by colcon and run as its own process."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import yaml
+from geometry_msgs.msg import Point
+from sensor_msgs.msg import JointState, PointCloud2
+from shape_msgs.msg import Mesh, MeshTriangle
+
+from handgrasp_ros import topics
+from handgrasp_ros.contacts.first_contact import close_hand
+from handgrasp_ros.nodes.contact_cloud import cloud_to_array, cloud_to_contacts
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.objects import load_object
+
+
+def _cup(repo):
+    params = yaml.safe_load((repo / "config" / "contact_node.yaml").read_text())["contact_node"]["ros__parameters"]
+    keys = ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")
+    return load_object({k: params[k] for k in keys})
+
+
+def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
+    node = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
+    listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    closure = close_hand(kin, _cup(repo))
+    s = 0.8
+    stamp = listener.node.get_clock().now().to_msg()
+    pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(s), stamp))
+    js = listener.wait_for(topics.GRASP_JOINT_STATES, procs=[node])[-1]
+    np.testing.assert_allclose(js.position, closure.joint_angles(s), atol=1e-9)
+    assert list(js.name) == list(kin.joint_names)
+    cloud = listener.wait_for(topics.CONTACTS, procs=[node])[-1]
+    assert cloud.header.frame_id == "palm" and cloud.header.stamp == stamp
+    got = cloud_to_contacts(cloud, kin.link_names)
+    want = closure.contacts_at(s)
+    assert len(got) == len(want) >= 2
+    for g, w in zip(got, want):
+        assert (g.finger, g.link, g.face) == (w.finger, w.link, w.face)
+        np.testing.assert_allclose(g.point, w.point, atol=1e-6)
+        np.testing.assert_allclose(g.normal, w.normal, atol=1e-6)
+    assert set(cloud_to_array(cloud).dtype.names) >= {"x", "normal_z", "finger", "link", "face", "depth"}
+
+    # bad input: an empty mesh, a mesh with a bad index, a NaN joint state: dropped, node keeps going
+    bad_mesh = listener.publisher(topics.OBJECT_MESH, Mesh)
+    listener.wait_for_subscribers(topics.OBJECT_MESH)
+    bad_mesh.publish(Mesh())
+    m = Mesh()
+    m.vertices = [Point(x=0.0, y=0.0, z=0.0), Point(x=1.0, y=0.0, z=0.0), Point(x=0.0, y=1.0, z=0.0)]
+    m.triangles = [MeshTriangle(vertex_indices=[0, 1, 7])]
+    bad_mesh.publish(m)
+    nan = kin.angles_from_folds(s)
+    nan[3] = float("nan")
+    pub.publish(make_joint_state(kin.joint_names, nan, stamp))
+    time.sleep(0.5)
+    listener.clear(topics.GRASP_JOINT_STATES)
+    pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(0.1), stamp))
+    js = listener.wait_for(topics.GRASP_JOINT_STATES, procs=[node])[-1]
+    np.testing.assert_allclose(js.position, closure.joint_angles(0.1), atol=1e-9)
+    log = node.log()
+    assert log.count("dropped object mesh") == 1 and "dropped joint state" in log
+    assert node.alive()

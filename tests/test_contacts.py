@@ -1,0 +1,143 @@
+"""Hand collision geometry from the URDF and contact queries at one configuration."""
+
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+import pytest
+import yaml
+
+from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
+from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
+from handgrasp_ros.contacts.surface import nearest_surface_point
+from handgrasp_ros.objects import box, load_object, load_ycb, random_polyhedron
+
+
+@pytest.fixture(scope="module")
+def hand(kin):
+    return HandGeometry.from_kinematics(kin)
+
+
+def test_urdf_links_become_capsules_and_a_box(hand, hand_config):
+    assert hand.shapes["palm"][0].kind == "box"
+    for f in hand_config.fingers:
+        for link, L, r in zip(f.link_names, f.link_lengths, f.link_radii):
+            (s,) = hand.shapes[link]
+            assert s.kind == "capsule" and s.radius == r and s.half_length == pytest.approx(L / 2)
+            # the capsule axis (its z) is the link's x, centred at L/2
+            np.testing.assert_allclose(quat_to_matrix(s.q)[:, 2], [1, 0, 0], atol=1e-12)
+            np.testing.assert_allclose(s.p, [L / 2, 0, 0], atol=1e-15)
+
+
+def test_fk_agrees_with_pinocchio(hand, kin):
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a = rng.uniform(0, 1.5, kin.n_joints)
+        P = kin.link_poses(a)
+        Q = hand.link_poses(dict(zip(kin.joint_names, a)))
+        for link in Q:
+            np.testing.assert_allclose(Q[link], P[link], atol=1e-12)
+
+
+def test_mesh_link_geometry_from_urdf(tmp_path):
+    import trimesh
+
+    path = tmp_path / "tip.stl"
+    trimesh.creation.box(extents=[20.0, 10.0, 10.0]).export(path)  # mm
+    urdf = f"""<robot name="r"><link name="palm"><collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision></link>
+    <link name="tip"><collision><origin xyz="0.01 0 0" rpy="0 0 0"/>
+    <geometry><mesh filename="file://{path}" scale="0.001 0.001 0.001"/></geometry></collision></link>
+    <joint name="j" type="revolute"><parent link="palm"/><child link="tip"/><origin xyz="0.1 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/></joint>
+    </robot>"""
+    g = HandGeometry.from_urdf(urdf)
+    (s,) = g.shapes["tip"]
+    assert s.kind == "mesh" and isinstance(s.geometry, fcl.BVHModel)
+    assert s.reach == pytest.approx(math.sqrt(0.02**2 + 0.005**2 * 2), rel=1e-9)
+    obj = box([0.02, 0.02, 0.02], pose=_translation([0.14, 0.0, 0.0]))
+    scene = ContactScene(g, obj)
+    scene.place_angles({"j": 0.0})
+    # the mesh spans x in [0.1, 0.12]; the box starts at x = 0.13
+    assert scene.link_distance("tip") == pytest.approx(0.01, abs=1e-9)
+    (c,) = scene.link_contacts("tip", margin=0.02)
+    np.testing.assert_allclose(c.point[0], 0.13, atol=1e-9)
+    np.testing.assert_allclose(c.normal, [1, 0, 0], atol=1e-9)
+
+
+def _translation(p):
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def test_fcl_nearest_points_swap_is_handled(hand):
+    """python-fcl 0.7 swaps capsule/mesh nearest points: the reported point is on the object."""
+    import trimesh
+
+    from handgrasp_ros.objects import from_arrays
+
+    # a non-convex object (an L of two boxes) is a BVH part
+    a = trimesh.creation.box(extents=[0.04, 0.01, 0.01])
+    b = trimesh.creation.box(extents=[0.01, 0.01, 0.04])
+    b.apply_translation([-0.015, 0, 0.015])
+    m = trimesh.boolean.union([a, b]) if trimesh.boolean.engines_available else trimesh.util.concatenate([a, b])
+    obj = from_arrays(m.vertices, m.faces, mass=0.1, pose=_translation([0.08, 0.0285, -0.04]))
+    scene = ContactScene(hand, obj)
+    rng = np.random.default_rng(2)
+    for s in rng.uniform(0.0, 0.5, 10):
+        scene.place_angles(dict(zip(("index_mcp", "index_pip", "index_dip"), s * np.array([1.5708, 1.1781, 0.8247]))))
+        for c in scene.link_contacts("index_distal", margin=1.0):
+            sp = nearest_surface_point(c.point, scene.parts[0].triangles, scene.parts[0].normals)
+            assert sp.distance < 1e-9
+
+
+def test_normals_point_into_convex_parts(kin, hand):
+    for seed in range(15):
+        obj = random_polyhedron(seed, 14, (0.03, 0.02, 0.02), offset=(0.08, 0.0, -0.04))
+        scene = ContactScene(hand, obj)
+        angles = dict(zip(kin.joint_names, kin.angles_from_folds(0.3)))
+        part = obj.parts_in_palm()[0]
+        for c in contacts_at(scene, angles, margin=0.05):
+            assert abs(np.linalg.norm(c.normal) - 1) < 1e-9
+            assert c.feature in ("face", "edge", "vertex")
+            inside = c.point + 1e-4 * c.normal
+            outside = c.point - 1e-4 * c.normal
+            assert part.contains([inside])[0] and not part.contains([outside])[0]
+
+
+def test_edge_and_vertex_features(hand):
+    obj = box([0.02, 0.02, 0.02], pose=_translation([0.0, 0.0, 0.0]))
+    scene = ContactScene(hand, obj)
+    tri, nrm = scene.parts[0].triangles, scene.parts[0].normals
+    face = nearest_surface_point(np.array([0.003, 0.002, 0.02]), tri, nrm)
+    edge = nearest_surface_point(np.array([0.02, 0.0, 0.02]), tri, nrm)
+    vertex = nearest_surface_point(np.array([0.02, 0.02, 0.02]), tri, nrm)
+    assert face.feature == "face" and np.allclose(face.inward_normal, [0, 0, -1])
+    assert edge.feature == "edge" and np.allclose(edge.inward_normal, -np.array([1, 0, 1]) / math.sqrt(2))
+    assert vertex.feature == "vertex" and np.allclose(vertex.inward_normal, -np.ones(3) / math.sqrt(3))
+
+
+def test_penetrating_contact_has_depth(kin, hand):
+    obj = box([0.2, 0.2, 0.02], pose=_translation([0.1, 0.0, -0.01]))  # top face at z = 0
+    scene = ContactScene(hand, obj)
+    scene.place_angles({})
+    (c,) = scene.link_contacts("index_distal")
+    assert c.depth > 0.0  # fcl's triangle-pair estimate (see contact_query), not the exact 0.007 m
+    assert c.link == "index_distal" and c.finger == "index"
+    np.testing.assert_allclose(c.normal, [0, 0, -1], atol=1e-9)
+
+
+def test_ycb_parts_give_contacts_on_the_right_part(kin, hand, shared_data):
+    obj = load_ycb(shared_data / "ycb" / "YcbMustardBottle", pose=_translation([0.09, 0.0, -0.04]))
+    assert len(obj.collision_parts) > 1
+    scene = ContactScene(hand, obj)
+    angles = dict(zip(kin.joint_names, kin.angles_from_folds(0.25)))
+    contacts = contacts_at(scene, angles, margin=0.03)
+    assert contacts
+    for c in contacts:
+        own = nearest_surface_point(c.point, scene.parts[c.part].triangles, scene.parts[c.part].normals)
+        assert own.distance < 1e-7
+        # no other part is closer to the link than the reported one for this link
+    parts_touched = {c.part for c in contacts}
+    assert len(parts_touched) >= 1

@@ -1,0 +1,191 @@
+"""First contacts: closed-form cases, thin plates, random polyhedra, the study's grid, the cup."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import yaml
+from scipy.optimize import brentq
+
+from bench.study_grid_contact import chain_points, grid_first_contact
+from handgrasp_ros.contacts.first_contact import (
+    CONTACT, IN_COLLISION_AT_OPEN, NO_CONTACT, PROXIMAL_FIRST, FirstContactSolver, close_hand,
+)
+from handgrasp_ros.exceptions import ContactError
+from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
+
+
+def _at(p, rpy=(0.0, 0.0, 0.0)):
+    return pose_from_position_rpy(p, rpy)
+
+
+@pytest.fixture(scope="module")
+def solver(kin):
+    return FirstContactSolver(kin)
+
+
+def _first_root(g, s_hi=1.0, n=4000):
+    s = np.linspace(0.0, s_hi, n + 1)
+    v = np.array([g(x) for x in s])
+    k = int(np.flatnonzero(v <= 0)[0])
+    return brentq(g, s[k - 1], s[k], xtol=1e-13)
+
+
+def _seg_point_distance(a, b, c):
+    t = np.clip(np.dot(c - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+    return float(np.linalg.norm(a + t * (b - a) - c))
+
+
+def test_plane_below_the_finger_closed_form(kin, solver, hand_config):
+    h = 0.045  # top face of a large slab at z = -h
+    obj = box([0.3, 0.3, 0.02], pose=_at([0.1, 0.0, -h - 0.01]))
+    fc = hand_config.finger("index")
+
+    def lowest_gap(s):  # lowest point of the capsule chain above the plane
+        pts = chain_points(fc, (fc.joint_per_fold * s)[None])[0]
+        return min(min(pts[j, 2], pts[j + 1, 2]) - fc.link_radii[j] for j in range(fc.n_joints)) + h
+
+    s_exact = _first_root(lowest_gap)
+    r = solver.first_contact(obj, "index")
+    assert r.status == CONTACT
+    assert abs(r.s_contact - s_exact) * fc.fold_to_mcp < 1e-4
+    assert r.s_contact <= s_exact + 1e-12  # conservative: never past the contact
+    # the thumb hangs through the slab at s = 0: its own error, the others still work
+    hc = solver.close_hand(obj)
+    assert hc.results["thumb"].status == IN_COLLISION_AT_OPEN and hc.results["thumb"].s_contact is None
+    assert hc.results["middle"].status == CONTACT
+    assert hc.folds(1.0)["thumb"] == 0.0
+
+
+def test_sphere_in_front_of_the_finger_closed_form(kin, solver, hand_config):
+    fc = hand_config.finger("middle")
+    c = np.array([0.11, fc.base_xyz[1], -0.045])
+    R = 0.015
+    obj = sphere(R, pose=_at(c))
+    # tessellation: facets lie at most this far inside the sphere
+    mesh = obj.collision_parts[0]
+    R_in = float(np.min(np.abs(np.einsum("ij,ij->i", mesh.face_normals, mesh.triangles[:, 0]))))
+
+    def gap(s, radius):
+        pts = chain_points(fc, (fc.joint_per_fold * s)[None])[0]
+        return min(_seg_point_distance(pts[j], pts[j + 1], c) - fc.link_radii[j] for j in range(fc.n_joints)) - radius
+
+    s_out, s_in = _first_root(lambda s: gap(s, R)), _first_root(lambda s: gap(s, R_in))
+    r = solver.first_contact(obj, "middle")
+    assert r.status == CONTACT and r.first_link == "middle_distal"
+    assert s_out - 1e-4 / fc.fold_to_mcp <= r.s_contact <= s_in + 1e-4 / fc.fold_to_mcp
+    assert abs(r.s_contact - s_out) * fc.fold_to_mcp < 1e-4
+    (ct,) = [x for x in r.contacts if x.link == "middle_distal"]
+    np.testing.assert_allclose(ct.normal, (c - ct.point) / np.linalg.norm(c - ct.point), atol=2e-2)
+
+
+def test_thin_plate_is_not_skipped(kin, solver):
+    # a 1 mm wall across the index fingertip's path
+    plate = box([0.001, 0.03, 0.05], pose=_at([0.125, 0.0285, -0.045]))
+    r = solver.first_contact(plate, "index")
+    assert r.status == CONTACT
+    scene = solver.scene(plate)
+    _assert_touch_not_penetrate(solver, scene, r)
+
+
+def _assert_touch_not_penetrate(solver, scene, r, back=1e-4):
+    f = solver.fingers[r.finger]
+    solver._place_finger(scene, f, max(0.0, r.s_contact - back))
+    for link in f.links:
+        assert scene.link_distance(link) > 0.0, f"{link} penetrates before s_contact"
+    solver._place_finger(scene, f, r.s_contact)
+    assert 0.0 <= scene.link_distance(r.first_link) <= 1e-5
+
+
+def test_random_polyhedra_touch_without_penetration(solver):
+    n_touch = 0
+    for seed in range(40):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
+        hc = solver.close_hand(obj)
+        scene = solver.scene(obj)
+        part = obj.parts_in_palm()[0]
+        for r in hc.results.values():
+            if r.status != CONTACT:
+                continue
+            n_touch += 1
+            _assert_touch_not_penetrate(solver, scene, r)
+            assert any(c.link == r.first_link for c in r.contacts)
+            for c in r.contacts:
+                assert part.contains([c.point + 1e-4 * c.normal])[0]
+    assert n_touch > 40
+
+
+def test_tip_first_mode_reports_proximal_first(solver):
+    # a low slab under the middle links of the index: the middle link hits first
+    obj = box([0.03, 0.03, 0.01], pose=_at([0.085, 0.0285, -0.03]))
+    any_link = solver.first_contact(obj, "index", mode="any_link")
+    tip = solver.first_contact(obj, "index", mode="tip_first")
+    assert any_link.status == CONTACT and any_link.first_link != "index_distal"
+    assert tip.status == PROXIMAL_FIRST and tip.first_link == any_link.first_link
+    assert tip.s_contact == pytest.approx(any_link.s_contact)
+    hc = solver.close_hand(obj, mode="tip_first")
+    assert all(c.finger != "index" for c in hc.contacts)
+    assert any(c.finger == "index" for c in hc.all_contacts)
+
+
+def test_no_contact_and_bad_arguments(solver):
+    far = sphere(0.01, pose=_at([0.5, 0.5, 0.5]))
+    r = solver.first_contact(far, "ring")
+    assert r.status == NO_CONTACT and r.s_contact is None
+    with pytest.raises(ContactError):
+        solver.first_contact(far, "ring", mode="sideways")
+    with pytest.raises(ContactError):
+        solver.first_contact(far, "wrist")
+
+
+def test_agrees_with_the_study_grid(hand_config):
+    """Thin links (the study's fingertip is a line): our first contact vs the grid (step 0.02)."""
+    thin = dataclasses.replace(hand_config, fingers=tuple(
+        dataclasses.replace(f, link_radii=tuple(1e-6 for _ in f.link_radii)) for f in hand_config.fingers))
+    kin = HandKinematics(thin)
+    solver = FirstContactSolver(kin)
+    step = 0.02
+    compared = agree = 0
+    for seed in range(40):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
+        for f in thin.finger_names:
+            r = solver.first_contact(obj, f, mode="tip_first")
+            if r.status != CONTACT:
+                continue
+            g = grid_first_contact(kin, obj, f, step)
+            ds = step / thin.finger(f).fold_to_mcp
+            compared += 1
+            if g is None:  # the tip passed through, or the DIP entered, between grid points
+                continue
+            assert g >= r.s_contact - 1e-6  # the grid cannot see a contact earlier
+            agree += g <= r.s_contact + ds + 1e-9
+    assert compared >= 30
+    assert agree >= 0.9 * compared
+
+
+def _cup(repo):
+    params = yaml.safe_load((repo / "config" / "contact_node.yaml").read_text())["contact_node"]["ros__parameters"]
+    keys = ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")
+    return load_object({k: params[k] for k in keys if k in params})
+
+
+def test_default_cup_thumb_opposes_fingers(kin, repo):
+    cup = _cup(repo)
+    hc = close_hand(kin, cup)
+    assert not hc.palm_contacts
+    touched = {f: r for f, r in hc.results.items() if r.status == CONTACT}
+    assert "thumb" in touched and len(touched) >= 3
+    assert all(r.s_contact > 0.01 for r in touched.values())
+    n_thumb = np.mean([c.normal for c in touched["thumb"].contacts], axis=0)
+    others = [c for f, r in touched.items() if f != "thumb" for c in r.contacts]
+    assert any(float(n_thumb @ c.normal) < 0 for c in others)
+    # commanded folds beyond contact stop at it
+    folds = hc.folds(0.8)
+    for f, r in touched.items():
+        assert folds[f] == pytest.approx(r.s_contact)
+    angles = hc.joint_angles(0.8)
+    assert angles.shape == (kin.n_joints,)
