@@ -1,7 +1,7 @@
 """Benchmark of the grasp QP and analysis (a script, not a test).
 
 ``run()`` returns a dict; ``python bench/bench_grasp_qp.py`` prints a table.
-Problems: ~200 random feasible 5-contact hard-finger sets (contacts on a 3 cm sphere,
+"QP" rows: min_norm_forces (exact NNLS path, OSQP fallback). Problems: ~200 random feasible 5-contact hard-finger sets (contacts on a 3 cm sphere,
 inward-ish normals, random gravity direction, 0.05-0.5 kg), mu = 0.5.
 """
 
@@ -81,7 +81,9 @@ def run(n: int = 200) -> dict:
     res["slsqp_m8"] = {"median_time_s": float(np.median(st)),
                        "time_ratio_vs_osqp": float(np.median(st) / res["osqp_m8"]["median_time_s"]),
                        "median_gap": float(np.median(sgap)) if sgap else float("nan")}
-    full, eps_t = [], []
+    full, eps_t, eps_full, tens, warm = [], [], [], [], []
+    dx = {f: 0.02 for f in ("thumb", "index", "middle", "ring", "pinky")}
+    rng = np.random.default_rng(1)
     for cs, *_rest in probs:
         mass = _rest[-1]
         t0 = time.perf_counter()
@@ -89,11 +91,24 @@ def run(n: int = 200) -> dict:
         full.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         r = analyse_grasp(cs, np.zeros(3), mass, compute_epsilon=True)
+        eps_full.append(time.perf_counter() - t0)
         eps_t.append(r.timings_s["quality"])
+        js = np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3))
+        t0 = time.perf_counter()
+        analyse_grasp(cs, np.zeros(3), mass, j_s=js, dx_ds=dx, compute_epsilon=False)
+        tens.append(time.perf_counter() - t0)
+        # same contact set, new load (the node's case: the object's weight/direction changes)
+        t0 = time.perf_counter()
+        analyse_grasp(cs, np.zeros(3), mass * 1.1, j_s=js, dx_ds=dx, compute_epsilon=False,
+                      gravity_direction=(0.05, 0.0, -1.0))
+        warm.append(time.perf_counter() - t0)
     res["analyse_grasp_no_eps_s"] = {"median": float(np.median(full)), "min": float(np.min(full)),
                                      "max": float(np.max(full))}
     res["epsilon_s"] = {"median": float(np.median(eps_t)), "min": float(np.min(eps_t)),
                         "max": float(np.max(eps_t))}
+    for key, v in (("analyse_grasp_eps_s", eps_full), ("analyse_grasp_tension_s", tens),
+                   ("analyse_grasp_warm_s", warm)):
+        res[key] = {"median": float(np.median(v)), "min": float(np.min(v)), "max": float(np.max(v))}
     return res
 
 
@@ -103,15 +118,18 @@ def main() -> None:
     print(f"{'solver':<16}{'median gap':>12}{'max gap':>12}{'feasible':>10}{'median t (us)':>15}")
     for m in (4, 8, 16):
         o = r[f"osqp_m{m}"]
-        print(f"{'OSQP m=' + str(m):<16}{o['median_gap']:>12.4%}{o['max_gap']:>12.4%}{o['feasible']:>10}"
+        print(f"{'QP m=' + str(m):<16}{o['median_gap']:>12.4%}{o['max_gap']:>12.4%}{o['feasible']:>10}"
               f"{o['median_time_s'] * 1e6:>15.1f}")
     print(f"{'Clarabel SOCP':<16}{'0 (ref)':>12}{'':>12}{'':>10}{r['clarabel_socp']['median_time_s'] * 1e6:>15.1f}")
     s = r["slsqp_m8"]
     print(f"{'SLSQP m=8':<16}{s['median_gap']:>12.4%}{'':>12}{'':>10}{s['median_time_s'] * 1e6:>15.1f}"
-          f"   ({s['time_ratio_vs_osqp']:.1f}x OSQP)")
-    for key, label in (("analyse_grasp_no_eps_s", "analyse_grasp, no epsilon"), ("epsilon_s", "epsilon (qhull)")):
+          f"   ({s['time_ratio_vs_osqp']:.1f}x QP)")
+    for key, label in (("analyse_grasp_no_eps_s", "analyse_grasp, no epsilon"), ("epsilon_s", "epsilon (qhull)"),
+                       ("analyse_grasp_eps_s", "analyse_grasp, with epsilon"),
+                       ("analyse_grasp_tension_s", "analyse_grasp + cable tension"),
+                       ("analyse_grasp_warm_s", "same contact set, new load (warm update)")):
         v = r[key]
-        print(f"{label:<28} median {v['median'] * 1e3:.3f} ms  min {v['min'] * 1e3:.3f}  max {v['max'] * 1e3:.3f}")
+        print(f"{label:<42} median {v['median'] * 1e3:.3f} ms  min {v['min'] * 1e3:.3f}  max {v['max'] * 1e3:.3f}")
 
 
 if __name__ == "__main__":

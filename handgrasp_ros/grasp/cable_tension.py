@@ -20,6 +20,8 @@ Least-tension forces (a second OSQP problem, same constraint rows as equilibrium
 The objective is linear; the tiny regulariser ``delta = 1e-6 ||c|| / max(|F_ext|, 1 N)``
 (c the objective gradient, F_ext the external force) makes the QP strictly convex with
 a unique solution and changes the total tension by a relative ~1e-6 at most.
+Solved exactly like the min-norm problem (``ldp.py``: equality elimination + LDP by
+NNLS), verified in numpy, with the cached OSQP problem as a fallback.
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ import numpy as np
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
-from handgrasp_ros.grasp.equilibrium import EquilibriumResult, constraint_rows, forces_from_local
+from handgrasp_ros.grasp.equilibrium import EquilibriumResult, cone_rows, constraint_rows, forces_from_local
+from handgrasp_ros.grasp.ldp import polish, solve_qp
 from handgrasp_ros.grasp.qp_cache import cached_qp
 
 #: Finger name of contacts that carry no cable.
@@ -162,32 +165,39 @@ def min_tension_forces(
     d = model.dim
     w = np.asarray(w_ext, dtype=float).reshape(6)
     R = tension_rows(bases, d, J, finger_of_contact, fingers, dx_ds)
-    A0, mask0 = constraint_rows(G, cone, k)
-    A = np.vstack((A0, R))
-    n_cone = A0.shape[0] - 6
     nf = len(fingers)
-    l = np.concatenate((-w, np.full(n_cone, -np.inf), np.zeros(nf)))
-    u = np.concatenate((-w, np.zeros(n_cone), np.full(nf, np.inf)))
     c = R.sum(axis=0)
     delta = REGULARISATION_REL * max(float(np.linalg.norm(c)), 1e-12) / max(float(np.linalg.norm(w[:3])), 1.0)
-    groups = tuple(fingers.index(fi) if fi != PALM else -1 for fi in finger_of_contact)
-    key = ("min_tension", model.name, k, cone.A.shape[0], groups)
+    Hc = cone_rows(cone, k)
+    H = np.vstack((Hc, -R))
+    ex = solve_qp(G, -w, H, c, delta)
+    eq = None
 
-    def mask():
-        Rm = np.zeros((nf, k * d), dtype=bool)
-        for cidx, g in enumerate(groups):
-            if g >= 0:
-                Rm[g, cidx * d: cidx * d + min(d, 3)] = True
-        return np.vstack((mask0, Rm))
+    def verified(x):
+        e = forces_from_local(x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone.A)
+        if not e.feasible:
+            return None
+        Tx = R @ e.f
+        if nf and Tx.min() < -1e-9 * max(1.0, float(np.abs(Tx).max())):
+            return None
+        return e
 
-    qp = cached_qp(key, mask)
-    # Scaled objective: (1/delta) c'f + 1/2 ||f||^2 has the same minimiser, P = I.
-    sol = qp.solve(np.ones(k * d), c / delta, A, l, u)
-    eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)
+    if ex.status == "primal infeasible":
+        eq = forces_from_local(np.full(k * d, np.nan), bases, d, w, G, "primal infeasible", ex.active,
+                               ex.solve_time_s, True)
+    elif ex.status == "solved":
+        eq = verified(ex.x)
+        if eq is None:  # round-off amplified by 1/delta: project onto the active rows
+            eq = verified(polish(G, -w, H, ex))
+    sol_x = None if eq is None else eq.f
+    if eq is None:
+        sol = _osqp_tension(G, cone, k, d, w, R, c, delta, fingers, finger_of_contact)
+        sol_x = sol.x
+        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)
     T = R @ eq.f if eq.feasible else np.full(nf, np.nan)
     if eq.feasible and nf and T.min() < -1e-9 * max(1.0, float(np.abs(T).max())):
-        eq = forces_from_local(sol.x, bases, d, w, G, f"solved, but a cable pushes (T = {T.min():.3g} N)",
-                               sol.iterations, sol.solve_time_s, False)
+        eq = forces_from_local(sol_x, bases, d, w, G, f"solved, but a cable pushes (T = {T.min():.3g} N)",
+                               eq.iterations, eq.solve_time_s, False)
     T = np.maximum(T, 0.0) if eq.feasible else T
     tensions = {fi: float(T[i]) for i, fi in enumerate(fingers)}
     total = float(T.sum()) if eq.feasible else float("nan")
@@ -205,3 +215,26 @@ def min_tension_forces(
         feasible=eq.feasible, wearer_max_cable_force_N=float(wearer_max_cable_force_N),
         fatigue_free_fraction=float(fatigue_free_fraction), regularisation=delta, equilibrium=eq,
     )
+
+
+def _osqp_tension(G, cone, k, d, w, R, c, delta, fingers, finger_of_contact):
+    """The cached-OSQP least-tension problem (fallback when the exact answer fails verification)."""
+    A0, mask0 = constraint_rows(G, cone, k)
+    A = np.vstack((A0, R))
+    n_cone = A0.shape[0] - 6
+    nf = len(fingers)
+    l = np.concatenate((-w, np.full(n_cone, -np.inf), np.zeros(nf)))
+    u = np.concatenate((-w, np.zeros(n_cone), np.full(nf, np.inf)))
+    groups = tuple(fingers.index(fi) if fi != PALM else -1 for fi in finger_of_contact)
+    key = ("min_tension", d, k, cone.A.shape[0], groups)
+
+    def mask():
+        Rm = np.zeros((nf, k * d), dtype=bool)
+        for cidx, g in enumerate(groups):
+            if g >= 0:
+                Rm[g, cidx * d: cidx * d + min(d, 3)] = True
+        return np.vstack((mask0, Rm))
+
+    qp = cached_qp(key, mask)
+    # Scaled objective: (1/delta) c'f + 1/2 ||f||^2 has the same minimiser, P = I.
+    return qp.solve(np.ones(k * d), c / delta, A, l, u)

@@ -18,6 +18,7 @@ m >= 3, but it makes the frictionless and mu = 0 cases the same code path).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -69,7 +70,15 @@ class ContactModel:
         return contact_blocks(self, B[None], np.asarray(r, float)[None])[0]
 
     def cone(self, mu: float, m: int = 8) -> LinearCone:
-        """The linearised cone of this model for friction coefficient ``mu``, m facets."""
+        """The linearised cone of this model for friction coefficient ``mu``, m facets.
+
+        Cached per (model, mu, m): the arrays are shared and read-only.
+        """
+        if not (isinstance(mu, (int, float)) and isinstance(m, int)):
+            return self._cone(mu, m)
+        return _cached_cone(self, float(mu), m)
+
+    def _cone(self, mu: float, m: int = 8) -> LinearCone:
         if self.name == "frictionless":
             return LinearCone(A=np.array([[-1.0]]), edges=np.array([[1.0]]))
         facets = pyramid_facets(mu, m)
@@ -86,6 +95,14 @@ class ContactModel:
         )
         E = np.hstack((np.vstack((edges, np.full(m, g))), np.vstack((edges, np.full(m, -g)))))
         return LinearCone(A=A, edges=E)
+
+
+@lru_cache(maxsize=256)
+def _cached_cone(model: ContactModel, mu: float, m: int) -> LinearCone:
+    cone = model._cone(mu, m)
+    cone.A.setflags(write=False)
+    cone.edges.setflags(write=False)
+    return cone
 
 
 FRICTIONLESS = ContactModel("frictionless", 1, 7)

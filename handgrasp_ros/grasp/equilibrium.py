@@ -9,9 +9,12 @@ force norm (soft finger: plus the torsional moments, N m, weighted 1 N per N m).
 
 ``w_ext`` is the external wrench on the object, [force; torque about the reference],
 palm frame: gravity (:func:`gravity_wrench`) plus an optional extra 6-vector.
-Solved with OSQP, set up once per problem shape and then updated (see qp_cache).
-An infeasible grasp is a result (``feasible=False``, status ``primal infeasible``),
-never an exception.
+Solved exactly (equality elimination + least-distance programming by NNLS, see
+``ldp.py``): finite, no ADMM tolerances, ~50-150 us for 5 contacts. The answer is
+verified in numpy (residual <= RESIDUAL_TOL_N, cone rows); should that check fail, the
+cached OSQP problem (set up once per shape, then updated; see qp_cache) is solved as
+a fallback. An infeasible grasp is a result (``feasible=False``, status
+``primal infeasible``), never an exception.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import numpy as np
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+from handgrasp_ros.grasp.ldp import solve_qp
 from handgrasp_ros.grasp.qp_cache import block_diag_mask, cached_qp
 
 #: Standard gravity, m/s^2.
@@ -57,8 +61,12 @@ def gravity_wrench(
     if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
         raise GraspInputError(f"gravity direction must be a finite non-zero 3-vector, got {direction!r}")
     F = mass * g * d / np.linalg.norm(d)
-    r = np.zeros(3) if com_offset is None else np.asarray(com_offset, dtype=float).reshape(3)
-    return np.concatenate((F, np.cross(r, F)))
+    out = np.zeros(6)
+    out[:3] = F
+    if com_offset is not None:
+        r = np.asarray(com_offset, dtype=float).reshape(3)
+        out[3:] = (r[1] * F[2] - r[2] * F[1], r[2] * F[0] - r[0] * F[2], r[0] * F[1] - r[1] * F[0])
+    return out
 
 
 @dataclass(frozen=True)
@@ -69,8 +77,9 @@ class EquilibriumResult:
         feasible: OSQP solved and ``residual_N <= 1e-6``.
         status: OSQP status string (``solved``, ``primal infeasible``, ...), with a
             note appended when the residual check fails.
-        iterations: ADMM iterations.
-        solve_time_s: wall time of ``solve()``, s.
+        iterations: OSQP ADMM iterations; for the exact (NNLS) path the number of
+            active inequality constraints at the solution.
+        solve_time_s: wall time of the solve, s.
         residual_N: ``||G f + w_ext||`` (force N and torque N m stacked).
         f: (d k,) stacked local forces.
         f_local: (k, d) local coordinates ``(f_n, f_t1, f_t2[, m_n])`` per contact.
@@ -98,6 +107,22 @@ class EquilibriumResult:
     def infeasible(self) -> bool:
         """True when OSQP proved (certificate) that no admissible forces exist."""
         return self.status.startswith("primal infeasible")
+
+
+_H_CACHE: dict = {}
+
+
+def cone_rows(cone: LinearCone, k: int) -> np.ndarray:
+    """``blockdiag(A_cone)`` (k rows_cone, k d), cached per (cone, k); read-only."""
+    key = (cone.A.tobytes(), cone.A.shape, k)
+    H = _H_CACHE.get(key)
+    if H is None:
+        if len(_H_CACHE) > 256:
+            _H_CACHE.clear()
+        H = np.kron(np.eye(k), cone.A)
+        H.setflags(write=False)
+        _H_CACHE[key] = H
+    return H
 
 
 def constraint_rows(G: np.ndarray, cone: LinearCone, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -162,6 +187,21 @@ def min_norm_forces(
     k = bases.shape[0]
     d = model.dim
     w = np.asarray(w_ext, dtype=float).reshape(6)
+    ex = solve_qp(G, -w, cone_rows(cone, k))
+    if ex.status == "primal infeasible":
+        return forces_from_local(np.full(k * d, np.nan), bases, d, w, G, "primal infeasible", ex.active,
+                                 ex.solve_time_s, True)
+    if ex.status == "solved":
+        res = forces_from_local(ex.x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone.A)
+        if res.feasible:
+            return res
+    return _osqp_min_norm(G, bases, model, cone, w)
+
+
+def _osqp_min_norm(G, bases, model, cone, w) -> EquilibriumResult:
+    """The cached-OSQP path (fallback when the exact answer fails verification)."""
+    k = bases.shape[0]
+    d = model.dim
     A, mask = constraint_rows(G, cone, k)
     n_cone = A.shape[0] - 6
     l = np.concatenate((-w, np.full(n_cone, -np.inf)))

@@ -16,6 +16,24 @@ centroid of the primitive wrenches, 0 that it is on the hull's boundary or outsi
 The margin is invariant under any invertible linear map of wrench space (so under
 the torque scale L); it is a certificate of closure, not a metric quality (use epsilon).
 
+Fast exact path (``force_closure``): the NNLS ``min_{mu >= 0} ||W (1 + mu)||`` (scipy's
+compiled Lawson-Hanson, ~50-100 us for 40 wrenches). Closure iff rank 6 and some
+``lambda >= 1`` has ``W lambda = 0`` (scale any strictly positive null vector), i.e. iff
+that residual is zero. Either outcome is turned into a certificate and *verified*:
+
+* closure: ``lambda = 1 + mu`` projected exactly onto null(W); verified when
+  ``||W lambda||`` is at round-off level and ``t = min(lambda) / sum(lambda) > MARGIN_TOL``
+  (then the LP optimum ``t* >= t > MARGIN_TOL``);
+* no closure: the residual ``r = W lambda != 0`` satisfies ``w_j . r >= 0`` for every
+  primitive wrench (NNLS optimality): every wrench lies in one closed half-space, so the
+  origin is not strictly inside; verified when ``min_j w_j . r >= -CERT_TOL ||r|| ||w_j||``.
+
+When neither certificate verifies (the origin within round-off of the hull's boundary)
+the exact LP above decides. The reported margin is then ``N t`` of the certificate
+(closure) -- a certified lower bound of the LP margin ``N t*``, in (0, 1], 1 iff the
+origin is the centroid of the primitive wrenches -- or 0 (no closure). Like ``N t*`` it
+only depends on the row-normalised W, so it is invariant under the torque scale L.
+
 No special cases: with k < 7 frictionless contacts W has k < 7 columns, so either
 rank(W) < 6 or W is 6 x 6 invertible and W lambda = 0 forces lambda = 0, which
 violates sum(lambda) = 1 (the LP is infeasible).
@@ -25,6 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import linprog
+from scipy.optimize._nnls import _nnls
 
 from handgrasp_ros.grasp.contact_model import LinearCone
 
@@ -32,6 +51,8 @@ from handgrasp_ros.grasp.contact_model import LinearCone
 MARGIN_TOL: float = 1e-9
 #: Relative singular-value tolerance of the rank test.
 RANK_RTOL: float = 1e-9
+#: Relative tolerance of the certificate checks (round-off level for these sizes).
+CERT_TOL: float = 1e-12
 
 
 def primitive_wrenches(G: np.ndarray, cone: LinearCone, k: int) -> np.ndarray:
@@ -53,16 +74,77 @@ def force_closure(W: np.ndarray) -> tuple[bool, float]:
     """Force-closure test of primitive wrenches W (6, N).
 
     Returns:
-        ``(is_closure, margin)`` with margin = N t* in [0, 1] (see the module doc);
-        margin 0 when the LP is infeasible (origin outside the hull).
+        ``(is_closure, margin)`` with margin in [0, 1] (see the module doc); margin 0
+        when the origin is not strictly inside the hull of the (rank-6 or not) wrenches.
     """
+    return force_closure_rank(W)[:2]
+
+
+def _normalise(W: np.ndarray) -> np.ndarray:
+    scale = np.sqrt(np.einsum("ij,ij->i", W, W))
+    return W / np.where(scale > 0, scale, 1.0)[:, None]
+
+
+def force_closure_rank(W: np.ndarray) -> tuple[bool, float, int]:
+    """:func:`force_closure` plus the rank of the row-normalised W (one SVD for both)."""
     N = W.shape[1]
     if N == 0:
-        return False, 0.0
-    # Row-normalise (an invertible linear map of wrench space: same lambda, better LP).
-    scale = np.linalg.norm(W, axis=1)
-    Ws = W / np.where(scale > 0, scale, 1.0)[:, None]
-    rank_ok = wrench_rank(Ws) == 6
+        return False, 0.0, 0
+    # Row-normalise (an invertible linear map of wrench space: same lambda, better conditioned).
+    Ws = _normalise(W)
+    U, s, Vt = np.linalg.svd(Ws, full_matrices=False)
+    rank = int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+    rank_ok = rank == 6
+    verdict = certify(Ws, U, s, Vt, rank)
+    if verdict is None:
+        fc, margin = _force_closure_lp(Ws, rank_ok)
+        return fc, margin, rank
+    fc, t = verdict
+    return bool(rank_ok and fc), (t * N if fc else 0.0), rank
+
+
+def certify(Ws: np.ndarray, U=None, s=None, Vt=None, rank=None) -> tuple[bool, float] | None:
+    """NNLS + verified certificate (module doc): ``(True, t)``, ``(False, 0)`` or None (undecided).
+
+    ``(True, t)`` means a verified strictly positive null vector with ``min / sum = t``
+    (the origin is in the relative interior of the hull; closure needs rank 6 as well).
+    """
+    N = Ws.shape[1]
+    if U is None:
+        U, s, Vt = np.linalg.svd(Ws, full_matrices=False)
+        rank = int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+    b = -Ws.sum(axis=1)
+    try:
+        mu, rnorm, info = _nnls(np.ascontiguousarray(Ws), b, 10 * N)
+    except Exception:  # pragma: no cover - compiled NNLS breakdown
+        return None
+    if info != 1:
+        return None
+    lam = 1.0 + mu
+    r = Ws @ lam
+    rn = float(np.linalg.norm(r))
+    wn = np.sqrt(np.einsum("ij,ij->j", Ws, Ws))
+    # closure certificate: project lambda exactly onto null(W) (the row space is Vt[:rank])
+    V = Vt[:rank]
+    lam_p = lam - V.T @ (V @ lam)
+    res = float(np.linalg.norm(Ws @ lam_p))
+    lmin = float(lam_p.min())
+    ssum = float(lam_p.sum())
+    if lmin > 0 and res <= 1e3 * np.finfo(float).eps * float(np.abs(Ws).sum(axis=1).max()) * float(lam_p.max()):
+        t = lmin / ssum
+        if t > MARGIN_TOL:
+            return True, t
+    # no-closure certificate: all primitive wrenches in the half-space {w . r >= 0}
+    if rn > 0:
+        g = Ws.T @ r
+        if float((g + CERT_TOL * rn * wn).min()) >= 0.0 and rn > 1e6 * np.finfo(float).eps * float(np.sqrt(N)):
+            return False, 0.0
+    return None
+
+
+def _force_closure_lp(Ws: np.ndarray, rank_ok: bool) -> tuple[bool, float]:
+    """The exact LP of the module doc (HiGHS via scipy), on row-normalised W."""
+    N = Ws.shape[1]
     # variables x = (lambda_1..lambda_N, t); minimise -t.
     c = np.zeros(N + 1)
     c[-1] = -1.0
