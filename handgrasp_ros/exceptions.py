@@ -36,3 +36,7 @@ class ContactError(HandgraspError):
 
 class GraspInputError(HandgraspError):
     """A grasp analysis was given malformed contacts, masses or directions."""
+
+
+class BagError(HandgraspError):
+    """A bag cannot be written or read: missing, truncated, corrupt, or an unknown message type."""

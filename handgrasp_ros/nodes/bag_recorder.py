@@ -1,0 +1,177 @@
+"""bag_recorder: record suite topics (or any topics) into a rosbag2 MCAP bag.
+
+Parameters: ``output`` (bag folder, default ``bags/handgrasp_<date>``; never overwritten),
+``topics`` (default: every topic of ``topics.TOPIC_TYPES``), ``types`` (optional, parallel to
+``topics``; an empty entry means "from TOPIC_TYPES, else discovered on the graph"),
+``storage`` (mcap | sqlite3), ``chunk_kib`` (MCAP chunk size, 64), ``flush_interval``
+(seconds, 0.5: a chunk is written at least this often, so a SIGKILL loses at most that much),
+``discovery_period`` (seconds between looks for topics whose type is not yet known).
+
+Messages are taken from raw subscriptions (the CDR bytes as sent, no re-serialisation); the
+log time is the middleware's receive time (ns since the epoch). Latched topics (topics.LATCHED,
+or any publisher offering transient local) are subscribed transient local. The offered QoS of
+the publishers seen at a topic's first message is stored with it. SIGINT or SIGTERM: take every
+message still queued, finalise the bag (summary, metadata.yaml), log one line per topic.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from handgrasp_ros import topics as suite
+from handgrasp_ros.bags import BagWriter, make_qos, message_definition
+from handgrasp_ros.exceptions import BagError, HandgraspError
+from handgrasp_ros.nodes.msg_types import message_class, qos_numbers
+from handgrasp_ros.nodes.stop_signal import stop_on_signals
+
+#: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
+QUEUE_DEPTH = 10000
+
+
+def default_output() -> str:
+    return f"bags/handgrasp_{datetime.now():%Y%m%d_%H%M%S}"
+
+
+def _string_array(node: Node, name: str) -> list[str]:
+    """A STRING_ARRAY parameter declared without default: [] when not given."""
+    try:
+        return [str(v) for v in node.get_parameter(name).value or []]
+    except ParameterUninitializedException:
+        return []
+
+
+class BagRecorder(Node):
+    def __init__(self) -> None:
+        super().__init__("bag_recorder")
+        self.declare_parameter("output", "")
+        self.declare_parameter("topics", sorted(suite.TOPIC_TYPES))
+        self.declare_parameter("types", Parameter.Type.STRING_ARRAY)
+        self.declare_parameter("storage", "mcap")
+        self.declare_parameter("chunk_kib", 64)
+        self.declare_parameter("flush_interval", 0.5)
+        self.declare_parameter("discovery_period", 0.5)
+        wanted = [str(t) for t in self.get_parameter("topics").value]
+        types = _string_array(self, "types")
+        if types and len(types) != len(wanted):
+            raise HandgraspError(f"parameter types has {len(types)} entries but topics has {len(wanted)}: "
+                                 "give one type per topic (empty = automatic) or none")
+        flush = float(self.get_parameter("flush_interval").value)
+        chunk = int(self.get_parameter("chunk_kib").value)
+        if not (flush > 0 and chunk > 0):
+            raise HandgraspError(f"flush_interval and chunk_kib must be > 0, got {flush}, {chunk}")
+        self.output = Path(self.get_parameter("output").value or default_output())
+        self.writer = BagWriter(self.output, storage=str(self.get_parameter("storage").value),
+                                chunk_bytes=chunk * 1024, flush_interval=flush)
+        self.received = 0
+        self._subs: dict[str, object] = {}
+        self._pending: dict[str, str] = {}  # topic -> explicit type or "" (discover)
+        self._skipped: set[str] = set()
+        for i, topic in enumerate(wanted):
+            msgtype = (types[i] if types else "") or suite.TOPIC_TYPES.get(topic, "")
+            self._pending[topic] = msgtype
+        self._subscribe_pending()
+        self.create_timer(float(self.get_parameter("discovery_period").value), self._subscribe_pending)
+        self.create_timer(flush, self.writer.flush)
+        self.get_logger().info(f"bag_recorder: recording {len(wanted)} topics to {self.output}"
+                               + (f" ({len(self._pending)} waiting for a publisher to tell their type)"
+                                  if self._pending else ""))
+
+    def _subscribe_pending(self) -> None:
+        if not self._pending:
+            return
+        graph = dict(self.get_topic_names_and_types())
+        for topic, msgtype in list(self._pending.items()):
+            if not msgtype:
+                found = graph.get(topic)
+                if not found:
+                    continue  # nobody publishes it yet
+                msgtype = found[0]
+            del self._pending[topic]
+            self._subscribe(topic, msgtype)
+
+    def _subscribe(self, topic: str, msgtype: str) -> None:
+        cls = message_class(msgtype)
+        if cls is None:
+            self.get_logger().warning(f"not recording {topic}: type {msgtype} is not importable")
+            return
+        try:
+            message_definition(msgtype)
+        except BagError as e:
+            self.get_logger().warning(f"not recording {topic}: {e}")
+            return
+        offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+        latched = topic in suite.LATCHED or any(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        best_effort = bool(offered) and all(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
+            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+        def on_message(data: bytes, info: dict, topic: str = topic, msgtype: str = msgtype) -> None:
+            self._record(topic, msgtype, data, info)
+
+        self._subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
+
+    def _record(self, topic: str, msgtype: str, data: bytes, info: dict) -> None:
+        if topic not in self.writer.counts:
+            offered = [make_qos(**qos_numbers(i.qos_profile)) for i in self.get_publishers_info_by_topic(topic)]
+            self.writer.add_topic(topic, msgtype, offered)
+        t = int(info.get("received_timestamp") or 0) or time.time_ns()
+        self.writer.write(topic, t, data)
+        self.received += 1
+
+    def drain(self, executor: SingleThreadedExecutor, quiet: float = 0.3, limit: float = 10.0) -> None:
+        """Take every message still queued: spin until nothing arrived for ``quiet`` seconds."""
+        deadline = time.monotonic() + limit
+        last, last_change = self.received, time.monotonic()
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+            if self.received != last:
+                last, last_change = self.received, time.monotonic()
+            elif time.monotonic() - last_change >= quiet:
+                break
+
+    def finish(self) -> None:
+        """Finalise the bag and log the summary line."""
+        self.writer.close()
+        counts = self.writer.counts
+        per_topic = ", ".join(f"{t} {n}" for t, n in sorted(counts.items())) or "no messages"
+        self.get_logger().info(f"bag_recorder: wrote {sum(counts.values())} messages to {self.output}: {per_topic}")
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
+    try:
+        node = BagRecorder()
+    except HandgraspError as e:
+        print(f"bag_recorder: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        node.drain(executor)
+    finally:
+        node.finish()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
