@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import sys
 
-import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
@@ -31,38 +30,15 @@ from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.first_contact import MODES, FirstContactSolver, HandClosure
-from handgrasp_ros.exceptions import HandgraspError, ObjectError
+from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
-from handgrasp_ros.nodes.object_params import declare_object_parameters, object_from_parameters
+from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.qos import STREAM
-from handgrasp_ros.objects import GraspObject, from_arrays
-
-
-def pose_from_msg(msg: PoseStamped) -> np.ndarray:
-    """T_palm_object (4x4) of a PoseStamped; raises ObjectError on a bad frame or values."""
-    if msg.header.frame_id != topics.PALM_FRAME:
-        raise ObjectError(f"object pose frame {msg.header.frame_id!r} is not {topics.PALM_FRAME!r}")
-    p, o = msg.pose.position, msg.pose.orientation
-    t = np.array([p.x, p.y, p.z], dtype=float)
-    q = np.array([o.w, o.x, o.y, o.z], dtype=float)
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
-        raise ObjectError("object pose contains NaN or inf")
-    n = float(np.linalg.norm(q))
-    if n < 1e-9:
-        raise ObjectError("object pose orientation is a zero quaternion")
-    w, x, y, z = q / n
-    T = np.eye(4)
-    T[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    T[:3, 3] = t
-    return T
+from handgrasp_ros.objects import GraspObject
 
 
 class ContactNode(Node):
@@ -71,7 +47,7 @@ class ContactNode(Node):
         self.declare_parameter("hand_config", "")
         self.declare_parameter("mode", "any_link")
         self.declare_parameter("s_max", 1.0)
-        declare_object_parameters(self)
+        self.object_input = ObjectInput(self)
         config = load_hand_config(self.get_parameter("hand_config").value or None)
         self.kin = HandKinematics(config)
         self.cable = self.kin.cable
@@ -83,7 +59,6 @@ class ContactNode(Node):
         if not (math.isfinite(self.s_max) and self.s_max > 0):
             raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
         self.bad = BadInputLog(self.get_logger())
-        self.obj: GraspObject | None = object_from_parameters(self)
         self.closure: HandClosure | None = None
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
@@ -96,31 +71,25 @@ class ContactNode(Node):
         )
 
     # ------------------------------------------------------------------ object input
+    @property
+    def obj(self) -> GraspObject | None:
+        return self.object_input.obj
+
     def on_mesh(self, msg: Mesh) -> None:
         try:
-            v = np.array([[p.x, p.y, p.z] for p in msg.vertices], dtype=float).reshape(-1, 3)
-            t = np.array([list(tr.vertex_indices) for tr in msg.triangles], dtype=np.int64).reshape(-1, 3)
-            mass = float(self.get_parameter("mass").value) or None
-            pose = self.obj.pose if self.obj is not None else np.eye(4)
-            obj = from_arrays(v, t, mass=mass, density=float(self.get_parameter("density").value),
-                              pose=pose, name="grasp_object")
+            obj = self.object_input.on_mesh(msg)
         except HandgraspError as e:
             self.bad.drop("object mesh", str(e))
             return
-        self.obj = obj
         self.closure = None
         self.get_logger().info(f"new object from {topics.OBJECT_MESH}: {obj!r}")
 
     def on_pose(self, msg: PoseStamped) -> None:
         try:
-            T = pose_from_msg(msg)
-            if self.obj is None:
-                raise ObjectError("an object pose arrived before any object")
-            obj = self.obj.with_pose(T)
+            self.object_input.on_pose(msg)
         except HandgraspError as e:
             self.bad.drop("object pose", str(e))
             return
-        self.obj = obj
         self.closure = None
 
     # ------------------------------------------------------------------ joint states

@@ -136,6 +136,15 @@ class Listener:
                 raise TimeoutError(f"no subscriber appeared on {topic} within {timeout} s")
             time.sleep(0.02)
 
+    def wait_for_publishers(self, topic: str, timeout: float = 10.0) -> None:
+        """Wait until some other node publishes ``topic`` (so volatile messages are not missed)."""
+        deadline = time.monotonic() + timeout
+        while self.node.count_publishers(topic) == 0:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no publisher appeared on {topic} within {timeout} s")
+            time.sleep(0.02)
+        time.sleep(0.2)  # count_publishers sees the graph before the data path is matched
+
     def get(self, topic: str) -> list[Any]:
         with self.lock:
             return list(self.messages[topic])

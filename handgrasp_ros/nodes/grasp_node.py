@@ -1,0 +1,198 @@
+"""grasp_node: contacts -> forces that hold the object, cable tension, force closure, verdict.
+
+Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.nodes.contact_cloud`) and
+``/grasp/joint_states`` (the stopped hand, for the cable statics), plus ``/grasp/object`` and
+``/grasp/object_pose`` like contact_node (same object parameters, one shared loader).
+For every contact cloud it publishes, with the cloud's stamp:
+``/grasp/wrench/<finger>`` (and ``/grasp/wrench/palm`` when the palm touches) and
+``/grasp/wrench/net`` (WrenchStamped, palm frame, about the object centroid; min-norm forces),
+``/grasp/cable_tension`` (Float64, N: least total tension; NaN when the object cannot be held),
+``/grasp/force_closure`` (Bool, transient local), ``/grasp/verdict`` (DiagnosticArray) and
+``/grasp/markers`` (MarkerArray). An unchanged contact set (same cloud bytes, same joint
+state, same object) is not analysed again: the last results are republished with the new stamp.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import OrderedDict
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, PointCloud2
+from shape_msgs.msg import Mesh
+from std_msgs.msg import Bool, Float64, Header
+from visualization_msgs.msg import MarkerArray
+
+from handgrasp_ros import topics
+from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
+from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
+from handgrasp_ros.hand.config import load_hand_config
+from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
+from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
+from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.qos import LATCHED, STREAM
+
+EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
+#: Joint states kept to pair a contact cloud with the joint state of the same stamp.
+JOINT_STATE_HISTORY = 200
+
+
+class GraspNode(Node):
+    def __init__(self) -> None:
+        super().__init__("grasp_node")
+        self.declare_parameter("hand_config", "")
+        self.declare_parameter("mu", 0.5)
+        self.declare_parameter("contact_model", "hard_finger")
+        self.declare_parameter("cone_facets", 8)
+        self.declare_parameter("gravity_direction", [0.0, 0.0, -1.0])
+        self.declare_parameter("epsilon", "auto")
+        self.declare_parameter("wearer_max_cable_force_N", 200.0)
+        self.declare_parameter("fatigue_free_fraction", 0.2)
+        self.declare_parameter("marker_force_scale", 0.01)
+        self.object_input = ObjectInput(self)
+        self.kin = HandKinematics(load_hand_config(self.get_parameter("hand_config").value or None))
+        self.settings = self._settings()
+        self.force_scale = float(self.get_parameter("marker_force_scale").value)
+        self.bad = BadInputLog(self.get_logger())
+        self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
+        self.latest_angles: np.ndarray | None = None
+        self._last_key: tuple | None = None
+        self._last_out: tuple | None = None
+        self.analysed = 0
+
+        self.fingers = tuple(f.name for f in self.kin.config.fingers)
+        self.pub_wrench = {f: self.create_publisher(WrenchStamped, topics.finger_wrench(f), STREAM)
+                           for f in self.fingers + ("palm",)}
+        self.pub_net = self.create_publisher(WrenchStamped, topics.WRENCH_NET, STREAM)
+        self.pub_tension = self.create_publisher(Float64, topics.CABLE_TENSION, STREAM)
+        self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED)
+        self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
+        self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
+        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
+        self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
+        self.create_subscription(Mesh, topics.OBJECT_MESH, self.on_mesh, STREAM)
+        self.create_subscription(PoseStamped, topics.OBJECT_POSE, self.on_pose, STREAM)
+        obj = self.object_input.obj
+        self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
+
+    def _settings(self) -> GraspSettings:
+        p = lambda name: self.get_parameter(name).value  # noqa: E731
+        eps = str(p("epsilon"))
+        if eps not in EPSILON_CHOICES:
+            raise HandgraspError(f"parameter epsilon must be one of {', '.join(EPSILON_CHOICES)}, got {eps!r}")
+        g = [float(x) for x in p("gravity_direction")]
+        if len(g) != 3 or not all(math.isfinite(x) for x in g) or math.hypot(*g) < 1e-9:
+            raise HandgraspError(f"parameter gravity_direction must be a finite non-zero 3-vector, got {g}")
+        model = str(p("contact_model"))
+        if model not in ("frictionless", "hard_finger", "soft_finger"):
+            raise HandgraspError(f"parameter contact_model must be frictionless, hard_finger or soft_finger, got {model!r}")
+        return GraspSettings(mu=float(p("mu")), model=model, cone_facets=int(p("cone_facets")),
+                             gravity_direction=tuple(g), compute_epsilon=EPSILON_CHOICES[eps],
+                             wearer_max_cable_force_N=float(p("wearer_max_cable_force_N")),
+                             fatigue_free_fraction=float(p("fatigue_free_fraction")))
+
+    # ------------------------------------------------------------------ inputs
+    def on_mesh(self, msg: Mesh) -> None:
+        try:
+            self.object_input.on_mesh(msg)
+        except HandgraspError as e:
+            self.bad.drop("object mesh", str(e))
+
+    def on_pose(self, msg: PoseStamped) -> None:
+        try:
+            self.object_input.on_pose(msg)
+        except HandgraspError as e:
+            self.bad.drop("object pose", str(e))
+
+    def on_joint_state(self, msg: JointState) -> None:
+        try:
+            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
+        except HandgraspError as e:
+            self.bad.drop("joint state", str(e))
+            return
+        self.latest_angles = angles
+        self.joint_states[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = angles
+        while len(self.joint_states) > JOINT_STATE_HISTORY:
+            self.joint_states.popitem(last=False)
+
+    def on_contacts(self, msg: PointCloud2) -> None:
+        obj = self.object_input.obj
+        if obj is None:
+            self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
+            return
+        if msg.header.frame_id not in (topics.PALM_FRAME, ""):
+            self.bad.drop("contacts frame", f"frame {msg.header.frame_id!r} is not {topics.PALM_FRAME!r}")
+            return
+        try:
+            contacts = cloud_to_contacts(msg, self.kin.link_names)
+        except (HandgraspError, ValueError) as e:
+            self.bad.drop("contacts cloud", f"malformed point cloud: {e}")
+            return
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        angles = self.joint_states.get(stamp, self.latest_angles)
+        if angles is None:
+            angles = self.kin.angles_from_folds(0.0)
+        key = (bytes(msg.data), self.object_input.version, angles.tobytes())
+        if key == self._last_key and self._last_out is not None:
+            self._publish(msg.header, *self._last_out)
+            return
+        try:
+            result = analyse_contacts(self.kin, obj, contacts, angles, self.settings)
+        except HandgraspError as e:
+            self.bad.drop("contacts analysis", str(e))
+            return
+        self.analysed += 1
+        forces = [cf.force_N for cf in result.forces]
+        torsions = [cf.torsion_Nm for cf in result.forces]
+        wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces else {}
+        out = (result, wrenches, forces, obj.name, obj.mass)
+        self._last_key, self._last_out = key, out
+        self._publish(msg.header, *out)
+
+    # ------------------------------------------------------------------ outputs
+    def _publish(self, cloud_header: Header, result, wrenches, forces, name: str, mass: float) -> None:
+        header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        net = np.zeros(6)
+        for f in self.fingers + ("palm",):
+            w = wrenches.get(f)
+            if w is None and f == "palm":
+                continue
+            w = np.zeros(6) if w is None else w
+            net += w
+            self.pub_wrench[f].publish(wrench_msg(w, header))
+        self.pub_net.publish(wrench_msg(net, header))
+        t = result.tension
+        self.pub_tension.publish(Float64(data=float(t.total_N) if t is not None and t.feasible else float("nan")))
+        self.pub_closure.publish(Bool(data=bool(result.force_closure)))
+        self.pub_verdict.publish(verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0)))
+        self.pub_markers.publish(markers_msg(result.contacts, forces, self.settings.mu, header, self.force_scale))
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = GraspNode()
+    except HandgraspError as e:
+        print(f"grasp_node: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,128 @@
+"""grasp_node in its own process, fed by contact_node (also its own process) or by hand-made clouds."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState, PointCloud2
+from std_msgs.msg import Bool, Float64
+from visualization_msgs.msg import MarkerArray
+
+from handgrasp_ros import topics
+from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
+from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.objects import load_object
+
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+
+
+@pytest.fixture(scope="module")
+def grasp_params(repo):
+    return yaml.safe_load((repo / "config" / "grasp_node.yaml").read_text())["grasp_node"]["ros__parameters"]
+
+
+def _wrench(m: WrenchStamped) -> np.ndarray:
+    f, t = m.wrench.force, m.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def _values(status: DiagnosticStatus) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _subscribe_outputs(listener):
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
+    for f in FINGERS:
+        listener.subscribe(topics.finger_wrench(f), WrenchStamped)
+    listener.subscribe(topics.WRENCH_NET, WrenchStamped)
+    listener.subscribe(topics.CABLE_TENSION, Float64)
+    listener.subscribe(topics.FORCE_CLOSURE, Bool, latched=True)
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    listener.subscribe(topics.MARKERS, MarkerArray)
+
+
+def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, grasp_params):
+    contact = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
+    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    procs = [contact, grasp]
+    _subscribe_outputs(listener)
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    stamp = listener.node.get_clock().now().to_msg()
+    deadline = time.monotonic() + 20
+    while not listener.get(topics.VERDICT):  # grasp_node may still be discovering contact_node
+        pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(1.0), stamp))
+        time.sleep(0.2)
+        assert time.monotonic() < deadline, "no verdict"
+        for p in procs:
+            assert p.alive(), p.log()
+    verdict = listener.wait_for(topics.VERDICT, procs=procs)[-1]
+    cloud = [c for c in listener.get(topics.CONTACTS) if c.header.stamp == verdict.header.stamp][-1]
+    js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
+
+    # The core on the same (float32) contacts and stopped joint state.
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "density", "position", "orientation_rpy")})
+    contacts = cloud_to_contacts(cloud, kin.link_names)
+    settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"])
+    core = analyse_contacts(kin, obj, contacts, np.array(js.position), settings)
+
+    st = verdict.status[0]
+    v = _values(st)
+    assert st.level == {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}[core.level]
+    assert st.message == core.reason and st.message
+    assert v["holds"] == ("true" if core.holds else "false")
+    assert v["force_closure"] == ("true" if core.force_closure else "false")
+    assert int(v["contacts"]) == len(core.contacts) == len(contacts) > 0
+    assert float(v["cable_tension_N"]) == pytest.approx(core.tension.total_N, rel=1e-6)
+    tension = listener.wait_for(topics.CABLE_TENSION, lambda m: len(m) > 0, procs=procs)[-1].data
+    assert tension == pytest.approx(core.tension.total_N, rel=1e-6)
+    closure = listener.wait_for(topics.FORCE_CLOSURE, lambda m: len(m) > 0, procs=procs)[-1].data
+    assert closure == core.force_closure
+
+    # Finger wrenches sum to the net, and the net balances gravity (m g along gravity_direction).
+    def at_stamp(topic):
+        return [m for m in listener.wait_for(topic, lambda ms: any(x.header.stamp == verdict.header.stamp for x in ms),
+                                             procs=procs) if m.header.stamp == verdict.header.stamp][-1]
+
+    total = sum(_wrench(at_stamp(topics.finger_wrench(f))) for f in FINGERS)
+    net = _wrench(at_stamp(topics.WRENCH_NET))
+    np.testing.assert_allclose(total, net, atol=1e-9)
+    g = np.asarray(grasp_params["gravity_direction"]) * obj.mass * 9.80665
+    np.testing.assert_allclose(net[:3], -g, atol=1e-5)
+    assert at_stamp(topics.WRENCH_NET).header.frame_id == "palm"
+    markers = listener.wait_for(topics.MARKERS, procs=procs)[-1]
+    assert sum(1 for m in markers.markers if m.ns == "forces") == len(contacts)
+
+
+def test_malformed_clouds_are_dropped(start_node, listener, repo):
+    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    pub = listener.publisher(topics.CONTACTS, PointCloud2)
+    listener.wait_for_subscribers(topics.CONTACTS)
+    listener.wait_for_publishers(topics.VERDICT)
+    bad = PointCloud2()
+    bad.header.frame_id = "palm"
+    bad.width, bad.height, bad.point_step = 3, 1, 40
+    bad.data = bytes(17)  # truncated
+    pub.publish(bad)
+    wrong_frame = PointCloud2()
+    wrong_frame.header.frame_id = "world"
+    pub.publish(wrong_frame)
+    time.sleep(1.0)
+    assert grasp.alive()
+    # An empty but well-formed cloud is a real input: the verdict says there is no contact.
+    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+
+    pub.publish(contacts_to_cloud([], ["palm"], None, "palm"))
+    v = listener.wait_for(topics.VERDICT, procs=[grasp])[-1]
+    assert v.status[0].level == DiagnosticStatus.ERROR and "contact" in v.status[0].message.lower()
+    log = grasp.log()
+    assert "malformed point cloud" in log and "is not 'palm'" in log
