@@ -21,7 +21,7 @@ $(STAMP): requirements.txt
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m handgrasp_ros.demo
+	PYTHONPATH=$(CURDIR) $(PY) -m handgrasp_ros.nodes.demo
 
 test: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m pytest tests -q -p no:cacheprovider

@@ -24,7 +24,6 @@ from tests.integration.ros_harness import Listener, NodeProcess, colcon_build, i
 
 def measure(listener: Listener, rate_hz: float | None, n: int) -> dict:
     from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import PoseArray
     from sensor_msgs.msg import JointState
 
     from handgrasp_ros.hand.config import load_hand_config
@@ -68,7 +67,6 @@ def measure(listener: Listener, rate_hz: float | None, n: int) -> dict:
 
 
 def run(n: int = 3000) -> dict:
-    from geometry_msgs.msg import PoseArray
     from sensor_msgs.msg import JointState
 
     with tempfile.TemporaryDirectory() as d:

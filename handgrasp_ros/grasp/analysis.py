@@ -6,6 +6,7 @@ Wrenches are [force; torque about the object centroid] applied TO the object.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -15,11 +16,10 @@ import numpy as np
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.cable_tension import TensionResult, min_tension_forces
-from handgrasp_ros.grasp.contact_frame import contact_bases
-from handgrasp_ros.grasp.contact_model import contact_blocks, get_model
+from handgrasp_ros.grasp.contact_model import get_model
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces
-from handgrasp_ros.grasp.force_closure import force_closure, primitive_wrenches, wrench_rank
-from handgrasp_ros.grasp.grasp_map import grasp_map_from_blocks
+from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
+from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
 from handgrasp_ros.grasp.quality import epsilon_and_volume, sigma_min
 from handgrasp_ros.grasp.verdict import ReasonCode, decide
 
@@ -164,6 +164,27 @@ def _vec3(x, what: str) -> np.ndarray:
 
 
 def _contact_arrays(contacts: Sequence[Contact]) -> tuple[np.ndarray, np.ndarray]:
+    """(P, N) of the contacts (N re-normalised); GraspInputError for malformed contacts.
+
+    Fast path: one array build and one finiteness / unit-length check for well-formed
+    input; anything unusual goes through :func:`_contact_arrays_checked` (same errors).
+    """
+    k = len(contacts)
+    if all(type(c) is Contact for c in contacts):
+        try:
+            A = np.array([(c.point, c.normal) for c in contacts], dtype=float)
+        except (ValueError, TypeError):
+            A = None
+        if A is not None and A.shape == (k, 2, 3) and np.isfinite(A).all():
+            P = A[:, 0]
+            N = A[:, 1]
+            nn = np.sqrt((N * N).sum(axis=1))
+            if (np.abs(nn - 1.0) <= NORMAL_TOL).all():
+                return P, N / nn[:, None]
+    return _contact_arrays_checked(contacts)
+
+
+def _contact_arrays_checked(contacts: Sequence[Contact]) -> tuple[np.ndarray, np.ndarray]:
     k = len(contacts)
     for i, c in enumerate(contacts):
         if not isinstance(c, Contact):
@@ -248,7 +269,7 @@ def analyse_grasp(
     k = len(contacts)
     r = P - c
     if characteristic_length is None:
-        L = float(np.max(np.linalg.norm(r, axis=1))) if k else 1.0
+        L = math.sqrt(float((r * r).sum(axis=1).max())) if k else 1.0
         L = L if L > 1e-9 else 1.0
     else:
         L = float(characteristic_length)
@@ -266,8 +287,7 @@ def analyse_grasp(
                            reason=reason, reason_code=code, timings_s=timings, **common)
 
     cone = mdl.cone(mu, cone_facets)
-    B = contact_bases(N)
-    G = grasp_map_from_blocks(contact_blocks(mdl, B, r))
+    G, B = grasp_map_and_bases(N, r, mdl.dim)
     t2 = time.perf_counter()
     timings["grasp_map"] = t2 - t1
 
@@ -284,8 +304,8 @@ def analyse_grasp(
     timings["tension"] = t4 - t3
 
     W = primitive_wrenches(G, cone, k)
-    fc, margin = force_closure(W)
-    rank = wrench_rank(W)
+    # one SVD (of the row-normalised W) gives the closure certificate and rank(W)
+    fc, margin, rank = force_closure_rank(W)
     t5 = time.perf_counter()
     timings["force_closure"] = t5 - t4
 

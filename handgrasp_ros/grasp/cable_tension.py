@@ -27,6 +27,7 @@ NNLS), verified in numpy, with the cached OSQP problem as a fallback.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,14 +81,14 @@ class TensionResult:
 def _check_inputs(j_s, finger_of_contact: Sequence[str], dx_ds: Mapping[str, float]):
     J = np.asarray(j_s, dtype=float)
     k = len(finger_of_contact)
-    if J.shape != (k, 3) or not np.all(np.isfinite(J)):
+    if J.shape != (k, 3) or not np.isfinite(J).all():
         raise GraspInputError(f"j_s must be a finite ({k}, 3) array (m per unit fold), got shape {J.shape}")
     fingers = tuple(dict.fromkeys(f for f in finger_of_contact if f != PALM))
     for fi in fingers:
         if fi not in dx_ds:
             raise GraspInputError(f"dx_ds has no cable excursion rate for finger {fi!r}")
         v = float(dx_ds[fi])
-        if not np.isfinite(v) or v <= 0:
+        if not math.isfinite(v) or v <= 0:
             raise GraspInputError(f"dx_ds[{fi!r}] must be finite and > 0 m per unit fold, got {v}")
     return J, fingers
 
@@ -120,14 +121,20 @@ def tension_rows(bases: np.ndarray, d: int, J: np.ndarray, finger_of_contact: Se
                  fingers: tuple[str, ...], dx_ds: Mapping[str, float]) -> np.ndarray:
     """R (n_fingers, d k) with ``T = R f`` for stacked local forces f."""
     k = bases.shape[0]
-    R = np.zeros((len(fingers), k * d))
+    R = np.zeros((len(fingers), k, d))
     idx = {fi: i for i, fi in enumerate(fingers)}
     # j_s . (B f_local) = (B^T j_s) . f_local on the (n, t1, t2) components.
-    local = np.einsum("kij,ki->kj", bases, J)
+    dd = min(d, 3)
+    local = (J[:, :, None] * bases[:, :, :dd]).sum(axis=1)  # (k, dd)
+    rows, cols, scale = [], [], []  # (finger row, contact, dx_ds) per cable contact
     for c, fi in enumerate(finger_of_contact):
         if fi != PALM:
-            R[idx[fi], c * d: c * d + min(d, 3)] = local[c, : min(d, 3)] / float(dx_ds[fi])
-    return R
+            rows.append(idx[fi])
+            cols.append(c)
+            scale.append(float(dx_ds[fi]))
+    if rows:
+        R[rows, cols, :dd] = local[cols, :dd] / np.array(scale)[:, None]
+    return R.reshape(len(fingers), k * d)
 
 
 def min_tension_forces(
@@ -167,9 +174,10 @@ def min_tension_forces(
     R = tension_rows(bases, d, J, finger_of_contact, fingers, dx_ds)
     nf = len(fingers)
     c = R.sum(axis=0)
-    delta = REGULARISATION_REL * max(float(np.linalg.norm(c)), 1e-12) / max(float(np.linalg.norm(w[:3])), 1.0)
+    w3 = w[:3]
+    delta = REGULARISATION_REL * max(math.sqrt(float(c @ c)), 1e-12) / max(math.sqrt(float(w3 @ w3)), 1.0)
     Hc = cone_rows(cone, k)
-    H = np.vstack((Hc, -R))
+    H = np.concatenate((Hc, -R))
     ex = solve_qp(G, -w, H, c, delta)
     eq = None
 

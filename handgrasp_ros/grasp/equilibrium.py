@@ -19,6 +19,7 @@ a fallback. An infeasible grasp is a result (``feasible=False``, status
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,9 +59,9 @@ def gravity_wrench(
     if not np.isfinite(mass) or mass < 0:
         raise GraspInputError(f"object mass must be finite and >= 0 kg, got {mass}")
     d = np.asarray(direction, dtype=float).reshape(-1)
-    if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) < 1e-12:
+    if d.shape != (3,) or not np.isfinite(d).all() or (dn := math.sqrt(float(d @ d))) < 1e-12:
         raise GraspInputError(f"gravity direction must be a finite non-zero 3-vector, got {direction!r}")
-    F = mass * g * d / np.linalg.norm(d)
+    F = mass * g * d / dn
     out = np.zeros(6)
     out[:3] = F
     if com_offset is not None:
@@ -139,8 +140,9 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
     """Package a stacked local force vector into an :class:`EquilibriumResult`."""
     k = bases.shape[0]
     fl = f.reshape(k, d)
-    if np.all(np.isfinite(f)):
-        residual = float(np.linalg.norm(G @ f + w_ext))
+    if np.isfinite(f).all():
+        res = G @ f + w_ext
+        residual = math.sqrt(float(res @ res))
     else:
         residual = float("inf")
     feasible = ok and status == "solved" and residual <= RESIDUAL_TOL_N
@@ -155,7 +157,7 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
     fn = fl[:, 0].copy()
     normal = bases[:, :, 0] * fn[:, None]
     if d >= 3:
-        tangential = np.einsum("kij,kj->ki", bases[:, :, 1:3], fl[:, 1:3])
+        tangential = bases[:, :, 1] * fl[:, 1, None] + bases[:, :, 2] * fl[:, 2, None]
     else:
         tangential = np.zeros((k, 3))
     torsion = fl[:, 3].copy() if d == 4 else np.zeros(k)

@@ -41,6 +41,8 @@ violates sum(lambda) = 1 (the LP is infeasible).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.optimize import linprog
 from scipy.optimize._nnls import _nnls
@@ -53,6 +55,7 @@ MARGIN_TOL: float = 1e-9
 RANK_RTOL: float = 1e-9
 #: Relative tolerance of the certificate checks (round-off level for these sizes).
 CERT_TOL: float = 1e-12
+_EPS1E3: float = 1e3 * float(np.finfo(float).eps)
 
 
 def primitive_wrenches(G: np.ndarray, cone: LinearCone, k: int) -> np.ndarray:
@@ -67,7 +70,7 @@ def wrench_rank(W: np.ndarray) -> int:
     if W.size == 0:
         return 0
     s = np.linalg.svd(W, compute_uv=False)
-    return int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+    return int(np.count_nonzero(s > RANK_RTOL * max(s[0], 1e-300)))
 
 
 def force_closure(W: np.ndarray) -> tuple[bool, float]:
@@ -82,6 +85,8 @@ def force_closure(W: np.ndarray) -> tuple[bool, float]:
 
 def _normalise(W: np.ndarray) -> np.ndarray:
     scale = np.sqrt(np.einsum("ij,ij->i", W, W))
+    if scale.all():
+        return W / scale[:, None]
     return W / np.where(scale > 0, scale, 1.0)[:, None]
 
 
@@ -93,7 +98,7 @@ def force_closure_rank(W: np.ndarray) -> tuple[bool, float, int]:
     # Row-normalise (an invertible linear map of wrench space: same lambda, better conditioned).
     Ws = _normalise(W)
     U, s, Vt = np.linalg.svd(Ws, full_matrices=False)
-    rank = int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+    rank = int(np.count_nonzero(s > RANK_RTOL * max(s[0], 1e-300)))
     rank_ok = rank == 6
     verdict = certify(Ws, U, s, Vt, rank)
     if verdict is None:
@@ -112,7 +117,7 @@ def certify(Ws: np.ndarray, U=None, s=None, Vt=None, rank=None) -> tuple[bool, f
     N = Ws.shape[1]
     if U is None:
         U, s, Vt = np.linalg.svd(Ws, full_matrices=False)
-        rank = int(np.sum(s > RANK_RTOL * max(s[0], 1e-300)))
+        rank = int(np.count_nonzero(s > RANK_RTOL * max(s[0], 1e-300)))
     b = -Ws.sum(axis=1)
     try:
         mu, rnorm, info = _nnls(np.ascontiguousarray(Ws), b, 10 * N)
@@ -121,21 +126,21 @@ def certify(Ws: np.ndarray, U=None, s=None, Vt=None, rank=None) -> tuple[bool, f
     if info != 1:
         return None
     lam = 1.0 + mu
-    r = Ws @ lam
-    rn = float(np.linalg.norm(r))
-    wn = np.sqrt(np.einsum("ij,ij->j", Ws, Ws))
     # closure certificate: project lambda exactly onto null(W) (the row space is Vt[:rank])
     V = Vt[:rank]
-    lam_p = lam - V.T @ (V @ lam)
-    res = float(np.linalg.norm(Ws @ lam_p))
+    lam_p = lam - (V @ lam) @ V
+    rp = Ws @ lam_p
+    res = math.sqrt(float(rp @ rp))
     lmin = float(lam_p.min())
-    ssum = float(lam_p.sum())
-    if lmin > 0 and res <= 1e3 * np.finfo(float).eps * float(np.abs(Ws).sum(axis=1).max()) * float(lam_p.max()):
-        t = lmin / ssum
+    if lmin > 0 and res <= _EPS1E3 * float(np.abs(Ws).sum(axis=1).max()) * float(lam_p.max()):
+        t = lmin / float(lam_p.sum())
         if t > MARGIN_TOL:
             return True, t
+    r = Ws @ lam
+    rn = math.sqrt(float(r @ r))
     # no-closure certificate: all primitive wrenches in the half-space {w . r >= 0}
     if rn > 0:
+        wn = np.sqrt(np.einsum("ij,ij->j", Ws, Ws))
         g = Ws.T @ r
         if float((g + CERT_TOL * rn * wn).min()) >= 0.0 and rn > 1e6 * np.finfo(float).eps * float(np.sqrt(N)):
             return False, 0.0

@@ -28,6 +28,8 @@ optimum would exceed ~1e9 (i.e. contact forces > 1e9 x the load).
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +71,7 @@ def polish(G: np.ndarray, b: np.ndarray, H: np.ndarray, sol: ExactSolution) -> n
 def _nullspace(G: np.ndarray):
     """(U_r, s_r, V_r, Z) of G: range basis, singular values, row-space basis, null-space basis."""
     U, s, Vt = np.linalg.svd(G, full_matrices=True)
-    r = int(np.sum(s > RANK_RTOL * max(float(s[0]) if s.size else 0.0, 1e-300))) if s.size else 0
+    r = int(np.count_nonzero(s > RANK_RTOL * max(float(s[0]), 1e-300))) if s.size else 0
     return U[:, :r], s[:r], Vt[:r].T, Vt[r:].T
 
 
@@ -104,24 +106,24 @@ def solve_qp(G: np.ndarray, b: np.ndarray, H: np.ndarray, c: np.ndarray | None =
     Returns:
         :class:`ExactSolution`; ``status == "failed"`` only on a numerical breakdown.
     """
-    import time
-
     t0 = time.perf_counter()
     n = G.shape[1]
-    bn = float(np.linalg.norm(b))
+    bn = math.sqrt(float(b @ b))
     if c is None:
         cn = 0.0
     else:
-        cn = float(np.linalg.norm(c))
+        cn = math.sqrt(float(c @ c))
     if bn == 0.0 and cn == 0.0:
         return ExactSolution(np.zeros(n), "solved", 0, time.perf_counter() - t0)
     bs = b / bn if bn > 0 else b
     Ur, sr, Vr, Z = _NS.get(G)
-    # b in range(G)?
-    out = bs - Ur @ (Ur.T @ bs) if Ur.shape[1] else bs
-    if float(np.linalg.norm(out)) > RANGE_TOL:
-        return ExactSolution(np.full(n, np.nan), "primal infeasible", 0, time.perf_counter() - t0)
-    f0 = Vr @ ((Ur.T @ bs) / sr) if sr.size else np.zeros(n)
+    # b in range(G)? (always, when G has full row rank: Ur is then square orthogonal)
+    Utb = Ur.T @ bs
+    if Ur.shape[1] < Ur.shape[0]:
+        out = bs - Ur @ Utb if Ur.shape[1] else bs
+        if math.sqrt(float(out @ out)) > RANGE_TOL:
+            return ExactSolution(np.full(n, np.nan), "primal infeasible", 0, time.perf_counter() - t0)
+    f0 = Vr @ (Utb / sr) if sr.size else np.zeros(n)
     if c is None or cn == 0.0:
         dl, cs = 1.0, None
         p = f0

@@ -51,6 +51,11 @@ def epsilon_and_volume(W: np.ndarray, L: float) -> tuple[float, float]:
     Returns ``(0, 0)`` when the wrenches do not span a 6-D hull (qhull fails).
     """
     P = scale_wrenches(W, L).T
+    # Exact reduction: duplicate primitive wrenches (mu = 0 cone edges, coincident contacts)
+    # do not change the hull; qhull only sees each point once (first occurrence, in order).
+    _, first = np.unique(P, axis=0, return_index=True)
+    if first.size < P.shape[0]:
+        P = P[np.sort(first)]
     if P.shape[0] < 7:
         return 0.0, 0.0
     # "Q0" (no pre-merging) is ~3x faster on these degenerate point sets (each contact's

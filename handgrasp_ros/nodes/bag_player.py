@@ -34,7 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from handgrasp_ros.bags import BagReader, is_latched
-from handgrasp_ros.exceptions import BagError, HandgraspError
+from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.nodes.msg_types import message_class
 from handgrasp_ros.nodes.stop_signal import stop_on_signals
 

@@ -21,19 +21,17 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from handgrasp_ros import topics as suite
 from handgrasp_ros.bags import BagWriter, make_qos, message_definition
 from handgrasp_ros.exceptions import BagError, HandgraspError
 from handgrasp_ros.nodes.msg_types import message_class, qos_numbers
-from handgrasp_ros.nodes.stop_signal import stop_on_signals
+from handgrasp_ros.nodes.node_main import run_node
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
 QUEUE_DEPTH = 10000
@@ -151,26 +149,7 @@ class BagRecorder(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = stop_on_signals()
-    try:
-        node = BagRecorder()
-    except HandgraspError as e:
-        print(f"bag_recorder: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        node.drain(executor)
-    finally:
-        node.finish()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("bag_recorder", BagRecorder, args)
 
 
 if __name__ == "__main__":

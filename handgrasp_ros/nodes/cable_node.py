@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float64, String
 from sensor_msgs.msg import JointState
@@ -23,6 +22,7 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.profiles import fold_profile
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
 
@@ -103,29 +103,15 @@ class CableNode(Node):
         if self._first_stamp is None:
             self._first_stamp = self._last_stamp
 
-    def summary(self) -> str:
+    def finish(self) -> None:
+        """At shutdown: how many joint states went out (benchmarks read this line), what was dropped."""
         dropped = ", ".join(f"{k}: {v}" for k, v in self.bad.counts.items()) or "none"
-        return (f"published {self.published} joint states, stamps {self._first_stamp} to {self._last_stamp} ns; "
-                f"dropped inputs: {dropped}")
+        print(f"cable_node: published {self.published} joint states, stamps {self._first_stamp} to "
+              f"{self._last_stamp} ns; dropped inputs: {dropped}", flush=True)
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = CableNode()
-    except HandgraspError as e:
-        print(f"cable_node: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        print(f"cable_node: {node.summary()}", flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("cable_node", CableNode, args)
 
 
 if __name__ == "__main__":

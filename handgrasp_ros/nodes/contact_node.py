@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
@@ -34,6 +33,7 @@ from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
@@ -60,6 +60,7 @@ class ContactNode(Node):
             raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
         self.bad = BadInputLog(self.get_logger())
         self.closure: HandClosure | None = None
+        self._closure_version = -1
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, STREAM)
@@ -81,7 +82,6 @@ class ContactNode(Node):
         except HandgraspError as e:
             self.bad.drop("object mesh", str(e))
             return
-        self.closure = None
         self.get_logger().info(f"new object from {topics.OBJECT_MESH}: {obj!r}")
 
     def on_pose(self, msg: PoseStamped) -> None:
@@ -89,8 +89,6 @@ class ContactNode(Node):
             self.object_input.on_pose(msg)
         except HandgraspError as e:
             self.bad.drop("object pose", str(e))
-            return
-        self.closure = None
 
     # ------------------------------------------------------------------ joint states
     def on_joint_state(self, msg: JointState) -> None:
@@ -103,10 +101,12 @@ class ContactNode(Node):
             return
         if self.obj is None:
             return
-        if self.closure is None:
+        if self.closure is None or self._closure_version != self.object_input.version:
+            self._closure_version = self.object_input.version
             try:
                 self.closure = self.solver.close_hand(self.obj, self.s_max, self.mode)
             except HandgraspError as e:
+                self.closure = None
                 self.bad.drop("object", str(e))
                 return
             for r in self.closure.results.values():
@@ -124,21 +124,7 @@ class ContactNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = ContactNode()
-    except HandgraspError as e:
-        print(f"contact_node: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("contact_node", ContactNode, args)
 
 
 if __name__ == "__main__":

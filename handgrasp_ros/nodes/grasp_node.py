@@ -9,7 +9,7 @@ For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/cable_tension`` (Float64, N: least total tension; NaN when the object cannot be held),
 ``/grasp/force_closure`` (Bool, transient local), ``/grasp/verdict`` (DiagnosticArray) and
 ``/grasp/markers`` (MarkerArray). An unchanged contact set (same cloud bytes, same joint
-state, same object) is not analysed again: the last results are republished with the new stamp.
+state of the touching fingers, same object) is not analysed again: the last results are republished with the new stamp.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ import sys
 from collections import OrderedDict
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
@@ -35,6 +34,7 @@ from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.object_input import ObjectInput
@@ -140,7 +140,10 @@ class GraspNode(Node):
         angles = self.joint_states.get(stamp, self.latest_angles)
         if angles is None:
             angles = self.kin.angles_from_folds(0.0)
-        key = (bytes(msg.data), self.object_input.version, angles.tobytes())
+        # Only the touching fingers' joints enter the analysis (their contact Jacobians).
+        touching = sorted({c.finger for c in contacts if c.finger != "palm"})
+        key = (bytes(msg.data), self.object_input.version,
+               tuple(angles[self.kin.cable.finger_slice(f)].tobytes() for f in touching))
         if key == self._last_key and self._last_out is not None:
             self._publish(msg.header, *self._last_out)
             return
@@ -177,21 +180,7 @@ class GraspNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = GraspNode()
-    except HandgraspError as e:
-        print(f"grasp_node: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("grasp_node", GraspNode, args)
 
 
 if __name__ == "__main__":

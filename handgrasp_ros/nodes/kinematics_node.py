@@ -31,7 +31,6 @@ from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
-import rclpy
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -42,6 +41,7 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.qos import STREAM
 
@@ -157,21 +157,7 @@ class KinematicsNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = KinematicsNode()
-    except HandgraspError as e:
-        print(f"kinematics_node: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("kinematics_node", KinematicsNode, args)
 
 
 if __name__ == "__main__":

@@ -5,14 +5,23 @@ Shared by contact_node and grasp_node so both see the same object the same way.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
-from handgrasp_ros.exceptions import ObjectError
-from handgrasp_ros.nodes.object_params import declare_object_parameters, object_from_parameters
-from handgrasp_ros.objects import GraspObject, from_arrays
+from rcl_interfaces.msg import SetParametersResult
+
+from handgrasp_ros.exceptions import HandgraspError, ObjectError
+from handgrasp_ros.nodes.object_params import (
+    OBJECT_PARAMETERS,
+    declare_object_parameters,
+    object_from_parameters,
+    spec_from_values,
+)
+from handgrasp_ros.objects import GraspObject, from_arrays, load_object
 
 
 def pose_from_msg(msg: PoseStamped) -> np.ndarray:
@@ -50,27 +59,49 @@ class ObjectInput:
 
     Declares the shared object parameters on ``node``; :meth:`on_mesh` and :meth:`on_pose`
     raise :class:`ObjectError` for bad messages (the node drops them with the reason).
+    Setting the object parameters at run time (``ros2 param set``, or the
+    SetParametersAtomically service for several at once) loads the new object; a spec that
+    does not load is refused with the reason, and the old object stays.
     """
 
-    def __init__(self, node) -> None:
+    def __init__(self, node, on_change: Callable[[GraspObject | None], None] | None = None) -> None:
         self._node = node
+        self._on_change = on_change
         declare_object_parameters(node)
         self.obj: GraspObject | None = object_from_parameters(node)
         self.version = 0
+        node.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _changed(self, obj: GraspObject | None) -> GraspObject | None:
+        self.obj = obj
+        self.version += 1
+        if self._on_change is not None:
+            self._on_change(obj)
+        return obj
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params if p.name in OBJECT_PARAMETERS}
+        if not changes:
+            return SetParametersResult(successful=True)
+        values = {name: self._node.get_parameter(name).value for name in OBJECT_PARAMETERS}
+        values.update(changes)
+        try:
+            spec = spec_from_values(values)
+            obj = load_object(spec) if spec is not None else None
+        except HandgraspError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        self._changed(obj)
+        return SetParametersResult(successful=True)
 
     def on_mesh(self, msg: Mesh) -> GraspObject:
         v, t = mesh_arrays(msg)
         mass = float(self._node.get_parameter("mass").value) or None
         pose = self.obj.pose if self.obj is not None else np.eye(4)
-        self.obj = from_arrays(v, t, mass=mass, density=float(self._node.get_parameter("density").value),
-                               pose=pose, name="grasp_object")
-        self.version += 1
-        return self.obj
+        return self._changed(from_arrays(v, t, mass=mass, density=float(self._node.get_parameter("density").value),
+                                         pose=pose, name="grasp_object"))
 
     def on_pose(self, msg: PoseStamped) -> GraspObject:
         T = pose_from_msg(msg)
         if self.obj is None:
             raise ObjectError("an object pose arrived before any object")
-        self.obj = self.obj.with_pose(T)
-        self.version += 1
-        return self.obj
+        return self._changed(self.obj.with_pose(T))

@@ -42,7 +42,11 @@ def declare_object_parameters(node) -> None:
 
 def object_spec(node) -> dict[str, Any] | None:
     """The :func:`load_object` spec of the node's parameters; None when ``shape`` is empty."""
-    values = {name: node.get_parameter(name).value for name in OBJECT_PARAMETERS}
+    return spec_from_values({name: node.get_parameter(name).value for name in OBJECT_PARAMETERS})
+
+
+def spec_from_values(values: dict[str, Any]) -> dict[str, Any] | None:
+    """The :func:`load_object` spec of parameter values (unset values dropped); None without a shape."""
     if not values["shape"]:
         return None
     spec: dict[str, Any] = {}

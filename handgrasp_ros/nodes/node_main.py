@@ -1,0 +1,48 @@
+"""The one ``main()`` of every node: init, spin until SIGINT/SIGTERM, finish, shut down.
+
+rclpy's own signal handler shuts the context down while the executor may be taking a
+message, which can end a node with a traceback and exit code 1; instead the signals set a
+flag (:mod:`~handgrasp_ros.nodes.stop_signal`) and the node stops between callbacks. A
+node may define ``drain(executor)`` (take what is still queued) and ``finish()`` (write
+files, log a summary); a :class:`HandgraspError` while building it is one line on stderr
+and exit code 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.nodes.stop_signal import stop_on_signals
+
+
+def run_node(name: str, factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Build the node with ``factory`` and spin it until a stop signal; returns the exit code."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
+    try:
+        node = factory()
+    except HandgraspError as e:
+        print(f"{name}: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        if hasattr(node, "drain"):
+            node.drain(executor)
+    finally:
+        if hasattr(node, "finish"):
+            node.finish()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

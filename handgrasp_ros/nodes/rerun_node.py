@@ -1,0 +1,316 @@
+"""rerun_node: logs the suite's topics live to Rerun (a saved .rrd or a local web viewer).
+
+Subscribes (any subset may be running): ``/hand/joint_states``, ``/hand/fold``,
+``/hand/fingertips``, ``/grasp/joint_states``, ``/grasp/contacts`` (PointCloud2, decoded with
+:mod:`handgrasp_ros.nodes.contact_cloud`),
+``/grasp/wrench/<finger>``, ``/grasp/wrench/net``, ``/grasp/cable_tension``,
+``/grasp/verdict``, ``/grasp/object`` + ``/grasp/object_pose``, ``/robot_description``
+(latched; only noted: the hand config gives the geometry). Entity paths: see
+:mod:`handgrasp_ros.viz.rerun_log`.
+
+The hand is drawn from ``/hand/joint_states`` until the first ``/grasp/joint_states`` arrives
+(the configuration with fingers stopped at the object), then from that topic only. The
+``time`` timeline follows message stamps; unstamped messages (Float64) get the node clock.
+
+Parameters: ``save`` (path of an .rrd to write; empty: no file), ``connect`` (URL of a
+running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 127.0.0.1 on
+``grpc_port``/``web_port`` (0: free ports); ``hand_config``; ``mu`` and ``cone_facets``
+(friction cones drawn at contacts, as the grasp node's); the shared object parameters of
+:mod:`handgrasp_ros.nodes.object_params` (``shape`` empty: no object until ``/grasp/object``
+and ``/grasp/object_pose`` arrive).
+SIGINT/SIGTERM: the queued messages are taken, then the recording is flushed and closed.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray, PoseStamped, WrenchStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState, PointCloud2
+from shape_msgs.msg import Mesh
+from std_msgs.msg import Float64, String
+
+from handgrasp_ros import topics
+from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.hand.config import load_hand_config
+from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.nodes.bad_input import BadInputLog
+from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
+from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.stop_signal import stop_on_signals
+from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
+
+_LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+
+
+def _stamp_or_now(node: Node, header) -> Nanos:
+    ns = time_ns(header.stamp)
+    return Nanos(ns if ns > 0 else node.get_clock().now().nanoseconds)
+
+
+class RerunNode(Node):
+    def __init__(self) -> None:
+        super().__init__("rerun_node")
+        self.declare_parameter("save", "")
+        self.declare_parameter("connect", "")
+        self.declare_parameter("grpc_port", 9876)
+        self.declare_parameter("web_port", 9090)
+        self.declare_parameter("hand_config", "")
+        self.declare_parameter("mu", 0.5)
+        self.declare_parameter("cone_facets", 8)
+        self.bad = BadInputLog(self.get_logger())
+        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.kin = HandKinematics(config)
+        self.mu = float(self.get_parameter("mu").value)
+        self.cone_facets = int(self.get_parameter("cone_facets").value)
+        if not (math.isfinite(self.mu) and self.mu >= 0):
+            raise HandgraspError(f"parameter mu must be >= 0, got {self.mu}")
+        if self.cone_facets < 3:
+            raise HandgraspError(f"parameter cone_facets must be >= 3, got {self.cone_facets}")
+        self.object_input = ObjectInput(self, on_change=self._log_object)
+        obj = self.object_input.obj
+
+        save = str(self.get_parameter("save").value or "")
+        connect = str(self.get_parameter("connect").value or "")
+        if save:
+            self.recorder = GraspRecorder(kinematics=self.kin, save=save)
+            where = f"writing {save}"
+        elif connect:
+            self.recorder = GraspRecorder(kinematics=self.kin, connect=connect)
+            where = f"streaming to {connect}"
+        else:
+            try:
+                self.recorder = GraspRecorder(kinematics=self.kin, serve=True,
+                                              grpc_port=int(self.get_parameter("grpc_port").value),
+                                              web_port=int(self.get_parameter("web_port").value))
+            except RuntimeError as e:
+                raise HandgraspError(f"cannot serve a Rerun viewer: {e} (give save:=<file.rrd> instead)") from None
+            where = f"web viewer at {self.recorder.web_url}"
+        # Hand frames are sent in batches (see GraspRecorder.batch_frames); at most 0.2 s late.
+        self.create_timer(0.2, self.recorder.flush_hand)
+        if obj is not None:
+            self.recorder.log_object(Nanos(self.get_clock().now().nanoseconds), obj)
+
+        self._grasp_js_seen = False
+        self._last_stamp_ns = 0
+        self._callbacks = 0
+        self._contacts: tuple[np.ndarray, np.ndarray, list[str], list[str]] | None = None
+        self._finger_forces: dict[str, tuple[int, np.ndarray]] = {}
+        self._object_mesh_pending = False
+
+        sub = self.create_subscription
+        sub(JointState, topics.JOINT_STATES, self.on_hand_joint_states, STREAM)
+        sub(JointState, topics.GRASP_JOINT_STATES, self.on_grasp_joint_states, STREAM)
+        sub(Float64, topics.FOLD, self.on_fold, STREAM)
+        sub(PoseArray, topics.FINGERTIPS, self.on_fingertips, STREAM)
+        sub(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
+        for f in config.finger_names:
+            sub(WrenchStamped, topics.finger_wrench(f), lambda m, f=f: self.on_finger_wrench(f, m), STREAM)
+        sub(WrenchStamped, topics.WRENCH_NET, self.on_net_wrench, STREAM)
+        sub(Float64, topics.CABLE_TENSION, self.on_tension, STREAM)
+        sub(DiagnosticArray, topics.VERDICT, self.on_verdict, STREAM)
+        sub(Mesh, topics.OBJECT_MESH, self.on_object_mesh, STREAM)  # volatile: matches any publisher
+        sub(PoseStamped, topics.OBJECT_POSE, self.on_object_pose, STREAM)
+        sub(String, topics.ROBOT_DESCRIPTION, self.on_robot_description, LATCHED)
+        self.get_logger().info(f"rerun_node: {where}" + (f", object {obj.name}" if obj is not None else ""))
+
+    # ------------------------------------------------------------------ object
+    def _log_object(self, obj) -> None:
+        """A new object (parameters set at run time, /grasp/object or /grasp/object_pose)."""
+        if obj is not None and hasattr(self, "recorder"):
+            self.recorder.log_object(Nanos(self.get_clock().now().nanoseconds), obj)
+
+    # ------------------------------------------------------------------ hand
+    def _angles(self, msg: JointState, kind: str):
+        try:
+            return self.kin.angles_from_named(list(msg.name), list(msg.position))
+        except HandgraspError as e:
+            self.bad.drop(kind, str(e))
+            return None
+
+    def on_hand_joint_states(self, msg: JointState) -> None:
+        if self._grasp_js_seen:
+            return
+        a = self._angles(msg, "hand joint state")
+        if a is not None:
+            self._log_hand(msg, a)
+
+    def on_grasp_joint_states(self, msg: JointState) -> None:
+        a = self._angles(msg, "grasp joint state")
+        if a is None:
+            return
+        if not self._grasp_js_seen:
+            self._grasp_js_seen = True
+            self.get_logger().info("drawing the hand from /grasp/joint_states from now on")
+        self._log_hand(msg, a)
+
+    def _log_hand(self, msg: JointState, angles: np.ndarray) -> None:
+        t = _stamp_or_now(self, msg.header)
+        self._callbacks += 1
+        self._last_stamp_ns = max(self._last_stamp_ns, int(t))
+        self.recorder.log_hand(t, angles)
+
+    def on_fold(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):
+            self.bad.drop("fold", f"not finite: {msg.data}")
+            return
+        self.recorder.log_scalars(Nanos(self.get_clock().now().nanoseconds), fold=msg.data)
+
+    def on_fingertips(self, msg: PoseArray) -> None:
+        p = np.array([[q.position.x, q.position.y, q.position.z] for q in msg.poses], dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(p)):
+            self.bad.drop("fingertips", "non-finite position")
+            return
+        self.recorder.log_fingertips(_stamp_or_now(self, msg.header), p)
+
+    # ------------------------------------------------------------------ grasp
+    def _decode_cloud(self, msg: PointCloud2):
+        """(points, normals, fingers, links) of a /grasp/contacts cloud."""
+        cs = cloud_to_contacts(msg, self.kin.link_names)
+        P = np.array([c.point for c in cs], dtype=float).reshape(-1, 3)
+        N = np.array([c.normal for c in cs], dtype=float).reshape(-1, 3)
+        return P, N, [c.finger for c in cs], [c.link for c in cs]
+
+    def on_contacts(self, msg: PointCloud2) -> None:
+        try:
+            dec = self._decode_cloud(msg)
+        except (HandgraspError, ValueError, KeyError, TypeError) as e:
+            self.bad.drop("contacts", str(e))
+            return
+        P, N, fingers, links = dec
+        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(N))):
+            self.bad.drop("contacts", "non-finite point or normal")
+            return
+        self._contacts = dec
+        self.recorder.log_contacts(_stamp_or_now(self, msg.header), P, N, labels=links or None,
+                                   mu=self.mu, cone_facets=self.cone_facets)
+
+    def _finger_anchor(self, finger: str) -> np.ndarray | None:
+        if self._contacts is None:
+            return None
+        P, _, fingers, _ = self._contacts
+        idx = [i for i, f in enumerate(fingers) if f == finger]
+        return P[idx].mean(axis=0) if idx else None
+
+    def on_finger_wrench(self, finger: str, msg: WrenchStamped) -> None:
+        f = np.array([msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z], dtype=float)
+        if not np.all(np.isfinite(f)):
+            self.bad.drop("finger wrench", f"non-finite force from {finger}")
+            return
+        t = _stamp_or_now(self, msg.header)
+        self._finger_forces[finger] = (int(t), f)
+        # Draw the latest force of every finger that has contacts, tip at its contacts' mean point.
+        names, origins, forces = [], [], []
+        for name, (_, force) in self._finger_forces.items():
+            anchor = self._finger_anchor(name)
+            if anchor is not None:
+                names.append(name)
+                origins.append(anchor)
+                forces.append(force)
+        if names:
+            self.recorder.log_forces(t, np.array(origins), np.array(forces), labels=names)
+        if self._contacts is not None:
+            P, N, fingers, _ = self._contacts
+            idx = [i for i, ff in enumerate(fingers) if ff == finger]
+            if idx:
+                n = N[idx].sum(axis=0)
+                nn = np.linalg.norm(n)
+                if nn > 1e-9:
+                    self.recorder.log_scalars(t, normal_forces={finger: float(max(f @ (n / nn), 0.0))})
+
+    def on_net_wrench(self, msg: WrenchStamped) -> None:
+        f = np.array([msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z], dtype=float)
+        if not np.all(np.isfinite(f)):
+            self.bad.drop("net wrench", "non-finite force")
+            return
+        self.recorder.log_net_force(_stamp_or_now(self, msg.header), f)
+
+    def on_tension(self, msg: Float64) -> None:
+        if not math.isfinite(msg.data):
+            self.bad.drop("cable tension", f"not finite: {msg.data}")
+            return
+        self.recorder.log_scalars(Nanos(self.get_clock().now().nanoseconds), cable_tension=msg.data)
+
+    def on_verdict(self, msg: DiagnosticArray) -> None:
+        if not msg.status:
+            self.bad.drop("verdict", "DiagnosticArray without status")
+            return
+        st = msg.status[0]
+        level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
+        values = {kv.key: kv.value for kv in st.values}
+        self.recorder.log_verdict(_stamp_or_now(self, msg.header), _LEVELS.get(level, str(level)), st.message, values)
+
+    def on_object_mesh(self, msg: Mesh) -> None:
+        try:
+            self.object_input.on_mesh(msg)
+        except HandgraspError as e:
+            self.bad.drop("object mesh", str(e))
+
+    def on_object_pose(self, msg: PoseStamped) -> None:
+        try:
+            self.object_input.on_pose(msg)
+        except HandgraspError as e:
+            self.bad.drop("object pose", str(e))
+
+    def on_robot_description(self, msg: String) -> None:
+        self.get_logger().info(f"/robot_description received ({len(msg.data)} chars); geometry comes from the hand config")
+
+    # ------------------------------------------------------------------ shutdown
+    def drain(self, executor, quiet_s: float = 0.25, budget_s: float = 3.0) -> None:
+        """Take the messages still queued: until a joint state stamped after the stop request
+        arrives (the backlog is caught up), nothing arrives for ``quiet_s``, or ``budget_s``."""
+        stop_ns = self.get_clock().now().nanoseconds
+        lag = (stop_ns - self._last_stamp_ns) * 1e-9 if self._last_stamp_ns else float("nan")
+        start = last = time.monotonic()
+        n0 = self._callbacks
+        while True:
+            executor.spin_once(timeout_sec=0.02)
+            now = time.monotonic()
+            if self._callbacks != n0:
+                n0, last = self._callbacks, now
+            if self._last_stamp_ns >= stop_ns or now - last > quiet_s or now - start > budget_s:
+                break
+        self.get_logger().info(f"stopping: joint states were {lag:.3f} s behind; drained for {time.monotonic() - start:.3f} s")
+
+    def finish(self) -> None:
+        self.recorder.close()
+        self.get_logger().info(f"recorded {self.recorder.frames} hand frames"
+                               + (f" to {self.recorder.save_path}" if self.recorder.save_path else ""))
+        if self.bad.total:
+            self.get_logger().info(f"dropped messages: {dict(self.bad.counts)}")
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = stop_on_signals()
+    try:
+        node = RerunNode()
+    except HandgraspError as e:
+        print(f"rerun_node: error: {e}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        node.drain(executor)
+    finally:
+        node.finish()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""The main job: `make demo` runs end to end, stops what it started, and agrees with `handgrasp evaluate`."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _evaluate_args(spec: dict, settings: dict) -> list[str]:
+    """`handgrasp evaluate` arguments for a demo object spec."""
+    shape = spec["shape"]
+    if shape == "ycb":
+        obj = f"ycb:{Path(spec['mesh_path']).name}"
+        extra = ["--ycb-root", str(Path(spec["mesh_path"]).parent)]
+    else:
+        keys = {"cylinder": ("radius", "length"), "box": ("size",), "polyhedron": ("seed", "scale")}[shape]
+        parts = [f"{k}={'x'.join(str(x) for x in spec[k]) if isinstance(spec[k], list) else spec[k]}" for k in keys]
+        obj = f"{shape}:{','.join(parts)}"
+        extra = []
+    args = [obj, *extra, "--position", *map(str, spec.get("position", [0, 0, 0])),
+            "--rpy", *map(str, spec.get("orientation_rpy", [0, 0, 0])),
+            "--gravity", *map(str, settings["gravity_direction"]), "--mu", str(settings["mu"]), "--json"]
+    if spec.get("mass"):
+        args += ["--mass", str(spec["mass"])]
+    if spec.get("density"):
+        args += ["--density", str(spec["density"])]
+    return args
+
+
+def _our_processes() -> list[str]:
+    out = []
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if "handgrasp_ros.nodes." in cmd and "handgrasp_ros.nodes.demo" not in cmd:
+                out.append(cmd)
+    return out
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    cwd = tmp_path_factory.mktemp("demo")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run([sys.executable, "-m", "handgrasp_ros.nodes.demo"], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=420)
+    return cwd, proc
+
+
+def test_demo_succeeds_and_writes_its_outputs(demo_run):
+    cwd, proc = demo_run
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    out = cwd / "out"
+    assert (out / "handgrasp_demo.rrd").stat().st_size > 10_000
+    png = (out / "handgrasp_demo.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+    for name in ("object", "holds", "closure", "epsilon", "tension N", "% limit"):
+        assert name in proc.stdout
+    assert "handgrasp_demo.rrd" in proc.stdout
+
+
+def test_demo_leaves_no_process_behind(demo_run):
+    assert demo_run[1].returncode == 0
+    assert _our_processes() == []
+
+
+def test_demo_table_matches_handgrasp_evaluate(demo_run):
+    cwd, proc = demo_run
+    assert proc.returncode == 0
+    data = json.loads((cwd / "out" / "handgrasp_demo.json").read_text())
+    rows = {r["object"]: r for r in data["rows"]}
+    assert {"cup", "box", "polyhedron_7"} <= set(rows)
+    for name, spec in data["objects"].items():
+        ev = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "evaluate", *_evaluate_args(spec, data["settings"])],
+                            capture_output=True, text=True, timeout=120, env=dict(os.environ, PYTHONPATH=str(REPO)))
+        assert ev.returncode == 0, ev.stderr
+        d = json.loads(ev.stdout)
+        row = rows[name]
+        assert row["holds"] == d["holds"], name
+        assert row["force_closure"] == d["force_closure"], name
+        assert row["contacts"] == d["num_contacts"], name
+        assert row["mass_kg"] == pytest.approx(d["object"]["mass_kg"], rel=1e-6), name
+        # The nodes pass contacts as float32 point clouds: agreement to ~1e-5 relative.
+        if d["tension"] is not None and d["tension"]["feasible"]:
+            assert row["cable_tension_N"] == pytest.approx(d["tension"]["total_N"], rel=1e-4, abs=1e-4), name
+        else:
+            assert row["cable_tension_N"] is None, name
+        if d["epsilon"] is not None:
+            assert row["epsilon"] == pytest.approx(d["epsilon"], rel=1e-3, abs=1e-6), name
+        assert row["reason"].split(":")[0] == d["reason"].split(":")[0], name

@@ -1,0 +1,146 @@
+"""rerun_node from the colcon install, recording what cable_node publishes; the .rrd reads back."""
+
+from __future__ import annotations
+
+import re
+import socket
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+pytest.importorskip("datafusion")
+
+from handgrasp_ros import topics  # noqa: E402
+from handgrasp_ros.viz import entity_paths, read_rrd, rows  # noqa: E402
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
+    rrd = tmp_path / "live.rrd"
+    listener.subscribe(topics.JOINT_STATES, JointState)
+    rerun = start_node("rerun_node", f"save:={rrd}", "shape:=cylinder", "radius:=0.03", "length:=0.1",
+                       "position:=[0.09, 0.0, -0.06]")
+    # Let the recorder come up before the ramp starts, so it sees the hand move.
+    deadline = time.monotonic() + 20
+    while "writing" not in rerun.log():
+        assert rerun.alive(), rerun.log()[-3000:]
+        assert time.monotonic() < deadline, "rerun_node did not start"
+        time.sleep(0.05)
+    # A 4 s ramp: DDS discovery between rerun_node (~20 subscriptions) and cable_node took up to
+    # ~2 s here, the recorder must still see a good part of it. Stop once the hand is closed.
+    cable = start_node("cable_node", "profile:=ramp", "profile_period:=4.0", "rate_hz:=100.0")
+    closed = kin.angles_from_folds(1.0)
+    listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 150 and np.allclose(m[-1].position, closed),
+                      timeout=30, procs=[cable, rerun])
+    time.sleep(0.5)
+    assert rerun.stop() == 0, rerun.log()[-3000:]
+    cable.stop()
+    assert rrd.stat().st_size > 0
+
+    sent = {_stamp_ns(m): kin.angles_from_named(list(m.name), list(m.position)) for m in listener.get(topics.JOINT_STATES)}
+    df = read_rrd(rrd)
+    paths = entity_paths(df)
+    tips = dict(rows(df, "hand/fingertips", "Points3D", "positions"))
+    diag = (f"{len(tips)} fingertip rows {min(tips, default=0)}..{max(tips, default=0)}, {len(sent)} sent "
+            f"{min(sent, default=0)}..{max(sent, default=0)}\n{rerun.log()[-2000:]}")
+    assert {"hand/fingertips", "hand/palm", "hand/index_distal", "plots/fold", "plots/fold/index", "object"} <= paths, diag
+    common = sorted(set(tips) & set(sent))
+    assert len(common) >= 100, (len(tips), len(sent), len(common))
+    for t in common:
+        np.testing.assert_allclose(tips[t], kin.fingertip_positions(sent[t]), atol=1e-6)
+    # The ramp closes the hand: the recorded index fold goes from (nearly) open to closed.
+    folds = [v[0] for _, v in rows(df, "plots/fold/index", "Scalars", "scalars")]
+    assert min(folds) < 0.75 and max(folds) == pytest.approx(1.0), diag
+    assert "/robot_description received" in rerun.log()
+    assert len(rows(df, "plots/fold", "Scalars", "scalars")) >= 100
+    verts = rows(df, "object", "Mesh3D", "vertex_positions")[0][1]
+    assert verts[:, 2].max() == pytest.approx(0.05, abs=1e-6)
+    tr = rows(df, "object", "Transform3D", "translation")[0][1]
+    np.testing.assert_allclose(tr.reshape(3), [0.09, 0.0, -0.06], atol=1e-7)
+
+
+def test_rerun_node_serves_a_local_web_viewer(start_node):
+    node = start_node("rerun_node", "grpc_port:=0", "web_port:=0")
+    deadline = time.monotonic() + 30
+    while not (m := re.search(r"web viewer at (http://127\.0\.0\.1:(\d+)\S*)", node.log())):
+        assert node.alive(), node.log()[-3000:]
+        assert time.monotonic() < deadline, node.log()[-3000:]
+        time.sleep(0.1)
+    url, port = m.group(1), int(m.group(2))
+    with urllib.request.urlopen(url, timeout=10) as r:
+        assert r.status == 200
+    # Bound to localhost only: the port is not reachable on another local address.
+    try:
+        other = socket.gethostbyname(socket.gethostname())
+    except OSError:
+        other = "127.0.0.1"
+    if not other.startswith("127."):
+        with pytest.raises(OSError):
+            socket.create_connection((other, port), timeout=1).close()
+    assert node.stop() == 0
+
+
+def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import PointCloud2
+    from std_msgs.msg import Float64
+
+    from handgrasp_ros.contacts.contact import Contact
+    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.viz import FORCE_SCALE_M_PER_N
+    from handgrasp_ros.viz.rrd_reader import text_rows
+
+    rrd = tmp_path / "grasp.rrd"
+    node = start_node("rerun_node", f"save:={rrd}")
+    cs = [Contact(point=np.array([0.1, 0.0, -0.03]), normal=np.array([0.0, 0.0, 1.0]), finger="index", link="index_distal"),
+          Contact(point=np.array([0.07, 0.03, -0.07]), normal=np.array([0.6, 0.0, 0.8]), finger="thumb", link="thumb_distal")]
+    pubs = {t: listener.publisher(t, ty) for t, ty in (
+        (topics.CONTACTS, PointCloud2), (topics.finger_wrench("index"), WrenchStamped),
+        (topics.WRENCH_NET, WrenchStamped), (topics.CABLE_TENSION, Float64), (topics.VERDICT, DiagnosticArray))}
+    for t in pubs:
+        listener.wait_for_subscribers(t, timeout=20)
+    stamp = listener.node.get_clock().now().to_msg()
+    t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+    pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
+    time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
+    w = WrenchStamped()
+    w.header.stamp = stamp
+    w.wrench.force.z = 2.0
+    pubs[topics.finger_wrench("index")].publish(w)
+    bad = WrenchStamped()
+    bad.header.stamp = stamp
+    bad.wrench.force.x = float("nan")
+    pubs[topics.WRENCH_NET].publish(bad)  # dropped, logged once
+    pubs[topics.WRENCH_NET].publish(w)
+    pubs[topics.CABLE_TENSION].publish(Float64(data=12.5))
+    d = DiagnosticArray()
+    d.header.stamp = stamp
+    d.status = [DiagnosticStatus(level=DiagnosticStatus.WARN, name="grasp", message="holds; no force closure",
+                                 values=[KeyValue(key="contacts", value="2")])]
+    pubs[topics.VERDICT].publish(d)
+    time.sleep(0.5)
+    assert node.stop() == 0, node.log()[-3000:]
+    assert node.log().count("dropped net wrench") == 1
+
+    df = read_rrd(rrd)
+    P = np.array([c.point for c in cs])
+    got = dict(rows(df, "grasp/contacts", "Points3D", "positions"))
+    np.testing.assert_allclose(got[t_ns], P, atol=1e-6)
+    vec = dict(rows(df, "grasp/forces", "Arrows3D", "vectors"))[t_ns]
+    org = dict(rows(df, "grasp/forces", "Arrows3D", "origins"))[t_ns]
+    np.testing.assert_allclose(vec, [[0.0, 0.0, 2.0 * FORCE_SCALE_M_PER_N]], atol=1e-7)
+    np.testing.assert_allclose(org + vec, P[:1], atol=1e-6)
+    assert dict(rows(df, "plots/normal_force/index", "Scalars", "scalars"))[t_ns][0] == pytest.approx(2.0)
+    net = dict(rows(df, "grasp/net_force", "Arrows3D", "vectors"))
+    assert list(net) == [t_ns]
+    assert [v[0] for _, v in rows(df, "plots/cable_tension", "Scalars", "scalars")] == [12.5]
+    (tv, text), = text_rows(df, "grasp/verdict")
+    assert tv == t_ns and "WARN" in text and "no force closure" in text and "| contacts | 2 |" in text
+    assert "grasp/cones" in entity_paths(df)
