@@ -208,8 +208,7 @@ def run_object(driver: DemoDriver, run: ObjectRun, wrist_full: float, cfg: dict,
     driver.verdicts.clear()
     # Nodes may still be working through messages of the previous object: a verdict counts
     # only when it names this object and answers a joint state stamped after the switch.
-    driver.accept = lambda v: (v.status and v.status[0].hardware_id == run.name
-                               and v.header.stamp.sec * 10**9 + v.header.stamp.nanosec > t_switch)
+    driver.accept = lambda v: bool(v.status) and v.status[0].hardware_id == run.name and _stamp_ns(v) > t_switch
     rate = 100.0
     steps = int(cfg.get("ramp_seconds", 2.0) * rate)
     for k in range(steps + 1):
@@ -218,7 +217,9 @@ def run_object(driver: DemoDriver, run: ObjectRun, wrist_full: float, cfg: dict,
         if k % 10 == 0 and sys.stdout.isatty():
             print(f"\r[{index}/{total}] {run.name:<14} fold {k / steps:4.2f}  verdicts {len(driver.verdicts):4d}", end="", flush=True)
     driver.spin_for(cfg.get("hold_seconds", 0.4))
-    driver.wait_until(f"a verdict for {run.name}", lambda: bool(driver.verdicts), 10.0)
+    # The verdict of the closed hand: one answering a joint state stamped after the hold.
+    t_closed = driver.node.get_clock().now().nanoseconds
+    driver.wait_until(f"a verdict for {run.name} closed", lambda: bool(driver.verdicts) and _stamp_ns(driver.verdicts[-1]) >= t_closed, 20.0)
     last = driver.verdicts[-1].status[0]
     run.verdict = {kv.key: kv.value for kv in last.values}
     run.message = last.message
@@ -231,6 +232,10 @@ def run_object(driver: DemoDriver, run: ObjectRun, wrist_full: float, cfg: dict,
         tension = float({kv.key: kv.value for kv in st.values}.get("cable_tension_N", "nan"))
         if fold is not None:
             run.curve.append((fold, tension))
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
 def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
