@@ -22,10 +22,8 @@ from __future__ import annotations
 import math
 import sys
 
-from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
-from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.first_contact import MODES, FirstContactSolver, HandClosure
@@ -47,7 +45,7 @@ class ContactNode(Node):
         self.declare_parameter("hand_config", "")
         self.declare_parameter("mode", "any_link")
         self.declare_parameter("s_max", 1.0)
-        self.object_input = ObjectInput(self)
+        self.object_input = ObjectInput(self, on_change=lambda obj: self.get_logger().info(f"new object: {obj!r}"))
         config = load_hand_config(self.get_parameter("hand_config").value or None)
         self.kin = HandKinematics(config)
         self.cable = self.kin.cable
@@ -64,8 +62,7 @@ class ContactNode(Node):
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, STREAM)
-        self.create_subscription(Mesh, topics.OBJECT_MESH, self.on_mesh, STREAM)
-        self.create_subscription(PoseStamped, topics.OBJECT_POSE, self.on_pose, STREAM)
+        self.object_input.subscribe(self.bad)
         self.get_logger().info(
             f"contact_node: mode {self.mode}, object {self.obj!r}" if self.obj is not None
             else f"contact_node: mode {self.mode}, no object yet (waiting for {topics.OBJECT_MESH})"
@@ -75,20 +72,6 @@ class ContactNode(Node):
     @property
     def obj(self) -> GraspObject | None:
         return self.object_input.obj
-
-    def on_mesh(self, msg: Mesh) -> None:
-        try:
-            obj = self.object_input.on_mesh(msg)
-        except HandgraspError as e:
-            self.bad.drop("object mesh", str(e))
-            return
-        self.get_logger().info(f"new object from {topics.OBJECT_MESH}: {obj!r}")
-
-    def on_pose(self, msg: PoseStamped) -> None:
-        try:
-            self.object_input.on_pose(msg)
-        except HandgraspError as e:
-            self.bad.drop("object pose", str(e))
 
     # ------------------------------------------------------------------ joint states
     def on_joint_state(self, msg: JointState) -> None:

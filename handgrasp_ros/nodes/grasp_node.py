@@ -20,10 +20,9 @@ from collections import OrderedDict
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
-from shape_msgs.msg import Mesh
 from std_msgs.msg import Bool, Float64, Header
 from visualization_msgs.msg import MarkerArray
 
@@ -78,8 +77,7 @@ class GraspNode(Node):
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
         self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
         self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
-        self.create_subscription(Mesh, topics.OBJECT_MESH, self.on_mesh, STREAM)
-        self.create_subscription(PoseStamped, topics.OBJECT_POSE, self.on_pose, STREAM)
+        self.object_input.subscribe(self.bad)
         obj = self.object_input.obj
         self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
 
@@ -100,18 +98,6 @@ class GraspNode(Node):
                              fatigue_free_fraction=float(p("fatigue_free_fraction")))
 
     # ------------------------------------------------------------------ inputs
-    def on_mesh(self, msg: Mesh) -> None:
-        try:
-            self.object_input.on_mesh(msg)
-        except HandgraspError as e:
-            self.bad.drop("object mesh", str(e))
-
-    def on_pose(self, msg: PoseStamped) -> None:
-        try:
-            self.object_input.on_pose(msg)
-        except HandgraspError as e:
-            self.bad.drop("object pose", str(e))
-
     def on_joint_state(self, msg: JointState) -> None:
         try:
             angles = self.kin.angles_from_named(list(msg.name), list(msg.position))

@@ -21,6 +21,7 @@ from handgrasp_ros.nodes.object_params import (
     object_from_parameters,
     spec_from_values,
 )
+from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
 
 
@@ -71,6 +72,22 @@ class ObjectInput:
         self.obj: GraspObject | None = object_from_parameters(node)
         self.version = 0
         node.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def subscribe(self, bad) -> None:
+        """Subscribe ``/grasp/object`` and ``/grasp/object_pose``; a bad message is dropped via ``bad``
+        (a :class:`~handgrasp_ros.nodes.bad_input.BadInputLog`) with its reason."""
+
+        def guarded(kind: str, handler):
+            def callback(msg) -> None:
+                try:
+                    handler(msg)
+                except HandgraspError as e:
+                    bad.drop(kind, str(e))
+
+            return callback
+
+        self._node.create_subscription(Mesh, topics.OBJECT_MESH, guarded("object mesh", self.on_mesh), STREAM)
+        self._node.create_subscription(PoseStamped, topics.OBJECT_POSE, guarded("object pose", self.on_pose), STREAM)
 
     def _changed(self, obj: GraspObject | None) -> GraspObject | None:
         self.obj = obj

@@ -28,14 +28,10 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseArray, PoseStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
+from geometry_msgs.msg import PoseArray, WrenchStamped
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, PointCloud2
-from shape_msgs.msg import Mesh
 from std_msgs.msg import Float64, String
 
 from handgrasp_ros import topics
@@ -44,9 +40,9 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
-from handgrasp_ros.nodes.stop_signal import stop_on_signals
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
@@ -109,6 +105,7 @@ class RerunNode(Node):
 
         sub = self.create_subscription
         sub(JointState, topics.JOINT_STATES, self.on_hand_joint_states, STREAM)
+        self.object_input.subscribe(self.bad)
         sub(JointState, topics.GRASP_JOINT_STATES, self.on_grasp_joint_states, STREAM)
         sub(Float64, topics.FOLD, self.on_fold, STREAM)
         sub(PoseArray, topics.FINGERTIPS, self.on_fingertips, STREAM)
@@ -118,8 +115,6 @@ class RerunNode(Node):
         sub(WrenchStamped, topics.WRENCH_NET, self.on_net_wrench, STREAM)
         sub(Float64, topics.CABLE_TENSION, self.on_tension, STREAM)
         sub(DiagnosticArray, topics.VERDICT, self.on_verdict, STREAM)
-        sub(Mesh, topics.OBJECT_MESH, self.on_object_mesh, STREAM)  # volatile: matches any publisher
-        sub(PoseStamped, topics.OBJECT_POSE, self.on_object_pose, STREAM)
         sub(String, topics.ROBOT_DESCRIPTION, self.on_robot_description, LATCHED)
         self.get_logger().info(f"rerun_node: {where}" + (f", object {obj.name}" if obj is not None else ""))
 
@@ -249,18 +244,6 @@ class RerunNode(Node):
         values = {kv.key: kv.value for kv in st.values}
         self.recorder.log_verdict(_stamp_or_now(self, msg.header), _LEVELS.get(level, str(level)), st.message, values)
 
-    def on_object_mesh(self, msg: Mesh) -> None:
-        try:
-            self.object_input.on_mesh(msg)
-        except HandgraspError as e:
-            self.bad.drop("object mesh", str(e))
-
-    def on_object_pose(self, msg: PoseStamped) -> None:
-        try:
-            self.object_input.on_pose(msg)
-        except HandgraspError as e:
-            self.bad.drop("object pose", str(e))
-
     def on_robot_description(self, msg: String) -> None:
         self.get_logger().info(f"/robot_description received ({len(msg.data)} chars); geometry comes from the hand config")
 
@@ -290,26 +273,7 @@ class RerunNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = stop_on_signals()
-    try:
-        node = RerunNode()
-    except HandgraspError as e:
-        print(f"rerun_node: error: {e}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        node.drain(executor)
-    finally:
-        node.finish()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("rerun_node", RerunNode, args)
 
 
 if __name__ == "__main__":
