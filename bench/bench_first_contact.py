@@ -2,7 +2,9 @@
 
 Same 100 random polyhedra (seeds 0..99, 16 points, half-extents 30 x 25 x 20 mm, centre at
 [0.08, 0, -0.045] m in the palm frame, in front of and under the fingers). Ours: any_link mode,
-capsule links, fcl scene built once per object (not timed), exact to 1e-5 m. Grid: the study's
+capsule links, collision scene built once per object (not timed; coal for convex parts,
+python-fcl BVH otherwise), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
+(5 fingers): unlike the times, they do not depend on the machine's load. Grid: the study's
 test along the cam path at theta_1 step 0.02 rad (vectorised numpy, line fingertip). Plus ours on
 a ~1000-face YCB collision mesh when ../shared/data is present.
 
@@ -37,13 +39,14 @@ def run(n_objects: int = 100) -> dict:
     kin = HandKinematics()
     solver = FirstContactSolver(kin)
     fingers = kin.config.finger_names
-    ours, grid, faces, touching = [], [], [], 0
+    ours, grid, faces, touching, evals = [], [], [], 0, []
     for seed in range(n_objects):
         obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
         faces.append(len(obj.collision_parts[0].faces))
         solver.scene(obj)  # build the fcl objects once (cached)
         hc = solver.close_hand(obj)
         touching += sum(r.s_contact is not None for r in hc.results.values())
+        evals.append(sum(r.evaluations for r in hc.results.values()))
         ours.append(_median_time(lambda: solver.close_hand(obj)))
         grid.append(_median_time(lambda: [grid_first_contact(kin, obj, f, 0.02) for f in fingers], repeat=3))
     out = {
@@ -51,6 +54,7 @@ def run(n_objects: int = 100) -> dict:
         "faces_median": float(np.median(faces)),
         "fingers_touching_per_object": touching / n_objects,
         "ours_median_ms": 1e3 * float(np.median(ours)),
+        "ours_evals_per_hand": float(np.mean(evals)),
         "grid_median_ms": 1e3 * float(np.median(grid)),
         "grid_over_ours": float(np.median(grid) / np.median(ours)),
     }
@@ -62,6 +66,7 @@ def run(n_objects: int = 100) -> dict:
         out["ycb"] = "YcbPear"
         out["ycb_faces"] = sum(len(p.faces) for p in pear.collision_parts)
         out["ycb_fingers_touching"] = sum(r.s_contact is not None for r in hc.results.values())
+        out["ycb_ours_evals"] = sum(r.evaluations for r in hc.results.values())
         out["ycb_ours_median_ms"] = 1e3 * _median_time(lambda: solver.close_hand(pear), repeat=21)
         out["ycb_grid_median_ms"] = 1e3 * _median_time(
             lambda: [grid_first_contact(kin, pear, f, 0.02) for f in fingers], repeat=5)

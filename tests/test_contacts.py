@@ -141,3 +141,98 @@ def test_ycb_parts_give_contacts_on_the_right_part(kin, hand, shared_data):
         # no other part is closer to the link than the reported one for this link
     parts_touched = {c.part for c in contacts}
     assert len(parts_touched) >= 1
+
+
+# ------------------------------------------------------------------ coal vs references
+def _segment_polytope_signed_distance(a, b, r, mesh):
+    """Exact signed distance of a capsule (axis a-b, radius r) to a convex solid: separating
+    axes (face normals, axis x edges) when the axis enters it, else a ternary search of the
+    (convex) point-to-solid distance along the axis."""
+    from handgrasp_ros.contacts.surface import closest_points_on_triangles
+
+    V = np.asarray(mesh.vertices)
+    u = b - a
+    axes = list(mesh.face_normals)
+    for e in mesh.edges_unique:
+        c = np.cross(u, V[e[1]] - V[e[0]])
+        if np.linalg.norm(c) > 1e-12:
+            axes.append(c / np.linalg.norm(c))
+    sep = max(max(min(a @ n, b @ n) - (V @ n).max(), (V @ n).min() - max(a @ n, b @ n)) for n in axes)
+    if sep < 0.0:
+        return sep - r
+    tri = mesh.triangles
+
+    def f(t):
+        p = a + t * u
+        return np.linalg.norm(closest_points_on_triangles(p, tri) - p, axis=1).min()
+
+    lo, hi = 0.0, 1.0
+    for _ in range(80):
+        m1, m2 = lo + (hi - lo) / 3, hi - (hi - lo) / 3
+        lo, hi = (lo, m2) if f(m1) < f(m2) else (m1, hi)
+    return min(f(lo), f(0.0), f(1.0)) - r
+
+
+def test_coal_distance_is_exact_on_convex_parts(hand):
+    """coal (convex parts) against an exact reference, separated and penetrating, and against
+    python-fcl's BVH (which only over-estimates, by up to a few 1e-5 m)."""
+    rng = np.random.default_rng(7)
+    (cap,) = hand.shapes["index_distal"]
+    n_sep = n_pen = 0
+    for seed in range(12):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02)) if seed < 9 else box([0.04, 0.03, 0.001 * (seed - 8)])
+        coal_scene = ContactScene(hand, obj)
+        fcl_scene = ContactScene(hand, obj, use_coal=False)
+        assert coal_scene.parts[0].coal_geometry is not None and fcl_scene.parts[0].coal_geometry is None
+        mesh = obj.collision_parts[0]
+        for _ in range(25):
+            q = tuple(rng.normal(size=4) / 1.0)
+            q = tuple(np.asarray(q) / np.linalg.norm(q))
+            p = tuple(rng.normal(size=3) * 0.02)
+            coal_scene.place_link("index_distal", p, q)
+            fcl_scene.place_link("index_distal", p, q)
+            ps, qs = coal_scene.links["index_distal"].poses[0]
+            axis = quat_to_matrix(qs)[:, 2] * cap.half_length
+            a, b = np.asarray(ps) - axis, np.asarray(ps) + axis
+            ref = _segment_polytope_signed_distance(a, b, cap.radius, mesh)
+            d = coal_scene.link_distance("index_distal")
+            assert abs(d - ref) <= 1e-9, (seed, d, ref)
+            if ref > 0:
+                n_sep += 1
+                d_bvh = fcl_scene.link_distance("index_distal")
+                assert d <= d_bvh + 1e-12 and d_bvh - d <= 5e-5
+            else:
+                n_pen += 1
+                (c,) = coal_scene.link_contacts("index_distal", margin=0.0)
+                assert c.depth == pytest.approx(-ref, abs=1e-9)
+    assert n_sep > 50 and n_pen > 20
+
+
+def test_coal_and_fcl_scenes_give_the_same_contacts(kin, hand):
+    for seed in range(10):
+        obj = random_polyhedron(seed, 14, (0.03, 0.02, 0.02), offset=(0.08, 0.0, -0.04))
+        angles = dict(zip(kin.joint_names, kin.angles_from_folds(0.3)))
+        a = contacts_at(ContactScene(hand, obj), angles, margin=0.05)
+        b = contacts_at(ContactScene(hand, obj, use_coal=False), angles, margin=0.05)
+        assert [(c.link, c.part) for c in a] == [(c.link, c.part) for c in b]
+        part = obj.parts_in_palm()[0]
+        tri, nrm = np.asarray(part.triangles), np.asarray(part.face_normals)
+        for c in a:  # (nearest points need not agree: a face parallel to a capsule has many)
+            assert nearest_surface_point(c.point, tri, nrm).distance < 1e-9
+            assert part.contains([c.point + 1e-4 * c.normal])[0] and not part.contains([c.point - 1e-4 * c.normal])[0]
+
+
+def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):
+    from handgrasp_ros.contacts.surface import triangle_bounds
+
+    mesh = load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0]
+    tri, nrm = np.asarray(mesh.triangles), np.asarray(mesh.face_normals)
+    bounds = triangle_bounds(tri)
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        p = mesh.vertices[rng.integers(len(mesh.vertices))] + rng.normal(size=3) * 0.005
+        a = nearest_surface_point(p, tri, nrm)
+        b = nearest_surface_point(p, tri, nrm, bounds=bounds)
+        assert a.face == b.face and a.feature == b.feature and a.distance == b.distance
+        np.testing.assert_array_equal(a.point, b.point)
+        np.testing.assert_allclose(a.inward_normal, b.inward_normal, atol=1e-15)

@@ -189,3 +189,79 @@ def test_default_cup_thumb_opposes_fingers(kin, repo):
         assert folds[f] == pytest.approx(r.s_contact)
     angles = hc.joint_angles(0.8)
     assert angles.shape == (kin.n_joints,)
+
+
+# ------------------------------------------------------------------ fast paths
+def test_broad_phase_skips_fingers_that_cannot_reach(kin, solver):
+    far = sphere(0.01, pose=_at([0.5, 0.5, 0.5]))
+    hc = solver.close_hand(far)
+    assert all(r.status == NO_CONTACT and r.evaluations == 0 for r in hc.results.values())
+    # a small ball near the index tip: the answers are unchanged
+    ball = sphere(0.006, pose=_at([0.115, 0.0285, -0.03]))
+    plain = FirstContactSolver(kin, broad_phase=False)
+    a, b = solver.close_hand(ball), plain.close_hand(ball)
+    assert a.results["index"].status == CONTACT
+    assert sum(r.evaluations for r in a.results.values()) <= sum(r.evaluations for r in b.results.values())
+    for f in a.results:
+        assert a.results[f].status == b.results[f].status
+        assert a.results[f].s_contact == b.results[f].s_contact
+        assert a.results[f].evaluations <= b.results[f].evaluations
+
+
+def test_capsule_end_acceleration_bound_holds(solver):
+    from handgrasp_ros.contacts.hand_geometry import quat_rotate
+
+    h = 1e-4
+    for f in solver.fingers.values():
+        for j, cap in enumerate(f.capsules):
+            assert cap is not None
+            _r, ends, accel = cap
+            for s in np.linspace(h, 1.2, 121):
+                for e_local, A in zip(ends, accel):
+                    def e(x):
+                        p, q = solver._chain(f, x, j)[j]
+                        return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
+                    acc = (e(s + h) - 2.0 * e(s) + e(s - h)) / h**2
+                    assert np.linalg.norm(acc) <= A * (1.0 + 1e-4) + 1e-6
+
+
+def test_second_order_steps_agree_with_plain_advancement(kin, solver):
+    plain = FirstContactSolver(kin, newton=False)
+    ev_fast = ev_plain = 0
+    for seed in range(25):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
+        a, b = solver.close_hand(obj), plain.close_hand(obj)
+        for f in a.results:
+            ra, rb = a.results[f], b.results[f]
+            ev_fast += ra.evaluations
+            ev_plain += rb.evaluations
+            assert ra.status == rb.status and ra.first_link == rb.first_link
+            if ra.s_contact is not None:
+                # both stop in the band d in (gap_tol / 2, gap_tol] (wider in fold where a link grazes)
+                assert abs(ra.s_contact - rb.s_contact) < 1e-3
+                _assert_touch_not_penetrate(solver, solver.scene(obj), ra)
+                _assert_clear_before(solver, solver.scene(obj), ra, solver.gap_tol / 2)
+    assert ev_fast < 0.6 * ev_plain
+
+
+def _assert_clear_before(solver, scene, r, level, n=150):
+    """Dense check of the certificate: every link is farther than ``level`` on [0, s_contact)."""
+    f = solver.fingers[r.finger]
+    for s in np.linspace(0.0, r.s_contact, n, endpoint=False):
+        solver._place_finger(scene, f, s)
+        for link in f.links:
+            assert scene.link_distance(link) > level
+
+
+def test_thin_plate_and_corner_with_the_fcl_only_path(kin):
+    fcl_only = FirstContactSolver(kin, use_coal=False)
+    plate = box([0.001, 0.03, 0.05], pose=_at([0.125, 0.0285, -0.045]))
+    r = fcl_only.first_contact(plate, "index")
+    assert r.status == CONTACT
+    _assert_touch_not_penetrate(fcl_only, fcl_only.scene(plate), r)
+    # a corner (a box turned 45 deg about two axes) right under the middle fingertip's path
+    corner = box([0.02, 0.02, 0.02], pose=_at([0.11, 0.0095, -0.05], (math.pi / 4, math.pi / 4, 0.0)))
+    for sv in (fcl_only, FirstContactSolver(kin)):
+        r = sv.first_contact(corner, "middle")
+        assert r.status == CONTACT
+        _assert_touch_not_penetrate(sv, sv.scene(corner), r)

@@ -1,20 +1,37 @@
-"""Contacts between the hand and an object at one configuration, with python-fcl.
+"""Contacts between the hand and an object at one configuration, with coal and python-fcl.
 
-:class:`ContactScene` caches the fcl objects of the hand links (from the URDF, see
+:class:`ContactScene` caches the collision objects of the hand links (from the URDF, see
 :mod:`~handgrasp_ros.contacts.hand_geometry`) and of every collision part of one
-:class:`~handgrasp_ros.objects.GraspObject`; a query only moves the link objects. Object parts
-that are convex become ``fcl.Convex`` (fast GJK), others ``fcl.BVHModel``.
+:class:`~handgrasp_ros.objects.GraspObject`; a query only moves the link objects.
+
+Why two collision libraries:
+
+* **convex object parts** (convex polyhedra, primitives, the parts of a convex decomposition)
+  are ``coal.Convex`` hulls, queried against the primitive link shapes with coal's GJK/EPA
+  (``coal.ComputeDistance``): exact (it agrees with an independent separating-axis /
+  point-triangle reference to ~1e-16 m on thousands of random capsule poses, penetrating ones
+  included: a signed distance), and ~2-5 us per call. python-fcl 0.7's ``fcl.Convex`` distance is
+  unsafe (it reported 7.9e-5 m for an overlapping capsule), and its BVH distance is slower
+  (~20-30 us) and over-estimates separated capsule distances by up to ~2e-5 m (relative ~1e-3),
+  and measures only to the surface (a capsule wholly inside a BVH reads positive);
+* **everything else** (non-convex parts, mesh links) stays a python-fcl ``BVHModel``, queried
+  with python-fcl as before.
+
+coal's ``ComputeDistance`` keeps raw pointers to its two geometries: the scene holds a
+reference to every geometry for as long as the functor lives (a dropped temporary crashes).
 
 Per (link, part) pair within ``margin`` of touching, :meth:`ContactScene.contacts` gives one
 :class:`~handgrasp_ros.contacts.contact.Contact` in the palm frame:
 
-* separated or touching (fcl distance >= 0): the nearest point on the object and the distance;
-  python-fcl 0.7 returns the nearest points of some pairs (capsule/mesh, mesh/convex) in
-  swapped order and a sphere's in its local frame, so the object point is taken as the
-  candidate lying on the object's surface (checked against the part's triangles);
-* penetrating: fcl collide; the deepest contact's position projected onto the object surface,
-  and its penetration depth (fcl's per-triangle estimate for a BVH: an upper-bound-like
-  figure, not the exact depth; first contacts are found touching, with depth 0).
+* coal pairs: coal's signed distance and its witness point on the part (exact, also when
+  penetrating: the depth is the exact penetration depth);
+* fcl pairs, separated or touching (fcl distance >= 0): the nearest point on the object and
+  the distance; python-fcl 0.7 returns the nearest points of some pairs (capsule/mesh,
+  mesh/convex) in swapped order and a sphere's in its local frame, so the object point is
+  taken as the candidate lying on the object's surface (checked against the part's triangles);
+* fcl pairs, penetrating: fcl collide; the deepest contact's position projected onto the
+  object surface, and its penetration depth (fcl's per-triangle estimate for a BVH: an
+  upper-bound-like figure, not the exact depth; first contacts are found touching, with depth 0).
 
 The face, the feature (face/edge/vertex) and the inward normal come from the part's triangles
 at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`).
@@ -23,16 +40,17 @@ at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Sequence
 
+import coal
 import fcl
 import numpy as np
 import trimesh
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, LinkShape, Quat, Vec, quat_from_matrix, quat_mul, quat_rotate
-from handgrasp_ros.contacts.surface import nearest_surface_point
+from handgrasp_ros.contacts.surface import nearest_surface_point, triangle_bounds
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
 
@@ -49,6 +67,13 @@ class _Part:
     radius: float  # bounding sphere radius, m
     triangles: np.ndarray  # (F, 3, 3) palm frame
     normals: np.ndarray  # (F, 3) outward, palm frame
+    coal_geometry: object = None  # coal.ConvexBase of a convex part (object frame), else None
+    coal_tf: object = None  # coal.Transform3s palm <- object
+    cx: float = 0.0  # centre as floats (hot loops)
+    cy: float = 0.0
+    cz: float = 0.0
+    bounds: tuple | None = None  # per triangle bounding spheres (surface.triangle_bounds)
+    vertices: np.ndarray | None = None  # (V, 3) palm frame
 
 
 @dataclass
@@ -59,12 +84,20 @@ class _LinkObjects:
     centre: Vec  # bounding sphere centre, link frame, m
     radius: float  # bounding sphere radius, m
     world_centre: Vec = (0.0, 0.0, 0.0)  # bounding sphere centre, palm frame, m (as placed)
+    poses: list = field(default_factory=list)  # per shape (p, q) palm <- shape, as placed
+    fcl_synced: bool = True  # the fcl objects are at ``poses``
+    coal_tfs: list = field(default_factory=list)  # per shape coal.Transform3s (None: no coal shape)
+    rot: list = field(default_factory=list)  # per shape (3, 3) rotation buffer
+    pos: list = field(default_factory=list)  # per shape (3,) translation buffer
+    coal_queries: list = field(default_factory=list)  # per shape: per part coal.ComputeDistance or None
 
 
 def part_geometry(mesh: trimesh.Trimesh, use_convex: bool = False) -> tuple[fcl.CollisionGeometry, bool]:
-    """The fcl geometry of one object part (object frame) and whether it is convex.
+    """The python-fcl geometry of one object part (object frame) and whether it is convex.
 
-    Always a BVH (see the module docstring); ``use_convex=True`` gives an ``fcl.Convex``.
+    Always a BVH (python-fcl's ``fcl.Convex`` distance is unsafe, see the module docstring);
+    ``use_convex=True`` gives an ``fcl.Convex``. Convex parts are queried with coal
+    (:func:`coal_convex`); the BVH serves the fcl-only queries (mesh links).
     """
     v = np.ascontiguousarray(mesh.vertices, dtype=float)
     f = np.ascontiguousarray(mesh.faces, dtype=np.int64)
@@ -79,6 +112,18 @@ def part_geometry(mesh: trimesh.Trimesh, use_convex: bool = False) -> tuple[fcl.
     return m, convex
 
 
+def coal_convex(mesh: trimesh.Trimesh):
+    """The coal convex hull (with vertex adjacency, for hill-climbing support) of a convex
+    part's vertices, object frame; None when qhull cannot build it (a flat part)."""
+    pts = coal.StdVec_Vec3s()
+    for x in np.asarray(mesh.vertices, dtype=float):
+        pts.append(np.array(x))
+    try:
+        return coal.Convex.convexHull(pts, True, None)
+    except Exception:  # noqa: BLE001 - qhull errors on degenerate input
+        return None
+
+
 def _bounding_sphere(shapes: Sequence[LinkShape]) -> tuple[Vec, float]:
     if len(shapes) == 1 and shapes[0].kind in ("capsule", "sphere", "cylinder"):
         s = shapes[0]
@@ -87,62 +132,119 @@ def _bounding_sphere(shapes: Sequence[LinkShape]) -> tuple[Vec, float]:
     return (0.0, 0.0, 0.0), max(s.reach for s in shapes)
 
 
+def _fill_rotation(R: np.ndarray, q: Quat) -> None:
+    w, x, y, z = q
+    R.flat[:] = (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+
+
 class ContactScene:
-    """The hand's links and one object as fcl objects, for distance and contact queries.
+    """The hand's links and one object as collision objects, for distance and contact queries.
 
     Args:
         hand: the hand's collision geometry.
         obj: the object (its pose is read now; call :meth:`set_object_pose` when it moves).
         finger_of_link: link name -> finger name (``palm`` for the palm); by default the part
             of the link name before the first ``_`` when that is a finger name.
+        use_coal: query convex parts with coal (default); False: python-fcl BVH for every part.
     """
 
-    def __init__(self, hand: HandGeometry, obj: GraspObject, finger_of_link: Mapping[str, str] | None = None) -> None:
+    def __init__(self, hand: HandGeometry, obj: GraspObject, finger_of_link: Mapping[str, str] | None = None,
+                 use_coal: bool = True) -> None:
         self.hand = hand
         self.obj = obj
+        self.use_coal = bool(use_coal)
+        self._geoms = [part_geometry(p) for p in obj.collision_parts]
+        self._coal_geoms = [coal_convex(p) if (self.use_coal and convex) else None
+                            for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
         self.links: dict[str, _LinkObjects] = {}
         for link, shapes in hand.shapes.items():
             objs = [fcl.CollisionObject(s.geometry, fcl.Transform()) for s in shapes]
             c, r = _bounding_sphere(shapes)
-            self.links[link] = _LinkObjects(link, shapes, objs, c, r)
+            lo = _LinkObjects(link, shapes, objs, c, r)
+            for s in shapes:
+                lo.poses.append(((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)))
+                lo.rot.append(np.eye(3))
+                lo.pos.append(np.zeros(3))
+                has = s.coal_geometry is not None
+                lo.coal_tfs.append(coal.Transform3s() if has else None)
+                # the functor holds raw pointers: s.coal_geometry and self._coal_geoms stay referenced
+                lo.coal_queries.append([coal.ComputeDistance(s.coal_geometry, g) if (has and g is not None) else None
+                                        for g in self._coal_geoms])
+            self.links[link] = lo
         self.finger_of_link = dict(finger_of_link) if finger_of_link is not None else {
             l: (l.split("_")[0] if l.split("_")[0] in FINGER_NAMES else "palm") for l in hand.shapes
         }
-        self._geoms = [part_geometry(p) for p in obj.collision_parts]
+        self._dreq = coal.DistanceRequest()
+        self._dres = coal.DistanceResult()
+        self._fcl_req = fcl.DistanceRequest()
         self.parts: list[_Part] = []
         self.set_object_pose(obj.pose)
         self.place_link(hand.root, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
 
     # ---------------------------------------------------------------- object
     def set_object_pose(self, pose: np.ndarray) -> None:
-        """Move the object to ``pose`` (T_palm_object, 4x4); the fcl geometry is reused."""
+        """Move the object to ``pose`` (T_palm_object, 4x4); the geometry is reused."""
         T = np.asarray(pose, dtype=float)
         R, t = T[:3, :3], T[:3, 3]
         self.pose = T.copy()
         tf = fcl.Transform(R, t)
         parts = []
-        for i, (mesh, (geom, convex)) in enumerate(zip(self.obj.collision_parts, self._geoms)):
+        for i, (mesh, (geom, convex), cg) in enumerate(zip(self.obj.collision_parts, self._geoms, self._coal_geoms)):
             v = np.asarray(mesh.vertices) @ R.T + t
             tri = v[np.asarray(mesh.faces)]
             normals = np.asarray(mesh.face_normals) @ R.T
             lo, hi = v.min(axis=0), v.max(axis=0)
             centre = 0.5 * (lo + hi)
             radius = float(np.linalg.norm(v - centre, axis=1).max())
-            parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, tri, normals))
+            ctf = coal.Transform3s(np.ascontiguousarray(R), np.ascontiguousarray(t)) if cg is not None else None
+            parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, tri, normals, cg, ctf,
+                               float(centre[0]), float(centre[1]), float(centre[2]), triangle_bounds(tri), v))
         self.parts = parts
+        #: exactly one part, queried with coal: link_distance_witness's object point is exact
+        self.single_convex = len(parts) == 1 and parts[0].coal_geometry is not None
+
+    @property
+    def bounding_sphere(self) -> tuple[np.ndarray, float]:
+        """A sphere (centre, radius; palm frame, m) holding every object part."""
+        c = np.mean([p.centre for p in self.parts], axis=0)
+        return c, max(float(np.linalg.norm(p.centre - c)) + p.radius for p in self.parts)
+
+    def support_min(self, n: Sequence[float]) -> float:
+        """``min n . x`` over the object (its vertices): the object lies in ``n . x >= it``."""
+        nn = np.asarray(n, dtype=float)
+        return min(float((p.vertices @ nn).min()) for p in self.parts)
 
     # ---------------------------------------------------------------- links
     def place_link(self, link: str, p: Vec, q: Quat) -> None:
-        """Put a link's fcl objects at the link pose palm <- link (p in m, quaternion q)."""
+        """Put a link's collision objects at the link pose palm <- link (p in m, quaternion q)."""
         lo = self.links.get(link)
         if lo is None:
             return
-        for s, o in zip(lo.shapes, lo.objects):
+        for k, s in enumerate(lo.shapes):
             d = quat_rotate(q, s.p)
-            o.setTranslation(np.array((p[0] + d[0], p[1] + d[1], p[2] + d[2])))
-            o.setQuatRotation(np.array(quat_mul(q, s.q)))
+            ps = (p[0] + d[0], p[1] + d[1], p[2] + d[2])
+            qs = quat_mul(q, s.q)
+            lo.poses[k] = (ps, qs)
+            T = lo.coal_tfs[k]
+            if T is not None:
+                R, t = lo.rot[k], lo.pos[k]
+                _fill_rotation(R, qs)
+                t[0], t[1], t[2] = ps
+                T.setRotation(R)
+                T.setTranslation(t)
+        lo.fcl_synced = False
         c = quat_rotate(q, lo.centre)
         lo.world_centre = (p[0] + c[0], p[1] + c[1], p[2] + c[2])
+
+    def _sync_fcl(self, lo: _LinkObjects) -> None:
+        if lo.fcl_synced:
+            return
+        for (ps, qs), o in zip(lo.poses, lo.objects):
+            o.setTranslation(np.array(ps))
+            o.setQuatRotation(np.array(qs))
+        lo.fcl_synced = True
 
     def place(self, link_poses: Mapping[str, np.ndarray]) -> None:
         """Place links from 4x4 poses palm <- link (e.g. ``HandKinematics.link_poses``)."""
@@ -162,8 +264,7 @@ class ContactScene:
         c = lo.world_centre
         best = math.inf
         for part in self.parts:
-            pc = part.centre
-            d = math.sqrt((c[0] - pc[0]) ** 2 + (c[1] - pc[1]) ** 2 + (c[2] - pc[2]) ** 2) - lo.radius - part.radius
+            d = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
             best = min(best, d)
         return best
 
@@ -173,40 +274,104 @@ class ContactScene:
         Parts whose bounding spheres are farther than the best distance so far (or ``upper``)
         are skipped; the result is then a lower bound >= ``upper`` that is still exact below it.
         """
+        return self.link_distance_witness(link, upper, False)[0]
+
+    def link_distance_witness(self, link: str, upper: float = math.inf, witness: bool = True):
+        """Like :meth:`link_distance`, with the nearest points when ``witness``: returns
+        ``(d, p_link, p_object)`` (palm frame; the points are None when unknown, e.g. when
+        overlapping, or ``d`` is the bound ``upper``)."""
         lo = self.links[link]
         c = lo.world_centre
         best = upper
-        req = fcl.DistanceRequest()
+        wl = wo = None
         for part in self.parts:
-            pc = part.centre
-            lb = math.sqrt((c[0] - pc[0]) ** 2 + (c[1] - pc[1]) ** 2 + (c[2] - pc[2]) ** 2) - lo.radius - part.radius
+            lb = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
             if lb >= best:
                 continue
-            for o in lo.objects:
-                d = fcl.distance(o, part.fcl_object, req, fcl.DistanceResult())
-                if d < best:
-                    best = d
+            for k, o in enumerate(lo.objects):
+                cq = lo.coal_queries[k][part.index]
+                if cq is not None:
+                    res = self._dres
+                    res.clear()  # coal only lowers a result's min_distance / nearest points
+                    d = cq(lo.coal_tfs[k], part.coal_tf, self._dreq, res)
+                    if d < best:
+                        best = d
+                        if witness:
+                            wl, wo = res.getNearestPoint1(), res.getNearestPoint2()
+                else:
+                    self._sync_fcl(lo)
+                    if witness:
+                        res = fcl.DistanceResult()
+                        d = fcl.distance(o, part.fcl_object, fcl.DistanceRequest(enable_nearest_points=True), res)
+                        if d < best:
+                            best = d
+                            wl, wo = self._fcl_witness(lo.shapes[k], lo.poses[k], res)
+                    else:
+                        d = fcl.distance(o, part.fcl_object, self._fcl_req, fcl.DistanceResult())
+                        if d < best:
+                            best = d
                 if best <= 0.0:
-                    return best
-        return best
+                    return best, None, None
+        return best, wl, wo
+
+    @staticmethod
+    def _fcl_witness(shape: LinkShape, pose, res):
+        """(link point, object point) of an fcl result, undoing python-fcl 0.7's swapped order:
+        the link point of a capsule/sphere lies ``radius`` from its axis (None, None otherwise)."""
+        if shape.kind not in ("capsule", "sphere"):
+            return None, None
+        a, b = res.nearest_points
+        (cx, cy, cz), qs = pose
+        hx, hy, hz = quat_rotate(qs, (0.0, 0.0, shape.half_length))  # half axis, palm frame
+        hh = hx * hx + hy * hy + hz * hz
+        r = shape.radius
+
+        def off_surface(x):
+            dx, dy, dz = x[0] - cx, x[1] - cy, x[2] - cz
+            t = 0.0 if hh <= 0.0 else max(-1.0, min(1.0, (dx * hx + dy * hy + dz * hz) / hh))
+            ex, ey, ez = dx - t * hx, dy - t * hy, dz - t * hz
+            return abs(math.sqrt(ex * ex + ey * ey + ez * ez) - r)
+
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        return (a, b) if off_surface(a) <= off_surface(b) else (b, a)
 
     def link_contacts(self, link: str, margin: float = DEFAULT_MARGIN) -> list[Contact]:
         """Contacts of one placed link with every object part within ``margin`` (m)."""
         lo = self.links[link]
         finger = self.finger_of_link.get(link, "palm")
+        c = lo.world_centre
         out: list[Contact] = []
         for part in self.parts:
+            lb = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
+            if lb > margin:  # a lower bound of the distance: no contact with this part
+                continue
             best: tuple[float, np.ndarray] | None = None  # (signed distance, object point)
-            for o in lo.objects:
+            for k, o in enumerate(lo.objects):
+                cq = lo.coal_queries[k][part.index]
+                if cq is not None:
+                    req = coal.DistanceRequest()
+                    res = coal.DistanceResult()
+                    sd = float(cq(lo.coal_tfs[k], part.coal_tf, req, res))
+                    if sd > margin:
+                        continue
+                    point = np.array(res.getNearestPoint2(), dtype=float)
+                    if best is None or sd < best[0]:
+                        best = (sd, point)
+                    continue
+                self._sync_fcl(lo)
                 req = fcl.DistanceRequest(enable_nearest_points=True)
                 res = fcl.DistanceResult()
                 d = fcl.distance(o, part.fcl_object, req, res)
                 if d > margin:
                     continue
                 if d > 0.0:
-                    cand = [np.asarray(x, dtype=float) for x in res.nearest_points]
-                    on = [nearest_surface_point(x, part.triangles, part.normals).distance for x in cand]
-                    point = cand[int(np.argmin(on))]
+                    _wl, point = self._fcl_witness(lo.shapes[k], lo.poses[k], res)
+                    if point is None:
+                        cand = [np.asarray(x, dtype=float) for x in res.nearest_points]
+                        on = [nearest_surface_point(x, part.triangles, part.normals, bounds=part.bounds).distance
+                              for x in cand]
+                        point = cand[int(np.argmin(on))]
                     sd = float(d)
                 else:
                     creq = fcl.CollisionRequest(num_max_contacts=64, enable_contact=True)
@@ -224,7 +389,7 @@ class ContactScene:
             if best is None:
                 continue
             sd, point = best
-            sp = nearest_surface_point(point, part.triangles, part.normals)
+            sp = nearest_surface_point(point, part.triangles, part.normals, bounds=part.bounds)
             out.append(Contact(point=sp.point, normal=sp.inward_normal, finger=finger, link=link,
                                face=sp.face, depth=max(0.0, -sd), part=part.index, feature=sp.feature))
         return out

@@ -10,14 +10,29 @@ plate or a corner:
   (``l_m``: distance from joint ``m`` to joint ``m+1``; ``reach_j``: farthest point of link
   ``j``'s collision shapes from its joint), so with distance ``d_j`` at fold ``s`` the link
   cannot touch before ``s + d_j / V_j``;
-* each link keeps such a certified horizon ``h_j``; the finger is collision free on
-  ``[0, min_j h_j]``; the link with the smallest horizon is re-measured there, until a link
-  is within ``gap_tol`` (contact) or every horizon passes ``s_max`` (no contact).
+* each link keeps a certified horizon ``h_j`` (``d_j > gap_tol / 2`` on ``[0, h_j)``); the
+  finger is collision free on ``[0, min_j h_j]``; the link with the smallest horizon is
+  re-measured there, until a link is within ``gap_tol`` (contact) or every horizon passes
+  ``s_max`` (no contact). Each step is the longer of two certified steps:
 
-The advancement converges geometrically onto the contact from below and stops when a link is
-within ``gap_tol``; it never evaluates a configuration past the contact, so no bracketing or
-bisection is needed for correctness (a bracket + bisection refinement to cut evaluations is
-future work).
+  - Lipschitz: ``(d_j - gap_tol/2) / V_j``;
+  - second order, for a link that is one capsule on a revolute chain: with ``n`` the unit
+    direction from the link's witness point to the object's, the object lies in
+    ``n . x >= c`` (``c``: its support, exact from coal's witness for one convex part, else the
+    minimum over its vertices) and the capsule in ``n . x <= max_i n . e_i(s) + r`` (axis ends
+    ``e_i``), so ``d >= c - r - max_i n . e_i(s)``; with ``A_i`` a bound of
+    ``|d^2 e_i / ds^2|`` from the joint rates and lever arms (:meth:`FirstContactSolver._capsule_bounds`),
+    ``n . e_i(s + t) <= n . e_i + (n . de_i/ds) t + A_i t^2 / 2``, and the step ends where this
+    lower bound reaches ``gap_tol / 2``. Near a face contact it is a Newton step with a certified
+    second-order correction, so the advancement converges quadratically instead of
+    geometrically (ratio ``1 - u/V``).
+
+* broad phase: a link whose whole sweep over ``[0, s_max]`` (its bounding sphere at the middle
+  fold, grown by ``V_j s_max / 2``) misses every part's bounding sphere is never measured.
+
+Every step is a proof that the interval is clear, so no thin plate or corner can be skipped;
+the search never evaluates a configuration past the contact, so no bracketing or bisection is
+needed for correctness.
 
 Modes: ``any_link`` accepts whichever link touches first; ``tip_first`` (the study's rule)
 accepts only the distal link touching first, and reports ``proximal_first`` (with the link)
@@ -49,6 +64,9 @@ IN_COLLISION_AT_OPEN = "in_collision_at_open"
 
 #: A link this close to the object (m) touches it.
 GAP_TOL = 1e-5
+
+#: Default :attr:`FirstContactSolver.slab_below`, m.
+SLAB_BELOW = math.inf
 
 
 @dataclass(frozen=True)
@@ -160,6 +178,8 @@ class _Finger:
     base_p: Vec
     base_q: Quat
     speed: np.ndarray  # V_j, m per unit fold
+    chain: list = field(default_factory=list)  # per joint (origin p, fixed q or None, axis, dtheta/ds)
+    capsules: list = field(default_factory=list)  # per link (radius, axis ends (link frame), A per end) or None
 
 
 class FirstContactSolver:
@@ -170,11 +190,22 @@ class FirstContactSolver:
         hand: its collision geometry (default: parsed from ``kin.urdf``).
         gap_tol: a link this close (m) touches.
         margin: contacts are reported for links this close (m) at the contact fold.
+        use_coal: coal GJK/EPA for convex object parts (else python-fcl BVH everywhere).
+        newton: also take the certified second-order (Newton-like) step from the witness
+            direction (see the module docstring); False: Lipschitz steps only.
+        broad_phase: skip links whose whole sweep cannot reach the object's bounding spheres.
     """
 
     def __init__(self, kin, hand: HandGeometry | None = None, gap_tol: float = GAP_TOL,
-                 margin: float = DEFAULT_MARGIN) -> None:
+                 margin: float = DEFAULT_MARGIN, *, use_coal: bool = True, newton: bool = True,
+                 broad_phase: bool = True) -> None:
         self.kin = kin
+        self.use_coal = bool(use_coal)
+        self.newton = bool(newton)
+        self.broad_phase = bool(broad_phase)
+        #: second-order steps are tried when a link is closer than this (m); farther, the
+        #: Lipschitz step is about as long and cheaper
+        self.slab_below = SLAB_BELOW
         self.hand = hand if hand is not None else HandGeometry.from_kinematics(kin)
         self.gap_tol = float(gap_tol)
         self.margin = max(float(margin), self.gap_tol)
@@ -191,18 +222,50 @@ class FirstContactSolver:
                 for k in range(jl + 1):
                     v += abs(ratios[k]) * (sum(lengths[k:jl]) + self.hand.reach(fc.link_names[jl]))
                 speed.append(v)
+            chain = [(j.p, None if j.q == (1.0, 0.0, 0.0, 0.0) else j.q, j.axis, float(r))
+                     for j, r in zip(joints, ratios)]
             self.fingers[fc.name] = _Finger(fc.name, tuple(fc.link_names), joints, ratios, base_p, base_q,
-                                            np.asarray(speed))
+                                            np.asarray(speed), chain, self._capsule_bounds(fc.link_names, joints, ratios, lengths))
         self._scene: ContactScene | None = None
         self._scene_key: tuple | None = None
         self._scene_obj: GraspObject | None = None
+
+    def _capsule_bounds(self, links, joints, ratios, lengths) -> list:
+        """Per link made of one capsule (and a revolute chain): its radius, its axis ends in the
+        link frame, and per end ``A = sum_k |r_k| (2 S_k L_k + sum_{m >= k} |r_m| L_m)``, a bound of
+        the end's acceleration per unit fold^2 (``r_k = dtheta_k/ds``, ``S_k = sum_{m < k} |r_m|``,
+        ``L_k`` the chain length from joint ``k`` to the end). From ``de/ds = sum_k r_k w_k x (e - o_k)``:
+        ``|dw_k/ds| <= S_k`` and ``|d(e - o_k)/ds| <= S_k L_k + sum_{m >= k} |r_m| L_m``."""
+        out = []
+        a = [abs(float(r)) for r in ratios]
+        revolute = all(j.kind in ("revolute", "continuous") for j in joints)
+        for jl, link in enumerate(links):
+            shapes = self.hand.shapes.get(link, [])
+            if not revolute or len(shapes) != 1 or shapes[0].kind != "capsule":
+                out.append(None)
+                continue
+            sh = shapes[0]
+            ends, accel = [], []
+            for sign in (-1.0, 1.0):
+                ax = quat_rotate(sh.q, (0.0, 0.0, sign * sh.half_length))
+                e = (sh.p[0] + ax[0], sh.p[1] + ax[1], sh.p[2] + ax[2])
+                le = math.sqrt(sum(c * c for c in e))
+                L = [sum(lengths[k:jl]) + le for k in range(jl + 1)]
+                A = 0.0
+                for k in range(jl + 1):
+                    S = sum(a[:k])
+                    A += a[k] * (2.0 * S * L[k] + sum(a[m] * L[m] for m in range(k, jl + 1)))
+                ends.append(e)
+                accel.append(A)
+            out.append((sh.radius, tuple(ends), tuple(accel)))
+        return out
 
     # ---------------------------------------------------------------- scene cache
     def scene(self, obj: GraspObject) -> ContactScene:
         """The fcl scene of ``obj`` (reused while the object's geometry is the same; the pose is updated)."""
         key = tuple(id(p) for p in obj.collision_parts)
         if self._scene is None or key != self._scene_key:
-            self._scene = ContactScene(self.hand, obj, self.finger_of_link)
+            self._scene = ContactScene(self.hand, obj, self.finger_of_link, use_coal=self.use_coal)
             self._scene_key = key
             self._scene_obj = obj  # keep the meshes alive so their ids stay unique
         elif not np.array_equal(self._scene.pose, obj.pose):
@@ -210,22 +273,92 @@ class FirstContactSolver:
         return self._scene
 
     # ---------------------------------------------------------------- kinematics
-    def _place_finger(self, scene: ContactScene, f: _Finger, s: float) -> None:
+    @staticmethod
+    def _chain(f: _Finger, s: float, upto: int) -> list[tuple[Vec, Quat]]:
+        """Poses palm <- link of the finger's links 0..upto at fold s (the joint frames)."""
         p, q = f.base_p, f.base_q
-        for k, (j, link) in enumerate(zip(f.joints, f.links)):
-            o = quat_rotate(q, j.p)
+        out = []
+        for k in range(upto + 1):
+            jp, jq, ax, r = f.chain[k]
+            o = quat_rotate(q, jp)
             p = (p[0] + o[0], p[1] + o[1], p[2] + o[2])
-            q = quat_mul(quat_mul(q, j.q), quat_axis_angle(j.axis, f.ratios[k] * s))
+            if jq is not None:
+                q = quat_mul(q, jq)
+            q = quat_mul(q, quat_axis_angle(ax, r * s))
+            out.append((p, q))
+        return out
+
+    def _place_finger(self, scene: ContactScene, f: _Finger, s: float) -> None:
+        for link, (p, q) in zip(f.links, self._chain(f, s, len(f.links) - 1)):
             scene.place_link(link, p, q)
 
-    def _place_link_speed(self, scene: ContactScene, f: _Finger, s: float, upto: int) -> None:
-        p, q = f.base_p, f.base_q
-        for k in range(upto + 1):
-            j = f.joints[k]
-            o = quat_rotate(q, j.p)
-            p = (p[0] + o[0], p[1] + o[1], p[2] + o[2])
-            q = quat_mul(quat_mul(q, j.q), quat_axis_angle(j.axis, f.ratios[k] * s))
-        scene.place_link(f.links[upto], p, q)
+    def _place_link_speed(self, scene: ContactScene, f: _Finger, s: float, upto: int) -> list[tuple[Vec, Quat]]:
+        poses = self._chain(f, s, upto)
+        scene.place_link(f.links[upto], *poses[upto])
+        return poses
+
+    def _sweep_misses(self, scene: ContactScene, f: _Finger, j: int, s0: float, s1: float) -> bool:
+        """True when link ``j`` certainly stays clear of every object part over folds [s0, s1]:
+        each of its points stays within ``V_j (s1 - s0) / 2`` of where it is at the middle fold,
+        so the link's bounding sphere there, grown by that, bounds the whole sweep."""
+        lo = scene.links.get(f.links[j])
+        if lo is None:
+            return True
+        p, q = self._chain(f, 0.5 * (s0 + s1), j)[j]
+        c = quat_rotate(q, lo.centre)
+        cx, cy, cz = p[0] + c[0], p[1] + c[1], p[2] + c[2]
+        grow = lo.radius + f.speed[j] * 0.5 * (s1 - s0)
+        for part in scene.parts:
+            if math.sqrt((cx - part.cx) ** 2 + (cy - part.cy) ** 2 + (cz - part.cz) ** 2) - grow - part.radius <= 0.0:
+                return False
+        return True
+
+    def _slab_step(self, scene: ContactScene, f: _Finger, j: int, poses, wl, wo, lev: float) -> float:
+        """A certified clear step (fold) from the current configuration, from the witness
+        direction (0 when it does not apply). See the module docstring: with ``n`` the unit
+        direction link -> object, the object lies in ``n . x >= c`` and the capsule of link
+        ``j`` (axis ends ``e_i``, radius ``r``) in ``n . x <= max_i n . e_i + r``, so
+        ``d >= c - r - max_i n . e_i(s)``; each ``n . e_i(s0 + t) <= n . e_i + (n . de_i/ds) t +
+        A_i t^2 / 2`` with ``A_i`` a bound of ``|d^2 e_i / ds^2|``; the first ``t`` where this
+        lower bound falls to ``lev`` ends the step."""
+        cap = f.capsules[j]
+        if cap is None or wl is None or wo is None:
+            return 0.0
+        nx, ny, nz = wo[0] - wl[0], wo[1] - wl[1], wo[2] - wl[2]
+        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if nn <= 0.0:
+            return 0.0
+        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        if scene.single_convex:
+            # one convex part and coal's exact witness: the part's support plane passes through wo
+            c = nx * wo[0] + ny * wo[1] + nz * wo[2]
+        else:
+            c = scene.support_min((nx, ny, nz))
+        radius, ends, accel = cap
+        p, q = poses[j]
+        # joint rates: w_k (palm frame axis) and origin o_k
+        rates = []
+        for k in range(j + 1):
+            o, qk = poses[k]
+            rates.append((f.chain[k][3], quat_rotate(qk, f.chain[k][2]), o))
+        step = math.inf
+        for e_local, A in zip(ends, accel):
+            d = quat_rotate(q, e_local)
+            ex, ey, ez = p[0] + d[0], p[1] + d[1], p[2] + d[2]
+            vx = vy = vz = 0.0
+            for r, w, o in rates:
+                dx, dy, dz = ex - o[0], ey - o[1], ez - o[2]
+                vx += r * (w[1] * dz - w[2] * dy)
+                vy += r * (w[2] * dx - w[0] * dz)
+                vz += r * (w[0] * dy - w[1] * dx)
+            m = c - radius - (nx * ex + ny * ey + nz * ez) - lev  # margin of this end's bound
+            if m <= 0.0:
+                return 0.0
+            b = nx * vx + ny * vy + nz * vz
+            # smallest t > 0 with A t^2 / 2 + b t = m
+            t = (m / b if b > 0.0 else math.inf) if A <= 0.0 else (-b + math.sqrt(b * b + 2.0 * A * m)) / A
+            step = min(step, t)
+        return step
 
     # ---------------------------------------------------------------- search
     def first_contact(self, obj: GraspObject, finger: str, s_max: float = 1.0, mode: str = "any_link") -> FingerContactResult:
@@ -241,13 +374,22 @@ class FirstContactSolver:
 
     def _search(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
         tol = self.gap_tol
+        lev = 0.5 * tol  # certificates are at this level: d > lev on [0, horizon)
         n = len(f.links)
+        V = [float(v) for v in f.speed]
         evals = 0
-        # s = 0: overlap or touch?
-        self._place_finger(scene, f, 0.0)
-        horizon = np.empty(n)
+        inf = math.inf
+        slab = self.newton
+        horizon = [0.0] * n  # link j is certified clear of the object (d > lev) on [0, horizon[j])
+        # s = 0: broad phase over the whole sweep, then overlap or touch?
+        poses = self._chain(f, 0.0, n - 1)
+        for link, (p, q) in zip(f.links, poses):
+            scene.place_link(link, p, q)
         for j, link in enumerate(f.links):
-            d = scene.link_distance(link)
+            if self.broad_phase and self._sweep_misses(scene, f, j, 0.0, s_max):
+                horizon[j] = inf
+                continue
+            d, wl, wo = scene.link_distance_witness(link, witness=slab)
             evals += 1
             if d <= tol:
                 contacts = scene.link_contacts(link, self.margin)
@@ -258,24 +400,30 @@ class FirstContactSolver:
                         f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
                     )
                 return self._result(scene, f, 0.0, j, mode, evals)
-            horizon[j] = d / f.speed[j]
-        # conservative advancement, per-link horizons
+            step = (d - lev) / V[j]
+            if slab and d < self.slab_below:
+                step = max(step, self._slab_step(scene, f, j, poses[: j + 1], wl, wo, lev))
+            horizon[j] = step
+        # conservative advancement, per-link horizons (Lipschitz and second-order certificates)
         guard = 0
         while True:
-            j = int(np.argmin(horizon))
-            s = float(horizon[j])
+            j = min(range(n), key=horizon.__getitem__)
+            s = horizon[j]
             if s >= s_max:
                 self._place_finger(scene, f, s_max)
                 return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                            f"{f.name}: no contact up to s = {s_max:g}")
-            self._place_link_speed(scene, f, s, j)
-            d = scene.link_distance(f.links[j])
+            ps = self._place_link_speed(scene, f, s, j)
+            d, wl, wo = scene.link_distance_witness(f.links[j], witness=slab)
             evals += 1
             if d <= tol:
                 return self._result(scene, f, s, j, mode, evals)
-            horizon[j] = s + d / f.speed[j]
+            step = (d - lev) / V[j]
+            if slab and d < self.slab_below:
+                step = max(step, self._slab_step(scene, f, j, ps, wl, wo, lev))
+            horizon[j] = s + step
             guard += 1
-            if guard > 1_000_000:  # cannot happen: every step is >= gap_tol / V
+            if guard > 1_000_000:  # cannot happen: every step is >= (gap_tol - lev) / V
                 raise ContactError(f"{f.name}: first-contact search did not converge")
 
     def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int) -> FingerContactResult:

@@ -14,6 +14,10 @@ The joints (origin, axis, type) are parsed too, so link poses follow from joint 
 small quaternion forward kinematics (:meth:`HandGeometry.link_poses`) that agrees with
 Pinocchio's; a pose is ``(p, q)``: position (m, palm frame) and unit quaternion ``(w, x, y, z)``
 of palm <- link.
+
+Primitive shapes (capsule, cylinder, sphere, box) also carry the same shape as a ``coal``
+geometry (:attr:`LinkShape.coal_geometry`): :mod:`~handgrasp_ros.contacts.contact_query` uses
+coal's exact GJK/EPA against convex object parts (see there why both libraries are used).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
+import coal
 import fcl
 import numpy as np
 
@@ -124,6 +129,8 @@ class LinkShape:
         reach: largest distance from the link frame origin to any point of the shape, m.
         radius: capsule / sphere / cylinder radius, m (0 for box and mesh).
         half_length: half of the capsule / cylinder axis length, m (0 otherwise).
+        coal_geometry: the same shape as a coal geometry (capsule, cylinder, sphere, box;
+            None for a mesh, which only has the fcl BVH).
     """
 
     link: str
@@ -134,6 +141,7 @@ class LinkShape:
     reach: float
     radius: float = 0.0
     half_length: float = 0.0
+    coal_geometry: object = None
 
 
 @dataclass(frozen=True)
@@ -309,20 +317,23 @@ def _link_shapes(link: str, collisions: list[ET.Element], base: Path) -> list[Li
         reach = max(_norm(e) for e in ends) + r
         if len(caps) == 2:
             used.update([i, *caps])
-            out.append(LinkShape(link, "capsule", fcl.Capsule(r, length), p, q, reach, r, 0.5 * length))
+            out.append(LinkShape(link, "capsule", fcl.Capsule(r, length), p, q, reach, r, 0.5 * length,
+                                 coal.Capsule(r, length)))
     for i, (kind, attrs, p, q) in enumerate(raw):
         if i in used:
             continue
         if kind == "cylinder":
             r, length = float(attrs["radius"]), float(attrs["length"])
             reach = _norm(p) + math.hypot(r, 0.5 * length)
-            out.append(LinkShape(link, "cylinder", fcl.Cylinder(r, length), p, q, reach, r, 0.5 * length))
+            out.append(LinkShape(link, "cylinder", fcl.Cylinder(r, length), p, q, reach, r, 0.5 * length,
+                                 coal.Cylinder(r, length)))
         elif kind == "sphere":
             r = float(attrs["radius"])
-            out.append(LinkShape(link, "sphere", fcl.Sphere(r), p, q, _norm(p) + r, r))
+            out.append(LinkShape(link, "sphere", fcl.Sphere(r), p, q, _norm(p) + r, r, coal_geometry=coal.Sphere(r)))
         elif kind == "box":
             sx, sy, sz = _floats(attrs["size"], 3)
-            out.append(LinkShape(link, "box", fcl.Box(sx, sy, sz), p, q, _norm(p) + 0.5 * _norm((sx, sy, sz))))
+            out.append(LinkShape(link, "box", fcl.Box(sx, sy, sz), p, q, _norm(p) + 0.5 * _norm((sx, sy, sz)),
+                                 coal_geometry=coal.Box(sx, sy, sz)))
         elif kind == "mesh":
             import trimesh
 

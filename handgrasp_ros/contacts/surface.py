@@ -83,11 +83,29 @@ def closest_points_on_triangles(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return out
 
 
+def triangle_bounds(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per triangle of ``tri`` (F, 3, 3) a bounding sphere: centres (F, 3) and radii (F,)."""
+    c = tri.mean(axis=1)
+    return c, np.linalg.norm(tri - c[:, None, :], axis=2).max(axis=1)
+
+
 def nearest_surface_point(p: np.ndarray, tri: np.ndarray, face_normals: np.ndarray,
-                          tol: float = ON_SURFACE_TOL) -> SurfacePoint:
+                          tol: float = ON_SURFACE_TOL,
+                          bounds: tuple[np.ndarray, np.ndarray] | None = None) -> SurfacePoint:
     """The nearest point of a mesh (triangles ``tri`` (F, 3, 3), outward unit ``face_normals``
-    (F, 3)) to ``p``, with its feature and inward normal (see the module docstring)."""
+    (F, 3)) to ``p``, with its feature and inward normal (see the module docstring).
+
+    ``bounds`` (:func:`triangle_bounds` of ``tri``) lets large meshes skip the triangles that
+    cannot be nearest nor within ``tol`` of the nearest point (same result, less work)."""
     p = np.asarray(p, dtype=float)
+    idx = None
+    if bounds is not None and len(tri) > 64:
+        c, r = bounds
+        dc = np.linalg.norm(c - p, axis=1)
+        ub = float(np.min(np.linalg.norm(tri[:, 0] - p, axis=1)))  # a vertex (on the surface) lies this close
+        # a triangle within tol of the nearest point x lies within |x - p| + tol <= ub + tol of p
+        idx = np.flatnonzero(dc - r <= ub + 2.0 * tol)
+        tri, face_normals = tri[idx], face_normals[idx]
     q = closest_points_on_triangles(p, tri)
     d = np.linalg.norm(q - p, axis=1)
     k = int(np.argmin(d))
@@ -104,7 +122,8 @@ def nearest_surface_point(p: np.ndarray, tri: np.ndarray, face_normals: np.ndarr
         n = _min_norm_in_hull(np.array(planes))
     norm = float(np.linalg.norm(n))
     n = n / norm if norm > 0 else face_normals[k]
-    return SurfacePoint(point=x, face=k, distance=float(d[k]), feature=feature, inward_normal=-n)
+    face = k if idx is None else int(idx[k])
+    return SurfacePoint(point=x, face=face, distance=float(d[k]), feature=feature, inward_normal=-n)
 
 
 def _min_norm_in_hull(normals: np.ndarray) -> np.ndarray:
