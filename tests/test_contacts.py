@@ -236,3 +236,30 @@ def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):
         assert a.face == b.face and a.feature == b.feature and a.distance == b.distance
         np.testing.assert_array_equal(a.point, b.point)
         np.testing.assert_allclose(a.inward_normal, b.inward_normal, atol=1e-15)
+
+
+def test_plane_pruned_nearest_surface_point_agrees(shared_data):
+    """nearest_surface_point_planes (plain floats, plane-pruned) vs nearest_surface_point, on
+    small polyhedra and a 1000-face mesh, at vertices, edges, faces and points off the surface."""
+    from handgrasp_ros.contacts.surface import mesh_planes, nearest_surface_point_planes, triangle_bounds
+
+    rng = np.random.default_rng(11)
+    meshes = [random_polyhedron(s, 16, (0.03, 0.025, 0.02)).collision_parts[0] for s in range(8)]
+    meshes.append(load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0])
+    for mesh in meshes:
+        tri, nrm = np.asarray(mesh.triangles), np.asarray(mesh.face_normals)
+        bounds = triangle_bounds(tri)
+        planes = mesh_planes(tri, nrm, bounds)
+        v = np.asarray(mesh.vertices)
+        for k in range(40):
+            t = tri[rng.integers(len(tri))]
+            p = (v[rng.integers(len(v))], 0.5 * (t[0] + t[1]), rng.dirichlet([1, 1, 1]) @ t,
+                 v[rng.integers(len(v))] + rng.normal(size=3) * 0.005)[k % 4]
+            a = nearest_surface_point(p, tri, nrm, bounds=bounds)
+            b = nearest_surface_point_planes(p, planes)
+            assert a.feature == b.feature
+            assert abs(a.distance - b.distance) < 1e-12
+            np.testing.assert_allclose(a.point, b.point, atol=1e-12)
+            np.testing.assert_allclose(a.inward_normal, b.inward_normal, atol=1e-9)
+            if a.feature == "face" and a.distance > 0.0:
+                assert a.face == b.face

@@ -265,3 +265,71 @@ def test_thin_plate_and_corner_with_the_fcl_only_path(kin):
         r = sv.first_contact(corner, "middle")
         assert r.status == CONTACT
         _assert_touch_not_penetrate(sv, sv.scene(corner), r)
+
+
+def test_planar_kinematics_agree_with_the_quaternion_chain(solver):
+    """The plain-float frames of a planar finger (placement, origins, bounding centre) vs the chain."""
+    from handgrasp_ros.contacts.first_contact import _planar_origins
+
+    scene = solver.scene(sphere(0.01, pose=_at([0.1, 0.0, -0.05])))
+    for f in solver.fingers.values():
+        assert f.planar is not None
+        for s in np.linspace(0.0, 1.2, 13):
+            chain = solver._chain(f, s, len(f.links) - 1)
+            os = _planar_origins(f.planar, s, len(f.links) - 1)
+            for j, link in enumerate(f.links):
+                np.testing.assert_allclose(os[j], chain[j][0], atol=1e-15)
+                os2, _trig = solver._place_planar_at(scene, f, s, j)
+                np.testing.assert_allclose(os2, os[: j + 1], atol=1e-15)
+                lo = scene.links[link]
+                fast = [(np.array(p), np.array(q)) for p, q in lo.poses]
+                centre = np.array(lo.world_centre)
+                tf = lo.coal_tfs[0]
+                R_fast, t_fast = np.array(tf.getRotation()), np.array(tf.getTranslation())
+                scene.place_link(link, *chain[j])
+                for (p, q), (pr, qr) in zip(fast, lo.poses):
+                    np.testing.assert_allclose(p, pr, atol=1e-15)
+                    assert min(np.abs(q - np.array(qr)).max(), np.abs(q + np.array(qr)).max()) < 1e-14
+                np.testing.assert_allclose(centre, lo.world_centre, atol=1e-15)
+                np.testing.assert_allclose(R_fast, tf.getRotation(), atol=1e-14)
+                np.testing.assert_allclose(t_fast, tf.getTranslation(), atol=1e-15)
+
+
+def test_planar_acceleration_bound_holds_along_directions(solver):
+    """|n . d^2 e / ds^2| <= |n_perp| sum_m cum_m^2 |x_m perp| (the planar step's sharper bound)."""
+    from handgrasp_ros.contacts.hand_geometry import quat_rotate
+
+    rng = np.random.default_rng(5)
+    h = 1e-4
+    for f in solver.fingers.values():
+        w = np.asarray(f.planar.w)
+        for j, cap in enumerate(f.capsules):
+            for e_local, Ap in zip(cap[1], f.planar.accel[j]):
+                def e(x):
+                    p, q = solver._chain(f, x, j)[j]
+                    return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
+                for s in np.linspace(h, 1.2, 25):
+                    acc = (e(s + h) - 2.0 * e(s) + e(s - h)) / h**2
+                    for _ in range(4):
+                        n = rng.normal(size=3)
+                        n /= np.linalg.norm(n)
+                        perp = math.sqrt(max(0.0, 1.0 - float(n @ w) ** 2))
+                        assert abs(float(n @ acc)) <= Ap * perp * (1.0 + 1e-4) + 1e-6
+
+
+def test_planar_search_agrees_with_the_chain_search(kin, solver):
+    chain = FirstContactSolver(kin)
+    chain.planar = False
+    ev_fast = ev_chain = 0
+    for seed in range(25):
+        obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
+        a, b = solver.close_hand(obj), chain.close_hand(obj)
+        for f in a.results:
+            ra, rb = a.results[f], b.results[f]
+            ev_fast += ra.evaluations
+            ev_chain += rb.evaluations
+            assert ra.status == rb.status and ra.first_link == rb.first_link
+            if ra.s_contact is not None:
+                assert abs(ra.s_contact - rb.s_contact) < 1e-3
+                _assert_touch_not_penetrate(solver, solver.scene(obj), ra)
+    assert ev_fast <= ev_chain

@@ -34,7 +34,9 @@ Per (link, part) pair within ``margin`` of touching, :meth:`ContactScene.contact
   upper-bound-like figure, not the exact depth; first contacts are found touching, with depth 0).
 
 The face, the feature (face/edge/vertex) and the inward normal come from the part's triangles
-at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`).
+at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`, through its
+plane-pruned plain-float form :func:`~handgrasp_ros.contacts.surface.nearest_surface_point_planes`
+on the part's precomputed :class:`~handgrasp_ros.contacts.surface.MeshPlanes`).
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ import trimesh
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, LinkShape, Quat, Vec, quat_from_matrix, quat_mul, quat_rotate
-from handgrasp_ros.contacts.surface import nearest_surface_point, triangle_bounds
+from handgrasp_ros.contacts.surface import MeshPlanes, mesh_planes, nearest_surface_point_planes, triangle_bounds
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
 
@@ -74,6 +76,7 @@ class _Part:
     cz: float = 0.0
     bounds: tuple | None = None  # per triangle bounding spheres (surface.triangle_bounds)
     vertices: np.ndarray | None = None  # (V, 3) palm frame
+    planes: MeshPlanes | None = None  # the triangles prepared for nearest_surface_point_planes
 
 
 @dataclass
@@ -199,8 +202,10 @@ class ContactScene:
             centre = 0.5 * (lo + hi)
             radius = float(np.linalg.norm(v - centre, axis=1).max())
             ctf = coal.Transform3s(np.ascontiguousarray(R), np.ascontiguousarray(t)) if cg is not None else None
+            bounds = triangle_bounds(tri)
             parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, tri, normals, cg, ctf,
-                               float(centre[0]), float(centre[1]), float(centre[2]), triangle_bounds(tri), v))
+                               float(centre[0]), float(centre[1]), float(centre[2]), bounds, v,
+                               mesh_planes(tri, normals, bounds)))
         self.parts = parts
         #: exactly one part, queried with coal: link_distance_witness's object point is exact
         self.single_convex = len(parts) == 1 and parts[0].coal_geometry is not None
@@ -237,6 +242,19 @@ class ContactScene:
         lo.fcl_synced = False
         c = quat_rotate(q, lo.centre)
         lo.world_centre = (p[0] + c[0], p[1] + c[1], p[2] + c[2])
+
+    @staticmethod
+    def set_shape_pose(lo: _LinkObjects, k: int, ps: Vec, qs: Quat) -> None:
+        """Put shape ``k`` of a link at palm <- shape ``(ps, qs)`` (unit quaternion); the caller
+        updates ``lo.world_centre``. (:meth:`place_link` for callers that have the shape poses.)"""
+        lo.poses[k] = (ps, qs)
+        lo.fcl_synced = False
+        T = lo.coal_tfs[k]
+        if T is not None:
+            t = lo.pos[k]
+            t[0], t[1], t[2] = ps
+            T.setQuatRotation(coal.Quaternion(*qs))
+            T.setTranslation(t)
 
     def _sync_fcl(self, lo: _LinkObjects) -> None:
         if lo.fcl_synced:
@@ -284,6 +302,20 @@ class ContactScene:
         c = lo.world_centre
         best = upper
         wl = wo = None
+        if self.single_convex and len(lo.objects) == 1 and lo.coal_queries[0][0] is not None:
+            # the common case (one capsule, one convex part): the loop below, unrolled
+            part = self.parts[0]
+            if math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) \
+                    - lo.radius - part.radius >= best:
+                return best, None, None
+            res = self._dres
+            res.clear()
+            d = lo.coal_queries[0][0](lo.coal_tfs[0], part.coal_tf, self._dreq, res)
+            if d >= best:
+                return best, None, None
+            if d <= 0.0 or not witness:
+                return d, None, None
+            return d, res.getNearestPoint1(), res.getNearestPoint2()
         for part in self.parts:
             lb = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
             if lb >= best:
@@ -350,9 +382,9 @@ class ContactScene:
             for k, o in enumerate(lo.objects):
                 cq = lo.coal_queries[k][part.index]
                 if cq is not None:
-                    req = coal.DistanceRequest()
-                    res = coal.DistanceResult()
-                    sd = float(cq(lo.coal_tfs[k], part.coal_tf, req, res))
+                    res = self._dres
+                    res.clear()
+                    sd = float(cq(lo.coal_tfs[k], part.coal_tf, self._dreq, res))
                     if sd > margin:
                         continue
                     point = np.array(res.getNearestPoint2(), dtype=float)
@@ -369,8 +401,7 @@ class ContactScene:
                     _wl, point = self._fcl_witness(lo.shapes[k], lo.poses[k], res)
                     if point is None:
                         cand = [np.asarray(x, dtype=float) for x in res.nearest_points]
-                        on = [nearest_surface_point(x, part.triangles, part.normals, bounds=part.bounds).distance
-                              for x in cand]
+                        on = [nearest_surface_point_planes(x, part.planes).distance for x in cand]
                         point = cand[int(np.argmin(on))]
                     sd = float(d)
                 else:
@@ -389,7 +420,7 @@ class ContactScene:
             if best is None:
                 continue
             sd, point = best
-            sp = nearest_surface_point(point, part.triangles, part.normals, bounds=part.bounds)
+            sp = nearest_surface_point_planes(point, part.planes)
             out.append(Contact(point=sp.point, normal=sp.inward_normal, finger=finger, link=link,
                                face=sp.face, depth=max(0.0, -sd), part=part.index, feature=sp.feature))
         return out

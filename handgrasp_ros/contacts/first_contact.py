@@ -30,6 +30,14 @@ plate or a corner:
 * broad phase: a link whose whole sweep over ``[0, s_max]`` (its bounding sphere at the middle
   fold, grown by ``V_j s_max / 2``) misses every part's bounding sphere is never measured.
 
+* planar fingers (every joint turns about one axis, as in the suite's hands): the link frames
+  of a fold come from one sin/cos per link with precomputed per-link vectors
+  (:class:`_Planar`), in plain floats, and the coal transforms are updated in place; the
+  second-order step then also uses a sharper, direction-aware acceleration bound
+  (``|n_perp| sum_m cum_m^2 |x_m perp|``, see :meth:`FirstContactSolver._slab_step_planar`).
+  Other fingers use the quaternion chain (:meth:`FirstContactSolver._chain`), which also
+  stays the reference the tests check the fast path against.
+
 Every step is a proof that the interval is clear, so no thin plate or corner can be skipped;
 the search never evaluates a configuration past the contact, so no bracketing or bisection is
 needed for correctness.
@@ -47,9 +55,10 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
+from coal import Quaternion as _CoalQuat
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene
+from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _bounding_sphere
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
@@ -180,6 +189,111 @@ class _Finger:
     speed: np.ndarray  # V_j, m per unit fold
     chain: list = field(default_factory=list)  # per joint (origin p, fixed q or None, axis, dtheta/ds)
     capsules: list = field(default_factory=list)  # per link (radius, axis ends (link frame), A per end) or None
+    planar: _Planar | None = None  # plain-float kinematics of a one-axis finger (None: quaternion chain)
+
+# ------------------------------------------------------------------------ planar fingers
+def _mat9(q: Quat) -> tuple:
+    w, x, y, z = q
+    return (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+
+
+def _mm9(A: tuple, B: tuple) -> tuple:
+    return tuple(sum(A[3 * i + k] * B[3 * k + j] for k in range(3)) for i in range(3) for j in range(3))
+
+
+def _mv9(A: tuple, v) -> Vec:
+    return tuple(A[3 * i] * v[0] + A[3 * i + 1] * v[1] + A[3 * i + 2] * v[2] for i in range(3))  # type: ignore[return-value]
+
+
+@dataclass
+class _Planar:
+    """A finger whose joints all turn about one axis ``a`` (joint frames without a fixed
+    rotation after the first): link ``k`` has orientation ``B0 Rot_a(phi_k)``, ``phi_k =
+    cum_k s``, and ``B0 Rot_a(phi) = c M1 + sn M2 + u M3`` (``c = cos phi``, ``sn = sin phi``,
+    ``u = 1 - c``; ``M1 = B0``, ``M2 = B0 [a]x``, ``M3 = (B0 a) a^T``), so every point fixed in
+    a link is ``o_k + c X1 + sn X2 + u X3`` with ``X_i = M_i x`` precomputed, and every joint
+    axis is ``w = B0 a`` in the palm frame; a shape's quaternion is ``ch Q1 + sh Q2`` (``ch, sh``:
+    cos and sin of ``phi / 2``). A fold's link frames then cost one sin/cos per link."""
+
+    o0: Vec  # first joint origin, palm frame (fixed)
+    cum: list  # per link: phi_k / s
+    rates: list  # per joint: dtheta_k / ds
+    w: Vec  # every joint axis, palm frame
+    step: list  # per link k < n - 1: the next joint origin, as 9 floats (X1, X2, X3)
+    shapes: list  # per link: per shape (origin as 9 floats, Q1, Q2: its quaternion is ch Q1 + sh Q2)
+    centre: list  # per link: bounding-sphere centre, 9 floats
+    ends: list  # per link: capsule axis ends, each 9 floats (None: not one capsule)
+    accel: list  # per link: per end, sum_m cum_m^2 |x_m perp a| (see FirstContactSolver._slab_step_planar)
+
+
+def _planar(hand: HandGeometry, joints, ratios, base_p: Vec, base_q: Quat, capsules) -> _Planar | None:
+    if not joints or any(j.kind not in ("revolute", "continuous") for j in joints):
+        return None
+    a = joints[0].axis
+    if any(max(abs(x - y) for x, y in zip(j.axis, a)) > 0.0 for j in joints) or \
+            any(j.q != (1.0, 0.0, 0.0, 0.0) for j in joints[1:]):
+        return None
+    q0 = quat_mul(base_q, joints[0].q)
+    o = quat_rotate(base_q, joints[0].p)
+    o0 = (base_p[0] + o[0], base_p[1] + o[1], base_p[2] + o[2])
+    M1 = _mat9(q0)
+    K = (0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
+    M2 = _mm9(M1, K)
+    b = _mv9(M1, a)
+    M3 = tuple(b[i] * a[j] for i in range(3) for j in range(3))
+    Q1, Q2 = q0, quat_mul(q0, (0.0, a[0], a[1], a[2]))
+
+    def pt(x) -> tuple:
+        return (*_mv9(M1, x), *_mv9(M2, x), *_mv9(M3, x))
+
+    cum, acc = [], 0.0
+    for r in ratios:
+        acc += float(r)
+        cum.append(acc)
+    step = [pt(j.p) for j in joints[1:]]
+    shapes, centre, ends, accel = [], [], [], []
+
+    def perp(x) -> float:  # |x| perpendicular to the joint axis a
+        ax = x[0] * a[0] + x[1] * a[1] + x[2] * a[2]
+        return math.sqrt(max(0.0, x[0] * x[0] + x[1] * x[1] + x[2] * x[2] - ax * ax))
+
+    for k, j in enumerate(joints):
+        sh = hand.shapes.get(j.child, [])
+        per = []
+        for s in sh:
+            per.append((pt(s.p), quat_mul(Q1, s.q), quat_mul(Q2, s.q)))
+        shapes.append(per)
+        centre.append(pt(_bounding_sphere(sh)[0]) if sh else None)
+        cap = capsules[k]
+        ends.append(None if cap is None else [pt(e) for e in cap[1]])
+        # per end: sum_m cum_m^2 |x_m perp a| over the lever vectors x_m (the next joint origins, then the end)
+        if cap is None:
+            accel.append(None)
+        else:
+            base = sum(cum[m] ** 2 * perp(joints[m + 1].p) for m in range(k))
+            accel.append(tuple(base + cum[k] ** 2 * perp(e) for e in cap[1]))
+    return _Planar(o0, cum, [float(r) for r in ratios], b, step, shapes, centre, ends, accel)
+
+
+def _planar_origins(pl: _Planar, s: float, j: int) -> list:
+    """Joint origins o_0..o_j (palm frame) at fold s."""
+    ox, oy, oz = pl.o0
+    out = [pl.o0]
+    cum = pl.cum
+    for k in range(j):
+        sh = math.sin(0.5 * cum[k] * s)
+        ch = math.cos(0.5 * cum[k] * s)
+        sn = 2.0 * sh * ch
+        u = 2.0 * sh * sh
+        c = 1.0 - u
+        X = pl.step[k]
+        ox += c * X[0] + sn * X[3] + u * X[6]
+        oy += c * X[1] + sn * X[4] + u * X[7]
+        oz += c * X[2] + sn * X[5] + u * X[8]
+        out.append((ox, oy, oz))
+    return out
 
 
 class FirstContactSolver:
@@ -203,6 +317,8 @@ class FirstContactSolver:
         self.use_coal = bool(use_coal)
         self.newton = bool(newton)
         self.broad_phase = bool(broad_phase)
+        #: plain-float kinematics for fingers whose joints share one axis (False: quaternion chain)
+        self.planar = True
         #: second-order steps are tried when a link is closer than this (m); farther, the
         #: Lipschitz step is about as long and cheaper
         self.slab_below = SLAB_BELOW
@@ -224,8 +340,10 @@ class FirstContactSolver:
                 speed.append(v)
             chain = [(j.p, None if j.q == (1.0, 0.0, 0.0, 0.0) else j.q, j.axis, float(r))
                      for j, r in zip(joints, ratios)]
+            caps = self._capsule_bounds(fc.link_names, joints, ratios, lengths)
             self.fingers[fc.name] = _Finger(fc.name, tuple(fc.link_names), joints, ratios, base_p, base_q,
-                                            np.asarray(speed), chain, self._capsule_bounds(fc.link_names, joints, ratios, lengths))
+                                            np.asarray(speed), chain, caps,
+                                            _planar(self.hand, joints, ratios, base_p, base_q, caps))
         self._scene: ContactScene | None = None
         self._scene_key: tuple | None = None
         self._scene_obj: GraspObject | None = None
@@ -360,6 +478,226 @@ class FirstContactSolver:
             step = min(step, t)
         return step
 
+    # ---------------------------------------------------------------- planar fast path
+    @staticmethod
+    def _place_planar_link(scene: ContactScene, f: _Finger, s: float, j: int, o: Vec) -> tuple:
+        """Place link ``j`` (joint origin ``o``) of a planar finger at fold s; returns
+        ``(c, sn, u)`` of its angle (see :class:`_Planar`)."""
+        pl = f.planar
+        h = 0.5 * pl.cum[j] * s
+        sh = math.sin(h)
+        ch = math.cos(h)
+        sn = 2.0 * sh * ch
+        u = 2.0 * sh * sh
+        c = 1.0 - u
+        lo = scene.links.get(f.links[j])
+        if lo is not None:
+            ox, oy, oz = o
+            for k, (S, Q1, Q2) in enumerate(pl.shapes[j]):
+                ps = (ox + c * S[0] + sn * S[3] + u * S[6],
+                      oy + c * S[1] + sn * S[4] + u * S[7],
+                      oz + c * S[2] + sn * S[5] + u * S[8])
+                qs = (ch * Q1[0] + sh * Q2[0], ch * Q1[1] + sh * Q2[1], ch * Q1[2] + sh * Q2[2], ch * Q1[3] + sh * Q2[3])
+                scene.set_shape_pose(lo, k, ps, qs)
+            Z = pl.centre[j]
+            lo.world_centre = (ox + c * Z[0] + sn * Z[3] + u * Z[6],
+                               oy + c * Z[1] + sn * Z[4] + u * Z[7],
+                               oz + c * Z[2] + sn * Z[5] + u * Z[8])
+        return c, sn, u
+
+    @staticmethod
+    def _place_planar_at(scene: ContactScene, f: _Finger, s: float, j: int) -> tuple:
+        """:func:`_planar_origins` and :meth:`_place_planar_link` in one (the search's hot path):
+        places link ``j`` at fold ``s``; returns the joint origins ``o_0..o_j`` and ``(c, sn, u)``."""
+        pl = f.planar
+        cum = pl.cum
+        o = pl.o0
+        ox, oy, oz = o
+        os = [o]
+        sin, cos = math.sin, math.cos
+        for k in range(j):
+            h = 0.5 * cum[k] * s
+            sh = sin(h)
+            sn = 2.0 * sh * cos(h)
+            u = 2.0 * sh * sh
+            c = 1.0 - u
+            X = pl.step[k]
+            ox += c * X[0] + sn * X[3] + u * X[6]
+            oy += c * X[1] + sn * X[4] + u * X[7]
+            oz += c * X[2] + sn * X[5] + u * X[8]
+            os.append((ox, oy, oz))
+        h = 0.5 * cum[j] * s
+        sh = sin(h)
+        ch = cos(h)
+        sn = 2.0 * sh * ch
+        u = 2.0 * sh * sh
+        c = 1.0 - u
+        lo = scene.links.get(f.links[j])
+        if lo is not None:
+            for k, (S, Q1, Q2) in enumerate(pl.shapes[j]):
+                ps = (ox + c * S[0] + sn * S[3] + u * S[6],
+                      oy + c * S[1] + sn * S[4] + u * S[7],
+                      oz + c * S[2] + sn * S[5] + u * S[8])
+                qs = (ch * Q1[0] + sh * Q2[0], ch * Q1[1] + sh * Q2[1], ch * Q1[2] + sh * Q2[2], ch * Q1[3] + sh * Q2[3])
+                lo.poses[k] = (ps, qs)
+                T = lo.coal_tfs[k]
+                if T is not None:
+                    t = lo.pos[k]
+                    t[0], t[1], t[2] = ps
+                    T.setQuatRotation(_CoalQuat(*qs))
+                    T.setTranslation(t)
+            lo.fcl_synced = False
+            Z = pl.centre[j]
+            lo.world_centre = (ox + c * Z[0] + sn * Z[3] + u * Z[6],
+                               oy + c * Z[1] + sn * Z[4] + u * Z[7],
+                               oz + c * Z[2] + sn * Z[5] + u * Z[8])
+        return os, (c, sn, u)
+
+    def _place_finger_planar(self, scene: ContactScene, f: _Finger, s: float) -> None:
+        n = len(f.links)
+        for j, o in enumerate(_planar_origins(f.planar, s, n - 1)):
+            self._place_planar_link(scene, f, s, j, o)
+
+    def _sweep_misses_planar(self, scene: ContactScene, f: _Finger, j: int, s0: float, s1: float) -> bool:
+        """:meth:`_sweep_misses` with the planar kinematics."""
+        lo = scene.links.get(f.links[j])
+        if lo is None:
+            return True
+        pl = f.planar
+        sm = 0.5 * (s0 + s1)
+        ox, oy, oz = _planar_origins(pl, sm, j)[j]
+        phi = pl.cum[j] * sm
+        c, sn = math.cos(phi), math.sin(phi)
+        u = 1.0 - c
+        Z = pl.centre[j]
+        cx = ox + c * Z[0] + sn * Z[3] + u * Z[6]
+        cy = oy + c * Z[1] + sn * Z[4] + u * Z[7]
+        cz = oz + c * Z[2] + sn * Z[5] + u * Z[8]
+        grow = lo.radius + f.speed[j] * 0.5 * (s1 - s0)
+        for part in scene.parts:
+            if math.sqrt((cx - part.cx) ** 2 + (cy - part.cy) ** 2 + (cz - part.cz) ** 2) - grow - part.radius <= 0.0:
+                return False
+        return True
+
+    def _slab_step_planar(self, scene: ContactScene, f: _Finger, j: int, os: list, trig: tuple, wl, wo,
+                          lev: float) -> float:
+        """:meth:`_slab_step` with the planar kinematics: every joint axis is ``w``, so an end's
+        velocity is ``w x (cum_j e - sum_k r_k o_k)``; and its acceleration along ``n`` is
+        ``-sum_m cum_m^2 n . (R_m x_m)_perp`` (``x_m``: the lever vectors of the chain to the end,
+        ``perp``: normal to ``w``), at most ``|n_perp| sum_m cum_m^2 |x_m perp|``: a sharper ``A``
+        than the direction-free bound of :meth:`_capsule_bounds` (the smaller is used)."""
+        pl = f.planar
+        E = pl.ends[j]
+        if E is None or wl is None or wo is None:
+            return 0.0
+        wlx, wly, wlz = wl.tolist() if hasattr(wl, "tolist") else wl
+        wox, woy, woz = wo.tolist() if hasattr(wo, "tolist") else wo
+        nx, ny, nz = wox - wlx, woy - wly, woz - wlz
+        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if nn <= 0.0:
+            return 0.0
+        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        if scene.single_convex:
+            cpl = nx * wox + ny * woy + nz * woz
+        else:
+            cpl = scene.support_min((nx, ny, nz))
+        radius, _ends, accel = f.capsules[j]
+        wx, wy, wz = pl.w
+        nw = nx * wx + ny * wy + nz * wz
+        perp = math.sqrt(max(0.0, 1.0 - nw * nw))
+        c, sn, u = trig
+        ox, oy, oz = os[j]
+        cj = pl.cum[j]
+        rx = ry = rz = 0.0
+        for k in range(j + 1):
+            r = pl.rates[k]
+            o = os[k]
+            rx += r * o[0]
+            ry += r * o[1]
+            rz += r * o[2]
+        step = math.inf
+        for X, A, Ap in zip(E, accel, pl.accel[j]):
+            Ap *= perp
+            if Ap < A:
+                A = Ap
+            ex = ox + c * X[0] + sn * X[3] + u * X[6]
+            ey = oy + c * X[1] + sn * X[4] + u * X[7]
+            ez = oz + c * X[2] + sn * X[5] + u * X[8]
+            m = cpl - radius - (nx * ex + ny * ey + nz * ez) - lev  # margin of this end's bound
+            if m <= 0.0:
+                return 0.0
+            dx, dy, dz = cj * ex - rx, cj * ey - ry, cj * ez - rz
+            b = nx * (wy * dz - wz * dy) + ny * (wz * dx - wx * dz) + nz * (wx * dy - wy * dx)
+            t = (m / b if b > 0.0 else math.inf) if A <= 0.0 else (-b + math.sqrt(b * b + 2.0 * A * m)) / A
+            if t < step:
+                step = t
+        return step
+
+    def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
+        """:meth:`_search` with the planar kinematics (same steps, plain floats)."""
+        tol = self.gap_tol
+        lev = 0.5 * tol
+        n = len(f.links)
+        V = [float(v) for v in f.speed]
+        evals = 0
+        inf = math.inf
+        slab = self.newton
+        slab_below = self.slab_below
+        links = f.links
+        pl = f.planar
+        place = self._place_planar_link
+        place_at = self._place_planar_at
+        measure = scene.link_distance_witness
+        slab_step = self._slab_step_planar
+        horizon = [0.0] * n
+        os = _planar_origins(pl, 0.0, n - 1)
+        for j, link in enumerate(links):
+            if self.broad_phase and self._sweep_misses_planar(scene, f, j, 0.0, s_max):
+                horizon[j] = inf
+                continue
+            trig = place(scene, f, 0.0, j, os[j])  # (links never measured are placed on return)
+            d, wl, wo = measure(link, witness=slab)
+            evals += 1
+            if d <= tol:
+                contacts = scene.link_contacts(link, self.margin)
+                depth = max((c.depth for c in contacts), default=0.0)
+                if d <= 0.0 and depth > tol:
+                    self._place_finger_planar(scene, f, 0.0)
+                    return FingerContactResult(
+                        f.name, IN_COLLISION_AT_OPEN, None, np.zeros(n), tuple(contacts), link, evals,
+                        f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
+                    )
+                return self._result(scene, f, 0.0, j, mode, evals)
+            step = (d - lev) / V[j]
+            if slab and d < slab_below:
+                st = slab_step(scene, f, j, os, trig, wl, wo, lev)
+                if st > step:
+                    step = st
+            horizon[j] = step
+        guard = 0
+        rng = range(n)
+        while True:
+            j = min(rng, key=horizon.__getitem__)
+            s = horizon[j]
+            if s >= s_max:
+                self._place_finger_planar(scene, f, s_max)
+                return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
+                                           f"{f.name}: no contact up to s = {s_max:g}")
+            os, trig = place_at(scene, f, s, j)
+            d, wl, wo = measure(links[j], witness=slab)
+            evals += 1
+            if d <= tol:
+                return self._result(scene, f, s, j, mode, evals)
+            step = (d - lev) / V[j]
+            if slab and d < slab_below:
+                st = slab_step(scene, f, j, os, trig, wl, wo, lev)
+                if st > step:
+                    step = st
+            horizon[j] = s + step
+            guard += 1
+            if guard > 1_000_000:  # cannot happen: every step is >= (gap_tol - lev) / V
+                raise ContactError(f"{f.name}: first-contact search did not converge")
+
     # ---------------------------------------------------------------- search
     def first_contact(self, obj: GraspObject, finger: str, s_max: float = 1.0, mode: str = "any_link") -> FingerContactResult:
         """The first contact of one finger with ``obj`` over folds ``[0, s_max]``."""
@@ -373,6 +711,8 @@ class FirstContactSolver:
         return self._search(scene, self.fingers[finger], float(s_max), mode)
 
     def _search(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
+        if f.planar is not None and self.planar:
+            return self._search_planar(scene, f, s_max, mode)
         tol = self.gap_tol
         lev = 0.5 * tol  # certificates are at this level: d > lev on [0, horizon)
         n = len(f.links)
@@ -427,7 +767,10 @@ class FirstContactSolver:
                 raise ContactError(f"{f.name}: first-contact search did not converge")
 
     def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int) -> FingerContactResult:
-        self._place_finger(scene, f, s)
+        if f.planar is not None and self.planar:
+            self._place_finger_planar(scene, f, s)
+        else:
+            self._place_finger(scene, f, s)
         contacts = scene.contacts(f.links, self.margin)
         link = f.links[j]
         status = CONTACT
@@ -439,8 +782,13 @@ class FirstContactSolver:
 
     def close_hand(self, obj: GraspObject, s_max: float = 1.0, mode: str = "any_link") -> HandClosure:
         """First contacts of every finger, and the palm's contacts, with ``obj``."""
-        results = {f: self.first_contact(obj, f, s_max, mode) for f in self.fingers}
-        scene = self.scene(obj)
+        if mode not in MODES:
+            raise ContactError(f"unknown first-contact mode {mode!r} (one of {', '.join(MODES)})")
+        if not (math.isfinite(s_max) and s_max >= 0.0):
+            raise ContactError(f"s_max must be a finite fold >= 0, got {s_max}")
+        scene = self.scene(obj)  # once: first_contact would re-check the object's pose per finger
+        s_max = float(s_max)
+        results = {name: self._search(scene, f, s_max, mode) for name, f in self.fingers.items()}
         palm = self.hand.root
         palm_contacts = tuple(scene.link_contacts(palm, self.margin)) if palm in scene.links else ()
         return HandClosure(results, palm_contacts, mode, float(s_max), self.kin)

@@ -10,6 +10,7 @@ product with it, so a small step along the inward normal enters a convex solid).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,3 +136,133 @@ def _min_norm_in_hull(normals: np.ndarray) -> np.ndarray:
     b = np.concatenate([np.zeros(3), [rho]])
     w, _ = nnls(A, b)
     return normals.T @ (w / w.sum())
+
+
+# ------------------------------------------------------------------------ plain-float fast path
+@dataclass(frozen=True)
+class MeshPlanes:
+    """A mesh prepared for :func:`nearest_surface_point_planes`: triangles and outward normals
+    as float tuples, the face planes ``n . x = offset`` as arrays, optional triangle bounds."""
+
+    triangles: tuple  # per face ((ax, ay, az), (bx, by, bz), (cx, cy, cz))
+    normals: tuple  # per face (nx, ny, nz)
+    normal_array: np.ndarray  # (F, 3)
+    offsets: np.ndarray  # (F,)
+    bounds: tuple[np.ndarray, np.ndarray] | None = None  # (large meshes only)
+    offset_list: tuple = ()  # offsets as floats
+
+
+def mesh_planes(tri: np.ndarray, face_normals: np.ndarray,
+                bounds: tuple[np.ndarray, np.ndarray] | None = None) -> MeshPlanes:
+    """The :class:`MeshPlanes` of triangles ``tri`` (F, 3, 3) with outward unit ``face_normals``."""
+    tri = np.asarray(tri, dtype=float)
+    n = np.ascontiguousarray(face_normals, dtype=float)
+    off = np.einsum("ij,ij->i", n, tri[:, 0])
+    if bounds is None and len(tri) > 64:
+        bounds = triangle_bounds(tri)
+    return MeshPlanes(tuple(tuple(tuple(v) for v in t) for t in tri.tolist()), tuple(tuple(x) for x in n.tolist()),
+                      n, off, bounds if len(tri) > 64 else None, tuple(off.tolist()))
+
+
+def _closest_on_triangle(px: float, py: float, pz: float, t) -> tuple[float, float, float]:
+    """Nearest point to p on triangle t: :func:`closest_points_on_triangles` for one triangle
+    (same regions, same precedence: vertex c, b, a, then edge bc, ac, ab, then the interior)."""
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = t
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0 and d5 <= d6:
+        return cx, cy, cz
+    if d3 >= 0 and d4 <= d3:
+        return bx, by, bz
+    if d1 <= 0 and d2 <= 0:
+        return ax, ay, az
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    if va <= 0 and (d4 - d3) >= 0 and (d5 - d6) >= 0:
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return bx + t_bc * (cx - bx), by + t_bc * (cy - by), bz + t_bc * (cz - bz)
+    if vb <= 0 and d2 >= 0 and d6 <= 0:
+        t_ac = d2 / (d2 - d6)
+        return ax + t_ac * acx, ay + t_ac * acy, az + t_ac * acz
+    if vc <= 0 and d1 >= 0 and d3 <= 0:
+        t_ab = d1 / (d1 - d3)
+        return ax + t_ab * abx, ay + t_ab * aby, az + t_ab * abz
+    denom = va + vb + vc
+    if denom == 0.0:  # a degenerate triangle: no interior
+        return math.nan, math.nan, math.nan
+    v = vb / denom
+    w = vc / denom
+    return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w
+
+
+def nearest_surface_point_planes(p, mesh: MeshPlanes, tol: float = ON_SURFACE_TOL) -> SurfacePoint:
+    """:func:`nearest_surface_point` on a prepared mesh, with plain floats on the few triangles
+    that can matter: a triangle's plane distance ``|n . p - offset|`` (and, with bounds, its
+    bounding-sphere distance) is a lower bound of its distance to ``p``; the nearest triangle and
+    every triangle within ``tol`` of the nearest point lie within ``ub + tol`` of ``p``, ``ub``
+    the distance to any one triangle, so only the triangles with a lower bound up to that are
+    measured (the same answer as :func:`nearest_surface_point`, up to rounding)."""
+    px, py, pz = (float(c) for c in p)
+    tris = mesh.triangles
+    normals = mesh.normals
+    if mesh.bounds is None:  # small mesh: plain floats throughout
+        offs = mesh.offset_list
+        lb = [abs(n[0] * px + n[1] * py + n[2] * pz - o) for n, o in zip(normals, offs)]
+        k0 = min(range(len(lb)), key=lb.__getitem__)
+    else:
+        pa = np.array((px, py, pz))
+        c, r = mesh.bounds
+        lba = np.maximum(np.abs(mesh.normal_array @ pa - mesh.offsets), np.sqrt(((c - pa) ** 2).sum(axis=1)) - r)
+        k0 = int(np.argmin(lba))
+    qx, qy, qz = _closest_on_triangle(px, py, pz, tris[k0])
+    ub = math.sqrt((qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2)
+    if not math.isfinite(ub):
+        cand = range(len(tris))
+    else:
+        thr = ub + 2.0 * tol + 1e-12 * (1.0 + ub)
+        cand = [f for f, x in enumerate(lb) if x <= thr] if mesh.bounds is None else np.flatnonzero(lba <= thr).tolist()
+    qs = []
+    best, k, x = math.inf, -1, (0.0, 0.0, 0.0)
+    for f in cand:
+        q = _closest_on_triangle(px, py, pz, tris[f])
+        d = math.sqrt((q[0] - px) ** 2 + (q[1] - py) ** 2 + (q[2] - pz) ** 2)
+        qs.append((f, q))
+        if d < best:
+            best, k, x = d, f, q
+    if k < 0:  # every candidate degenerate: the reference path
+        return nearest_surface_point(np.array((px, py, pz)), np.array(tris), mesh.normal_array, tol)
+    planes: list = []
+    t2 = tol * tol
+    x0, x1, x2 = x
+    nx = ny = nz = 0.0
+    for f, q in qs:
+        if (q[0] - x0) ** 2 + (q[1] - x1) ** 2 + (q[2] - x2) ** 2 <= t2:
+            n = normals[f]
+            for m in planes:
+                if n[0] * m[0] + n[1] * m[1] + n[2] * m[2] > SAME_PLANE_DOT:
+                    break
+            else:
+                planes.append(n)
+                nx += n[0]
+                ny += n[1]
+                nz += n[2]
+    np_ = len(planes)
+    feature = "face" if np_ <= 1 else ("edge" if np_ == 2 else "vertex")
+    if np_ > 2 and min(m[0] * nx + m[1] * ny + m[2] * nz for m in planes) <= 0.0:
+        nx, ny, nz = _min_norm_in_hull(np.array(planes)).tolist()
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if norm > 0:
+        nrm = np.array((-nx / norm, -ny / norm, -nz / norm))
+    else:
+        nrm = -np.array(normals[k])
+    return SurfacePoint(point=np.array(x), face=k, distance=best, feature=feature, inward_normal=nrm)
