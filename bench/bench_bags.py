@@ -122,11 +122,12 @@ def bench_player(tmp: Path, rate: float, n: int = 1000) -> dict:
             "achieved_factor": achieved, "in_order": in_order}
 
 
-def run() -> dict:
+def run(quick: bool = False) -> dict:
+    """``quick``: 1.5 s recordings and player rates 10, 200 and max only."""
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        rec = [bench_recorder(tmp, r) for r in (1000.0, 5000.0, 0.0)]
-        play = [bench_player(tmp, r) for r in (1.0, 10.0, 50.0, 200.0, 500.0, 0.0)]
+        rec = [bench_recorder(tmp, r, seconds=1.5 if quick else 3.0) for r in (1000.0, 5000.0, 0.0)]
+        play = [bench_player(tmp, r) for r in ((10.0, 200.0, 0.0) if quick else (1.0, 10.0, 50.0, 200.0, 500.0, 0.0))]
     lossless_rec = [r["msgs_per_s"] for r in rec if r["lost"] == 0]
     lossless_play = [p["achieved_factor"] for p in play if p["lost"] == 0]
     return {"recorder": rec, "player": play,

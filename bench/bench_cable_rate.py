@@ -57,13 +57,14 @@ def measure(install: Path, env: dict, listener: Listener, rate_hz: float, second
     }
 
 
-def run() -> dict:
+def run(quick: bool = False, install: Path | None = None) -> dict:
+    """``quick``: 1.5 s per rate instead of 3; ``install``: reuse a colcon install (else build one)."""
     with tempfile.TemporaryDirectory() as tmp:
-        install = colcon_build(REPO, Path(tmp))
+        install = install or colcon_build(REPO, Path(tmp))
         env = install_env(install)
         listener = Listener()
         try:
-            rows = [measure(install, env, listener, r) for r in (100.0, 1000.0)]
+            rows = [measure(install, env, listener, r, seconds=1.5 if quick else 3.0) for r in (100.0, 1000.0)]
         finally:
             listener.close()
     return {"joint_states_rate": rows}

@@ -66,11 +66,13 @@ def measure(listener: Listener, rate_hz: float | None, n: int) -> dict:
             "send_s": t_sent - t0, "throughput_hz": received / max(t_last - t0, 1e-9)}
 
 
-def run(n: int = 3000) -> dict:
+def run(n: int = 3000, install: Path | None = None) -> dict:
+    """``install``: reuse a colcon install (else build one)."""
+    from geometry_msgs.msg import PoseArray
     from sensor_msgs.msg import JointState
 
     with tempfile.TemporaryDirectory() as d:
-        install = colcon_build(REPO, Path(d))
+        install = install or colcon_build(REPO, Path(d))
         env = install_env(install)
         listener = Listener()
         listener.subscribe("/hand/fingertips", PoseArray, depth=10000)

@@ -130,5 +130,69 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def build_batch_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="handgrasp batch",
+                                description="Evaluate N seeded random polyhedra x a few poses on every core; one CSV row per grasp.")
+    p.add_argument("--polyhedra", type=int, default=1000, help="number of seeded polyhedra (default 1000)")
+    p.add_argument("--seed0", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--n-points", type=int, default=12, help="points of each random hull (default 12)")
+    p.add_argument("--scale", nargs=3, type=float, default=(0.03, 0.045, 0.03), metavar=("SX", "SY", "SZ"),
+                   help="half-extents of the polyhedra, m (default 0.03 0.045 0.03, as config/demo.yaml)")
+    p.add_argument("--poses", type=int, default=None,
+                   help="use the first K of the built-in poses (default all 4: the demo placements + one turned)")
+    p.add_argument("--processes", type=int, default=None, help="worker processes (default: every core)")
+    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, -1.0, 0.0),
+                   help="gravity direction in the palm frame (default 0 -1 0: thumb up, as the demo)")
+    p.add_argument("--mu", type=float, default=0.5)
+    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
+    p.add_argument("--cone-facets", type=int, default=8)
+    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link")
+    p.add_argument("--fold", type=float, default=1.0)
+    eps = p.add_mutually_exclusive_group()
+    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None)
+    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false")
+    p.add_argument("--wearer-max-force", type=float, default=200.0)
+    p.add_argument("--fatigue-fraction", type=float, default=0.2)
+    p.add_argument("--hand-config", type=Path)
+    p.add_argument("-o", "--output", type=Path, default=Path("out/batch.csv"), help="CSV file (default out/batch.csv)")
+    return p
+
+
+def batch_main(argv: Sequence[str] | None = None) -> int:
+    """``handgrasp batch``: many grasps on every core, one CSV row per grasp; prints grasps/s and a summary."""
+    import time
+    from collections import Counter
+
+    args = build_batch_parser().parse_args(argv)
+    try:
+        _check(args)
+        if args.polyhedra < 1:
+            raise HandgraspError(f"--polyhedra must be >= 1, got {args.polyhedra}")
+        from handgrasp_ros.batch import DEFAULT_POSES, evaluate_jobs, polyhedron_jobs, write_csv
+        from handgrasp_ros.evaluation import GraspSettings
+
+        poses = DEFAULT_POSES[: args.poses] if args.poses else DEFAULT_POSES
+        if not poses:
+            raise HandgraspError("--poses must be >= 1")
+        settings = GraspSettings(
+            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
+            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
+        )
+        jobs = polyhedron_jobs(args.polyhedra, poses, args.seed0, args.n_points, args.scale)
+        t0 = time.perf_counter()
+        rows = evaluate_jobs(jobs, settings, processes=args.processes, hand_config=args.hand_config)
+        dt = time.perf_counter() - t0
+        write_csv(rows, args.output)
+    except HandgraspError as e:
+        print(f"handgrasp batch: error: {e}", file=sys.stderr)
+        return 2
+    levels = Counter(r["level"] for r in rows)
+    print(f"{len(rows)} grasps ({args.polyhedra} polyhedra x {len(poses)} poses) in {dt:.2f} s = "
+          f"{len(rows) / dt:.1f} grasps/s; " + ", ".join(f"{k} {v}" for k, v in sorted(levels.items()))
+          + f"; rows in {args.output}")
+    return 0
+
+
 if __name__ == "__main__":
     sys.exit(main())

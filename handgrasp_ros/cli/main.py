@@ -1,4 +1,4 @@
-"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ...)."""
+"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ``handgrasp batch``)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ def _commands() -> dict[str, Callable[[Sequence[str]], int]]:
     from handgrasp_ros.cli import evaluate
     from handgrasp_ros.hand import urdf
 
-    return {"urdf": urdf.main, "evaluate": evaluate.main}
+    return {"urdf": urdf.main, "evaluate": evaluate.main, "batch": evaluate.batch_main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

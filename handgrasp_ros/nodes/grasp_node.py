@@ -131,7 +131,7 @@ class GraspNode(Node):
         key = (bytes(msg.data), self.object_input.version,
                tuple(angles[self.kin.cable.finger_slice(f)].tobytes() for f in touching))
         if key == self._last_key and self._last_out is not None:
-            self._publish(msg.header, *self._last_out)
+            self._send(self._last_out, msg.header.stamp)
             return
         try:
             result = analyse_contacts(self.kin, obj, contacts, angles, self.settings)
@@ -142,13 +142,19 @@ class GraspNode(Node):
         forces = [cf.force_N for cf in result.forces]
         torsions = [cf.torsion_Nm for cf in result.forces]
         wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces else {}
-        out = (result, wrenches, forces, obj.name, obj.mass)
+        out = self._messages(msg.header, result, wrenches, forces, obj.name, obj.mass)
         self._last_key, self._last_out = key, out
-        self._publish(msg.header, *out)
+        self._send(out, msg.header.stamp)
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self, cloud_header: Header, result, wrenches, forces, name: str, mass: float) -> None:
+    def _messages(self, cloud_header: Header, result, wrenches, forces, name: str, mass: float) -> list[tuple]:
+        """(publisher, message) of every output of one analysis, built once.
+
+        An unchanged contact set republishes these with the new stamp (:meth:`_send`): building
+        the markers and the verdict again for every cloud cost ~3 ms of the ~3.5 ms per message.
+        """
         header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        out: list[tuple] = []
         net = np.zeros(6)
         for f in self.fingers + ("palm",):
             w = wrenches.get(f)
@@ -156,13 +162,31 @@ class GraspNode(Node):
                 continue
             w = np.zeros(6) if w is None else w
             net += w
-            self.pub_wrench[f].publish(wrench_msg(w, header))
-        self.pub_net.publish(wrench_msg(net, header))
+            out.append((self.pub_wrench[f], wrench_msg(w, header)))
+        out.append((self.pub_net, wrench_msg(net, header)))
         t = result.tension
-        self.pub_tension.publish(Float64(data=float(t.total_N) if t is not None and t.feasible else float("nan")))
-        self.pub_closure.publish(Bool(data=bool(result.force_closure)))
-        self.pub_verdict.publish(verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0)))
-        self.pub_markers.publish(markers_msg(result.contacts, forces, self.settings.mu, header, self.force_scale))
+        out.append((self.pub_tension, Float64(data=float(t.total_N) if t is not None and t.feasible else float("nan"))))
+        out.append((self.pub_closure, Bool(data=bool(result.force_closure))))
+        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0))))
+        out.append((self.pub_markers, markers_msg(result.contacts, forces, self.settings.mu, header, self.force_scale)))
+        return out
+
+    @staticmethod
+    def _send(out: list[tuple], stamp) -> None:
+        """Publish the messages of :meth:`_messages` with every header stamped ``stamp``.
+
+        The markers (volatile, for viewers only; ~100 points to convert per message) are
+        skipped while nothing subscribes to them.
+        """
+        for pub, m in out:
+            if isinstance(m, MarkerArray):
+                if pub.get_subscription_count() == 0:
+                    continue
+                for marker in m.markers:
+                    marker.header.stamp = stamp
+            elif hasattr(m, "header"):
+                m.header.stamp = stamp
+            pub.publish(m)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,0 +1,63 @@
+"""Full grasp evaluation (``evaluate_grasp``: close 5 fingers, contacts, G, QP, epsilon, tension).
+
+The objects of config/demo.yaml (the YCB ones when ../shared/data/ycb is present), its gravity
+[0, -1, 0] and mu; each evaluated ``repeat`` times after one warm-up (the first call builds the
+object's collision scene). Figures per object: median total / close / analyse time, ms; and the
+median over the objects.
+
+``python -m bench.bench_evaluate``; :func:`run` returns a dict.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp  # noqa: E402
+from handgrasp_ros.kinematics import HandKinematics  # noqa: E402
+from handgrasp_ros.objects.spec import load_object  # noqa: E402
+
+YCB = REPO.parent / "shared" / "data" / "ycb"
+
+
+def run(repeat: int = 20) -> dict:
+    demo = yaml.safe_load((REPO / "config" / "demo.yaml").read_text())
+    settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"],
+                             wearer_max_cable_force_N=demo["wearer_max_cable_force_N"],
+                             fatigue_free_fraction=demo["fatigue_free_fraction"])
+    kin = HandKinematics()
+    out: dict = {"objects": {}}
+    for spec in demo["objects"]:
+        spec = dict(spec)
+        if spec.pop("ycb", False):
+            if not YCB.is_dir():
+                continue
+            spec["mesh_path"] = str(YCB / spec["mesh_path"])
+        obj = load_object(spec)
+        ev = evaluate_grasp(kin, obj, settings)
+        ts = {"total": [], "close": [], "analyse": []}
+        for _ in range(repeat):
+            e = evaluate_grasp(kin, obj, settings)
+            for k in ts:
+                ts[k].append(e.timings_s[k])
+        out["objects"][spec["name"]] = {f"{k}_ms": 1e3 * float(np.median(v)) for k, v in ts.items()} | {
+            "level": ev.result.level, "contacts": len(ev.result.contacts)}
+    totals = [o["total_ms"] for o in out["objects"].values()]
+    out["median_total_ms"] = float(np.median(totals))
+    out["median_close_ms"] = float(np.median([o["close_ms"] for o in out["objects"].values()]))
+    out["median_analyse_ms"] = float(np.median([o["analyse_ms"] for o in out["objects"].values()]))
+    return out
+
+
+if __name__ == "__main__":
+    r = run()
+    for name, o in r["objects"].items():
+        print(f"{name:<16} {o['level']:<6} {o['contacts']:>2} contacts  total {o['total_ms']:7.2f} ms "
+              f"(close {o['close_ms']:.2f}, analyse {o['analyse_ms']:.2f})")
+    print(f"median over objects: {r['median_total_ms']:.2f} ms")

@@ -1,0 +1,166 @@
+"""Many grasps at once: :func:`evaluate_grasp` over objects x poses, on every core.
+
+No rclpy. A job is a flat object spec of :func:`handgrasp_ros.objects.load_object` (pose
+included); every job gives one flat row (:func:`row_from_evaluation`) with the verdict fields,
+ready for CSV (:func:`write_csv`). Workers (``multiprocessing``) each build the hand model once;
+rows come back in job order, so a batch run with any number of processes gives the same rows
+as evaluating the jobs one by one (timing columns aside).
+
+    from handgrasp_ros.batch import polyhedron_jobs, evaluate_jobs, write_csv
+    rows = evaluate_jobs(polyhedron_jobs(1000), GraspSettings(gravity_direction=(0, -1, 0)), processes=2)
+    write_csv(rows, "out/batch.csv")
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import multiprocessing as mp
+import os
+import threading
+import time
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
+from handgrasp_ros.exceptions import HandgraspError
+
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+
+#: Placements in the palm frame (m, rad) where the hand closes on a ~3-4.5 cm polyhedron
+#: (those of config/demo.yaml), plus one turned 90 degrees about the palm x axis.
+DEFAULT_POSES: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...] = (
+    ((0.065, 0.0, -0.055), (0.0, 0.0, 0.0)),
+    ((0.05, 0.0, -0.05), (0.0, 0.0, 0.0)),
+    ((0.08, 0.0, -0.06), (0.0, 0.0, 0.0)),
+    ((0.065, 0.0, -0.055), (math.pi / 2, 0.0, 0.0)),
+)
+
+#: Columns of a row, in order (per-finger columns for thumb..pinky).
+COLUMNS: tuple[str, ...] = (
+    "job", "object", "kind", "seed", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "mass_kg",
+    "level", "holds", "reason_code", "reason", "equilibrium", "force_closure", "force_closure_margin",
+    "epsilon", "num_contacts", "sigma_min", "cable_tension_N", "cable_tension_ratio",
+    *(f"s_contact_{f}" for f in FINGERS), *(f"normal_force_{f}_N" for f in FINGERS), "palm_contact",
+    "error", "time_ms",
+)
+#: Columns that depend on the machine, not on the grasp.
+TIMING_COLUMNS = ("time_ms",)
+
+
+def polyhedron_jobs(n: int, poses: Sequence = DEFAULT_POSES, seed0: int = 0, n_points: int = 12,
+                    scale: Sequence[float] = (0.03, 0.045, 0.03), density: float = 1000.0) -> list[dict[str, Any]]:
+    """``n`` seeded random polyhedra (seeds ``seed0 ..``) x ``poses``: object specs, seed-major."""
+    jobs = []
+    for seed in range(seed0, seed0 + n):
+        for pos, rpy in poses:
+            jobs.append({"shape": "polyhedron", "seed": seed, "n_points": n_points, "scale": [float(v) for v in scale],
+                         "density": density, "position": [float(v) for v in pos],
+                         "orientation_rpy": [float(v) for v in rpy], "name": f"polyhedron_{seed}"})
+    return jobs
+
+
+def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int = 0) -> dict[str, Any]:
+    """One flat row: the object, its pose, and the verdict fields of the evaluation."""
+    r = ev.result
+    t = r.tension
+    normal = {f: 0.0 for f in FINGERS}
+    palm = False
+    for cf in r.forces:
+        if cf.finger in normal:
+            normal[cf.finger] += float(cf.normal_N)
+        elif cf.finger == "palm":
+            palm = True
+    palm = palm or any(c.finger == "palm" for c in r.contacts)
+    row = _spec_columns(spec, job)
+    row.update({
+        "object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass),
+        "level": r.level, "holds": bool(r.holds), "reason_code": r.reason_code.value, "reason": r.reason,
+        "equilibrium": bool(r.equilibrium is not None and r.equilibrium.feasible),
+        "force_closure": bool(r.force_closure), "force_closure_margin": float(r.force_closure_margin),
+        "epsilon": float("nan") if r.epsilon is None else float(r.epsilon),
+        "num_contacts": len(r.contacts), "sigma_min": float(r.sigma_min),
+        "cable_tension_N": float("nan") if t is None or not t.feasible else float(t.total_N),
+        "cable_tension_ratio": float("nan") if t is None or not t.feasible else float(t.ratio),
+        "palm_contact": palm, "error": "", "time_ms": 1e3 * float(ev.timings_s.get("total", 0.0)),
+    })
+    for f in FINGERS:
+        fr = ev.closure.results.get(f)
+        row[f"s_contact_{f}"] = float("nan") if fr is None or fr.s_contact is None else float(fr.s_contact)
+        row[f"normal_force_{f}_N"] = normal[f]
+    return row
+
+
+def _spec_columns(spec: Mapping[str, Any], job: int) -> dict[str, Any]:
+    pos = list(spec.get("position", (0.0, 0.0, 0.0)))
+    rpy = list(spec.get("orientation_rpy", (0.0, 0.0, 0.0)))
+    row: dict[str, Any] = {c: "" for c in COLUMNS}
+    row.update({"job": job, "object": spec.get("name", spec.get("shape", "")), "kind": spec.get("shape", ""),
+                "seed": spec.get("seed", ""), "x_m": pos[0], "y_m": pos[1], "z_m": pos[2],
+                "roll_rad": rpy[0], "pitch_rad": rpy[1], "yaw_rad": rpy[2]})
+    return row
+
+
+# ------------------------------------------------------------------------------ workers
+_KIN = None
+_SETTINGS: GraspSettings | None = None
+_BASE_DIR: Path | None = None
+
+
+def _init_worker(hand_config: str | None, settings: GraspSettings, base_dir: str | None) -> None:
+    global _KIN, _SETTINGS, _BASE_DIR
+    from handgrasp_ros.hand.config import load_hand_config
+    from handgrasp_ros.kinematics.model import HandKinematics
+
+    _KIN = HandKinematics(load_hand_config(hand_config))
+    _SETTINGS = settings
+    _BASE_DIR = Path(base_dir) if base_dir else None
+
+
+def _evaluate_one(item: tuple[int, Mapping[str, Any]]) -> dict[str, Any]:
+    from handgrasp_ros.objects.spec import load_object
+
+    job, spec = item
+    t0 = time.perf_counter()
+    try:
+        obj = load_object(spec, base_dir=_BASE_DIR)
+        return row_from_evaluation(evaluate_grasp(_KIN, obj, _SETTINGS), spec, job)
+    except HandgraspError as e:  # a bad spec is a row with its reason, not the end of the batch
+        row = _spec_columns(spec, job)
+        row.update({"level": "ERROR", "holds": False, "reason_code": "bad_input", "error": str(e),
+                    "time_ms": 1e3 * (time.perf_counter() - t0)})
+        return row
+
+
+def evaluate_jobs(jobs: Iterable[Mapping[str, Any]], settings: GraspSettings = GraspSettings(), processes: int | None = None,
+                  hand_config: str | Path | None = None, base_dir: str | Path | None = None,
+                  chunksize: int | None = None) -> list[dict[str, Any]]:
+    """Evaluate every job (object spec) with ``settings``; one row per job, in job order.
+
+    ``processes``: worker processes (None = every core, 1 = in this process, no pool).
+    """
+    items = list(enumerate(jobs))
+    processes = os.cpu_count() or 1 if processes is None else int(processes)
+    args = (None if hand_config is None else str(hand_config), settings, None if base_dir is None else str(base_dir))
+    if processes <= 1 or len(items) <= 1:
+        _init_worker(*args)
+        return [_evaluate_one(it) for it in items]
+    # fork is fastest (workers inherit the imports); a multi-threaded parent (e.g. one running rclpy)
+    # must not fork, so it spawns (slower start: each worker imports the core).
+    fork_ok = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
+    ctx = mp.get_context("fork" if fork_ok else "spawn")
+    chunksize = chunksize or max(1, min(32, len(items) // (4 * processes)))
+    with ctx.Pool(processes, initializer=_init_worker, initargs=args) as pool:
+        return list(pool.imap(_evaluate_one, items, chunksize=chunksize))
+
+
+def write_csv(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
+    """Rows to a CSV file (header = :data:`COLUMNS`); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    return path
