@@ -6,7 +6,10 @@ Parameters: ``bag`` (bag folder, or a .mcap / .db3 file), ``rate`` (time factor,
 with each message's bag time, for nodes with use_sim_time), ``wait_for_subscribers`` (start
 once every topic has at least this many matched subscribers; 0 = at once),
 ``wait_timeout`` (seconds, 10; then play anyway, with a warning), ``exit_when_done`` (bool,
-true; false keeps the publishers, and so latched topics, alive until SIGINT).
+true; false keeps the publishers, and so latched topics, alive until SIGINT), ``validate``
+(bool, true: a message whose bytes are not valid CDR of its type is dropped, logged once per
+topic and counted, instead of published: an undecodable sample was seen to stall a Fast DDS
+reader in another process for good).
 
 Messages are published as the recorded CDR bytes (``Publisher.publish(bytes)`` is rcl's
 serialized publish in Jazzy rclpy): exact and cheaper than deserialising; the message class
@@ -30,11 +33,13 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from handgrasp_ros.bags import BagReader, is_latched
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.msg_types import message_class
 from handgrasp_ros.nodes.stop_signal import stop_on_signals
 
@@ -57,6 +62,7 @@ def parse_remaps(entries: list[str]) -> dict[str, str]:
 @dataclass
 class PlayStats:
     published: int = 0
+    dropped: int = 0
     per_topic: dict[str, int] = field(default_factory=dict)
     wall_ns: int = 0
     bag_ns: int = 0
@@ -86,6 +92,7 @@ class BagPlayer(Node):
         self.declare_parameter("wait_for_subscribers", 0)
         self.declare_parameter("wait_timeout", 10.0)
         self.declare_parameter("exit_when_done", True)
+        self.declare_parameter("validate", True)
         path = str(self.get_parameter("bag").value)
         if not path:
             raise HandgraspError("parameter bag is empty: give the bag folder (or .mcap / .db3 file) to play")
@@ -103,6 +110,9 @@ class BagPlayer(Node):
         if missing:
             self.get_logger().warning(f"topics not in bag {path}: {', '.join(missing)}")
         self.pubs: dict[str, object] = {}
+        self.classes: dict[str, type] = {}
+        self.validate = bool(self.get_parameter("validate").value)
+        self.bad = BadInputLog(self.get_logger())
         for name, info in sorted(self.reader.topics.items()):
             if wanted and name not in wanted:
                 continue
@@ -116,6 +126,7 @@ class BagPlayer(Node):
                 reliability=ReliabilityPolicy.RELIABLE,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
             self.pubs[name] = self.create_publisher(cls, remaps.get(name, name), qos)
+            self.classes[name] = cls
         self.clock_pub = (self.create_publisher(Clock, "/clock", QoSProfile(depth=100))
                           if self.get_parameter("clock").value else None)
         self.get_logger().info(
@@ -160,6 +171,9 @@ class BagPlayer(Node):
                 if self.clock_pub is not None:
                     self.clock_pub.publish(Clock(clock=Time(sec=msg.log_time_ns // _ONE_S,
                                                             nanosec=msg.log_time_ns % _ONE_S)))
+                if self.validate and not self._decodes(msg):
+                    stats.dropped += 1
+                    continue
                 self.pubs[msg.topic].publish(msg.data)
                 stats.published += 1
                 stats.per_topic[msg.topic] += 1
@@ -171,6 +185,16 @@ class BagPlayer(Node):
         stats.bag_ns = last or 0
         return stats
 
+    def _decodes(self, msg) -> bool:
+        """Whether a message's bytes are valid CDR of its type (garbage can stall a DDS reader)."""
+        try:
+            deserialize_message(msg.data, self.classes[msg.topic])
+            return True
+        except Exception as e:  # noqa: BLE001 - the rmw raises several types for bad CDR
+            self.bad.drop(f"undecodable {msg.topic}", f"a message on {msg.topic} is not valid CDR of "
+                                                      f"{self.reader.topics[msg.topic].msgtype}: {e}")
+            return False
+
     def settle(self, timeout: float = 2.0) -> None:
         """Wait until reliable subscribers acknowledged everything (so an exit loses nothing)."""
         for pub in list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else []):
@@ -180,7 +204,8 @@ class BagPlayer(Node):
         per = ", ".join(f"{t} {n}" for t, n in sorted(stats.per_topic.items()))
         self.get_logger().info(
             f"bag_player: published {stats.published} messages in {stats.wall_ns / 1e9:.3f} s wall time, "
-            f"achieved rate factor {stats.achieved_rate:.3g} ({per})")
+            f"achieved rate factor {stats.achieved_rate:.3g} ({per})"
+            + (f"; dropped {stats.dropped} undecodable" if stats.dropped else ""))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections import OrderedDict
+from collections import OrderedDict, deque
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -63,6 +63,7 @@ class GraspNode(Node):
         self.bad = BadInputLog(self.get_logger())
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
+        self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
         self._last_key: tuple | None = None
         self._last_out: tuple | None = None
         self.analysed = 0
@@ -75,8 +76,8 @@ class GraspNode(Node):
         self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED)
         self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
-        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
         self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
+        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
         self.object_input.subscribe(self.bad)
         obj = self.object_input.obj
         self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
@@ -104,10 +105,15 @@ class GraspNode(Node):
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
             return
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.latest_angles = angles
-        self.joint_states[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = angles
+        self.joint_states[stamp] = angles
         while len(self.joint_states) > JOINT_STATE_HISTORY:
             self.joint_states.popitem(last=False)
+        # Clouds that came before their joint state (or whose joint state was lost) go now, in order.
+        while self.pending and self.pending[0][0] <= stamp:
+            _, cloud, contacts = self.pending.popleft()
+            self._analyse(cloud, contacts)
 
     def on_contacts(self, msg: PointCloud2) -> None:
         obj = self.object_input.obj
@@ -122,6 +128,25 @@ class GraspNode(Node):
         except (HandgraspError, ValueError) as e:
             self.bad.drop("contacts cloud", f"malformed point cloud: {e}")
             return
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        touching = any(c.finger != "palm" for c in contacts)
+        if (touching and stamp not in self.joint_states and self.count_publishers(topics.GRASP_JOINT_STATES) > 0
+                and (self.latest_stamp is None or stamp > self.latest_stamp)):
+            # contact_node publishes the stopped joint state and the cloud with the same stamp, but
+            # they may be taken in either order: the cable statics need this cloud's joint state.
+            self.pending.append((stamp, msg, contacts))
+            while len(self.pending) > JOINT_STATE_HISTORY:
+                _, cloud, cs = self.pending.popleft()
+                self._analyse(cloud, cs)
+            return
+        self._analyse(msg, contacts)
+
+    @property
+    def latest_stamp(self) -> tuple[int, int] | None:
+        return next(reversed(self.joint_states)) if self.joint_states else None
+
+    def _analyse(self, msg: PointCloud2, contacts) -> None:
+        obj = self.object_input.obj
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         angles = self.joint_states.get(stamp, self.latest_angles)
         if angles is None:

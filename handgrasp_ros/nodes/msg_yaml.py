@@ -13,6 +13,9 @@ from typing import Any, Mapping
 import numpy as np
 
 
+_BYTE_TYPES = ("octet", "byte")
+
+
 def _is_sequence(ftype: str) -> bool:
     return ftype.startswith("sequence<") or ftype.endswith("]")
 
@@ -47,6 +50,8 @@ def message_from_dict(cls: type, data: Mapping[str, Any] | None) -> Any:
             setattr(msg, name, message_from_dict(type(getattr(msg, name)), value))
         elif _is_sequence(ftype) and _element_type(ftype) in ("uint8", "char", "octet") and isinstance(value, (bytes, str)):
             setattr(msg, name, bytes(value, "latin-1") if isinstance(value, str) else value)
+        elif ftype in _BYTE_TYPES and isinstance(value, int):
+            setattr(msg, name, bytes([value]))
         else:
             setattr(msg, name, value)
     return msg
@@ -55,8 +60,10 @@ def message_from_dict(cls: type, data: Mapping[str, Any] | None) -> Any:
 def message_to_dict(msg: Any) -> dict[str, Any]:
     """A message as nested dicts/lists of plain Python values (the inverse of :func:`message_from_dict`)."""
     out: dict[str, Any] = {}
-    for name in msg.get_fields_and_field_types():
-        out[name] = _plain(getattr(msg, name))
+    for name, ftype in msg.get_fields_and_field_types().items():
+        v = getattr(msg, name)
+        # A single byte (e.g. DiagnosticStatus.level) as the integer `ros2 topic pub` takes.
+        out[name] = v[0] if ftype in _BYTE_TYPES and isinstance(v, (bytes, bytearray)) and len(v) == 1 else _plain(v)
     return out
 
 

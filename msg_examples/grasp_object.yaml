@@ -1,0 +1,22 @@
+triangles:
+- vertex_indices: [1, 3, 0]
+- vertex_indices: [4, 1, 0]
+- vertex_indices: [0, 3, 2]
+- vertex_indices: [2, 4, 0]
+- vertex_indices: [1, 7, 3]
+- vertex_indices: [5, 1, 4]
+- vertex_indices: [5, 7, 1]
+- vertex_indices: [3, 7, 2]
+- vertex_indices: [6, 4, 2]
+- vertex_indices: [2, 7, 6]
+- vertex_indices: [6, 5, 4]
+- vertex_indices: [7, 5, 6]
+vertices:
+- {x: -0.02, y: -0.03, z: -0.02}
+- {x: -0.02, y: -0.03, z: 0.02}
+- {x: -0.02, y: 0.03, z: -0.02}
+- {x: -0.02, y: 0.03, z: 0.02}
+- {x: 0.02, y: -0.03, z: -0.02}
+- {x: 0.02, y: -0.03, z: 0.02}
+- {x: 0.02, y: 0.03, z: -0.02}
+- {x: 0.02, y: 0.03, z: 0.02}
