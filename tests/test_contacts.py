@@ -7,12 +7,11 @@ import math
 import fcl
 import numpy as np
 import pytest
-import yaml
 
 from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
 from handgrasp_ros.contacts.surface import nearest_surface_point
-from handgrasp_ros.objects import box, load_object, load_ycb, random_polyhedron
+from handgrasp_ros.objects import box, load_ycb, random_polyhedron
 
 
 @pytest.fixture(scope="module")

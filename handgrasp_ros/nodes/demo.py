@@ -15,7 +15,6 @@ import json
 import math
 import os
 import signal
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -24,6 +23,7 @@ from typing import Any
 
 import yaml
 
+from handgrasp_ros.nodes.process import NodeProcess
 from handgrasp_ros.resources import share_dir
 
 NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node")
@@ -82,39 +82,29 @@ def parameter_values(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 class NodeProcesses:
-    """The suite's node processes (``python -m handgrasp_ros.nodes.<node>``), stopped as a group."""
+    """The suite's node processes (``python -m handgrasp_ros.nodes.<node>``), stopped together."""
 
     def __init__(self, logs: Path) -> None:
         self.logs = logs
-        self.procs: dict[str, subprocess.Popen] = {}
+        self.procs: dict[str, NodeProcess] = {}
 
     def start(self, name: str, params: dict[str, Any]) -> None:
         args = [sys.executable, "-m", f"handgrasp_ros.nodes.{name}", "--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={_param_text(v)}"]
-        log = open(self.logs / f"{name}.log", "w")
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.procs[name] = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        self.procs[name] = NodeProcess(name, args, env, self.logs / f"{name}.log")
 
     def check(self) -> None:
         for name, p in self.procs.items():
-            if p.poll() is not None:
-                tail = (self.logs / f"{name}.log").read_text(errors="replace").strip().splitlines()[-5:]
-                raise DemoError(f"{name} exited with code {p.returncode}: " + " | ".join(tail))
+            if not p.alive():
+                tail = p.log().strip().splitlines()[-5:]
+                raise DemoError(f"{name} exited with code {p.proc.returncode}: " + " | ".join(tail))
 
     def stop(self, timeout: float = 10.0) -> dict[str, int]:
-        for p in self.procs.values():
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        codes = {}
-        deadline = time.monotonic() + timeout
-        for name, p in self.procs.items():
-            try:
-                codes[name] = p.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                codes[name] = p.wait()
-        return codes
+        for p in self.procs.values():  # all at once: each drains while the others stop
+            p.interrupt()
+        return {name: p.stop(timeout) for name, p in self.procs.items()}
 
 
 def _param_text(v: Any) -> str:

@@ -27,8 +27,6 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -39,6 +37,7 @@ import numpy as np
 import yaml
 
 from handgrasp_ros import topics
+from handgrasp_ros.nodes.process import NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
 SUITE = ("cable_node", "kinematics_node", "contact_node", "grasp_node")
@@ -87,33 +86,6 @@ def source_env(repo: Path = REPO) -> dict[str, str]:
     return env
 
 
-class Proc:
-    """One node process (own session, log file); ``stop()`` = SIGINT, then SIGKILL after a timeout."""
-
-    def __init__(self, name: str, argv: Sequence[str], env: Mapping[str, str], log: Path) -> None:
-        self.name, self.log_path = name, log
-        self._fh = open(log, "w")
-        self.proc = subprocess.Popen(list(argv), env=dict(env), stdout=self._fh, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors="replace")
-
-    def stop(self, timeout: float = 15.0) -> int:
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGINT)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        self._fh.close()
-        return self.proc.returncode
-
-
 def params_file(path: Path, params: Mapping[str, object]) -> Path:
     path.write_text(yaml.safe_dump({"/**": {"ros__parameters": dict(params)}}))
     return path
@@ -121,19 +93,19 @@ def params_file(path: Path, params: Mapping[str, object]) -> Path:
 
 def start_suite(logs: Path, command: Callable[[str], list[str]] = source_command, env: Mapping[str, str] | None = None,
                 repo: Path = REPO, cable_rate_hz: float = REPLAY_RATE_HZ,
-                overrides: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Proc]:
+                overrides: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, NodeProcess]:
     env = env if env is not None else source_env(repo)
     logs.mkdir(parents=True, exist_ok=True)
-    return {n: Proc(n, command(n) + node_ros_args(n, repo, cable_rate_hz, overrides), env, logs / f"{n}.log")
+    return {n: NodeProcess(n, command(n) + node_ros_args(n, repo, cable_rate_hz, overrides), env, logs / f"{n}.log")
             for n in SUITE}
 
 
 def start_recorder(output: Path, record: Sequence[str], logs: Path, name: str = "bag_recorder",
-                   command: Callable[[str], list[str]] = source_command, env: Mapping[str, str] | None = None) -> Proc:
+                   command: Callable[[str], list[str]] = source_command, env: Mapping[str, str] | None = None) -> NodeProcess:
     pf = params_file(logs / f"{name}.params.yaml", {"output": str(output), "topics": list(record),
                                                       "discovery_period": 0.2})
     argv = command("bag_recorder") + ["--ros-args", "-r", f"__node:={name}", "--params-file", str(pf)]
-    return Proc(name, argv, env if env is not None else source_env(), logs / f"{name}.log")
+    return NodeProcess(name, argv, env if env is not None else source_env(), logs / f"{name}.log")
 
 
 #: The suite nodes that must subscribe each topic before input flows (the recorder comes on top).

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -15,6 +14,8 @@ from typing import Any, Callable, Sequence
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from handgrasp_ros.nodes.process import NodeProcess as _Process
 
 PY_VER = f"python{sys.version_info.major}.{sys.version_info.minor}"
 
@@ -50,43 +51,20 @@ def install_env(install: Path) -> dict[str, str]:
     return env
 
 
-class NodeProcess:
+class NodeProcess(_Process):
     """A node executable from ``<install>/handgrasp_ros/lib/handgrasp_ros/`` in its own process."""
-
-    def __init__(self, name: str, proc: subprocess.Popen, log: Path) -> None:
-        self.name, self.proc, self.log_path = name, proc, log
 
     @classmethod
     def start(cls, install: Path, name: str, env: dict[str, str], ros_args: Sequence[str] = (),
               params_file: Path | None = None) -> "NodeProcess":
-        exe = install / "handgrasp_ros" / "lib" / "handgrasp_ros" / name
-        args = [str(exe)]
+        args = [str(install / "handgrasp_ros" / "lib" / "handgrasp_ros" / name)]
         if ros_args or params_file:
             args.append("--ros-args")
             for a in ros_args:
                 args += ["-p", a]
             if params_file:
                 args += ["--params-file", str(params_file)]
-        log = install.parent / f"{name}-{time.monotonic_ns()}.log"
-        fh = open(log, "w")
-        proc = subprocess.Popen(args, env=env, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
-        return cls(name, proc, log)
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def log(self) -> str:
-        return self.log_path.read_text(errors="replace")
-
-    def stop(self, timeout: float = 5.0) -> int:
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGINT)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        return self.proc.returncode
+        return cls(name, args, env, install.parent / f"{name}-{time.monotonic_ns()}.log")
 
 
 class Listener:
