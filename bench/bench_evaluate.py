@@ -1,4 +1,5 @@
-"""Full grasp evaluation (``evaluate_grasp``: close 5 fingers, contacts, G, QP, epsilon, tension).
+"""Full grasp evaluation (``evaluate_grasp``: close 5 fingers, contacts, G, QP, epsilon, tension),
+and the same without epsilon (the issue's figure: close + contacts + G + QP + closure + tension).
 
 The objects of config/demo.yaml (the YCB ones when ../shared/data/ycb is present), its gravity
 [0, -1, 0] and mu; each evaluated ``repeat`` times after one warm-up (the first call builds the
@@ -31,6 +32,7 @@ def run(repeat: int = 20) -> dict:
     settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"],
                              wearer_max_cable_force_N=demo["wearer_max_cable_force_N"],
                              fatigue_free_fraction=demo["fatigue_free_fraction"])
+    no_epsilon = settings.with_(compute_epsilon=False)
     kin = HandKinematics()
     out: dict = {"objects": {}}
     for spec in demo["objects"]:
@@ -41,17 +43,19 @@ def run(repeat: int = 20) -> dict:
             spec["mesh_path"] = str(YCB / spec["mesh_path"])
         obj = load_object(spec)
         ev = evaluate_grasp(kin, obj, settings)
-        ts = {"total": [], "close": [], "analyse": []}
+        ts = {"total": [], "close": [], "analyse": [], "total_no_epsilon": []}
         for _ in range(repeat):
             e = evaluate_grasp(kin, obj, settings)
-            for k in ts:
+            for k in ("total", "close", "analyse"):
                 ts[k].append(e.timings_s[k])
+            ts["total_no_epsilon"].append(evaluate_grasp(kin, obj, no_epsilon).timings_s["total"])
         out["objects"][spec["name"]] = {f"{k}_ms": 1e3 * float(np.median(v)) for k, v in ts.items()} | {
             "level": ev.result.level, "contacts": len(ev.result.contacts)}
     totals = [o["total_ms"] for o in out["objects"].values()]
     out["median_total_ms"] = float(np.median(totals))
     out["median_close_ms"] = float(np.median([o["close_ms"] for o in out["objects"].values()]))
     out["median_analyse_ms"] = float(np.median([o["analyse_ms"] for o in out["objects"].values()]))
+    out["median_total_no_epsilon_ms"] = float(np.median([o["total_no_epsilon_ms"] for o in out["objects"].values()]))
     return out
 
 
@@ -60,4 +64,5 @@ if __name__ == "__main__":
     for name, o in r["objects"].items():
         print(f"{name:<16} {o['level']:<6} {o['contacts']:>2} contacts  total {o['total_ms']:7.2f} ms "
               f"(close {o['close_ms']:.2f}, analyse {o['analyse_ms']:.2f})")
-    print(f"median over objects: {r['median_total_ms']:.2f} ms")
+    print(f"median over objects: {r['median_total_ms']:.2f} ms (epsilon when force closure), "
+          f"{r['median_total_no_epsilon_ms']:.2f} ms without epsilon")

@@ -67,6 +67,7 @@ def _evaluate(ctx) -> dict:
 
 def _evaluate_figs(r):
     f = [("evaluate_grasp, demo objects (median over objects)", "ms", r["median_total_ms"]),
+         ("evaluate_grasp without epsilon, demo objects (median over objects)", "ms", r["median_total_no_epsilon_ms"]),
          ("  of which close (first contacts)", "ms", r["median_close_ms"]),
          ("  of which analyse (G, QP, closure, epsilon, tension)", "ms", r["median_analyse_ms"])]
     return f, []
