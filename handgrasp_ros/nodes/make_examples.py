@@ -136,7 +136,7 @@ def graph_ready(node, recorded: Sequence[str], recorder: str = "bag_recorder") -
 
 
 def wait_ready(node, recorded: Sequence[str], procs: Mapping[str, object], timeout: float = 60.0,
-               recorder: str = "bag_recorder") -> None:
+               recorder: str = "bag_recorder", settle: float = 0.5) -> None:
     """Wait until every suite topic is connected (graph), then a little for the data paths to match.
 
     ``procs``: name -> process with ``alive()``, ``log()`` and ``proc`` (fail early when one died).
@@ -152,7 +152,7 @@ def wait_ready(node, recorded: Sequence[str], procs: Mapping[str, object], timeo
         if time.monotonic() > deadline:
             raise RuntimeError(f"suite not connected after {timeout:g} s: {'; '.join(missing)}")
         time.sleep(0.05)
-    time.sleep(0.5)  # the graph is seen before the DDS data paths are matched
+    time.sleep(settle)  # the graph is seen before the DDS data paths are matched
 
 
 # ---------------------------------------------------------------------------- the run

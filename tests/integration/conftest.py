@@ -56,5 +56,7 @@ def start_node(colcon_install, ros_env):
 def _fresh_listener_messages(request):
     """Each test starts with no recorded messages (nodes of earlier tests are stopped by then)."""
     if "listener" in request.fixturenames:
-        request.getfixturevalue("listener").clear()
+        lst = request.getfixturevalue("listener")
+        lst.clear()
+        lst.drop_publishers()  # fresh publishers match only the nodes of this test
     yield

@@ -106,7 +106,12 @@ class Listener:
             self._pubs[topic] = self.node.create_publisher(msg_type, topic, depth)
         return self._pubs[topic]
 
-    def wait_for_subscribers(self, topic: str, timeout: float = 10.0) -> None:
+    def drop_publishers(self) -> None:
+        for pub in self._pubs.values():
+            self.node.destroy_publisher(pub)
+        self._pubs.clear()
+
+    def wait_for_subscribers(self, topic: str, timeout: float = 30.0) -> None:
         pub = self._pubs[topic]
         deadline = time.monotonic() + timeout
         while pub.get_subscription_count() == 0:
@@ -114,14 +119,15 @@ class Listener:
                 raise TimeoutError(f"no subscriber appeared on {topic} within {timeout} s")
             time.sleep(0.02)
 
-    def wait_for_publishers(self, topic: str, timeout: float = 10.0) -> None:
-        """Wait until some other node publishes ``topic`` (so volatile messages are not missed)."""
+    def wait_for_publishers(self, *topics: str, timeout: float = 30.0) -> None:
+        """Wait until each subscribed ``topic`` is matched with a publisher (so its first message is not lost)."""
         deadline = time.monotonic() + timeout
-        while self.node.count_publishers(topic) == 0:
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"no publisher appeared on {topic} within {timeout} s")
-            time.sleep(0.02)
-        time.sleep(0.2)  # count_publishers sees the graph before the data path is matched
+        for topic in topics:
+            sub = self._subs[topic]
+            while sub.get_publisher_count() == 0:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"no publisher matched on {topic} within {timeout} s")
+                time.sleep(0.02)
 
     def get(self, topic: str) -> list[Any]:
         with self.lock:
@@ -134,7 +140,7 @@ class Listener:
             else:
                 self.messages[topic] = []
 
-    def wait_for(self, topic: str, predicate: Callable[[list[Any]], bool] = bool, timeout: float = 15.0,
+    def wait_for(self, topic: str, predicate: Callable[[list[Any]], bool] = bool, timeout: float = 30.0,
                  procs: Sequence["NodeProcess"] = ()) -> list[Any]:
         """Wait until ``predicate(messages on topic)`` holds; fail early if a node process died."""
         deadline = time.monotonic() + timeout

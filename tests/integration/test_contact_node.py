@@ -29,6 +29,7 @@ def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
     listener.subscribe(topics.CONTACTS, PointCloud2)
     pub = listener.publisher(topics.JOINT_STATES, JointState)
     listener.wait_for_subscribers(topics.JOINT_STATES)
+    listener.wait_for_publishers(topics.GRASP_JOINT_STATES, topics.CONTACTS)
     closure = close_hand(kin, _cup(repo))
     s = 0.8
     stamp = listener.node.get_clock().now().to_msg()

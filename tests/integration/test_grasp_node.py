@@ -111,12 +111,17 @@ def test_malformed_clouds_are_dropped(start_node, listener, repo):
     bad.header.frame_id = "palm"
     bad.width, bad.height, bad.point_step = 3, 1, 40
     bad.data = bytes(17)  # truncated
-    pub.publish(bad)
     wrong_frame = PointCloud2()
     wrong_frame.header.frame_id = "world"
-    pub.publish(wrong_frame)
-    time.sleep(1.0)
+    # Published until the node has logged both reasons (the first ones may precede the DDS match).
+    deadline = time.monotonic() + 30
+    while not ("malformed point cloud" in grasp.log() and "is not 'palm'" in grasp.log()):
+        assert time.monotonic() < deadline, grasp.log()
+        pub.publish(bad)
+        pub.publish(wrong_frame)
+        time.sleep(0.2)
     assert grasp.alive()
+    assert not listener.get(topics.VERDICT)  # nothing was analysed from them
     # An empty but well-formed cloud is a real input: the verdict says there is no contact.
     from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 

@@ -33,6 +33,7 @@ def kin_node(start_node, listener, repo):
     listener.subscribe(topics.IK_JOINT_STATES, JointState)
     listener.publisher(topics.JOINT_STATES, JointState)
     listener.wait_for_subscribers(topics.JOINT_STATES)
+    listener.wait_for_publishers(topics.FINGERTIPS, topics.IK_JOINT_STATES)
     return node
 
 

@@ -77,7 +77,7 @@ def replay(install: Path, env: dict, listener, procs: dict[str, NodeProcess], ba
         out.parent / f"{out.name}_recorder.yaml", {"output": str(out), "topics": list(EXPECTED_TOPICS),
                                                    "discovery_period": 0.2}))
     try:
-        wait_ready(listener.node, EXPECTED_TOPICS, {**procs, "bag_recorder": rec}, timeout=60)
+        wait_ready(listener.node, EXPECTED_TOPICS, {**procs, "bag_recorder": rec}, timeout=60, settle=2.0)
         player = NodeProcess.start(install, "bag_player", env, params_file=_params_file(
             out.parent / f"{out.name}_player.yaml", {"bag": str(bag), "rate": rate, "wait_for_subscribers": 1,
                                                      **({"remap": remap} if remap else {})}))

@@ -39,7 +39,7 @@ def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
     listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 150 and np.allclose(m[-1].position, closed),
                       timeout=30, procs=[cable, rerun])
     time.sleep(0.5)
-    assert rerun.stop() == 0, rerun.log()[-3000:]
+    assert rerun.stop(timeout=30) == 0, rerun.log()[-3000:]
     cable.stop()
     assert rrd.stat().st_size > 0
 
@@ -83,7 +83,7 @@ def test_rerun_node_serves_a_local_web_viewer(start_node):
     if not other.startswith("127."):
         with pytest.raises(OSError):
             socket.create_connection((other, port), timeout=1).close()
-    assert node.stop() == 0
+    assert node.stop(timeout=30) == 0
 
 
 def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
@@ -126,7 +126,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
                                  values=[KeyValue(key="contacts", value="2")])]
     pubs[topics.VERDICT].publish(d)
     time.sleep(0.5)
-    assert node.stop() == 0, node.log()[-3000:]
+    assert node.stop(timeout=30) == 0, node.log()[-3000:]
     assert node.log().count("dropped net wrench") == 1
 
     df = read_rrd(rrd)
