@@ -42,10 +42,11 @@ def start_node(colcon_install, ros_env):
     """Start installed node executables (as ``ros2 run`` would); stops them all after the test."""
     procs: list[NodeProcess] = []
 
-    def _start(name: str, *ros_args: str, params_file: Path | None = None) -> NodeProcess:
+    def _start(name: str, *ros_args: str, params_file: Path | None = None, wait: bool = True) -> NodeProcess:
+        """``wait``: return once the node is set up (see NodeProcess.wait_started)."""
         p = NodeProcess.start(colcon_install, name, ros_env, ros_args, params_file=params_file)
         procs.append(p)
-        return p
+        return p.wait_started() if wait else p
 
     yield _start
     for p in procs:

@@ -66,6 +66,17 @@ class NodeProcess(_Process):
                 args += ["--params-file", str(params_file)]
         return cls(name, args, env, install.parent / f"{name}-{time.monotonic_ns()}.log")
 
+    def wait_started(self, timeout: float = 60.0) -> "NodeProcess":
+        """Wait until the node has logged its first line (every node does at the end of its
+        set-up, after creating its topics) or has exited. Until then a SIGINT could land in
+        an import, and a topic match could be a previous test's node still leaving."""
+        deadline = time.monotonic() + timeout
+        while self.alive() and f"[{self.name}]" not in self.log():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{self.name} did not start within {timeout} s:\n{self.log()[-2000:]}")
+            time.sleep(0.05)
+        return self
+
 
 class Listener:
     """A test-side node that records messages per topic and publishes, spinning in a thread."""

@@ -166,8 +166,9 @@ def _play_and_collect(start_node, listener, tmp_path, bag, subscribe, count_topi
     for topic, cls, latched in subscribe:
         listener.subscribe(topic, cls, latched=latched)
     arrivals: list[float] = []
+    # not waited for: its arrivals are timed from its very first message
     player = start_node("bag_player", params_file=params_file(
-        tmp_path, "bag_player", bag=str(bag), wait_for_subscribers=1, **params))
+        tmp_path, "bag_player", bag=str(bag), wait_for_subscribers=1, **params), wait=False)
     deadline = time.monotonic() + timeout
     seen = 0
     while seen < n_expected and time.monotonic() < deadline:

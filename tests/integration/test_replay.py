@@ -60,6 +60,8 @@ def _start_suite(install: Path, env: dict, tmp: Path, grasp_overrides: dict | No
         grasp_file = tmp / "grasp_node_changed.yaml"
         grasp_file.write_text(yaml.safe_dump(cfg))
     procs["grasp_node"] = NodeProcess.start(install, "grasp_node", env, params_file=grasp_file)
+    for p in procs.values():
+        p.wait_started()
     return procs
 
 
