@@ -37,7 +37,7 @@ from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
@@ -73,7 +73,7 @@ class GraspNode(Node):
                            for f in self.fingers + ("palm",)}
         self.pub_net = self.create_publisher(WrenchStamped, topics.WRENCH_NET, STREAM)
         self.pub_tension = self.create_publisher(Float64, topics.CABLE_TENSION, STREAM)
-        self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED)
+        self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED_STREAM)
         self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
         self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)

@@ -12,3 +12,13 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
     history=HistoryPolicy.KEEP_LAST,
 )
+
+#: Latched stream (/grasp/force_closure): transient local, but a history of 100 so that a slow
+#: reliable reader does not lose results overwritten before they were acknowledged (seen with
+#: depth 1 while recording under load); a late subscriber still gets the latest.
+LATCHED_STREAM = QoSProfile(
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    history=HistoryPolicy.KEEP_LAST,
+)
