@@ -510,25 +510,11 @@ class FirstContactSolver:
         """:func:`_planar_origins` and :meth:`_place_planar_link` in one (the search's hot path):
         places link ``j`` at fold ``s``; returns the joint origins ``o_0..o_j`` and ``(c, sn, u)``."""
         pl = f.planar
-        cum = pl.cum
-        o = pl.o0
-        ox, oy, oz = o
-        os = [o]
-        sin, cos = math.sin, math.cos
-        for k in range(j):
-            h = 0.5 * cum[k] * s
-            sh = sin(h)
-            sn = 2.0 * sh * cos(h)
-            u = 2.0 * sh * sh
-            c = 1.0 - u
-            X = pl.step[k]
-            ox += c * X[0] + sn * X[3] + u * X[6]
-            oy += c * X[1] + sn * X[4] + u * X[7]
-            oz += c * X[2] + sn * X[5] + u * X[8]
-            os.append((ox, oy, oz))
-        h = 0.5 * cum[j] * s
-        sh = sin(h)
-        ch = cos(h)
+        os = _planar_origins(pl, s, j)
+        ox, oy, oz = os[-1]
+        h = 0.5 * pl.cum[j] * s
+        sh = math.sin(h)
+        ch = math.cos(h)
         sn = 2.0 * sh * ch
         u = 2.0 * sh * sh
         c = 1.0 - u
