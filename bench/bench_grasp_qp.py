@@ -22,6 +22,8 @@ from handgrasp_ros.grasp import analyse_grasp, gravity_wrench, grasp_map  # noqa
 from handgrasp_ros.grasp.contact_frame import contact_bases  # noqa: E402
 from handgrasp_ros.grasp.contact_model import HARD_FINGER  # noqa: E402
 from handgrasp_ros.grasp.equilibrium import min_norm_forces  # noqa: E402
+from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches  # noqa: E402
+from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, wrench_hull_volume  # noqa: E402
 from grasp_helpers import random_contacts  # noqa: E402
 from test_grasp_equilibrium import socp_min_norm  # noqa: E402
 
@@ -102,6 +104,24 @@ def run(n: int = 200) -> dict:
         analyse_grasp(cs, np.zeros(3), mass * 1.1, j_s=js, dx_ds=dx, compute_epsilon=False,
                       gravity_direction=(0.05, 0.0, -1.0))
         warm.append(time.perf_counter() - t0)
+    # epsilon alone: the nearest-facet search vs the whole hull (the previous method, and
+    # what the volume needs), on the same force-closure wrench sets
+    cone = HARD_FINGER.cone(MU, 8)
+    lazy_t, whole_t, n_fc = [], [], 0
+    for _, G, *_r in probs:
+        W = primitive_wrenches(G, cone, G.shape[1] // 3)
+        if not force_closure_rank(W)[0]:
+            continue
+        n_fc += 1
+        t0 = time.perf_counter()
+        ferrari_canny_epsilon(W, 0.03)
+        t1 = time.perf_counter()
+        wrench_hull_volume(W, 0.03)  # the whole 6-D hull (its nearest facet is epsilon too)
+        t2 = time.perf_counter()
+        lazy_t.append(t1 - t0)
+        whole_t.append(t2 - t1)
+    res["epsilon_nearest_facet_s"] = {"median": float(np.median(lazy_t)), "max": float(np.max(lazy_t)), "n": n_fc}
+    res["epsilon_whole_hull_s"] = {"median": float(np.median(whole_t)), "max": float(np.max(whole_t)), "n": n_fc}
     res["analyse_grasp_no_eps_s"] = {"median": float(np.median(full)), "min": float(np.min(full)),
                                      "max": float(np.max(full))}
     res["epsilon_s"] = {"median": float(np.median(eps_t)), "min": float(np.min(eps_t)),
@@ -124,7 +144,9 @@ def main() -> None:
     s = r["slsqp_m8"]
     print(f"{'SLSQP m=8':<16}{s['median_gap']:>12.4%}{'':>12}{'':>10}{s['median_time_s'] * 1e6:>15.1f}"
           f"   ({s['time_ratio_vs_osqp']:.1f}x QP)")
-    for key, label in (("analyse_grasp_no_eps_s", "analyse_grasp, no epsilon"), ("epsilon_s", "epsilon (qhull)"),
+    for key, label in (("analyse_grasp_no_eps_s", "analyse_grasp, no epsilon"), ("epsilon_s", "epsilon (in analyse_grasp)"),
+                       ("epsilon_nearest_facet_s", "epsilon alone, nearest-facet search"),
+                       ("epsilon_whole_hull_s", "epsilon from the whole hull (+ volume)"),
                        ("analyse_grasp_eps_s", "analyse_grasp, with epsilon"),
                        ("analyse_grasp_tension_s", "analyse_grasp + cable tension"),
                        ("analyse_grasp_warm_s", "same contact set, new load (warm update)")):

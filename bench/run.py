@@ -100,8 +100,14 @@ def _qp_figs(r):
          ("SLSQP m=8, median", "us", 1e6 * r["slsqp_m8"]["median_time_s"]),
          ("analyse_grasp, no epsilon, median", "ms", 1e3 * r["analyse_grasp_no_eps_s"]["median"]),
          ("analyse_grasp, with epsilon, median", "ms", 1e3 * r["analyse_grasp_eps_s"]["median"]),
-         ("epsilon (qhull), median", "ms", 1e3 * r["epsilon_s"]["median"])]
-    q = [("exact cone / QP time", r["clarabel_socp"]["median_time_s"] / o["median_time_s"], "Clarabel SOCP, same problems"),
+         ("epsilon in analyse_grasp (nearest-facet search), median", "ms", 1e3 * r["epsilon_s"]["median"]),
+         ("epsilon alone, nearest-facet search, median", "ms", 1e3 * r["epsilon_nearest_facet_s"]["median"]),
+         ("epsilon from the whole 6-D hull (previous method; the volume needs it), median", "ms",
+          1e3 * r["epsilon_whole_hull_s"]["median"])]
+    q = [("whole hull / nearest-facet search (epsilon)",
+          r["epsilon_whole_hull_s"]["median"] / r["epsilon_nearest_facet_s"]["median"],
+          "scipy ConvexHull of all primitive wrenches, same sets"),
+         ("exact cone / QP time", r["clarabel_socp"]["median_time_s"] / o["median_time_s"], "Clarabel SOCP, same problems"),
          ("SLSQP / QP time", r["slsqp_m8"]["time_ratio_vs_osqp"], "scipy SLSQP, same pyramids")]
     return f, q
 

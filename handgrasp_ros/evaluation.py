@@ -33,6 +33,7 @@ class GraspSettings:
         gravity_direction: unit gravity direction in the palm frame (the hand can be
             held in any orientation; (0, 0, -1) is palm down).
         compute_epsilon: True / False / None (only when force closure).
+        compute_volume: also the wrench-hull volume (the whole 6-D hull; slower).
         wearer_max_cable_force_N: the wearer's maximum cable force, N.
         fatigue_free_fraction: the fraction of it sustainable without fatigue.
     """
@@ -44,6 +45,7 @@ class GraspSettings:
     cone_facets: int = 8
     gravity_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
     compute_epsilon: bool | None = None
+    compute_volume: bool = False
     wearer_max_cable_force_N: float = 200.0
     fatigue_free_fraction: float = 0.2
 
@@ -126,6 +128,7 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
         cone_facets=settings.cone_facets,
         characteristic_length=obj.characteristic_length,
         compute_epsilon=settings.compute_epsilon,
+        compute_volume=settings.compute_volume,
         wearer_max_cable_force_N=settings.wearer_max_cable_force_N,
         fatigue_free_fraction=settings.fatigue_free_fraction,
     )

@@ -82,6 +82,15 @@ def test_cli_json_on_a_primitive_matches_the_core(cup_eval):
     assert d["tension"]["total_N"] == pytest.approx(core["tension"]["total_N"], rel=1e-6)
     assert d["num_contacts"] == core["num_contacts"] == len(d["contacts"])
     assert d["object"]["mass_kg"] == pytest.approx(cup_eval.object.mass)
+    assert d["volume"] is None  # the whole-hull volume only with --volume
+
+
+def test_cli_volume_on_request():
+    proc = _cli("cylinder:radius=0.035,length=0.1", "--position", "0.065", "0", "-0.052", "--rpy", str(np.pi / 2), "0", "0",
+                "--gravity", "0", "-1", "0", "--epsilon", "--volume", "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    assert d["force_closure"] and d["epsilon"] > 0 and d["volume"] > 0
 
 
 def test_cli_table_on_a_seeded_polyhedron():

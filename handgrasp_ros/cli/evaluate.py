@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     eps = p.add_mutually_exclusive_group()
     eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
     eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
+    p.add_argument("--volume", action="store_true", help="also the wrench-hull volume (the whole 6-D hull; slower)")
     p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
     p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
@@ -119,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         obj = load_object(object_spec(args), base_dir=Path.cwd())
         settings = GraspSettings(
             fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon, compute_volume=args.volume,
             wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
         )
         d = evaluate_grasp(kin, obj, settings).to_dict()

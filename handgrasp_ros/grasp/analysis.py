@@ -20,7 +20,7 @@ from handgrasp_ros.grasp.contact_model import get_model
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
-from handgrasp_ros.grasp.quality import epsilon_and_volume, sigma_min
+from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
 from handgrasp_ros.grasp.verdict import ReasonCode, decide
 
 #: Tolerance on |n| - 1 for contact normals (they are re-normalised within it).
@@ -220,6 +220,7 @@ def analyse_grasp(
     extra_wrench=None,
     characteristic_length: float | None = None,
     compute_epsilon: bool | None = None,
+    compute_volume: bool = False,
     wearer_max_cable_force_N: float = 200.0,
     fatigue_free_fraction: float = 0.2,
     torsion_gamma_m: float | None = None,
@@ -242,6 +243,8 @@ def analyse_grasp(
         characteristic_length: torque scale L, m (default: the largest contact
             distance from the centroid, i.e. the object radius seen by the hand).
         compute_epsilon: True always, False never, None (default) only when force closure.
+        compute_volume: also the wrench-hull volume (the whole 6-D hull: ~3 ms for 5
+            contacts x 8 cone edges, against ~1 ms for epsilon alone).
         wearer_max_cable_force_N: the wearer's maximum cable force, N.
         fatigue_free_fraction: sustainable fraction of it (limit = product).
         torsion_gamma_m: soft-finger torsional coefficient, m (default 0.005).
@@ -310,9 +313,8 @@ def analyse_grasp(
     timings["force_closure"] = t5 - t4
 
     want_eps = fc if compute_epsilon is None else bool(compute_epsilon)
-    eps = vol = None
-    if want_eps:
-        eps, vol = epsilon_and_volume(W, L) if fc else (0.0, epsilon_and_volume(W, L)[1])
+    eps = (ferrari_canny_epsilon(W, L) if fc else 0.0) if want_eps else None
+    vol = wrench_hull_volume(W, L) if compute_volume else None
     smin = sigma_min(G, L)
     t6 = time.perf_counter()
     timings["quality"] = t6 - t5
