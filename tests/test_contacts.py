@@ -12,6 +12,7 @@ from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
 from handgrasp_ros.contacts.surface import nearest_surface_point
 from handgrasp_ros.objects import box, load_ycb, random_polyhedron
+from geometry_helpers import inside_convex
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +81,7 @@ def test_fcl_nearest_points_swap_is_handled(hand):
     a = trimesh.creation.box(extents=[0.04, 0.01, 0.01])
     b = trimesh.creation.box(extents=[0.01, 0.01, 0.04])
     b.apply_translation([-0.015, 0, 0.015])
-    m = trimesh.boolean.union([a, b]) if trimesh.boolean.engines_available else trimesh.util.concatenate([a, b])
+    m = trimesh.util.concatenate([a, b])  # overlapping boxes: not convex, so a BVH part
     obj = from_arrays(m.vertices, m.faces, mass=0.1, pose=_translation([0.08, 0.0285, -0.04]))
     scene = ContactScene(hand, obj)
     rng = np.random.default_rng(2)
@@ -102,7 +103,7 @@ def test_normals_point_into_convex_parts(kin, hand):
             assert c.feature in ("face", "edge", "vertex")
             inside = c.point + 1e-4 * c.normal
             outside = c.point - 1e-4 * c.normal
-            assert part.contains([inside])[0] and not part.contains([outside])[0]
+            assert inside_convex(part, inside) and not inside_convex(part, outside)
 
 
 def test_edge_and_vertex_features(hand):
@@ -218,7 +219,7 @@ def test_coal_and_fcl_scenes_give_the_same_contacts(kin, hand):
         tri, nrm = np.asarray(part.triangles), np.asarray(part.face_normals)
         for c in a:  # (nearest points need not agree: a face parallel to a capsule has many)
             assert nearest_surface_point(c.point, tri, nrm).distance < 1e-9
-            assert part.contains([c.point + 1e-4 * c.normal])[0] and not part.contains([c.point - 1e-4 * c.normal])[0]
+            assert inside_convex(part, c.point + 1e-4 * c.normal) and not inside_convex(part, c.point - 1e-4 * c.normal)
 
 
 def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):

@@ -17,6 +17,7 @@ from handgrasp_ros.contacts.first_contact import (
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
+from geometry_helpers import inside_convex
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):
@@ -115,7 +116,7 @@ def test_random_polyhedra_touch_without_penetration(solver):
             _assert_touch_not_penetrate(solver, scene, r)
             assert any(c.link == r.first_link for c in r.contacts)
             for c in r.contacts:
-                assert part.contains([c.point + 1e-4 * c.normal])[0]
+                assert inside_convex(part, c.point + 1e-4 * c.normal)
     assert n_touch > 40
 
 

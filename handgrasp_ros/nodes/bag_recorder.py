@@ -21,7 +21,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -129,7 +129,7 @@ class BagRecorder(Node):
         self.writer.write(topic, t, data)
         self.received += 1
 
-    def drain(self, executor: SingleThreadedExecutor, quiet: float = 0.3, limit: float = 10.0) -> None:
+    def drain(self, executor: Executor, quiet: float = 0.3, limit: float = 10.0) -> None:
         """Take every message still queued: spin until nothing arrived for ``quiet`` seconds."""
         deadline = time.monotonic() + limit
         last, last_change = self.received, time.monotonic()
@@ -149,7 +149,7 @@ class BagRecorder(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node("bag_recorder", BagRecorder, args)
+    return run_node("bag_recorder", BagRecorder, args, events_executor=False)  # raw subscriptions
 
 
 if __name__ == "__main__":
