@@ -77,7 +77,7 @@ def test_fold_jacobian_matches_finite_differences(kin, hand_config, s):
         v_fd = (kin.fingertip_positions(q + dq)[k] - kin.fingertip_positions(q - dq)[k]) / (2 * H)
         _close(v[:, None], v_fd[:, None])
         # the same through the per-joint Jacobian: J_i dtheta/ds
-        np.testing.assert_allclose(v, kin.tip_jacobian(f.name, q)[:, sl] @ r, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(v, kin.tip_jacobian(f.name, q)[:, sl] @ r, rtol=0, atol=1e-13)
         # a point fixed to the distal link
         link = f.link_names[-1]
         p_local = rng.uniform(-0.005, 0.01, 3)
@@ -85,3 +85,40 @@ def test_fold_jacobian_matches_finite_differences(kin, hand_config, s):
         vp = kin.fold_jacobian(f.name, q, link=link, point=p)
         vp_fd = (_point_at(kin, q + dq, link, p_local) - _point_at(kin, q - dq, link, p_local)) / (2 * H)
         _close(vp[:, None], vp_fd[:, None])
+        # and against Pinocchio's own point Jacobian (the chain is independent of it)
+        np.testing.assert_allclose(vp, kin.point_jacobian(link, p, q)[:, sl] @ r, rtol=0, atol=1e-13)
+
+
+def test_joint_chain_matches_pinocchio_on_every_link(kin):
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q = rng.uniform(0.0, 1.2, kin.n_joints)
+        poses = kin.link_poses(q)
+        by_name = dict(zip(kin.joint_names, q))
+        for link in kin.link_names:
+            _, p, R = kin.chain.joint_frames(link, by_name)
+            np.testing.assert_allclose(p, poses[link][:3, 3], rtol=0, atol=1e-14)
+            np.testing.assert_allclose(R, poses[link][:3, :3], rtol=0, atol=1e-14)
+            f = kin.finger_of_link(link)
+            if f == "palm":
+                continue
+            point = p + R @ rng.uniform(-0.01, 0.01, 3)
+            sl = kin.cable.finger_slice(f)
+            ref = kin.point_jacobian(link, point, q)[:, sl] @ kin.cable.joint_per_fold(f)
+            np.testing.assert_allclose(kin.fold_jacobian(f, q, link=link, point=point), ref, rtol=0, atol=1e-13)
+
+
+def test_contact_and_grasp_nodes_do_not_load_pinocchio():
+    """Their work needs no FK: the fold Jacobians come from the URDF chain (-24 MB resident each)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import handgrasp_ros.nodes.contact_node, handgrasp_ros.nodes.grasp_node; "
+            "from handgrasp_ros.kinematics import HandKinematics; from handgrasp_ros.evaluation import fold_jacobians; "
+            "from handgrasp_ros.objects import sphere; from handgrasp_ros.contacts.first_contact import close_hand; "
+            "import numpy as np; kin = HandKinematics(); obj = sphere(0.03, pose=np.eye(4)); "
+            "kin.fold_jacobian('index', kin.angles_from_folds(0.3)); "
+            "print('pinocchio' in sys.modules, 'osqp' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False"]

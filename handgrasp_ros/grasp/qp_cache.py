@@ -20,7 +20,6 @@ from collections.abc import Hashable
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 #: OSQP settings for the force QPs: tight tolerances so that ||G f + w|| <= 1e-6 N.
@@ -75,7 +74,7 @@ class FixedPatternQP:
         self._rows = rows
         self._cols = cols
         self._indptr = np.concatenate(([0], np.cumsum(mask.sum(axis=0)))).astype(np.int64)
-        self._solver: osqp.OSQP | None = None
+        self._solver = None  # osqp.OSQP, set up on the first solve
         self._Ax: np.ndarray | None = None
         self._Px: np.ndarray | None = None
         self.lock = threading.Lock()
@@ -89,6 +88,8 @@ class FixedPatternQP:
             if setup:
                 P = sp.csc_matrix((Px, np.arange(self.n), np.arange(self.n + 1)), shape=(self.n, self.n))
                 Am = sp.csc_matrix((Ax, self._rows, self._indptr), shape=(self.m, self.n))
+                import osqp  # here: OSQP is the fallback path, and its import (jinja2 for codegen) costs ~5 MB per node
+
                 s = osqp.OSQP()
                 s.setup(P, q, Am, l, u, **OSQP_SETTINGS)
                 self._solver = s

@@ -12,12 +12,12 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from handgrasp_ros.exceptions import JointStateError, UrdfError
 from handgrasp_ros.hand.cable import CableModel
 from handgrasp_ros.hand.config import HandConfig, load_hand_config
 from handgrasp_ros.hand.urdf import generate_urdf
+from handgrasp_ros.kinematics.joint_chain import JointChain
 
 
 class HandKinematics:
@@ -32,25 +32,54 @@ class HandKinematics:
         self.config = config if config is not None else load_hand_config()
         self.cable = CableModel(self.config)
         self.urdf = urdf if urdf is not None else generate_urdf(self.config)
-        try:
-            self.model = pin.buildModelFromXML(self.urdf)
-        except (RuntimeError, ValueError) as e:
-            raise UrdfError(f"Pinocchio cannot load the URDF: {e}") from None
-        self.data = self.model.createData()
+        self.chain = JointChain(self.urdf)
         self.joint_names: tuple[str, ...] = self.config.joint_names
-        missing = [j for j in self.joint_names if not self.model.existJointName(j)]
+        missing = [j for j in self.joint_names if j not in self.chain.joint_names]
         if missing:
             raise UrdfError(f"the URDF lacks joints {missing}")
-        # suite order -> Pinocchio q / v index
-        self._q_index = np.array([self.model.joints[self.model.getJointId(j)].idx_q for j in self.joint_names])
-        self._v_index = np.array([self.model.joints[self.model.getJointId(j)].idx_v for j in self.joint_names])
         self._name_to_suite = {j: i for i, j in enumerate(self.joint_names)}
         self.tip_frames = tuple(f.tip_frame for f in self.config.fingers)
-        self._tip_ids = [self.model.getFrameId(t) for t in self.tip_frames]
         self.link_names = ("palm",) + tuple(l for f in self.config.fingers for l in f.link_names)
-        self._link_ids = {l: self.model.getFrameId(l) for l in self.link_names}
         self._finger_of_link = {l: f.name for f in self.config.fingers for l in f.link_names}
-        self._q = pin.neutral(self.model)
+        self._pin = None
+        if urdf is not None:  # a given URDF is checked now; the generated one when first needed
+            self._load_pinocchio()
+
+    def _load_pinocchio(self):
+        """Pinocchio and the model, built on first use: nodes that need no FK (contact_node,
+        grasp_node) never import it (~24 MB resident)."""
+        if self._pin is not None:
+            return self._pin
+        import pinocchio as pin
+
+        try:
+            model = pin.buildModelFromXML(self.urdf)
+        except (RuntimeError, ValueError) as e:
+            raise UrdfError(f"Pinocchio cannot load the URDF: {e}") from None
+        missing = [j for j in self.joint_names if not model.existJointName(j)]
+        if missing:
+            raise UrdfError(f"the URDF lacks joints {missing}")
+        self._model, self._data = model, model.createData()
+        # suite order -> Pinocchio q / v index
+        self._q_index = np.array([model.joints[model.getJointId(j)].idx_q for j in self.joint_names])
+        self._v_index = np.array([model.joints[model.getJointId(j)].idx_v for j in self.joint_names])
+        self._tip_ids = [model.getFrameId(t) for t in self.tip_frames]
+        self._link_ids = {l: model.getFrameId(l) for l in self.link_names}
+        self._q = pin.neutral(model)
+        self._pin = pin
+        return pin
+
+    @property
+    def model(self):
+        """The Pinocchio model (14 free joints)."""
+        self._load_pinocchio()
+        return self._model
+
+    @property
+    def data(self):
+        """Its Pinocchio data."""
+        self._load_pinocchio()
+        return self._data
 
     @classmethod
     def from_urdf_file(cls, path: str | Path, config: HandConfig | None = None) -> "HandKinematics":
@@ -66,6 +95,7 @@ class HandKinematics:
         a = np.asarray(angles, dtype=float)
         if a.shape != (self.n_joints,):
             raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
+        self._load_pinocchio()
         q = self._q.copy()
         q[self._q_index] = a
         return q
@@ -99,7 +129,8 @@ class HandKinematics:
 
     # -- forward kinematics -------------------------------------------------------------
     def _fk(self, angles: np.ndarray) -> None:
-        pin.framesForwardKinematics(self.model, self.data, self.q_from_angles(angles))
+        q = self.q_from_angles(angles)
+        self._pin.framesForwardKinematics(self._model, self._data, q)
 
     def fingertip_positions(self, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(5, 3) fingertip positions, palm frame, m, in finger order."""
@@ -119,13 +150,15 @@ class HandKinematics:
     # -- Jacobians ----------------------------------------------------------------------
     def _frame_jacobian(self, angles: np.ndarray, frame_id: int) -> np.ndarray:
         q = self.q_from_angles(angles)
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        J = pin.getFrameJacobian(self.model, self.data, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        pin = self._pin
+        pin.computeJointJacobians(self._model, self._data, q)
+        pin.updateFramePlacements(self._model, self._data)
+        J = pin.getFrameJacobian(self._model, self._data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         return J[:, self._v_index]  # suite column order
 
     def tip_jacobian(self, finger: str, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(3, 14) linear Jacobian of a fingertip, palm frame, m/rad, suite column order."""
+        self._load_pinocchio()
         fid = self._tip_ids[self.config.finger_names.index(finger)]
         return self._frame_jacobian(np.asarray(angles, dtype=float), fid)[:3]
 
@@ -134,9 +167,10 @@ class HandKinematics:
 
         v_p = v_o + omega x (p - o)  =>  J_p = J_v - [p - o]_x J_omega.
         """
+        self._load_pinocchio()
         J = self._frame_jacobian(np.asarray(angles, dtype=float), self._link_ids[link])
-        r = np.asarray(point, dtype=float) - self.data.oMf[self._link_ids[link]].translation
-        return J[:3] - pin.skew(r) @ J[3:]
+        r = np.asarray(point, dtype=float) - self._data.oMf[self._link_ids[link]].translation
+        return J[:3] - self._pin.skew(r) @ J[3:]
 
     def finger_of_link(self, link: str) -> str:
         """The finger a link belongs to (``palm`` for the palm)."""
@@ -147,8 +181,17 @@ class HandKinematics:
         """(3,) velocity of a finger point per unit fold, m: ``J_i dtheta/ds``.
 
         Without ``link``/``point`` this is the fingertip's; otherwise the given point
-        fixed to ``link`` (palm frame). Only the finger's own columns contribute.
+        fixed to ``link`` (palm frame). Only the finger's own columns contribute. Computed
+        on the URDF's joint chain (:class:`JointChain`, no Pinocchio): ``v = sum_k
+        (dtheta_k/ds) w_k x (p - o_k)``.
         """
-        J = self.tip_jacobian(finger, angles) if link is None else self.point_jacobian(link, point, angles)  # type: ignore[arg-type]
-        sl = self.cable.finger_slice(finger)
-        return J[:, sl] @ self.cable.joint_per_fold(finger)
+        a = np.asarray(angles, dtype=float)
+        if a.shape != (self.n_joints,):
+            raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
+        by_name = dict(zip(self.joint_names, a.tolist()))
+        fc = self.config.fingers[self.config.finger_names.index(finger)]
+        rates = dict(zip(fc.joint_names, self.cable.joint_per_fold(finger).tolist()))
+        if link is None:
+            _, p, _ = self.chain.joint_frames(fc.tip_frame, by_name)
+            return self.chain.point_velocity(fc.tip_frame, p, by_name, rates)
+        return self.chain.point_velocity(link, np.asarray(point, dtype=float), by_name, rates)
