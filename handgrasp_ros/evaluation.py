@@ -100,12 +100,7 @@ def fold_jacobians(kin: HandKinematics, contacts: Sequence[Contact], angles: np.
 
     ``j_s = J_c dtheta/ds`` for a point fixed to the touching link; zero for palm contacts.
     """
-    j_s = np.zeros((len(contacts), 3))
-    for c, contact in enumerate(contacts):
-        finger = kin.finger_of_link(contact.link)
-        if finger != "palm":
-            j_s[c] = kin.fold_jacobian(finger, angles, link=contact.link, point=contact.point)
-    return j_s
+    return kin.fold_jacobians([c.link for c in contacts], [c.point for c in contacts], angles)
 
 
 def cable_excursion_per_fold(kin: HandKinematics) -> dict[str, float]:

@@ -97,6 +97,7 @@ def test_joint_chain_matches_pinocchio_on_every_link(kin):
         by_name = dict(zip(kin.joint_names, q))
         for link in kin.link_names:
             _, p, R = kin.chain.joint_frames(link, by_name)
+            p, R = np.array(p), np.array(R).reshape(3, 3)
             np.testing.assert_allclose(p, poses[link][:3, 3], rtol=0, atol=1e-14)
             np.testing.assert_allclose(R, poses[link][:3, :3], rtol=0, atol=1e-14)
             f = kin.finger_of_link(link)

@@ -21,18 +21,24 @@ import numpy as np
 from handgrasp_ros.exceptions import UrdfError
 
 
-def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
-    """URDF's fixed-axis roll-pitch-yaw: ``R = Rz(y) Ry(p) Rx(r)``."""
+def _rpy_matrix(r: float, p: float, y: float) -> tuple:
+    """URDF's fixed-axis roll-pitch-yaw ``R = Rz(y) Ry(p) Rx(r)``, row-major as 9 floats."""
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp, cp * sr, cp * cr)
 
 
-def _axis_angle_matrix(a: np.ndarray, theta: float) -> np.ndarray:
-    """Rodrigues: ``R = I + sin(theta) [a]x + (1 - cos(theta)) [a]x^2`` for a unit axis a."""
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)
+def _mm(A: tuple, B: tuple) -> tuple:
+    return tuple(A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j] for i in range(3) for j in range(3))
+
+
+def _mv(A: tuple, v) -> tuple:
+    return (A[0] * v[0] + A[1] * v[1] + A[2] * v[2], A[3] * v[0] + A[4] * v[1] + A[5] * v[2],
+            A[6] * v[0] + A[7] * v[1] + A[8] * v[2])
+
+
+_I3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -41,9 +47,13 @@ class _Joint:
     kind: str
     parent: str
     child: str
-    p: np.ndarray  # origin xyz in the parent link frame, m
-    R: np.ndarray  # origin rotation, parent <- joint
-    axis: np.ndarray  # unit axis, joint frame
+    p: tuple  # origin xyz in the parent link frame, m
+    R: tuple | None  # origin rotation, parent <- joint (9 floats, row-major); None: identity
+    b: tuple  # the unit axis in the parent link frame: R a
+    # Rodrigues after the origin rotation: R Rot_a(theta) = M1 + sin(theta) M2 + (1 - cos(theta)) M3
+    M1: tuple
+    M2: tuple
+    M3: tuple
 
 
 class JointChain:
@@ -64,43 +74,61 @@ class JointChain:
             parent, child = j.find("parent"), j.find("child")
             if parent is None or child is None:
                 raise UrdfError(f"URDF joint {j.get('name')!r} lacks a parent or a child link")
+            a = (a / np.linalg.norm(a)).tolist()
+            K = (0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
+            R = _rpy_matrix(*rpy)
             self._by_child[child.get("link")] = _Joint(
-                j.get("name"), j.get("type"), parent.get("link"), child.get("link"),
-                np.array(xyz), _rpy_matrix(*rpy), a / np.linalg.norm(a))
+                j.get("name"), j.get("type"), parent.get("link"), child.get("link"), tuple(xyz),
+                None if R == _I3 else R, _mv(R, a), R, _mm(R, K), _mm(R, _mm(K, K)))
         self.joint_names = frozenset(j.name for j in self._by_child.values())
+        self._chains: dict[str, list[_Joint]] = {}
 
     def _chain(self, link: str) -> list[_Joint]:
-        out = []
-        while link in self._by_child:
-            j = self._by_child[link]
-            out.append(j)
-            link = j.parent
-        return out[::-1]
+        out = self._chains.get(link)
+        if out is None:
+            out, at = [], link
+            while at in self._by_child:
+                j = self._by_child[at]
+                out.append(j)
+                at = j.parent
+            out = self._chains[link] = out[::-1]
+        return out
 
-    def joint_frames(self, link: str, angles: Mapping[str, float]) -> tuple[list[tuple[str, np.ndarray, np.ndarray]], np.ndarray, np.ndarray]:
+    def joint_frames(self, link: str, angles: Mapping[str, float]) -> tuple[list[tuple[str, tuple, tuple]], tuple, tuple]:
         """Along the chain root -> ``link`` at joint ``angles`` (rad, by name; missing = 0):
-        per moving joint ``(name, o, w)`` (origin and unit axis, root frame), and the pose
-        ``(p, R)`` of ``link`` in the root frame."""
-        p, R = np.zeros(3), np.eye(3)
+        per moving joint ``(name, o, w)`` (origin and unit axis, root frame, 3 floats each),
+        and the pose ``(p, R)`` of ``link`` in the root frame (R: 9 floats, row-major)."""
+        p: tuple = (0.0, 0.0, 0.0)
+        R: tuple = _I3
         frames = []
         for j in self._chain(link):
-            p = p + R @ j.p
-            R = R @ j.R
+            d = _mv(R, j.p)
+            p = (p[0] + d[0], p[1] + d[1], p[2] + d[2])
             if j.kind in ("revolute", "continuous"):
-                frames.append((j.name, p, R @ j.axis))
-                R = R @ _axis_angle_matrix(j.axis, float(angles.get(j.name, 0.0)))
-            elif j.kind != "fixed":
+                frames.append((j.name, p, _mv(R, j.b)))
+                theta = float(angles.get(j.name, 0.0))
+                sn, u = math.sin(theta), 1.0 - math.cos(theta)
+                M1, M2, M3 = j.M1, j.M2, j.M3
+                R = _mm(R, tuple(M1[i] + sn * M2[i] + u * M3[i] for i in range(9)))
+            elif j.kind == "fixed":
+                if j.R is not None:
+                    R = _mm(R, j.R)
+            else:
                 raise UrdfError(f"URDF joint {j.name!r} is {j.kind}: only revolute, continuous and fixed joints are supported")
         return frames, p, R
 
-    def point_velocity(self, link: str, point: np.ndarray, angles: Mapping[str, float],
+    def point_velocity(self, link: str, point, angles: Mapping[str, float],
                        rates: Mapping[str, float]) -> np.ndarray:
         """(3,) velocity of a point fixed to ``link`` (root frame) for joint rates (per joint
         name; others 0): ``v = sum_k rate_k w_k x (p - o_k)``."""
         frames, _, _ = self.joint_frames(link, angles)
-        v = np.zeros(3)
+        px, py, pz = (float(x) for x in point)
+        vx = vy = vz = 0.0
         for name, o, w in frames:
             r = rates.get(name)
             if r:
-                v += r * np.cross(w, point - o)
-        return v
+                dx, dy, dz = px - o[0], py - o[1], pz - o[2]
+                vx += r * (w[1] * dz - w[2] * dy)
+                vy += r * (w[2] * dx - w[0] * dz)
+                vz += r * (w[0] * dy - w[1] * dx)
+        return np.array([vx, vy, vz])

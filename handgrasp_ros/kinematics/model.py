@@ -41,6 +41,8 @@ class HandKinematics:
         self.tip_frames = tuple(f.tip_frame for f in self.config.fingers)
         self.link_names = ("palm",) + tuple(l for f in self.config.fingers for l in f.link_names)
         self._finger_of_link = {l: f.name for f in self.config.fingers for l in f.link_names}
+        self._fold_rates = {f.name: dict(zip(f.joint_names, self.cable.joint_per_fold(f.name).tolist()))
+                            for f in self.config.fingers}
         self._pin = None
         if urdf is not None:  # a given URDF is checked now; the generated one when first needed
             self._load_pinocchio()
@@ -185,13 +187,24 @@ class HandKinematics:
         on the URDF's joint chain (:class:`JointChain`, no Pinocchio): ``v = sum_k
         (dtheta_k/ds) w_k x (p - o_k)``.
         """
+        by_name = self._angles_by_name(angles)
+        if link is None:
+            link = self.tip_frames[self.config.finger_names.index(finger)]
+            point = self.chain.joint_frames(link, by_name)[1]
+        return self.chain.point_velocity(link, point, by_name, self._fold_rates[finger])
+
+    def fold_jacobians(self, links: Sequence[str], points: np.ndarray, angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(k, 3): :meth:`fold_jacobian` of each point fixed to its link (zero on the palm)."""
+        by_name = self._angles_by_name(angles)
+        out = np.zeros((len(links), 3))
+        for c, link in enumerate(links):
+            finger = self._finger_of_link.get(link)
+            if finger is not None:
+                out[c] = self.chain.point_velocity(link, points[c], by_name, self._fold_rates[finger])
+        return out
+
+    def _angles_by_name(self, angles) -> dict[str, float]:
         a = np.asarray(angles, dtype=float)
         if a.shape != (self.n_joints,):
             raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
-        by_name = dict(zip(self.joint_names, a.tolist()))
-        fc = self.config.fingers[self.config.finger_names.index(finger)]
-        rates = dict(zip(fc.joint_names, self.cable.joint_per_fold(finger).tolist()))
-        if link is None:
-            _, p, _ = self.chain.joint_frames(fc.tip_frame, by_name)
-            return self.chain.point_velocity(fc.tip_frame, p, by_name, rates)
-        return self.chain.point_velocity(link, np.asarray(point, dtype=float), by_name, rates)
+        return dict(zip(self.joint_names, a.tolist()))
