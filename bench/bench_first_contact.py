@@ -2,11 +2,14 @@
 
 Same 100 random polyhedra (seeds 0..99, 16 points, half-extents 30 x 25 x 20 mm, centre at
 [0.08, 0, -0.045] m in the palm frame, in front of and under the fingers). Ours: any_link mode,
-capsule links, collision scene built once per object (not timed; coal for convex parts,
-python-fcl BVH otherwise), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
+capsule links, collision scene built once per object (not timed; coal: GJK for convex parts,
+a BVH (bounded by its convex hull while that is > 0.3 mm away) for non-convex ones), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
 (5 fingers): unlike the times, they do not depend on the machine's load. Grid: the study's
 test along the cam path at theta_1 step 0.02 rad (vectorised numpy, line fingertip). Plus ours on
-a ~1000-face YCB collision mesh when ../shared/data is present.
+a ~1000-face YCB collision mesh when ../shared/data is present: the pear (one non-convex part of
+1006 faces), its model origin at [0.08, 0, -0.10] m, under the open hand, so that all five fingers
+close and touch it (``ycb_fingers_touching``); before 2026-12-13 it sat at [0.09, 0, -0.045],
+where four fingers overlapped it at s = 0 and the figure timed mostly those overlap checks.
 
 ``python -m bench.bench_first_contact`` prints the figures; :func:`run` returns them.
 """
@@ -60,7 +63,7 @@ def run(n_objects: int = 100) -> dict:
     }
     ycb = DATA / "ycb" / "YcbPear"
     if ycb.is_dir():
-        pear = load_ycb(ycb, pose=pose_from_position_rpy([0.09, 0.0, -0.045]))
+        pear = load_ycb(ycb, pose=pose_from_position_rpy([0.08, 0.0, -0.10]))
         solver.scene(pear)
         hc = solver.close_hand(pear)
         out["ycb"] = "YcbPear"

@@ -334,3 +334,51 @@ def test_planar_search_agrees_with_the_chain_search(kin, solver):
                 assert abs(ra.s_contact - rb.s_contact) < 1e-3
                 _assert_touch_not_penetrate(solver, solver.scene(obj), ra)
     assert ev_fast <= ev_chain
+
+
+def _l_shape(pose):
+    """A non-convex object: an L of two overlapping boxes (a single BVH part)."""
+    import trimesh
+
+    from handgrasp_ros.objects import from_arrays
+
+    a = trimesh.creation.box(extents=[0.04, 0.06, 0.012])
+    b = trimesh.creation.box(extents=[0.012, 0.06, 0.04])
+    b.apply_translation([-0.014, 0.0, 0.014])
+    m = trimesh.util.concatenate([a, b])
+    return from_arrays(m.vertices, m.faces, mass=0.1, pose=pose)
+
+
+@pytest.mark.parametrize("x,z", [(0.10, -0.05), (0.09, -0.045), (0.11, -0.06)])
+def test_non_convex_parts_coal_bvh_with_hull_bound(kin, solver, x, z):
+    """Non-convex parts: coal's BVH near the part, its convex hull's distance (a lower bound)
+    farther: the same first contacts as python-fcl's BVH everywhere, certified clear before."""
+    obj = _l_shape(_at([x, 0.0, z]))
+    scene = solver.scene(obj)
+    assert not scene.single_convex and scene.parts[0].coal_geometry is not None
+    fcl_only = FirstContactSolver(kin, use_coal=False)
+    a, b = solver.close_hand(obj), fcl_only.close_hand(obj)
+    touched = 0
+    for f in a.results:
+        ra, rb = a.results[f], b.results[f]
+        assert ra.status == rb.status and ra.first_link == rb.first_link
+        if ra.s_contact is not None:
+            touched += 1
+            # python-fcl's BVH over-estimates separations by up to ~2e-5 m: a fold band
+            assert abs(ra.s_contact - rb.s_contact) < 2e-3
+            _assert_touch_not_penetrate(solver, solver.scene(obj), ra)
+            _assert_clear_before(solver, solver.scene(obj), ra, 0.0)
+    assert touched >= 2
+
+
+def test_ycb_pear_closes_every_finger_certified(kin, solver, shared_data):
+    """The non-convex ~1000-face YCB pear placed under the open hand: all five fingers touch."""
+    from handgrasp_ros.objects import load_ycb
+
+    pear = load_ycb(shared_data / "ycb" / "YcbPear", pose=_at([0.08, 0.0, -0.10]))
+    hc = solver.close_hand(pear)
+    scene = solver.scene(pear)
+    assert all(r.status == CONTACT for r in hc.results.values())
+    for r in hc.results.values():
+        _assert_touch_not_penetrate(solver, scene, r)
+        _assert_clear_before(solver, scene, r, 0.0, n=60)

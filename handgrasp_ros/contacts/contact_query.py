@@ -14,8 +14,13 @@ Why two collision libraries:
   unsafe (it reported 7.9e-5 m for an overlapping capsule), and its BVH distance is slower
   (~20-30 us) and over-estimates separated capsule distances by up to ~2e-5 m (relative ~1e-3),
   and measures only to the surface (a capsule wholly inside a BVH reads positive);
-* **everything else** (non-convex parts, mesh links) stays a python-fcl ``BVHModel``, queried
-  with python-fcl as before.
+* **non-convex object parts** are coal ``BVHModelOBBRSS`` meshes (:func:`coal_bvh`: exact
+  against coal's GJK where the part is convex, ~35 us on 1,000 faces, vs python-fcl's ~150 us
+  and its over-estimates), and for conservative advancement their convex hull too: the hull's
+  distance is a lower bound of the part's, so far from the part only the hull is queried
+  (``hull_above`` of :meth:`ContactScene.link_distance_witness`);
+* **everything else** (mesh links; every part with ``use_coal=False``) stays a python-fcl
+  ``BVHModel``, queried with python-fcl as before.
 
 coal's ``ComputeDistance`` keeps raw pointers to its two geometries: the scene holds a
 reference to every geometry for as long as the functor lives (a dropped temporary crashes).
@@ -93,6 +98,7 @@ class _LinkObjects:
     rot: list = field(default_factory=list)  # per shape (3, 3) rotation buffer
     pos: list = field(default_factory=list)  # per shape (3,) translation buffer
     coal_queries: list = field(default_factory=list)  # per shape: per part coal.ComputeDistance or None
+    hull_queries: list = field(default_factory=list)  # per shape: per non-convex part, to its convex hull, or None
 
 
 def part_geometry(mesh: trimesh.Trimesh, use_convex: bool = False) -> tuple[fcl.CollisionGeometry, bool]:
@@ -127,6 +133,23 @@ def coal_convex(mesh: trimesh.Trimesh):
         return None
 
 
+def coal_bvh(mesh: trimesh.Trimesh):
+    """A coal ``BVHModelOBBRSS`` of a (non-convex) part's triangles, object frame.
+
+    Its capsule distance agrees with coal's GJK on the part's convex hull to ~5e-17 m where
+    the part is convex (3,000 random separated poses) and costs ~35 us on a 1,000-face mesh;
+    python-fcl's BVH costs ~150 us there and over-estimates separations by up to ~2e-5 m.
+    """
+    m = coal.BVHModelOBBRSS()
+    v = np.ascontiguousarray(mesh.vertices, dtype=float)
+    f = np.ascontiguousarray(mesh.faces, dtype=np.int64)
+    m.beginModel(len(f), len(v))
+    m.addVertices(v)
+    m.addTriangles(f)
+    m.endModel()
+    return m
+
+
 def _bounding_sphere(shapes: Sequence[LinkShape]) -> tuple[Vec, float]:
     if len(shapes) == 1 and shapes[0].kind in ("capsule", "sphere", "cylinder"):
         s = shapes[0]
@@ -159,7 +182,10 @@ class ContactScene:
         self.obj = obj
         self.use_coal = bool(use_coal)
         self._geoms = [part_geometry(p) for p in obj.collision_parts]
-        self._coal_geoms = [coal_convex(p) if (self.use_coal and convex) else None
+        self._coal_geoms = [(coal_convex(p) if convex else coal_bvh(p)) if self.use_coal else None
+                            for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
+        # a non-convex part's convex hull: its distance is a cheap lower bound of the part's
+        self._hull_geoms = [coal_convex(p) if (self.use_coal and not convex) else None
                             for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
         self.links: dict[str, _LinkObjects] = {}
         for link, shapes in hand.shapes.items():
@@ -175,6 +201,8 @@ class ContactScene:
                 # the functor holds raw pointers: s.coal_geometry and self._coal_geoms stay referenced
                 lo.coal_queries.append([coal.ComputeDistance(s.coal_geometry, g) if (has and g is not None) else None
                                         for g in self._coal_geoms])
+                lo.hull_queries.append([coal.ComputeDistance(s.coal_geometry, g) if (has and g is not None) else None
+                                        for g in self._hull_geoms])
             self.links[link] = lo
         self.finger_of_link = dict(finger_of_link) if finger_of_link is not None else {
             l: (l.split("_")[0] if l.split("_")[0] in FINGER_NAMES else "palm") for l in hand.shapes
@@ -207,8 +235,9 @@ class ContactScene:
                                float(centre[0]), float(centre[1]), float(centre[2]), bounds, v,
                                mesh_planes(tri, normals, bounds)))
         self.parts = parts
-        #: exactly one part, queried with coal: link_distance_witness's object point is exact
-        self.single_convex = len(parts) == 1 and parts[0].coal_geometry is not None
+        #: exactly one convex part, queried with coal: link_distance_witness's object point is
+        #: exact and the part's support plane passes through it
+        self.single_convex = len(parts) == 1 and parts[0].convex and parts[0].coal_geometry is not None
 
     @property
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
@@ -294,10 +323,17 @@ class ContactScene:
         """
         return self.link_distance_witness(link, upper, False)[0]
 
-    def link_distance_witness(self, link: str, upper: float = math.inf, witness: bool = True):
+    def link_distance_witness(self, link: str, upper: float = math.inf, witness: bool = True,
+                              hull_above: float = math.inf):
         """Like :meth:`link_distance`, with the nearest points when ``witness``: returns
         ``(d, p_link, p_object)`` (palm frame; the points are None when unknown, e.g. when
-        overlapping, or ``d`` is the bound ``upper``)."""
+        overlapping, or ``d`` is the bound ``upper``).
+
+        ``hull_above``: a non-convex part whose convex hull is at least this far (m) counts
+        with its hull distance, a lower bound of its own (exact below ``hull_above``; the
+        object point is then on the hull, whose support plane there also bounds the part);
+        its BVH is queried only nearer. Conservative advancement needs no more than a bound.
+        """
         lo = self.links[link]
         c = lo.world_centre
         best = upper
@@ -324,6 +360,17 @@ class ContactScene:
                 cq = lo.coal_queries[k][part.index]
                 if cq is not None:
                     res = self._dres
+                    hq = lo.hull_queries[k][part.index]
+                    if hq is not None and hull_above < math.inf:
+                        res.clear()
+                        d = hq(lo.coal_tfs[k], part.coal_tf, self._dreq, res)
+                        if d >= best:
+                            continue
+                        if d >= hull_above:
+                            best = d
+                            if witness:
+                                wl, wo = res.getNearestPoint1(), res.getNearestPoint2()
+                            continue
                     res.clear()  # coal only lowers a result's min_distance / nearest points
                     d = cq(lo.coal_tfs[k], part.coal_tf, self._dreq, res)
                     if d < best:

@@ -77,6 +77,9 @@ GAP_TOL = 1e-5
 #: Default :attr:`FirstContactSolver.slab_below`, m.
 SLAB_BELOW = math.inf
 
+#: Default :attr:`FirstContactSolver.hull_above`, m.
+HULL_ABOVE = 3e-4
+
 
 @dataclass(frozen=True)
 class FingerContactResult:
@@ -304,7 +307,8 @@ class FirstContactSolver:
         hand: its collision geometry (default: parsed from ``kin.urdf``).
         gap_tol: a link this close (m) touches.
         margin: contacts are reported for links this close (m) at the contact fold.
-        use_coal: coal GJK/EPA for convex object parts (else python-fcl BVH everywhere).
+        use_coal: coal for the object parts (GJK/EPA on convex ones, a BVH bounded by its convex
+            hull on non-convex ones); False: python-fcl BVH everywhere.
         newton: also take the certified second-order (Newton-like) step from the witness
             direction (see the module docstring); False: Lipschitz steps only.
         broad_phase: skip links whose whole sweep cannot reach the object's bounding spheres.
@@ -322,6 +326,9 @@ class FirstContactSolver:
         #: second-order steps are tried when a link is closer than this (m); farther, the
         #: Lipschitz step is about as long and cheaper
         self.slab_below = SLAB_BELOW
+        #: a non-convex part counts with its convex hull's distance while that is at least
+        #: this (m): a certified lower bound at a few us, instead of its BVH's ~35 us
+        self.hull_above = HULL_ABOVE
         self.hand = hand if hand is not None else HandGeometry.from_kinematics(kin)
         self.gap_tol = float(gap_tol)
         self.margin = max(float(margin), self.gap_tol)
@@ -634,6 +641,7 @@ class FirstContactSolver:
         place = self._place_planar_link
         place_at = self._place_planar_at
         measure = scene.link_distance_witness
+        hull = self.hull_above
         slab_step = self._slab_step_planar
         horizon = [0.0] * n
         os = _planar_origins(pl, 0.0, n - 1)
@@ -642,7 +650,7 @@ class FirstContactSolver:
                 horizon[j] = inf
                 continue
             trig = place(scene, f, 0.0, j, os[j])  # (links never measured are placed on return)
-            d, wl, wo = measure(link, witness=slab)
+            d, wl, wo = measure(link, inf, slab, hull)
             evals += 1
             if d <= tol:
                 contacts = scene.link_contacts(link, self.margin)
@@ -670,7 +678,7 @@ class FirstContactSolver:
                 return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                            f"{f.name}: no contact up to s = {s_max:g}")
             os, trig = place_at(scene, f, s, j)
-            d, wl, wo = measure(links[j], witness=slab)
+            d, wl, wo = measure(links[j], inf, slab, hull)
             evals += 1
             if d <= tol:
                 return self._result(scene, f, s, j, mode, evals)
@@ -715,7 +723,7 @@ class FirstContactSolver:
             if self.broad_phase and self._sweep_misses(scene, f, j, 0.0, s_max):
                 horizon[j] = inf
                 continue
-            d, wl, wo = scene.link_distance_witness(link, witness=slab)
+            d, wl, wo = scene.link_distance_witness(link, witness=slab, hull_above=self.hull_above)
             evals += 1
             if d <= tol:
                 contacts = scene.link_contacts(link, self.margin)
@@ -740,7 +748,7 @@ class FirstContactSolver:
                 return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                            f"{f.name}: no contact up to s = {s_max:g}")
             ps = self._place_link_speed(scene, f, s, j)
-            d, wl, wo = scene.link_distance_witness(f.links[j], witness=slab)
+            d, wl, wo = scene.link_distance_witness(f.links[j], witness=slab, hull_above=self.hull_above)
             evals += 1
             if d <= tol:
                 return self._result(scene, f, s, j, mode, evals)
