@@ -9,15 +9,18 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.first_contact import HandClosure, close_hand
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.body import GraspObject
+
+if TYPE_CHECKING:  # imported where used: grasp_node needs only analyse_contacts, and the
+    # first-contact solver loads coal (~30 MB resident)
+    from handgrasp_ros.contacts.first_contact import HandClosure
 
 
 @dataclass(frozen=True)
@@ -132,6 +135,8 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
 def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = GraspSettings()) -> GraspEvaluation:
     """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp."""
     t0 = time.perf_counter()
+    from handgrasp_ros.contacts.first_contact import close_hand
+
     closure = close_hand(kin, obj, s_max=settings.fold, mode=settings.mode)
     folds = closure.folds(settings.fold)
     angles = kin.angles_from_folds(folds)

@@ -110,7 +110,8 @@ def test_joint_chain_matches_pinocchio_on_every_link(kin):
 
 
 def test_contact_and_grasp_nodes_do_not_load_pinocchio():
-    """Their work needs no FK: the fold Jacobians come from the URDF chain (-24 MB resident each)."""
+    """Their work needs no FK: the fold Jacobians come from the URDF chain (-24 MB resident each);
+    grasp_node needs no collision library either (coal: ~30 MB)."""
     import subprocess
     import sys
 
@@ -120,6 +121,10 @@ def test_contact_and_grasp_nodes_do_not_load_pinocchio():
             "import numpy as np; kin = HandKinematics(); obj = sphere(0.03, pose=np.eye(4)); "
             "kin.fold_jacobian('index', kin.angles_from_folds(0.3)); "
             "print('pinocchio' in sys.modules, 'osqp' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False"]
+    code = "import sys; import handgrasp_ros.nodes.grasp_node; print('coal' in sys.modules, 'pinocchio' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "False"]
