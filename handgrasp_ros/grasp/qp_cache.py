@@ -88,7 +88,7 @@ class FixedPatternQP:
             if setup:
                 P = sp.csc_matrix((Px, np.arange(self.n), np.arange(self.n + 1)), shape=(self.n, self.n))
                 Am = sp.csc_matrix((Ax, self._rows, self._indptr), shape=(self.m, self.n))
-                import osqp  # here: OSQP is the fallback path, and its import (jinja2 for codegen) costs ~5 MB per node
+                import osqp  # here: OSQP is the fallback path, and its import (jinja2 for codegen) costs ~3 MB per node
 
                 s = osqp.OSQP()
                 s.setup(P, q, Am, l, u, **OSQP_SETTINGS)
