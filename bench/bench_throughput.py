@@ -73,9 +73,11 @@ def run(quick: bool = False, install: Path | None = None, rates=None, seconds: f
                                               first_fail["stages"][s]["added_median_ms"]))
     pipeline_max = min(b["max_rate_hz"] for b in best.values())
     peak = {k: max(x["usage"][k]["peak_rss_MB"] for x in runs) for k in list(NODES) + ["driver (this process)"]}
+    anon = {k: max(x["usage"][k]["anon_MB"] for x in runs) for k in NODES}
+    file_ = {k: max(x["usage"][k]["file_MB"] for x in runs) for k in NODES}
     return {"rates_hz": list(rates), "seconds_per_rate": seconds, "keep_up_p99_ms": KEEP_UP_P99_MS, "runs": runs,
             "stage_max_rate_hz": {s: best[s]["max_rate_hz"] for s in STAGES}, "limiting_stage": limiting,
-            "pipeline_max_rate_hz": pipeline_max, "peak_rss_MB": peak,
+            "pipeline_max_rate_hz": pipeline_max, "peak_rss_MB": peak, "anon_rss_MB": anon, "file_rss_MB": file_,
             "rss_under_200MB": all(v < 200.0 for k, v in peak.items() if k in NODES)}
 
 

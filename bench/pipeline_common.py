@@ -64,8 +64,12 @@ def _session_pids(sid: int) -> list[int]:
 
 
 def proc_sample(sid: int) -> dict:
-    """CPU seconds (utime + stime) and RSS / peak RSS (bytes) summed over the session's processes."""
-    cpu, rss, hwm = 0.0, 0, 0
+    """CPU seconds (utime + stime), RSS / peak RSS and RSS's anonymous / file-backed parts (bytes)
+    summed over the session's processes. The file-backed part (shared libraries) depends on the
+    page cache: right after an install the freshly written library files are mapped in larger
+    pieces (measured: contact_node 203 MB peak just after ``pip install``, 177 MB 40 min later,
+    the same anonymous memory)."""
+    cpu, rss, hwm, anon, file_ = 0.0, 0, 0, 0, 0
     for pid in _session_pids(sid):
         try:
             with open(f"/proc/{pid}/stat") as fh:
@@ -77,22 +81,26 @@ def proc_sample(sid: int) -> dict:
                         rss += int(line.split()[1]) * 1024
                     elif line.startswith("VmHWM:"):
                         hwm += int(line.split()[1]) * 1024
+                    elif line.startswith("RssAnon:"):
+                        anon += int(line.split()[1]) * 1024
+                    elif line.startswith("RssFile:"):
+                        file_ += int(line.split()[1]) * 1024
         except OSError:
             continue
-    return {"cpu_s": cpu, "rss": rss, "hwm": hwm, "t": time.monotonic()}
+    return {"cpu_s": cpu, "rss": rss, "hwm": hwm, "anon": anon, "file": file_, "t": time.monotonic()}
 
 
 def self_sample() -> dict:
     t = os.times()
     with open("/proc/self/status") as fh:
         rss = next(int(line.split()[1]) * 1024 for line in fh if line.startswith("VmRSS:"))
-    return {"cpu_s": t.user + t.system, "rss": rss, "hwm": rss, "t": time.monotonic()}
+    return {"cpu_s": t.user + t.system, "rss": rss, "hwm": rss, "anon": 0, "file": 0, "t": time.monotonic()}
 
 
 def usage(a: dict, b: dict) -> dict:
     wall = max(b["t"] - a["t"], 1e-9)
     return {"cpu_percent": 100.0 * (b["cpu_s"] - a["cpu_s"]) / wall, "rss_MB": b["rss"] / 1e6,
-            "peak_rss_MB": max(a["hwm"], b["hwm"]) / 1e6}
+            "peak_rss_MB": max(a["hwm"], b["hwm"]) / 1e6, "anon_MB": b["anon"] / 1e6, "file_MB": b["file"] / 1e6}
 
 
 # ---------------------------------------------------------------------------------- pipeline

@@ -195,6 +195,9 @@ def _throughput_figs(r):
         f.append((f"  {k}: CPU at {ref['rate_hz']:.0f} Hz input", "% core", u["cpu_percent"]))
     for k, v in r["peak_rss_MB"].items():
         f.append((f"  {k}: peak RSS", "MB", v))
+    for k, v in r.get("anon_rss_MB", {}).items():  # of which, at the end of a rate: anonymous / file-backed
+        f.append((f"  {k}: RSS anonymous (heap, Python objects)", "MB", v))
+        f.append((f"  {k}: RSS file-backed (shared libraries; page-cache dependent)", "MB", r["file_rss_MB"][k]))
     return f, []
 
 
