@@ -341,7 +341,7 @@ class ContactScene:
         if self.single_convex and len(lo.objects) == 1 and lo.coal_queries[0][0] is not None:
             # the common case (one capsule, one convex part): the loop below, unrolled
             part = self.parts[0]
-            if math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) \
+            if best < math.inf and math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) \
                     - lo.radius - part.radius >= best:
                 return best, None, None
             res = self._dres
