@@ -55,7 +55,6 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-from coal import Quaternion as _CoalQuat
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _bounding_sphere
@@ -512,39 +511,12 @@ class FirstContactSolver:
                                oz + c * Z[2] + sn * Z[5] + u * Z[8])
         return c, sn, u
 
-    @staticmethod
-    def _place_planar_at(scene: ContactScene, f: _Finger, s: float, j: int) -> tuple:
+    @classmethod
+    def _place_planar_at(cls, scene: ContactScene, f: _Finger, s: float, j: int) -> tuple:
         """:func:`_planar_origins` and :meth:`_place_planar_link` in one (the search's hot path):
         places link ``j`` at fold ``s``; returns the joint origins ``o_0..o_j`` and ``(c, sn, u)``."""
-        pl = f.planar
-        os = _planar_origins(pl, s, j)
-        ox, oy, oz = os[-1]
-        h = 0.5 * pl.cum[j] * s
-        sh = math.sin(h)
-        ch = math.cos(h)
-        sn = 2.0 * sh * ch
-        u = 2.0 * sh * sh
-        c = 1.0 - u
-        lo = scene.links.get(f.links[j])
-        if lo is not None:
-            for k, (S, Q1, Q2) in enumerate(pl.shapes[j]):
-                ps = (ox + c * S[0] + sn * S[3] + u * S[6],
-                      oy + c * S[1] + sn * S[4] + u * S[7],
-                      oz + c * S[2] + sn * S[5] + u * S[8])
-                qs = (ch * Q1[0] + sh * Q2[0], ch * Q1[1] + sh * Q2[1], ch * Q1[2] + sh * Q2[2], ch * Q1[3] + sh * Q2[3])
-                lo.poses[k] = (ps, qs)
-                T = lo.coal_tfs[k]
-                if T is not None:
-                    t = lo.pos[k]
-                    t[0], t[1], t[2] = ps
-                    T.setQuatRotation(_CoalQuat(*qs))
-                    T.setTranslation(t)
-            lo.fcl_synced = False
-            Z = pl.centre[j]
-            lo.world_centre = (ox + c * Z[0] + sn * Z[3] + u * Z[6],
-                               oy + c * Z[1] + sn * Z[4] + u * Z[7],
-                               oz + c * Z[2] + sn * Z[5] + u * Z[8])
-        return os, (c, sn, u)
+        os = _planar_origins(f.planar, s, j)
+        return os, cls._place_planar_link(scene, f, s, j, os[-1])
 
     def _place_finger_planar(self, scene: ContactScene, f: _Finger, s: float) -> None:
         n = len(f.links)
