@@ -159,3 +159,33 @@ def test_writer_refuses_to_overwrite_and_unknown_topics(tmp_path):
             w.write("/x", 1, b"")
         with pytest.raises(BagError, match="unknown message type"):
             w.add_topic("/x", "nosuch_msgs/msg/Thing")
+
+
+def test_since_first_drops_only_latched_leftovers(tmp_path):
+    """A latched message from before the replay is ignored; an output of the first input that
+    reached the recorder before the input itself (logged earlier) is still compared."""
+    from handgrasp_ros.bags.compare import compare_bags
+
+    t0 = 1_700_000_000_000_000_000
+
+    def bag(path: Path, early_fold: bool, leftover: str) -> Path:
+        with BagWriter(path) as w:
+            w.add_topic(topics.JOINT_STATES, "sensor_msgs/msg/JointState", [default_qos()])
+            w.add_topic(topics.FOLD, "std_msgs/msg/Float64", [default_qos()])
+            w.add_topic(topics.ROBOT_DESCRIPTION, "std_msgs/msg/String", [default_qos(latched=True)])
+            w.write(topics.ROBOT_DESCRIPTION, t0 - 2_000_000_000, _cdr("std_msgs/msg/String", data=leftover))
+            if early_fold:  # the fold of input 0 logged 2 ms before joint state 0
+                w.write(topics.FOLD, t0 - 2_000_000, _cdr("std_msgs/msg/Float64", data=0.0))
+            for i in range(5):
+                w.write(topics.JOINT_STATES, t0 + i * 10_000_000, _joint_state(i))
+                if i or not early_fold:
+                    w.write(topics.FOLD, t0 + i * 10_000_000 + 1, _cdr("std_msgs/msg/Float64", data=i / 5))
+        return path
+
+    expected = bag(tmp_path / "expected", early_fold=False, leftover="a")
+    actual = bag(tmp_path / "actual", early_fold=True, leftover="b")  # another leftover
+    report = compare_bags(actual, expected, since_first=topics.JOINT_STATES)
+    assert report.equal, report.lines()
+    assert report.counts[topics.FOLD] == (5, 5) and report.counts[topics.ROBOT_DESCRIPTION] == (0, 0)
+    # without since_first the differing leftovers are compared (and differ)
+    assert not compare_bags(actual, expected).equal

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from handgrasp_ros.bags.qos import is_latched
 from handgrasp_ros.bags.reader import BagReader
 from handgrasp_ros.bags.typedefs import typestore
 from handgrasp_ros.exceptions import BagError
@@ -276,9 +277,13 @@ def _read(path: str | Path, topics: Collection | None, since_first: str | None =
             t0 = next((m.log_time_ns for m in reader.messages({since_first})), None)
             if t0 is None:
                 raise BagError(f"bag {path} has no message on {since_first} (the since_first topic)")
+        latched = {name for name, info in reader.topics.items() if is_latched(info.qos)}
         for m in reader.messages(set(out)):
-            if t0 is not None and m.log_time_ns < t0:
-                continue  # e.g. a latched message left over from before this recording
+            if t0 is not None and m.log_time_ns < t0 and m.topic in latched:
+                # a latched message left over from before this recording; other topics keep every
+                # message: an output of the first input can reach the recorder before that input
+                # does (seen: /hand/fingertips logged 2.3 ms before the /hand/joint_states it came from)
+                continue
             t = out[m.topic]
             try:
                 t.flats.append(flatten(store.deserialize_cdr(m.data, m.msgtype), m.msgtype))
@@ -350,10 +355,10 @@ def compare_bags(actual: str | Path, expected: str | Path, tolerances: Tolerance
     """Compare the messages of ``actual`` with ``expected`` (see the module doc for the matching).
 
     ``topics`` restricts the comparison (default: every topic of either bag; stamp ranks are then
-    taken over these topics only). ``since_first``: in each bag, ignore the messages logged before
-    the first message on this topic: a recorder started on a running suite receives the last
-    message of every latched topic (``/grasp/force_closure``) from before the replay, e.g.
-    ``since_first="/hand/fold"`` drops it. Raises ``BagError`` when a bag cannot be read.
+    taken over these topics only). ``since_first``: in each bag, ignore the messages of latched
+    (transient-local) topics logged before the first message on this topic: a recorder started on
+    a running suite receives the last message of every latched topic (``/grasp/force_closure``)
+    from before the replay, e.g. ``since_first="/hand/fold"`` drops it. Raises ``BagError`` when a bag cannot be read.
     """
     tol = tolerances or DEFAULT_TOLERANCES
     wanted = set(topics) if topics is not None else None
@@ -431,7 +436,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--ignore", action="append", default=[], metavar="TOPIC:FIELD", help="do not compare these fields")
     ap.add_argument("--topics", nargs="+", help="compare only these topics")
     ap.add_argument("--since-first", metavar="TOPIC",
-                    help="ignore messages logged before the first one on TOPIC (stale latched messages)")
+                    help="ignore latched topics' messages logged before the first one on TOPIC (stale leftovers)")
     ap.add_argument("--max-lines", type=int, default=0, help="print at most this many mismatch lines (0 = all)")
     args = ap.parse_args(argv)
     try:
