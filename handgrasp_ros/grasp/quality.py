@@ -90,11 +90,11 @@ def _nearest_facet_epsilon(P: np.ndarray) -> float | None:
             k = min(_FACETS_PER_ROUND, d.size)
             near = np.argpartition(d, k - 1)[:k]
             near = near[np.argsort(d[near])]
-            beyond = P @ E[near, :-1].T - d[near] > _SUPPORT_RTOL * (1.0 + np.abs(d[near]))
+            support = P @ E[near, :-1].T  # (points, facets)
+            beyond = support - d[near] > _SUPPORT_RTOL * (1.0 + np.abs(d[near]))
             if not beyond[:, 0].any():
                 return float(d[near[0]])
-            cols = np.flatnonzero(beyond.any(axis=0))
-            furthest = np.unique((P @ E[near[cols], :-1].T).argmax(axis=0))
+            furthest = np.unique(support[:, beyond.any(axis=0)].argmax(axis=0))
             new = furthest[~in_S[furthest]]
             if new.size == 0:  # only round-off beyond: the subset already holds them all
                 return float(d[near[0]])

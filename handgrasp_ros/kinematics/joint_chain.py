@@ -48,9 +48,9 @@ class _Joint:
     parent: str
     child: str
     p: tuple  # origin xyz in the parent link frame, m
-    R: tuple | None  # origin rotation, parent <- joint (9 floats, row-major); None: identity
     b: tuple  # the unit axis in the parent link frame: R a
-    # Rodrigues after the origin rotation: R Rot_a(theta) = M1 + sin(theta) M2 + (1 - cos(theta)) M3
+    # Rodrigues after the origin rotation R (parent <- joint, 9 floats, row-major; _I3 itself when
+    # the identity): R Rot_a(theta) = M1 + sin(theta) M2 + (1 - cos(theta)) M3, M1 = R
     M1: tuple
     M2: tuple
     M3: tuple
@@ -79,7 +79,7 @@ class JointChain:
             R = _rpy_matrix(*rpy)
             self._by_child[child.get("link")] = _Joint(
                 j.get("name"), j.get("type"), parent.get("link"), child.get("link"), tuple(xyz),
-                None if R == _I3 else R, _mv(R, a), R, _mm(R, K), _mm(R, _mm(K, K)))
+                _mv(R, a), _I3 if R == _I3 else R, _mm(R, K), _mm(R, _mm(K, K)))
         self.joint_names = frozenset(j.name for j in self._by_child.values())
         self._chains: dict[str, list[_Joint]] = {}
 
@@ -111,17 +111,17 @@ class JointChain:
                 M1, M2, M3 = j.M1, j.M2, j.M3
                 R = _mm(R, tuple(M1[i] + sn * M2[i] + u * M3[i] for i in range(9)))
             elif j.kind == "fixed":
-                if j.R is not None:
-                    R = _mm(R, j.R)
+                if j.M1 is not _I3:
+                    R = _mm(R, j.M1)
             else:
                 raise UrdfError(f"URDF joint {j.name!r} is {j.kind}: only revolute, continuous and fixed joints are supported")
         return frames, p, R
 
-    def point_velocity(self, link: str, point, angles: Mapping[str, float],
-                       rates: Mapping[str, float]) -> np.ndarray:
-        """(3,) velocity of a point fixed to ``link`` (root frame) for joint rates (per joint
-        name; others 0): ``v = sum_k rate_k w_k x (p - o_k)``."""
-        frames, _, _ = self.joint_frames(link, angles)
+    @staticmethod
+    def point_velocity(frames: list[tuple[str, tuple, tuple]], point, rates: Mapping[str, float]) -> np.ndarray:
+        """(3,) velocity of a point (root frame) fixed to the link whose chain ``frames`` are
+        (:meth:`joint_frames`), for joint rates (per joint name; others 0):
+        ``v = sum_k rate_k w_k x (p - o_k)``."""
         px, py, pz = (float(x) for x in point)
         vx = vy = vz = 0.0
         for name, o, w in frames:

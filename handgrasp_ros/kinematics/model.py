@@ -94,9 +94,7 @@ class HandKinematics:
 
     def q_from_angles(self, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """Pinocchio q from joint angles in the suite's order (rad)."""
-        a = np.asarray(angles, dtype=float)
-        if a.shape != (self.n_joints,):
-            raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
+        a = self._angle_vector(angles)
         self._load_pinocchio()
         q = self._q.copy()
         q[self._q_index] = a
@@ -189,9 +187,10 @@ class HandKinematics:
         """
         by_name = self._angles_by_name(angles)
         if link is None:
-            link = self.tip_frames[self.config.finger_names.index(finger)]
-            point = self.chain.joint_frames(link, by_name)[1]
-        return self.chain.point_velocity(link, point, by_name, self._fold_rates[finger])
+            frames, point, _ = self.chain.joint_frames(self.tip_frames[self.config.finger_names.index(finger)], by_name)
+        else:
+            frames = self.chain.joint_frames(link, by_name)[0]
+        return self.chain.point_velocity(frames, point, self._fold_rates[finger])
 
     def fold_jacobians(self, links: Sequence[str], points: np.ndarray, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(k, 3): :meth:`fold_jacobian` of each point fixed to its link (zero on the palm)."""
@@ -200,11 +199,15 @@ class HandKinematics:
         for c, link in enumerate(links):
             finger = self._finger_of_link.get(link)
             if finger is not None:
-                out[c] = self.chain.point_velocity(link, points[c], by_name, self._fold_rates[finger])
+                out[c] = self.chain.point_velocity(self.chain.joint_frames(link, by_name)[0], points[c],
+                                                   self._fold_rates[finger])
         return out
 
-    def _angles_by_name(self, angles) -> dict[str, float]:
+    def _angle_vector(self, angles) -> np.ndarray:
         a = np.asarray(angles, dtype=float)
         if a.shape != (self.n_joints,):
             raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
-        return dict(zip(self.joint_names, a.tolist()))
+        return a
+
+    def _angles_by_name(self, angles) -> dict[str, float]:
+        return dict(zip(self.joint_names, self._angle_vector(angles).tolist()))
