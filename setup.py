@@ -1,6 +1,6 @@
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = "handgrasp_ros"
 
@@ -14,6 +14,15 @@ NODES = {
     "bag_recorder": "handgrasp_ros.nodes.bag_recorder:main",
 }
 
+# The compiled first-contact search (contacts/_advance.c, plain C and the CPython API).
+# optional: without a C compiler the package installs anyway and runs the same search in Python.
+ADVANCE = Extension(
+    "handgrasp_ros.contacts._advance",
+    ["handgrasp_ros/contacts/_advance.c"],
+    extra_compile_args=["-O2", "-std=c99"],
+    optional=True,
+)
+
 setup(
     name=package_name,
     version="0.1.0",
@@ -26,7 +35,8 @@ setup(
         ("share/" + package_name + "/msg_examples", glob("msg_examples/*.yaml")),
     ],
     install_requires=["setuptools"],
-    zip_safe=True,
+    ext_modules=[ADVANCE],
+    zip_safe=False,
     maintainer="handgrasp_ros developers",
     maintainer_email="handgrasp@example.org",
     description="Kinematics, contacts, grasp forces and cable tension of a body-powered prosthetic hand.",

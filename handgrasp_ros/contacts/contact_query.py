@@ -165,6 +165,56 @@ def _fill_rotation(R: np.ndarray, q: Quat) -> None:
                  2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
 
 
+#: most triangles per leaf of :func:`kernel_object`
+LEAF_SIZE = 16
+
+
+def _leaves(centres: np.ndarray, index: np.ndarray, out: list) -> None:
+    """Split triangles (their centres) at the median of the widest axis, down to LEAF_SIZE."""
+    if len(index) <= LEAF_SIZE:
+        out.append(index)
+        return
+    c = centres[index]
+    axis = int(np.argmax(c.max(axis=0) - c.min(axis=0)))
+    order = index[np.argsort(c[:, axis], kind="stable")]
+    half = len(order) // 2
+    _leaves(centres, order[:half], out)
+    _leaves(centres, order[half:], out)
+
+
+def kernel_object(parts: Sequence[_Part]) -> tuple:
+    """The object for the compiled first-contact search (``first_contact._advance``), palm
+    frame, as 8 arrays: every part's vertices (N, 3) and their offsets per part (int32, P + 1),
+    part bounding spheres (P, 4); then the triangles of the non-convex parts (M, 9), leaf by
+    leaf (runs of at most LEAF_SIZE nearby triangles: a median split of their centres), their
+    bounding spheres (M, 4), the leaves' bounding spheres (L, 4), each leaf's first triangle
+    (int32, L + 1) and each part's first leaf (int32, P + 1; a convex part has none)."""
+    tris, tri_s, leaf_s, leaf_start, part_leaves = [], [], [], [0], [0]
+    for p in parts:
+        if not p.convex:
+            c, r = p.bounds
+            groups: list = []
+            _leaves(c, np.arange(len(c)), groups)
+            for g in groups:
+                tris.append(p.triangles[g].reshape(-1, 9))
+                tri_s.append(np.hstack([c[g], r[g][:, None]]))
+                pts = p.triangles[g].reshape(-1, 3)
+                lc = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+                leaf_s.append([*lc, float(np.linalg.norm(pts - lc, axis=1).max())])
+                leaf_start.append(leaf_start[-1] + len(g))
+        part_leaves.append(len(leaf_s))
+    return (
+        np.ascontiguousarray(np.vstack([p.vertices for p in parts]), dtype=float),
+        np.cumsum([0] + [len(p.vertices) for p in parts]).astype(np.int32),
+        np.array([[*p.centre, p.radius] for p in parts], dtype=float),
+        np.ascontiguousarray(np.vstack(tris) if tris else np.zeros((0, 9)), dtype=float),
+        np.ascontiguousarray(np.vstack(tri_s) if tri_s else np.zeros((0, 4)), dtype=float),
+        np.array(leaf_s, dtype=float).reshape(-1, 4),
+        np.array(leaf_start, dtype=np.int32),
+        np.array(part_leaves, dtype=np.int32),
+    )
+
+
 class ContactScene:
     """The hand's links and one object as collision objects, for distance and contact queries.
 
@@ -235,6 +285,10 @@ class ContactScene:
                                float(centre[0]), float(centre[1]), float(centre[2]), bounds, v,
                                mesh_planes(tri, normals, bounds)))
         self.parts = parts
+        #: the object for the compiled first-contact search (see :func:`kernel_object`); None
+        #: when a part is not queried with coal
+        self.kernel_object = kernel_object(parts) if parts and all(p.coal_geometry is not None for p in parts) \
+            else None
         #: exactly one convex part, queried with coal: link_distance_witness's object point is
         #: exact and the part's support plane passes through it
         self.single_convex = len(parts) == 1 and parts[0].convex and parts[0].coal_geometry is not None

@@ -38,6 +38,14 @@ plate or a corner:
   Other fingers use the quaternion chain (:meth:`FirstContactSolver._chain`), which also
   stays the reference the tests check the fast path against.
 
+* compiled: planar fingers of capsules against objects whose parts are all queried with coal
+  (the suite's hands, every object but ``use_coal=False``) run this search in C
+  (``contacts/_advance.c``, built by setup.py; :attr:`FirstContactSolver.compiled`), with
+  GJK lower bounds on convex parts' vertices and exact triangle distances on non-convex parts
+  in place of coal's, then report the contacts at the stop with coal as here, for the links
+  within the contact margin there. The Python search stays for the other cases, for an
+  install without a C compiler, and as the reference the tests check the kernel against.
+
 Every step is a proof that the interval is clear, so no thin plate or corner can be skipped;
 the search never evaluates a configuration past the contact, so no bracketing or bisection is
 needed for correctness.
@@ -52,7 +60,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -61,6 +69,11 @@ from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
+
+try:  # the search loop compiled (contacts/_advance.c, built by setup.py)
+    from handgrasp_ros.contacts import _advance
+except ImportError:  # installed without a C compiler: the same search runs in Python
+    _advance = None
 
 MODES = ("any_link", "tip_first")
 
@@ -192,6 +205,7 @@ class _Finger:
     chain: list = field(default_factory=list)  # per joint (origin p, fixed q or None, axis, dtheta/ds)
     capsules: list = field(default_factory=list)  # per link (radius, axis ends (link frame), A per end) or None
     planar: _Planar | None = None  # plain-float kinematics of a one-axis finger (None: quaternion chain)
+    packed: np.ndarray | None = None  # the planar finger for the compiled search (None: not all capsules)
 
 # ------------------------------------------------------------------------ planar fingers
 def _mat9(q: Quat) -> tuple:
@@ -298,6 +312,21 @@ def _planar_origins(pl: _Planar, s: float, j: int) -> list:
     return out
 
 
+def _pack_planar(f: _Finger, link_radius: Sequence[float]) -> np.ndarray | None:
+    """The planar finger as the compiled search's float64 buffer (layout: ``_advance.c``);
+    None unless every link is one capsule. ``link_radius``: the links' bounding-sphere radii."""
+    pl = f.planar
+    if pl is None or any(c is None for c in f.capsules):
+        return None
+    out = [float(len(f.links)), *pl.o0, *pl.w, *pl.cum, *pl.rates, *(float(v) for v in f.speed)]
+    for X in pl.step:
+        out += X
+    for j, (radius, _ends, accel) in enumerate(f.capsules):
+        out += [1.0, radius, *pl.ends[j][0], *pl.ends[j][1], *accel, *pl.accel[j], *pl.centre[j],
+                float(link_radius[j])]
+    return np.array(out, dtype=float)
+
+
 class FirstContactSolver:
     """First contacts of a hand's fingers with objects; caches the fcl scene per object.
 
@@ -322,6 +351,9 @@ class FirstContactSolver:
         self.broad_phase = bool(broad_phase)
         #: plain-float kinematics for fingers whose joints share one axis (False: quaternion chain)
         self.planar = True
+        #: planar capsule fingers against convex parts search in compiled code (``_advance``,
+        #: same steps; False or no compiled module: in Python)
+        self.compiled = _advance is not None
         #: second-order steps are tried when a link is closer than this (m); farther, the
         #: Lipschitz step is about as long and cheaper
         self.slab_below = SLAB_BELOW
@@ -347,9 +379,11 @@ class FirstContactSolver:
             chain = [(j.p, None if j.q == (1.0, 0.0, 0.0, 0.0) else j.q, j.axis, float(r))
                      for j, r in zip(joints, ratios)]
             caps = self._capsule_bounds(fc.link_names, joints, ratios, lengths)
-            self.fingers[fc.name] = _Finger(fc.name, tuple(fc.link_names), joints, ratios, base_p, base_q,
-                                            np.asarray(speed), chain, caps,
-                                            _planar(self.hand, joints, ratios, base_p, base_q, caps))
+            f = _Finger(fc.name, tuple(fc.link_names), joints, ratios, base_p, base_q, np.asarray(speed), chain,
+                        caps, _planar(self.hand, joints, ratios, base_p, base_q, caps))
+            f.packed = _pack_planar(f, [_bounding_sphere(self.hand.shapes.get(l, []))[1] if l in self.hand.shapes
+                                        else 0.0 for l in f.links])
+            self.fingers[fc.name] = f
         self._scene: ContactScene | None = None
         self._scene_key: tuple | None = None
         self._scene_obj: GraspObject | None = None
@@ -598,8 +632,35 @@ class FirstContactSolver:
                 step = t
         return step
 
+    def _search_compiled(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
+        """:meth:`_search_planar` in compiled code (``_advance.search``: the same certified steps,
+        with GJK lower bounds on convex parts' vertices and exact segment-triangle distances on
+        non-convex parts instead of coal's); then the contacts at the stop, as there, of the
+        links within the contact margin there."""
+        code, s, j, d, evals, dists = _advance.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
+                                                      int(self.newton), self.slab_below, int(self.broad_phase))
+        if code == 1:
+            self._place_finger_planar(scene, f, s_max)
+            return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
+                                       f"{f.name}: no contact up to s = {s_max:g}")
+        if s == 0.0 and d <= 0.0:
+            link = f.links[j]
+            self._place_finger_planar(scene, f, 0.0)
+            contacts = scene.link_contacts(link, self.margin)
+            depth = max((c.depth for c in contacts), default=0.0)
+            if depth > self.gap_tol:
+                return FingerContactResult(
+                    f.name, IN_COLLISION_AT_OPEN, None, np.zeros(len(f.links)), tuple(contacts), link, evals,
+                    f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
+                )
+        # the distances are lower bounds: a link above the margin there has no contact
+        near = [link for link, dl in zip(f.links, dists) if dl <= self.margin]
+        return self._result(scene, f, s, j, mode, evals, near)
+
     def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
         """:meth:`_search` with the planar kinematics (same steps, plain floats)."""
+        if f.packed is not None and self.compiled and scene.kernel_object is not None:
+            return self._search_compiled(scene, f, s_max, mode)
         tol = self.gap_tol
         lev = 0.5 * tol
         n = len(f.links)
@@ -732,12 +793,14 @@ class FirstContactSolver:
             if guard > 1_000_000:  # cannot happen: every step is >= (gap_tol - lev) / V
                 raise ContactError(f"{f.name}: first-contact search did not converge")
 
-    def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int) -> FingerContactResult:
+    def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int,
+                links: Sequence[str] | None = None) -> FingerContactResult:
+        """The finger stopped at fold s by link j; contacts of ``links`` (default: all of its links)."""
         if f.planar is not None and self.planar:
             self._place_finger_planar(scene, f, s)
         else:
             self._place_finger(scene, f, s)
-        contacts = scene.contacts(f.links, self.margin)
+        contacts = scene.contacts(f.links if links is None else links, self.margin)
         link = f.links[j]
         status = CONTACT
         msg = f"{f.name}: {link} touches at s = {s:.6f}"

@@ -1,0 +1,668 @@
+/* Conservative advancement of one planar capsule finger against an object, compiled.
+ *
+ * The same search as FirstContactSolver._search_planar (first_contact.py: the certificates
+ * are explained there), with its own distances in place of coal's; every step still rests on
+ * a lower bound of the distance:
+ *
+ * - convex parts: GJK (van den Bergen's form) on the part's vertices keeps a point v of the
+ *   Minkowski difference C = P - S (part minus the capsule's axis segment) and the support
+ *   point w of C along -v; every x in C has v . x >= v . w, so dist(S, P) >= v . w / |v| (the
+ *   bound returned); it stops when |v|^2 - v . w <= 1e-12 |v|^2, i.e. within ~1e-12 relative
+ *   of the exact distance (coal's own GJK stops up to ~5e-7 m above it);
+ * - non-convex parts: the exact distance from the segment to the part's triangles (Ericson's
+ *   closest-point routines), skipping leaves (runs of nearby triangles) and triangles whose
+ *   bounding sphere is no nearer than the best so far; like a BVH, it measures to the surface.
+ *
+ * The capsule's distance is the segment's minus its radius. The second-order (slab) step uses
+ * the exact support of the object's vertices along the witness direction.
+ *
+ * Finger buffer (float64), n links:
+ *   [0] n, [1..3] o0, [4..6] w,
+ *   cum[n], rates[n], V[n], step[(n-1) * 9],
+ *   per link (LINK_STRIDE): capsule flag, radius, E0[9], E1[9], A0, A1, P0, P1, Z[9], R
+ *   (E_i, Z: axis ends and bounding-sphere centre as X1, X2, X3; A_i direction-free and P_i
+ *   planar acceleration bounds; R: the link's bounding-sphere radius).
+ * Object: ContactScene.kernel_object (contact_query.py), palm frame.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+#define LINK_STRIDE 34
+#define MAX_LINKS 8
+
+typedef struct { double x, y, z; } v3;
+
+static inline v3 V3(double x, double y, double z) { v3 r = {x, y, z}; return r; }
+static inline v3 vsub(v3 a, v3 b) { return V3(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline v3 vadd(v3 a, v3 b) { return V3(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline v3 vscale(v3 a, double s) { return V3(a.x * s, a.y * s, a.z * s); }
+static inline double vdot(v3 a, v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline v3 vcross(v3 a, v3 b) {
+    return V3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+
+/* ------------------------------------------------------------------ GJK */
+typedef struct {
+    int n;
+    v3 w[4], a[4], b[4]; /* Minkowski point, part point, segment point */
+} simplex;
+
+/* closest point to the origin on segment (0, 1) of s; keeps the supporting vertices */
+static v3 closest_segment(simplex *s) {
+    v3 A = s->w[0], B = s->w[1];
+    v3 AB = vsub(B, A);
+    double t = -vdot(A, AB), dd = vdot(AB, AB);
+    if (t <= 0.0 || dd <= 0.0) { s->n = 1; return A; }
+    if (t >= dd) { s->w[0] = s->w[1]; s->a[0] = s->a[1]; s->b[0] = s->b[1]; s->n = 1; return B; }
+    t /= dd;
+    s->n = 2;
+    /* barycentric weights kept implicitly: recomputed by witness() */
+    return vadd(A, vscale(AB, t));
+}
+
+/* Ericson, Real-Time Collision Detection 5.1.5, with p = origin; reduces s to the feature */
+static v3 closest_triangle(simplex *s) {
+    v3 a = s->w[0], b = s->w[1], c = s->w[2];
+    v3 ab = vsub(b, a), ac = vsub(c, a);
+    v3 ap = vscale(a, -1.0);
+    double d1 = vdot(ab, ap), d2 = vdot(ac, ap);
+    simplex t = *s;
+    if (d1 <= 0.0 && d2 <= 0.0) { s->n = 1; return a; }
+    v3 bp = vscale(b, -1.0);
+    double d3 = vdot(ab, bp), d4 = vdot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) {
+        s->n = 1; s->w[0] = t.w[1]; s->a[0] = t.a[1]; s->b[0] = t.b[1]; return b;
+    }
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        s->n = 2; /* edge ab */
+        double v = d1 / (d1 - d3);
+        return vadd(a, vscale(ab, v));
+    }
+    v3 cp = vscale(c, -1.0);
+    double d5 = vdot(ab, cp), d6 = vdot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) {
+        s->n = 1; s->w[0] = t.w[2]; s->a[0] = t.a[2]; s->b[0] = t.b[2]; return c;
+    }
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        s->n = 2; /* edge ac */
+        s->w[1] = t.w[2]; s->a[1] = t.a[2]; s->b[1] = t.b[2];
+        double w = d2 / (d2 - d6);
+        return vadd(a, vscale(ac, w));
+    }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        s->n = 2; /* edge bc */
+        s->w[0] = t.w[1]; s->a[0] = t.a[1]; s->b[0] = t.b[1];
+        s->w[1] = t.w[2]; s->a[1] = t.a[2]; s->b[1] = t.b[2];
+        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return vadd(b, vscale(vsub(c, b), w));
+    }
+    double den = 1.0 / (va + vb + vc);
+    double v = vb * den, w = vc * den;
+    s->n = 3;
+    return vadd(a, vadd(vscale(ab, v), vscale(ac, w)));
+}
+
+/* 1 when the origin and d lie on opposite sides of plane (a, b, c), or the tetrahedron is flat */
+static int origin_outside(v3 a, v3 b, v3 c, v3 d) {
+    v3 nrm = vcross(vsub(b, a), vsub(c, a));
+    double sp = -vdot(a, nrm), sd = vdot(vsub(d, a), nrm);
+    double scale = vdot(nrm, nrm);
+    if (sd * sd <= 1e-24 * scale * vdot(vsub(d, a), vsub(d, a))) return 1;
+    return sp * sd < 0.0;
+}
+
+/* closest point on a tetrahedron; returns 0 with s->n = 4 when the origin is inside */
+static v3 closest_tetrahedron(simplex *s, int *inside) {
+    static const int faces[4][4] = {{0, 1, 2, 3}, {0, 2, 3, 1}, {0, 3, 1, 2}, {1, 3, 2, 0}};
+    double best = INFINITY;
+    v3 bestp = V3(0, 0, 0);
+    simplex bests = *s;
+    int any = 0;
+    for (int f = 0; f < 4; ++f) {
+        const int *ix = faces[f];
+        if (!origin_outside(s->w[ix[0]], s->w[ix[1]], s->w[ix[2]], s->w[ix[3]])) continue;
+        any = 1;
+        simplex t;
+        t.n = 3;
+        for (int k = 0; k < 3; ++k) { t.w[k] = s->w[ix[k]]; t.a[k] = s->a[ix[k]]; t.b[k] = s->b[ix[k]]; }
+        v3 p = closest_triangle(&t);
+        double dd = vdot(p, p);
+        if (dd < best) { best = dd; bestp = p; bests = t; }
+    }
+    if (!any) { *inside = 1; return V3(0, 0, 0); }
+    *inside = 0;
+    *s = bests;
+    return bestp;
+}
+
+/* Lower bound of the distance between segment (e0, e1) and the hull of P[0..np-1] (>= 0;
+ * 0 when they intersect), the unit direction segment -> part in *dir (zero when unknown). */
+static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *iters) {
+    simplex s;
+    /* start from the part vertex nearest the segment's middle direction */
+    v3 mid = vscale(vadd(e0, e1), 0.5);
+    s.n = 1;
+    s.a[0] = V3(P[0], P[1], P[2]);
+    s.b[0] = mid;
+    {
+        /* support of C along -(a0 - mid): a better first point than an arbitrary vertex */
+        v3 d = vsub(s.a[0], mid);
+        double best = INFINITY;
+        int bi = 0;
+        for (int i = 0; i < np; ++i) {
+            double t = P[3 * i] * d.x + P[3 * i + 1] * d.y + P[3 * i + 2] * d.z;
+            if (t < best) { best = t; bi = i; }
+        }
+        s.a[0] = V3(P[3 * bi], P[3 * bi + 1], P[3 * bi + 2]);
+        s.b[0] = vdot(e0, d) >= vdot(e1, d) ? e0 : e1;
+    }
+    s.w[0] = vsub(s.a[0], s.b[0]);
+    v3 v = s.w[0];
+    double lb = 0.0;
+    *dir = V3(0, 0, 0);
+    int it;
+    for (it = 0; it < 64; ++it) {
+        double vv = vdot(v, v);
+        if (vv <= 1e-30) { lb = 0.0; *dir = V3(0, 0, 0); break; }
+        /* support of C = P - S along -v: part vertex minimising v . a, segment end maximising v . b */
+        double best = INFINITY;
+        int bi = 0;
+        for (int i = 0; i < np; ++i) {
+            double t = P[3 * i] * v.x + P[3 * i + 1] * v.y + P[3 * i + 2] * v.z;
+            if (t < best) { best = t; bi = i; }
+        }
+        v3 a = V3(P[3 * bi], P[3 * bi + 1], P[3 * bi + 2]);
+        v3 b = vdot(e0, v) >= vdot(e1, v) ? e0 : e1;
+        v3 w = vsub(a, b);
+        double vw = vdot(v, w);
+        double nv = sqrt(vv);
+        if (vw > 0.0 && vw / nv > lb) { lb = vw / nv; *dir = vscale(v, 1.0 / nv); }
+        if (vv - vw <= 1e-12 * vv) break;
+        int dup = 0;
+        for (int k = 0; k < s.n; ++k)
+            if (s.w[k].x == w.x && s.w[k].y == w.y && s.w[k].z == w.z) dup = 1;
+        if (dup) break;
+        s.w[s.n] = w; s.a[s.n] = a; s.b[s.n] = b; s.n += 1;
+        if (s.n == 2) v = closest_segment(&s);
+        else if (s.n == 3) v = closest_triangle(&s);
+        else {
+            int inside = 0;
+            v = closest_tetrahedron(&s, &inside);
+            if (inside) { lb = 0.0; *dir = V3(0, 0, 0); break; }
+        }
+    }
+    if (iters) *iters += it + 1;
+    if (lb > 0.0 && dir->x == 0.0 && dir->y == 0.0 && dir->z == 0.0) lb = 0.0;
+    return lb;
+}
+
+/* ------------------------------------------------------------------ triangle meshes */
+/* nearest point of triangle (a, b, c) to p: Ericson, Real-Time Collision Detection 5.1.5 */
+static v3 closest_on_triangle(v3 p, v3 a, v3 b, v3 c) {
+    v3 ab = vsub(b, a), ac = vsub(c, a), ap = vsub(p, a);
+    double d1 = vdot(ab, ap), d2 = vdot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return a;
+    v3 bp = vsub(p, b);
+    double d3 = vdot(ab, bp), d4 = vdot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) return b;
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return vadd(a, vscale(ab, d1 / (d1 - d3)));
+    v3 cp = vsub(p, c);
+    double d5 = vdot(ab, cp), d6 = vdot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) return c;
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return vadd(a, vscale(ac, d2 / (d2 - d6)));
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+        return vadd(b, vscale(vsub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    double den = va + vb + vc;
+    if (den == 0.0) return a; /* degenerate triangle: its edges are measured anyway */
+    return vadd(a, vadd(vscale(ab, vb / den), vscale(ac, vc / den)));
+}
+
+static inline double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
+
+/* nearest points of segments p1 q1 and p2 q2: Ericson 5.1.9 */
+static void closest_segments(v3 p1, v3 q1, v3 p2, v3 q2, v3 *c1, v3 *c2) {
+    v3 d1 = vsub(q1, p1), d2 = vsub(q2, p2), r = vsub(p1, p2);
+    double a = vdot(d1, d1), e = vdot(d2, d2), f = vdot(d2, r);
+    double s, t;
+    const double eps = 1e-300;
+    if (a <= eps && e <= eps) { s = t = 0.0; }
+    else if (a <= eps) { s = 0.0; t = clamp01(f / e); }
+    else {
+        double c = vdot(d1, r);
+        if (e <= eps) { t = 0.0; s = clamp01(-c / a); }
+        else {
+            double b = vdot(d1, d2), den = a * e - b * b;
+            s = den > 0.0 ? clamp01((b * f - c * e) / den) : 0.0;
+            t = (b * s + f) / e;
+            if (t < 0.0) { t = 0.0; s = clamp01(-c / a); }
+            else if (t > 1.0) { t = 1.0; s = clamp01((b - c) / a); }
+        }
+    }
+    *c1 = vadd(p1, vscale(d1, s));
+    *c2 = vadd(p2, vscale(d2, t));
+}
+
+/* distance from segment (e0, e1) to triangle T (9 floats); nearest points in *ps (segment), *pt */
+static double segment_triangle(v3 e0, v3 e1, const double *T, v3 *ps, v3 *pt) {
+    v3 a = V3(T[0], T[1], T[2]), b = V3(T[3], T[4], T[5]), c = V3(T[6], T[7], T[8]);
+    v3 n = vcross(vsub(b, a), vsub(c, a));
+    double s0 = vdot(n, vsub(e0, a)), s1 = vdot(n, vsub(e1, a));
+    if ((s0 <= 0.0 && s1 >= 0.0) || (s0 >= 0.0 && s1 <= 0.0)) {
+        if (s0 != s1) { /* the segment crosses the plane: inside the triangle? */
+            v3 x = vadd(e0, vscale(vsub(e1, e0), s0 / (s0 - s1)));
+            if (vdot(n, vcross(vsub(b, a), vsub(x, a))) >= 0.0 && vdot(n, vcross(vsub(c, b), vsub(x, b))) >= 0.0 &&
+                vdot(n, vcross(vsub(a, c), vsub(x, c))) >= 0.0) {
+                *ps = x; *pt = x;
+                return 0.0;
+            }
+        }
+    }
+    /* apart (or coplanar): the nearest pair has an end of the segment or an edge of the triangle */
+    double best = INFINITY;
+    v3 q = closest_on_triangle(e0, a, b, c);
+    double d = vdot(vsub(q, e0), vsub(q, e0));
+    if (d < best) { best = d; *ps = e0; *pt = q; }
+    q = closest_on_triangle(e1, a, b, c);
+    d = vdot(vsub(q, e1), vsub(q, e1));
+    if (d < best) { best = d; *ps = e1; *pt = q; }
+    v3 E[4] = {a, b, c, a};
+    for (int k = 0; k < 3; ++k) {
+        v3 c1, c2;
+        closest_segments(e0, e1, E[k], E[k + 1], &c1, &c2);
+        d = vdot(vsub(c2, c1), vsub(c2, c1));
+        if (d < best) { best = d; *ps = c1; *pt = c2; }
+    }
+    return sqrt(best);
+}
+
+static double point_segment(v3 p, v3 e0, v3 e1) {
+    v3 h = vsub(e1, e0);
+    double hh = vdot(h, h);
+    double t = hh > 0.0 ? clamp01(vdot(vsub(p, e0), h) / hh) : 0.0;
+    v3 x = vsub(vadd(e0, vscale(h, t)), p);
+    return sqrt(vdot(x, x));
+}
+
+/* ------------------------------------------------------------------ the object */
+typedef struct {
+    const double *verts;       /* N x 3, every part's vertices */
+    const int *offsets;        /* P + 1: part p's vertices */
+    const double *spheres;     /* P x 4: part bounding spheres */
+    const double *tris;        /* M x 9: triangles of the non-convex parts, leaf by leaf */
+    const double *tri_spheres; /* M x 4: triangle bounding spheres */
+    const double *leaf_spheres; /* L x 4: leaf bounding spheres */
+    const int *leaf_start;     /* L + 1: leaf l's triangles */
+    const int *part_leaves;    /* P + 1: part p's leaves (none: a convex part, GJK on its vertices) */
+    int nparts, nverts, ntris, nleaves;
+    double *lb;                /* scratch, L */
+} object;
+
+/* exact distance from segment (e0, e1) to the surface of mesh part p, and the unit direction
+ * segment -> part: leaves (runs of nearby triangles, see ContactScene.kernel_object) and then
+ * triangles whose bounding sphere is no nearer than the best distance so far are skipped; the
+ * nearest leaf goes first */
+static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir) {
+    int l0 = o->part_leaves[p], l1 = o->part_leaves[p + 1];
+    double best = upper;
+    int first = -1;
+    for (int l = l0; l < l1; ++l) {
+        const double *S = o->leaf_spheres + 4 * l;
+        double b = point_segment(V3(S[0], S[1], S[2]), e0, e1) - S[3];
+        o->lb[l] = b;
+        if (first < 0 || b < o->lb[first]) first = l;
+    }
+    v3 ps = V3(0, 0, 0), pt = ps, bs = ps, bt = ps;
+    int found = 0;
+    for (int k = -1; k < l1 - l0 && best > 0.0; ++k) {
+        int l = k < 0 ? first : l0 + k;
+        if (l < 0 || (k >= 0 && l == first) || o->lb[l] >= best) continue;
+        for (int t = o->leaf_start[l]; t < o->leaf_start[l + 1]; ++t) {
+            const double *S = o->tri_spheres + 4 * t;
+            if (point_segment(V3(S[0], S[1], S[2]), e0, e1) - S[3] >= best) continue;
+            double d = segment_triangle(e0, e1, o->tris + 9 * t, &ps, &pt);
+            if (d < best) {
+                best = d; bs = ps; bt = pt; found = 1;
+                if (best <= 0.0) break;
+            }
+        }
+    }
+    *dir = V3(0, 0, 0);
+    if (found && best > 0.0) *dir = vscale(vsub(bt, bs), 1.0 / best);
+    return best;
+}
+
+/* capsule (segment e0 e1, radius r) to object: lower bound of the distance (<= 0: overlap) and
+ * the unit direction capsule -> object of the nearest part (zero when overlapping) */
+static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir, int *iters) {
+    v3 mid = vscale(vadd(e0, e1), 0.5);
+    v3 h = vscale(vsub(e1, e0), 0.5);
+    double hl = sqrt(vdot(h, h));
+    double best = INFINITY;
+    *dir = V3(0, 0, 0);
+    for (int p = 0; p < o->nparts; ++p) {
+        const double *sp = o->spheres + 4 * p;
+        v3 c = V3(sp[0], sp[1], sp[2]);
+        double lbs = sqrt(vdot(vsub(mid, c), vsub(mid, c))) - hl - sp[3];
+        if (lbs >= best) continue;
+        v3 d;
+        double g;
+        if (o->part_leaves[p + 1] > o->part_leaves[p]) g = mesh_distance(o, p, e0, e1, best, &d);
+        else g = gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, &d, iters);
+        if (g < best) { best = g; *dir = d; }
+        if (best <= 0.0) break;
+    }
+    return best - r;
+}
+
+static double support_min(const object *o, v3 n) {
+    double m = INFINITY;
+    const double *P = o->verts;
+    for (int i = 0; i < o->nverts; ++i) {
+        double t = P[3 * i] * n.x + P[3 * i + 1] * n.y + P[3 * i + 2] * n.z;
+        if (t < m) m = t;
+    }
+    return m;
+}
+
+/* ------------------------------------------------------------------ the finger */
+typedef struct {
+    int n;
+    v3 o0, w;
+    const double *cum, *rates, *V, *step, *links;
+} finger;
+
+static inline v3 point9(v3 o, const double *X, double c, double sn, double u) {
+    return V3(o.x + c * X[0] + sn * X[3] + u * X[6], o.y + c * X[1] + sn * X[4] + u * X[7],
+              o.z + c * X[2] + sn * X[5] + u * X[8]);
+}
+
+/* joint origins o_0..o_j at fold s, and (c, sn, u) of link j's angle */
+static void origins(const finger *f, double s, int j, v3 *os, double *trig) {
+    v3 o = f->o0;
+    os[0] = o;
+    for (int k = 0; k < j; ++k) {
+        double sh = sin(0.5 * f->cum[k] * s), ch = cos(0.5 * f->cum[k] * s);
+        double sn = 2.0 * sh * ch, u = 2.0 * sh * sh;
+        o = point9(o, f->step + 9 * k, 1.0 - u, sn, u);
+        os[k + 1] = o;
+    }
+    double sh = sin(0.5 * f->cum[j] * s), ch = cos(0.5 * f->cum[j] * s);
+    trig[1] = 2.0 * sh * ch;
+    trig[2] = 2.0 * sh * sh;
+    trig[0] = 1.0 - trig[2];
+}
+
+/* sweep of link j over [0, s_max] misses every part's bounding sphere (see _sweep_misses_planar) */
+static int sweep_misses(const finger *f, const object *o, int j, double s_max) {
+    const double *L = f->links + LINK_STRIDE * j;
+    v3 os[MAX_LINKS];
+    double sm = 0.5 * s_max, trig[3];
+    origins(f, sm, j, os, trig);
+    double phi = f->cum[j] * sm;
+    double c = cos(phi), sn = sin(phi);
+    v3 z = point9(os[j], L + 24, c, sn, 1.0 - c);
+    double grow = L[33] + f->V[j] * 0.5 * s_max;
+    for (int p = 0; p < o->nparts; ++p) {
+        const double *sp = o->spheres + 4 * p;
+        v3 d = vsub(z, V3(sp[0], sp[1], sp[2]));
+        if (sqrt(vdot(d, d)) - grow - sp[3] <= 0.0) return 0;
+    }
+    return 1;
+}
+
+/* the certified second-order step of _slab_step_planar (0 when it does not apply) */
+static double slab_step(const finger *f, const object *o, int j, const v3 *os, const double *trig, v3 n,
+                        double lev) {
+    if (n.x == 0.0 && n.y == 0.0 && n.z == 0.0) return 0.0;
+    const double *L = f->links + LINK_STRIDE * j;
+    double radius = L[1];
+    double cpl = support_min(o, n);
+    v3 w = f->w;
+    double nw = vdot(n, w);
+    double perp = sqrt(fmax(0.0, 1.0 - nw * nw));
+    double cj = f->cum[j];
+    v3 rs = V3(0, 0, 0);
+    for (int k = 0; k <= j; ++k) rs = vadd(rs, vscale(os[k], f->rates[k]));
+    double step = INFINITY;
+    for (int i = 0; i < 2; ++i) {
+        double A = L[20 + i], Ap = L[22 + i] * perp;
+        if (Ap < A) A = Ap;
+        v3 e = point9(os[j], L + 2 + 9 * i, trig[0], trig[1], trig[2]);
+        double m = cpl - radius - vdot(n, e) - lev;
+        if (m <= 0.0) return 0.0;
+        v3 d = vsub(vscale(e, cj), rs);
+        double b = vdot(n, vcross(w, d));
+        double t;
+        if (A <= 0.0) t = b > 0.0 ? m / b : INFINITY;
+        else t = (-b + sqrt(b * b + 2.0 * A * m)) / A;
+        if (t < step) step = t;
+    }
+    return step;
+}
+
+static double measure(const finger *f, const object *o, int j, double s, v3 *os, double *trig, v3 *dir,
+                      int *iters) {
+    const double *L = f->links + LINK_STRIDE * j;
+    origins(f, s, j, os, trig);
+    v3 e0 = point9(os[j], L + 2, trig[0], trig[1], trig[2]);
+    v3 e1 = point9(os[j], L + 11, trig[0], trig[1], trig[2]);
+    return capsule_distance(o, e0, e1, L[1], dir, iters);
+}
+
+enum { TOUCH = 0, NO_CONTACT = 1 };
+
+static int buffer_of(PyObject *obj, Py_buffer *b, Py_ssize_t itemsize, const char *what) {
+    if (PyObject_GetBuffer(obj, b, PyBUF_C_CONTIGUOUS) < 0) return -1;
+    if (b->len % itemsize != 0) {
+        PyBuffer_Release(b);
+        PyErr_Format(PyExc_ValueError, "%s: buffer length %zd is not a multiple of %zd", what, b->len, itemsize);
+        return -1;
+    }
+    return 0;
+}
+
+typedef struct {
+    Py_buffer b[8];
+    int n; /* buffers held */
+} held;
+
+static void release(held *h) {
+    for (int i = 0; i < h->n; ++i) PyBuffer_Release(&h->b[i]);
+    h->n = 0;
+}
+
+/* the object tuple (verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start,
+ * part_leaves) -> o; 0 on success */
+static int parse_object(PyObject *tup, object *o, held *h) {
+    enum { NB = 8 };
+    static const Py_ssize_t size[NB] = {24, 4, 32, 72, 32, 32, 4, 4};
+    static const char *name[NB] = {"verts", "offsets", "spheres", "tris", "tri_spheres", "leaf_spheres",
+                                   "leaf_start", "part_leaves"};
+    h->n = 0;
+    if (!PyTuple_Check(tup) || PyTuple_GET_SIZE(tup) != NB) {
+        PyErr_SetString(PyExc_TypeError, "object: a tuple of 8 arrays");
+        return -1;
+    }
+    for (int i = 0; i < NB; ++i) {
+        if (buffer_of(PyTuple_GET_ITEM(tup, i), &h->b[i], size[i], name[i]) < 0) { release(h); return -1; }
+        h->n = i + 1;
+    }
+    o->verts = (const double *)h->b[0].buf;
+    o->nverts = (int)(h->b[0].len / 24);
+    o->offsets = (const int *)h->b[1].buf;
+    o->spheres = (const double *)h->b[2].buf;
+    o->nparts = (int)(h->b[2].len / 32);
+    o->tris = (const double *)h->b[3].buf;
+    o->ntris = (int)(h->b[3].len / 72);
+    o->tri_spheres = (const double *)h->b[4].buf;
+    o->leaf_spheres = (const double *)h->b[5].buf;
+    o->nleaves = (int)(h->b[5].len / 32);
+    o->leaf_start = (const int *)h->b[6].buf;
+    o->part_leaves = (const int *)h->b[7].buf;
+    o->lb = NULL;
+    const char *err = NULL;
+    if (o->nparts < 1 || h->b[1].len / 4 != o->nparts + 1 || h->b[7].len / 4 != o->nparts + 1)
+        err = "object: offsets do not match the part spheres";
+    else if (h->b[4].len / 32 != o->ntris || h->b[6].len / 4 != o->nleaves + 1)
+        err = "object: triangle or leaf arrays do not match";
+    else if (o->offsets[0] != 0 || o->offsets[o->nparts] != o->nverts || o->part_leaves[0] != 0 ||
+             o->part_leaves[o->nparts] != o->nleaves || o->leaf_start[0] != 0 || o->leaf_start[o->nleaves] != o->ntris)
+        err = "object: offsets do not match the vertices, leaves or triangles";
+    else {
+        for (int p = 0; p < o->nparts && !err; ++p)
+            if (o->offsets[p + 1] <= o->offsets[p] || o->part_leaves[p + 1] < o->part_leaves[p])
+                err = "object: a part has no vertices";
+        for (int l = 0; l < o->nleaves && !err; ++l)
+            if (o->leaf_start[l + 1] <= o->leaf_start[l]) err = "object: a leaf has no triangles";
+    }
+    if (!err && o->nleaves > 0) {
+        o->lb = (double *)PyMem_Malloc(sizeof(double) * (size_t)o->nleaves);
+        if (!o->lb) { release(h); PyErr_NoMemory(); return -1; }
+    }
+    if (err) {
+        release(h);
+        PyErr_SetString(PyExc_ValueError, err);
+        return -1;
+    }
+    return 0;
+}
+
+PyDoc_STRVAR(search_doc,
+"search(finger, object, s_max, tol, slab, slab_below, broad_phase) -> (code, s, j, d, evals, dists)\n\n"
+"Conservative advancement of one planar finger (see the C source for the layouts; object:\n"
+"(verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start, part_leaves)).\n"
+"code 0: link j is within tol (m) of the object at fold s (d: its distance lower bound, m);\n"
+"code 1: no contact up to s_max. evals: distance evaluations. dists: every link's distance\n"
+"lower bound (m) at s (code 0; empty for code 1).");
+
+static PyObject *search(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *fo, *obj;
+    double s_max, tol, slab_below;
+    int slab, broad;
+    if (!PyArg_ParseTuple(args, "OOddidi", &fo, &obj, &s_max, &tol, &slab, &slab_below, &broad)) return NULL;
+    Py_buffer fb;
+    if (buffer_of(fo, &fb, 8, "finger") < 0) return NULL;
+    object o;
+    held h;
+    if (parse_object(obj, &o, &h) < 0) { PyBuffer_Release(&fb); return NULL; }
+    PyObject *ret = NULL;
+    const double *F = (const double *)fb.buf;
+    finger f;
+    Py_ssize_t nf = fb.len / 8;
+    f.n = nf > 0 ? (int)F[0] : 0;
+    if (f.n < 1 || f.n > MAX_LINKS || nf != 7 + 3 * f.n + 9 * (f.n - 1) + LINK_STRIDE * f.n) {
+        PyErr_SetString(PyExc_ValueError, "finger buffer has the wrong length for its link count");
+        goto done;
+    }
+    f.o0 = V3(F[1], F[2], F[3]);
+    f.w = V3(F[4], F[5], F[6]);
+    f.cum = F + 7;
+    f.rates = f.cum + f.n;
+    f.V = f.rates + f.n;
+    f.step = f.V + f.n;
+    f.links = f.step + 9 * (f.n - 1);
+    for (int j = 0; j < f.n; ++j)
+        if (f.links[LINK_STRIDE * j] != 1.0) {
+            PyErr_SetString(PyExc_ValueError, "every link must be one capsule");
+            goto done;
+        }
+    {
+        double lev = 0.5 * tol;
+        double horizon[MAX_LINKS];
+        v3 os[MAX_LINKS], dir;
+        double trig[3];
+        int evals = 0, iters = 0, code = NO_CONTACT, jt = -1;
+        double st = s_max, dt = 0.0;
+        for (int j = 0; j < f.n; ++j) {
+            if (broad && sweep_misses(&f, &o, j, s_max)) { horizon[j] = INFINITY; continue; }
+            double d = measure(&f, &o, j, 0.0, os, trig, &dir, &iters);
+            ++evals;
+            if (d <= tol) { code = TOUCH; jt = j; st = 0.0; dt = d; break; }
+            double step = (d - lev) / f.V[j];
+            if (slab && d < slab_below) {
+                double s2 = slab_step(&f, &o, j, os, trig, dir, lev);
+                if (s2 > step) step = s2;
+            }
+            horizon[j] = step;
+        }
+        while (jt < 0) {
+            int j = 0;
+            for (int k = 1; k < f.n; ++k)
+                if (horizon[k] < horizon[j]) j = k;
+            double s = horizon[j];
+            if (!(s < s_max)) break;
+            double d = measure(&f, &o, j, s, os, trig, &dir, &iters);
+            ++evals;
+            if (d <= tol) { code = TOUCH; jt = j; st = s; dt = d; break; }
+            double step = (d - lev) / f.V[j];
+            if (slab && d < slab_below) {
+                double s2 = slab_step(&f, &o, j, os, trig, dir, lev);
+                if (s2 > step) step = s2;
+            }
+            horizon[j] = s + step;
+            if (evals > 1000000) {
+                PyErr_SetString(PyExc_RuntimeError, "first-contact search did not converge");
+                goto done;
+            }
+        }
+        PyObject *dists = PyTuple_New(jt < 0 ? 0 : f.n);
+        if (!dists) goto done;
+        if (jt >= 0)
+            for (int j = 0; j < f.n; ++j) {
+                double d = j == jt ? dt : measure(&f, &o, j, st, os, trig, &dir, &iters);
+                PyTuple_SET_ITEM(dists, j, PyFloat_FromDouble(d));
+            }
+        ret = Py_BuildValue("(ididiN)", code, st, jt, dt, evals, dists);
+    }
+done:
+    PyMem_Free(o.lb);
+    PyBuffer_Release(&fb);
+    release(&h);
+    return ret;
+}
+
+PyDoc_STRVAR(distance_doc,
+"capsule_distance(object, e0, e1, radius) -> (d, n)\n\n"
+"Lower bound (m) of the distance from the capsule (axis e0-e1, radius) to the object (the\n"
+"tuple of search()): GJK on convex parts, within ~1e-12 relative of the exact distance; exact\n"
+"to the surface of mesh parts; <= 0: overlap. n: the unit direction capsule -> object (zeros\n"
+"when overlapping). For tests.");
+
+static PyObject *py_capsule_distance(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *obj;
+    double a[3], b[3], r;
+    if (!PyArg_ParseTuple(args, "O(ddd)(ddd)d", &obj, &a[0], &a[1], &a[2], &b[0], &b[1], &b[2], &r)) return NULL;
+    object o;
+    held h;
+    if (parse_object(obj, &o, &h) < 0) return NULL;
+    v3 dir;
+    int iters = 0;
+    double d = capsule_distance(&o, V3(a[0], a[1], a[2]), V3(b[0], b[1], b[2]), r, &dir, &iters);
+    PyMem_Free(o.lb);
+    release(&h);
+    return Py_BuildValue("(d(ddd))", d, dir.x, dir.y, dir.z);
+}
+
+static PyMethodDef methods[] = {
+    {"search", search, METH_VARARGS, search_doc},
+    {"capsule_distance", py_capsule_distance, METH_VARARGS, distance_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_advance",
+    "Compiled conservative advancement of planar capsule fingers against convex parts (see first_contact.py).",
+    -1, methods, NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC PyInit__advance(void) { return PyModule_Create(&module); }
