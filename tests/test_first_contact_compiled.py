@@ -179,6 +179,12 @@ def _compare(kin, objects, ds_tol):
             assert [key(c) for c in ca] == [key(c) for c in cb]
             for x, y in zip(ca, cb):
                 np.testing.assert_allclose(x.point, y.point, atol=2e-4)
+                assert x.depth == 0.0 and x.finger == y.finger == f
+                if ds_tol < 1e-6:  # the same fold: the same nearest points, faces and normals
+                    np.testing.assert_allclose(x.point, y.point, atol=1e-6)
+                    assert x.feature == y.feature
+                    assert x.face == y.face or x.feature != "face"  # an edge or vertex: either adjacent face
+                    np.testing.assert_allclose(x.normal, y.normal, atol=1e-9)
     return touched
 
 
@@ -206,7 +212,7 @@ def test_bad_object_arrays_raise_value_errors(kin):
     obj = random_polyhedron(3, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
     ko = solver.scene(obj).kernel_object
     f = solver.fingers["index"].packed
-    args = (1.0, 1e-5, 1, math.inf, 1)
+    args = (1.0, 1e-5, 1, math.inf, 1, 1e-4)
     assert _advance.search(f, ko, *args)[0] == 0
     with pytest.raises(ValueError, match="offsets"):
         _advance.search(f, (ko[0], np.array([0, 3], dtype=np.int32), *ko[2:]), *args)

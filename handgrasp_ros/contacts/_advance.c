@@ -39,6 +39,7 @@ static inline v3 vsub(v3 a, v3 b) { return V3(a.x - b.x, a.y - b.y, a.z - b.z); 
 static inline v3 vadd(v3 a, v3 b) { return V3(a.x + b.x, a.y + b.y, a.z + b.z); }
 static inline v3 vscale(v3 a, double s) { return V3(a.x * s, a.y * s, a.z * s); }
 static inline double vdot(v3 a, v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
 static inline v3 vcross(v3 a, v3 b) {
     return V3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
@@ -140,9 +141,28 @@ static v3 closest_tetrahedron(simplex *s, int *inside) {
     return bestp;
 }
 
+/* the part point of v, the simplex's nearest point to the origin (its barycentric weights) */
+static v3 part_witness(const simplex *s, v3 v) {
+    if (s->n == 1) return s->a[0];
+    if (s->n == 2) {
+        v3 d = vsub(s->w[1], s->w[0]);
+        double dd = vdot(d, d);
+        double t = dd > 0.0 ? clamp01(vdot(vsub(v, s->w[0]), d) / dd) : 0.0;
+        return vadd(s->a[0], vscale(vsub(s->a[1], s->a[0]), t));
+    }
+    /* v = w0 + u (w1 - w0) + t (w2 - w0) */
+    v3 e1 = vsub(s->w[1], s->w[0]), e2 = vsub(s->w[2], s->w[0]), r = vsub(v, s->w[0]);
+    double a11 = vdot(e1, e1), a12 = vdot(e1, e2), a22 = vdot(e2, e2);
+    double b1 = vdot(r, e1), b2 = vdot(r, e2);
+    double det = a11 * a22 - a12 * a12;
+    double u = 0.0, t = 0.0;
+    if (det > 0.0) { u = (b1 * a22 - b2 * a12) / det; t = (a11 * b2 - a12 * b1) / det; }
+    return vadd(s->a[0], vadd(vscale(vsub(s->a[1], s->a[0]), u), vscale(vsub(s->a[2], s->a[0]), t)));
+}
+
 /* Lower bound of the distance between segment (e0, e1) and the hull of P[0..np-1] (>= 0;
  * 0 when they intersect), the unit direction segment -> part in *dir (zero when unknown). */
-static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *iters) {
+static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *iters, v3 *wa) {
     simplex s;
     /* start from the part vertex nearest the segment's middle direction */
     v3 mid = vscale(vadd(e0, e1), 0.5);
@@ -198,6 +218,7 @@ static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *i
     }
     if (iters) *iters += it + 1;
     if (lb > 0.0 && dir->x == 0.0 && dir->y == 0.0 && dir->z == 0.0) lb = 0.0;
+    if (wa) *wa = part_witness(&s, v);
     return lb;
 }
 
@@ -224,8 +245,6 @@ static v3 closest_on_triangle(v3 p, v3 a, v3 b, v3 c) {
     if (den == 0.0) return a; /* degenerate triangle: its edges are measured anyway */
     return vadd(a, vadd(vscale(ab, vb / den), vscale(ac, vc / den)));
 }
-
-static inline double clamp01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
 
 /* nearest points of segments p1 q1 and p2 q2: Ericson 5.1.9 */
 static void closest_segments(v3 p1, v3 q1, v3 p2, v3 q2, v3 *c1, v3 *c2) {
@@ -309,7 +328,7 @@ typedef struct {
  * segment -> part: leaves (runs of nearby triangles, see ContactScene.kernel_object) and then
  * triangles whose bounding sphere is no nearer than the best distance so far are skipped; the
  * nearest leaf goes first */
-static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir) {
+static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir, v3 *wa) {
     int l0 = o->part_leaves[p], l1 = o->part_leaves[p + 1];
     double best = upper;
     int first = -1;
@@ -336,7 +355,14 @@ static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, 
     }
     *dir = V3(0, 0, 0);
     if (found && best > 0.0) *dir = vscale(vsub(bt, bs), 1.0 / best);
+    if (wa) *wa = bt;
     return best;
+}
+
+/* segment to part p (GJK or triangles; see above); *wa: the part's nearest point when wa */
+static double part_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir, int *iters, v3 *wa) {
+    if (o->part_leaves[p + 1] > o->part_leaves[p]) return mesh_distance(o, p, e0, e1, upper, dir, wa);
+    return gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, dir, iters, wa);
 }
 
 /* capsule (segment e0 e1, radius r) to object: lower bound of the distance (<= 0: overlap) and
@@ -354,8 +380,7 @@ static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir,
         if (lbs >= best) continue;
         v3 d;
         double g;
-        if (o->part_leaves[p + 1] > o->part_leaves[p]) g = mesh_distance(o, p, e0, e1, best, &d);
-        else g = gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, &d, iters);
+        g = part_distance(o, p, e0, e1, best, &d, iters, NULL);
         if (g < best) { best = g; *dir = d; }
         if (best <= 0.0) break;
     }
@@ -536,19 +561,20 @@ static int parse_object(PyObject *tup, object *o, held *h) {
 }
 
 PyDoc_STRVAR(search_doc,
-"search(finger, object, s_max, tol, slab, slab_below, broad_phase) -> (code, s, j, d, evals, dists)\n\n"
+"search(finger, object, s_max, tol, slab, slab_below, broad_phase, margin) -> (code, s, j, d, evals, near)\n\n"
 "Conservative advancement of one planar finger (see the C source for the layouts; object:\n"
 "(verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start, part_leaves)).\n"
 "code 0: link j is within tol (m) of the object at fold s (d: its distance lower bound, m);\n"
-"code 1: no contact up to s_max. evals: distance evaluations. dists: every link's distance\n"
-"lower bound (m) at s (code 0; empty for code 1).");
+"code 1: no contact up to s_max. evals: distance evaluations. near (code 0): at s, every\n"
+"(link, part, distance, part point) within margin (m) of touching, link by link.");
 
 static PyObject *search(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *fo, *obj;
-    double s_max, tol, slab_below;
+    double s_max, tol, slab_below, margin;
     int slab, broad;
-    if (!PyArg_ParseTuple(args, "OOddidi", &fo, &obj, &s_max, &tol, &slab, &slab_below, &broad)) return NULL;
+    if (!PyArg_ParseTuple(args, "OOddidid", &fo, &obj, &s_max, &tol, &slab, &slab_below, &broad, &margin))
+        return NULL;
     Py_buffer fb;
     if (buffer_of(fo, &fb, 8, "finger") < 0) return NULL;
     object o;
@@ -614,14 +640,29 @@ static PyObject *search(PyObject *self, PyObject *args) {
                 goto done;
             }
         }
-        PyObject *dists = PyTuple_New(jt < 0 ? 0 : f.n);
-        if (!dists) goto done;
-        if (jt >= 0)
-            for (int j = 0; j < f.n; ++j) {
-                double d = j == jt ? dt : measure(&f, &o, j, st, os, trig, &dir, &iters);
-                PyTuple_SET_ITEM(dists, j, PyFloat_FromDouble(d));
+        /* at the stop: every (link, part) pair within the margin, with the part's nearest point */
+        PyObject *near = PyList_New(0);
+        if (!near) goto done;
+        for (int j = 0; jt >= 0 && j < f.n; ++j) {
+            const double *L = f.links + LINK_STRIDE * j;
+            origins(&f, st, j, os, trig);
+            v3 e0 = point9(os[j], L + 2, trig[0], trig[1], trig[2]);
+            v3 e1 = point9(os[j], L + 11, trig[0], trig[1], trig[2]);
+            v3 mid = vscale(vadd(e0, e1), 0.5), h = vscale(vsub(e1, e0), 0.5);
+            double hl = sqrt(vdot(h, h));
+            for (int p = 0; p < o.nparts; ++p) {
+                const double *sp = o.spheres + 4 * p;
+                v3 c = V3(sp[0], sp[1], sp[2]);
+                if (sqrt(vdot(vsub(mid, c), vsub(mid, c))) - hl - sp[3] - L[1] > margin) continue;
+                v3 wa = V3(0, 0, 0);
+                double d = part_distance(&o, p, e0, e1, INFINITY, &dir, &iters, &wa) - L[1];
+                if (d > margin) continue;
+                PyObject *item = Py_BuildValue("(iid(ddd))", j, p, d, wa.x, wa.y, wa.z);
+                if (!item || PyList_Append(near, item) < 0) { Py_XDECREF(item); Py_DECREF(near); goto done; }
+                Py_DECREF(item);
             }
-        ret = Py_BuildValue("(ididiN)", code, st, jt, dt, evals, dists);
+        }
+        ret = Py_BuildValue("(ididiN)", code, st, jt, dt, evals, near);
     }
 done:
     PyMem_Free(o.lb);

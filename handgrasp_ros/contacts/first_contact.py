@@ -42,8 +42,9 @@ plate or a corner:
   (the suite's hands, every object but ``use_coal=False``) run this search in C
   (``contacts/_advance.c``, built by setup.py; :attr:`FirstContactSolver.compiled`), with
   GJK lower bounds on convex parts' vertices and exact triangle distances on non-convex parts
-  in place of coal's, then report the contacts at the stop with coal as here, for the links
-  within the contact margin there. The Python search stays for the other cases, for an
+  in place of coal's; the kernel also returns, at the stop, each (link, part) pair within
+  the contact margin with the part's nearest point, so the contacts need only the face and
+  normal lookup (coal still measures overlaps at the open hand). The Python search stays for the other cases, for an
   install without a C compiler, and as the reference the tests check the kernel against.
 
 Every step is a proof that the interval is clear, so no thin plate or corner can be skipped;
@@ -67,6 +68,7 @@ import numpy as np
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _bounding_sphere
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
+from handgrasp_ros.contacts.surface import nearest_surface_point_planes
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
 
@@ -635,27 +637,35 @@ class FirstContactSolver:
     def _search_compiled(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
         """:meth:`_search_planar` in compiled code (``_advance.search``: the same certified steps,
         with GJK lower bounds on convex parts' vertices and exact segment-triangle distances on
-        non-convex parts instead of coal's); then the contacts at the stop, as there, of the
-        links within the contact margin there."""
-        code, s, j, d, evals, dists = _advance.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
-                                                      int(self.newton), self.slab_below, int(self.broad_phase))
+        non-convex parts instead of coal's). At the stop the kernel also returns every
+        (link, part) pair within the contact margin with the part's nearest point; the face,
+        feature and normal there come from :func:`nearest_surface_point_planes`, as in
+        :meth:`ContactScene.link_contacts` (which still serves overlaps at the open hand)."""
+        code, s, j, d, evals, near = _advance.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
+                                                     int(self.newton), self.slab_below, int(self.broad_phase),
+                                                     self.margin)
         if code == 1:
-            self._place_finger_planar(scene, f, s_max)
             return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                        f"{f.name}: no contact up to s = {s_max:g}")
-        if s == 0.0 and d <= 0.0:
+        if any(dn <= 0.0 for _j, _p, dn, _x in near):  # only at the open hand: overlap depths are coal's
             link = f.links[j]
-            self._place_finger_planar(scene, f, 0.0)
+            self._place_finger_planar(scene, f, s)
             contacts = scene.link_contacts(link, self.margin)
             depth = max((c.depth for c in contacts), default=0.0)
-            if depth > self.gap_tol:
+            if s == 0.0 and d <= 0.0 and depth > self.gap_tol:
                 return FingerContactResult(
                     f.name, IN_COLLISION_AT_OPEN, None, np.zeros(len(f.links)), tuple(contacts), link, evals,
                     f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
                 )
-        # the distances are lower bounds: a link above the margin there has no contact
-        near = [link for link, dl in zip(f.links, dists) if dl <= self.margin]
-        return self._result(scene, f, s, j, mode, evals, near)
+            return self._result(scene, f, s, j, mode, evals)
+        contacts = []
+        for jn, pn, _dn, x in near:
+            link = f.links[jn]
+            part = scene.parts[pn]
+            sp = nearest_surface_point_planes(x, part.planes)
+            contacts.append(Contact(point=sp.point, normal=sp.inward_normal, finger=scene.finger_of_link.get(link, "palm"),
+                                    link=link, face=sp.face, depth=0.0, part=pn, feature=sp.feature))
+        return self._finish(f, s, j, mode, evals, contacts)
 
     def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
         """:meth:`_search` with the planar kinematics (same steps, plain floats)."""
@@ -793,14 +803,16 @@ class FirstContactSolver:
             if guard > 1_000_000:  # cannot happen: every step is >= (gap_tol - lev) / V
                 raise ContactError(f"{f.name}: first-contact search did not converge")
 
-    def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int,
-                links: Sequence[str] | None = None) -> FingerContactResult:
-        """The finger stopped at fold s by link j; contacts of ``links`` (default: all of its links)."""
+    def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int) -> FingerContactResult:
+        """The finger stopped at fold s by link j, with its contacts there."""
         if f.planar is not None and self.planar:
             self._place_finger_planar(scene, f, s)
         else:
             self._place_finger(scene, f, s)
-        contacts = scene.contacts(f.links if links is None else links, self.margin)
+        return self._finish(f, s, j, mode, evals, scene.contacts(f.links, self.margin))
+
+    @staticmethod
+    def _finish(f: _Finger, s: float, j: int, mode: str, evals: int, contacts: Sequence[Contact]) -> FingerContactResult:
         link = f.links[j]
         status = CONTACT
         msg = f"{f.name}: {link} touches at s = {s:.6f}"
