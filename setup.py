@@ -22,6 +22,13 @@ ADVANCE = Extension(
     extra_compile_args=["-O2", "-std=c99"],
     optional=True,
 )
+# Lawson-Hanson NNLS for the grasp analysis' small QPs (grasp/_nnls.c; scipy's runs without it).
+NNLS = Extension(
+    "handgrasp_ros.grasp._nnls",
+    ["handgrasp_ros/grasp/_nnls.c"],
+    extra_compile_args=["-O2", "-std=c99"],
+    optional=True,
+)
 
 setup(
     name=package_name,
@@ -35,7 +42,7 @@ setup(
         ("share/" + package_name + "/msg_examples", glob("msg_examples/*.yaml")),
     ],
     install_requires=["setuptools"],
-    ext_modules=[ADVANCE],
+    ext_modules=[ADVANCE, NNLS],
     zip_safe=False,
     maintainer="handgrasp_ros developers",
     maintainer_email="handgrasp@example.org",

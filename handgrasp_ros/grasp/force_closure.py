@@ -45,7 +45,7 @@ import math
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.optimize._nnls import _nnls
+from handgrasp_ros.grasp.nnls import nnls
 
 from handgrasp_ros.grasp.contact_model import LinearCone
 
@@ -120,7 +120,7 @@ def certify(Ws: np.ndarray, U=None, s=None, Vt=None, rank=None) -> tuple[bool, f
         rank = int(np.count_nonzero(s > RANK_RTOL * max(s[0], 1e-300)))
     b = -Ws.sum(axis=1)
     try:
-        mu, rnorm, info = _nnls(np.ascontiguousarray(Ws), b, 10 * N)
+        mu, rnorm, info = nnls(Ws, b, 10 * N)
     except Exception:  # pragma: no cover - compiled NNLS breakdown
         return None
     if info != 1:

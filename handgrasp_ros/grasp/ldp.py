@@ -17,7 +17,7 @@ Method (Lawson & Hanson, "Solving Least Squares Problems", 1974, ch. 23):
 3. The LDP is solved exactly (finite active-set method) as the NNLS
    ``min_{u >= 0} ||[C'; e'] u - (0, ..., 0, 1)||``: with residual r, ``x = -r_{1:m} / r_{m+1}``;
    a zero residual is a Farkas certificate of infeasibility (``C' u = 0``, ``e' u = 1``).
-   scipy's compiled Lawson-Hanson NNLS does this in tens of microseconds.
+   Lawson-Hanson's NNLS (:mod:`~handgrasp_ros.grasp.nnls`, compiled) does this in microseconds.
 
 The answer is exact up to floating point (no ADMM tolerances); callers still verify
 residual and constraints in numpy and fall back to OSQP if the check fails. The
@@ -33,7 +33,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize._nnls import _nnls
+from handgrasp_ros.grasp.nnls import nnls
 
 #: Relative singular-value threshold for rank(G).
 RANK_RTOL: float = 1e-10
@@ -147,7 +147,7 @@ def solve_qp(G: np.ndarray, b: np.ndarray, H: np.ndarray, c: np.ndarray | None =
     rhs = np.zeros(nz + 1)
     rhs[nz] = 1.0
     try:
-        u, rnorm, info = _nnls(E, rhs, 10 * E.shape[1])
+        u, rnorm, info = nnls(E, rhs, 10 * E.shape[1])
     except Exception:  # pragma: no cover - compiled NNLS breakdown
         return ExactSolution(np.full(n, np.nan), "failed", 0, time.perf_counter() - t0)
     if info != 1:
