@@ -30,7 +30,16 @@ def _rpy_matrix(r: float, p: float, y: float) -> tuple:
 
 
 def _mm(A: tuple, B: tuple) -> tuple:
-    return tuple(A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j] for i in range(3) for j in range(3))
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+
+
+def _rodrigues(M1: tuple, M2: tuple, M3: tuple, sn: float, u: float) -> tuple:
+    """``M1 + sn M2 + u M3`` (9 floats)."""
+    return tuple([a + sn * b + u * c for a, b, c in zip(M1, M2, M3)])
 
 
 def _mv(A: tuple, v) -> tuple:
@@ -94,22 +103,26 @@ class JointChain:
             out = self._chains[link] = out[::-1]
         return out
 
-    def joint_frames(self, link: str, angles: Mapping[str, float]) -> tuple[list[tuple[str, tuple, tuple]], tuple, tuple]:
+    def joint_frames(self, link: str, angles: Mapping[str, float],
+                     pose: bool = True) -> tuple[list[tuple[str, tuple, tuple]], tuple, tuple | None]:
         """Along the chain root -> ``link`` at joint ``angles`` (rad, by name; missing = 0):
         per moving joint ``(name, o, w)`` (origin and unit axis, root frame, 3 floats each),
-        and the pose ``(p, R)`` of ``link`` in the root frame (R: 9 floats, row-major)."""
+        and the pose ``(p, R)`` of ``link`` in the root frame (R: 9 floats, row-major; None
+        with ``pose=False``, which skips the last joint's rotation when it is not needed)."""
         p: tuple = (0.0, 0.0, 0.0)
         R: tuple = _I3
         frames = []
-        for j in self._chain(link):
+        chain = self._chain(link)
+        last = len(chain) - 1
+        for i, j in enumerate(chain):
             d = _mv(R, j.p)
             p = (p[0] + d[0], p[1] + d[1], p[2] + d[2])
             if j.kind in ("revolute", "continuous"):
                 frames.append((j.name, p, _mv(R, j.b)))
+                if i == last and not pose:
+                    return frames, p, None
                 theta = float(angles.get(j.name, 0.0))
-                sn, u = math.sin(theta), 1.0 - math.cos(theta)
-                M1, M2, M3 = j.M1, j.M2, j.M3
-                R = _mm(R, tuple(M1[i] + sn * M2[i] + u * M3[i] for i in range(9)))
+                R = _mm(R, _rodrigues(j.M1, j.M2, j.M3, math.sin(theta), 1.0 - math.cos(theta)))
             elif j.kind == "fixed":
                 if j.M1 is not _I3:
                     R = _mm(R, j.M1)

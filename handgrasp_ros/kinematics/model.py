@@ -189,18 +189,21 @@ class HandKinematics:
         if link is None:
             frames, point, _ = self.chain.joint_frames(self.tip_frames[self.config.finger_names.index(finger)], by_name)
         else:
-            frames = self.chain.joint_frames(link, by_name)[0]
+            frames = self.chain.joint_frames(link, by_name, pose=False)[0]
         return self.chain.point_velocity(frames, point, self._fold_rates[finger])
 
     def fold_jacobians(self, links: Sequence[str], points: np.ndarray, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(k, 3): :meth:`fold_jacobian` of each point fixed to its link (zero on the palm)."""
         by_name = self._angles_by_name(angles)
         out = np.zeros((len(links), 3))
+        frames: dict[str, list] = {}  # per link: contacts on one link share its chain
         for c, link in enumerate(links):
             finger = self._finger_of_link.get(link)
             if finger is not None:
-                out[c] = self.chain.point_velocity(self.chain.joint_frames(link, by_name)[0], points[c],
-                                                   self._fold_rates[finger])
+                fr = frames.get(link)
+                if fr is None:
+                    fr = frames[link] = self.chain.joint_frames(link, by_name, pose=False)[0]
+                out[c] = self.chain.point_velocity(fr, points[c], self._fold_rates[finger])
         return out
 
     def _angle_vector(self, angles) -> np.ndarray:
