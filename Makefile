@@ -13,7 +13,7 @@ PYTHON ?= $(shell for p in python3.12 $$(ls -d $$HOME/.pyenv/versions/3.12*/bin/
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-nodeps.txt setup.py handgrasp_ros/contacts/_advance.c handgrasp_ros/grasp/_nnls.c
+$(STAMP): requirements.txt requirements-nodeps.txt setup.py handgrasp_ros/contacts/_geometry.c handgrasp_ros/grasp/_nnls.c
 	@test -n "$(PYTHON)" || { echo "error: no Python >= 3.10 found (install python3.12 or python3)"; exit 1; }
 	@test -x $(PY) || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
 	$(PY) -m pip install --quiet --upgrade pip==25.3 setuptools==80.9.0 wheel==0.45.1

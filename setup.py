@@ -14,11 +14,11 @@ NODES = {
     "bag_recorder": "handgrasp_ros.nodes.bag_recorder:main",
 }
 
-# The compiled first-contact search (contacts/_advance.c, plain C and the CPython API).
+# The compiled first-contact search (contacts/_geometry.c, plain C and the CPython API).
 # optional: without a C compiler the package installs anyway and runs the same search in Python.
 ADVANCE = Extension(
-    "handgrasp_ros.contacts._advance",
-    ["handgrasp_ros/contacts/_advance.c"],
+    "handgrasp_ros.contacts._geometry",
+    ["handgrasp_ros/contacts/_geometry.c"],
     extra_compile_args=["-O2", "-std=c99"],
     optional=True,
 )

@@ -7,6 +7,7 @@ import math
 import fcl
 import numpy as np
 import pytest
+import trimesh
 
 from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
@@ -238,14 +239,9 @@ def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):
         np.testing.assert_allclose(a.inward_normal, b.inward_normal, atol=1e-15)
 
 
-def test_plane_pruned_nearest_surface_point_agrees(shared_data):
-    """nearest_surface_point_planes (plain floats, plane-pruned) vs nearest_surface_point, on
-    small polyhedra and a 1000-face mesh, at vertices, edges, faces and points off the surface."""
+def _check_nearest_surface_point(meshes, compiled, rng):
     from handgrasp_ros.contacts.surface import mesh_planes, nearest_surface_point_planes, triangle_bounds
 
-    rng = np.random.default_rng(11)
-    meshes = [random_polyhedron(s, 16, (0.03, 0.025, 0.02)).collision_parts[0] for s in range(8)]
-    meshes.append(load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0])
     for mesh in meshes:
         tri, nrm = np.asarray(mesh.triangles), np.asarray(mesh.face_normals)
         bounds = triangle_bounds(tri)
@@ -256,10 +252,48 @@ def test_plane_pruned_nearest_surface_point_agrees(shared_data):
             p = (v[rng.integers(len(v))], 0.5 * (t[0] + t[1]), rng.dirichlet([1, 1, 1]) @ t,
                  v[rng.integers(len(v))] + rng.normal(size=3) * 0.005)[k % 4]
             a = nearest_surface_point(p, tri, nrm, bounds=bounds)
-            b = nearest_surface_point_planes(p, planes)
+            b = nearest_surface_point_planes(p, planes, compiled=compiled)
             assert a.feature == b.feature
             assert abs(a.distance - b.distance) < 1e-12
             np.testing.assert_allclose(a.point, b.point, atol=1e-12)
             np.testing.assert_allclose(a.inward_normal, b.inward_normal, atol=1e-9)
             if a.feature == "face" and a.distance > 0.0:
                 assert a.face == b.face
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_plane_pruned_nearest_surface_point_agrees(compiled):
+    """nearest_surface_point_planes (plane-pruned; compiled or plain floats) vs
+    nearest_surface_point, on small polyhedra and a 256-face cylinder, at vertices, edges, faces
+    and points off the surface."""
+    from handgrasp_ros.contacts import surface
+
+    if compiled:
+        assert surface._geometry is not None, "handgrasp_ros.contacts._geometry was not built"
+    meshes = [random_polyhedron(s, 16, (0.03, 0.025, 0.02)).collision_parts[0] for s in range(8)]
+    meshes.append(trimesh.creation.cylinder(radius=0.035, height=0.1, sections=64))
+    _check_nearest_surface_point(meshes, compiled, np.random.default_rng(11))
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_plane_pruned_nearest_surface_point_agrees_on_ycb(shared_data, compiled):
+    """The same on the 1006-face YCB pear."""
+    _check_nearest_surface_point([load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0]], compiled,
+                                 np.random.default_rng(12))
+
+
+def test_nearest_surface_point_skips_degenerate_triangles():
+    """A zero-area triangle (three collinear vertices) is never the nearest one nor merged."""
+    from handgrasp_ros.contacts.surface import mesh_planes, nearest_surface_point_planes
+
+    box = trimesh.creation.box(extents=[0.02, 0.02, 0.02])
+    tri = np.asarray(box.triangles)
+    nrm = np.asarray(box.face_normals)
+    sliver = np.array([[[0.01, -0.01, 0.01], [0.01, 0.0, 0.01], [0.01, 0.01, 0.01]]])  # an edge of the top face
+    planes = mesh_planes(np.vstack([tri, sliver]), np.vstack([nrm, [[0.0, 0.0, 1.0]]]))
+    for compiled in (True, False):
+        sp = nearest_surface_point_planes([0.015, 0.0, 0.015], planes, compiled=compiled)
+        assert sp.face < len(tri) and sp.feature == "edge"
+        np.testing.assert_allclose(sp.point, [0.01, 0.0, 0.01], atol=1e-15)
+        np.testing.assert_allclose(sp.inward_normal, -np.array([1.0, 0.0, 1.0]) / np.sqrt(2), atol=1e-12)
+

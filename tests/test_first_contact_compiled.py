@@ -1,4 +1,4 @@
-"""The compiled first-contact search (contacts/_advance.c) against coal, exact references and
+"""The compiled first-contact search (contacts/_geometry.c) against coal, exact references and
 the Python search it replaces."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from handgrasp_ros.contacts.surface import closest_points_on_triangles
 from handgrasp_ros.objects import from_arrays, load_ycb, pose_from_position_rpy, random_polyhedron
 from handgrasp_ros.objects.polyhedron import random_hull
 
-_advance = first_contact._advance
+_geometry = first_contact._geometry
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):
@@ -27,7 +27,7 @@ def _at(p, rpy=(0.0, 0.0, 0.0)):
 def test_the_compiled_search_is_built_and_used(kin):
     """setup.py builds the kernel (a C compiler is part of the set-up): the suite must not
     silently fall back to the Python search."""
-    assert _advance is not None, "handgrasp_ros.contacts._advance was not built (pip install -e . builds it)"
+    assert _geometry is not None, "handgrasp_ros.contacts._geometry was not built (pip install -e . builds it)"
     solver = FirstContactSolver(kin)
     assert solver.compiled and all(f.packed is not None for f in solver.fingers.values())
     obj = random_polyhedron(3, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
@@ -72,7 +72,7 @@ def test_gjk_lower_bound_is_exact_on_convex_polyhedra():
             e0, e1 = p - 0.5 * L * ax, p + 0.5 * L * ax
             dc = coal.distance(coal.Capsule(r, L), _capsule_tf(p, ax), cv, coal.Transform3s(),
                                coal.DistanceRequest(), coal.DistanceResult())
-            d, n = _advance.capsule_distance(ko, tuple(e0), tuple(e1), r)
+            d, n = _geometry.capsule_distance(ko, tuple(e0), tuple(e1), r)
             if dc > 0.0:
                 n_sep += 1
                 assert abs(d - dc) <= 1e-6
@@ -140,7 +140,7 @@ def test_mesh_distance_is_exact_on_a_non_convex_part():
     n_sep = 0
     for p, ax, L, r in _random_capsules(rng, np.zeros(3), 0.06, 60):
         e0, e1 = p - 0.5 * L * ax, p + 0.5 * L * ax
-        d, _n = _advance.capsule_distance(ko, tuple(e0), tuple(e1), r)
+        d, _n = _geometry.capsule_distance(ko, tuple(e0), tuple(e1), r)
         ref = _reference_distance(e0, e1, tri) - r
         assert d == pytest.approx(ref, abs=1e-9)
         dc = coal.distance(coal.Capsule(r, L), _capsule_tf(p, ax), bvh, coal.Transform3s(),
@@ -213,12 +213,12 @@ def test_bad_object_arrays_raise_value_errors(kin):
     ko = solver.scene(obj).kernel_object
     f = solver.fingers["index"].packed
     args = (1.0, 1e-5, 1, math.inf, 1, 1e-4)
-    assert _advance.search(f, ko, *args)[0] == 0
+    assert _geometry.search(f, ko, *args)[0] == 0
     with pytest.raises(ValueError, match="offsets"):
-        _advance.search(f, (ko[0], np.array([0, 3], dtype=np.int32), *ko[2:]), *args)
+        _geometry.search(f, (ko[0], np.array([0, 3], dtype=np.int32), *ko[2:]), *args)
     with pytest.raises(ValueError, match="wrong length"):
-        _advance.search(f[:-1], ko, *args)
+        _geometry.search(f[:-1], ko, *args)
     with pytest.raises(ValueError, match="multiple"):
-        _advance.search(f, (ko[0].ravel()[:-1].copy(), *ko[1:]), *args)
+        _geometry.search(f, (ko[0].ravel()[:-1].copy(), *ko[1:]), *args)
     with pytest.raises(TypeError, match="tuple of 8"):
-        _advance.search(f, ko[:7], *args)
+        _geometry.search(f, ko[:7], *args)

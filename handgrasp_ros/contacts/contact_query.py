@@ -183,7 +183,7 @@ def _leaves(centres: np.ndarray, index: np.ndarray, out: list) -> None:
 
 
 def kernel_object(parts: Sequence[_Part]) -> tuple:
-    """The object for the compiled first-contact search (``first_contact._advance``), palm
+    """The object for the compiled first-contact search (``first_contact._geometry``), palm
     frame, as 8 arrays: every part's vertices (N, 3) and their offsets per part (int32, P + 1),
     part bounding spheres (P, 4); then the triangles of the non-convex parts (M, 9), leaf by
     leaf (runs of at most LEAF_SIZE nearby triangles: a median split of their centres), their

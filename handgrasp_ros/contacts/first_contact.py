@@ -40,7 +40,7 @@ plate or a corner:
 
 * compiled: planar fingers of capsules against objects whose parts are all queried with coal
   (the suite's hands, every object but ``use_coal=False``) run this search in C
-  (``contacts/_advance.c``, built by setup.py; :attr:`FirstContactSolver.compiled`), with
+  (``contacts/_geometry.c``, built by setup.py; :attr:`FirstContactSolver.compiled`), with
   GJK lower bounds on convex parts' vertices and exact triangle distances on non-convex parts
   in place of coal's; the kernel also returns, at the stop, each (link, part) pair within
   the contact margin with the part's nearest point, so the contacts need only the face and
@@ -72,10 +72,10 @@ from handgrasp_ros.contacts.surface import nearest_surface_point_planes
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
 
-try:  # the search loop compiled (contacts/_advance.c, built by setup.py)
-    from handgrasp_ros.contacts import _advance
+try:  # the search loop compiled (contacts/_geometry.c, built by setup.py)
+    from handgrasp_ros.contacts import _geometry
 except ImportError:  # installed without a C compiler: the same search runs in Python
-    _advance = None
+    _geometry = None
 
 MODES = ("any_link", "tip_first")
 
@@ -315,7 +315,7 @@ def _planar_origins(pl: _Planar, s: float, j: int) -> list:
 
 
 def _pack_planar(f: _Finger, link_radius: Sequence[float]) -> np.ndarray | None:
-    """The planar finger as the compiled search's float64 buffer (layout: ``_advance.c``);
+    """The planar finger as the compiled search's float64 buffer (layout: ``_geometry.c``);
     None unless every link is one capsule. ``link_radius``: the links' bounding-sphere radii."""
     pl = f.planar
     if pl is None or any(c is None for c in f.capsules):
@@ -353,9 +353,9 @@ class FirstContactSolver:
         self.broad_phase = bool(broad_phase)
         #: plain-float kinematics for fingers whose joints share one axis (False: quaternion chain)
         self.planar = True
-        #: planar capsule fingers against convex parts search in compiled code (``_advance``,
+        #: planar capsule fingers against convex parts search in compiled code (``_geometry``,
         #: same steps; False or no compiled module: in Python)
-        self.compiled = _advance is not None
+        self.compiled = _geometry is not None
         #: second-order steps are tried when a link is closer than this (m); farther, the
         #: Lipschitz step is about as long and cheaper
         self.slab_below = SLAB_BELOW
@@ -635,13 +635,13 @@ class FirstContactSolver:
         return step
 
     def _search_compiled(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
-        """:meth:`_search_planar` in compiled code (``_advance.search``: the same certified steps,
+        """:meth:`_search_planar` in compiled code (``_geometry.search``: the same certified steps,
         with GJK lower bounds on convex parts' vertices and exact segment-triangle distances on
         non-convex parts instead of coal's). At the stop the kernel also returns every
         (link, part) pair within the contact margin with the part's nearest point; the face,
         feature and normal there come from :func:`nearest_surface_point_planes`, as in
         :meth:`ContactScene.link_contacts` (which still serves overlaps at the open hand)."""
-        code, s, j, d, evals, near = _advance.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
+        code, s, j, d, evals, near = _geometry.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
                                                      int(self.newton), self.slab_below, int(self.broad_phase),
                                                      self.margin)
         if code == 1:

@@ -15,6 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+try:  # the candidate search compiled (contacts/_geometry.c, built by setup.py)
+    from handgrasp_ros.contacts import _geometry
+except ImportError:  # installed without a C compiler: the same search in Python
+    _geometry = None
+
 #: Points within this distance (m) of a triangle count as lying on it (feature detection).
 ON_SURFACE_TOL = 1e-7
 
@@ -150,6 +155,7 @@ class MeshPlanes:
     offsets: np.ndarray  # (F,)
     bounds: tuple[np.ndarray, np.ndarray] | None = None  # (large meshes only)
     offset_list: tuple = ()  # offsets as floats
+    packed: np.ndarray | None = None  # (F, 17): triangle, normal, offset, bounding sphere (compiled search)
 
 
 def mesh_planes(tri: np.ndarray, face_normals: np.ndarray,
@@ -158,10 +164,11 @@ def mesh_planes(tri: np.ndarray, face_normals: np.ndarray,
     tri = np.asarray(tri, dtype=float)
     n = np.ascontiguousarray(face_normals, dtype=float)
     off = np.einsum("ij,ij->i", n, tri[:, 0])
-    if bounds is None and len(tri) > 64:
+    if bounds is None:
         bounds = triangle_bounds(tri)
+    packed = np.ascontiguousarray(np.hstack([tri.reshape(-1, 9), n, off[:, None], bounds[0], bounds[1][:, None]]))
     return MeshPlanes(tuple(tuple(tuple(v) for v in t) for t in tri.tolist()), tuple(tuple(x) for x in n.tolist()),
-                      n, off, bounds if len(tri) > 64 else None, tuple(off.tolist()))
+                      n, off, bounds if len(tri) > 64 else None, tuple(off.tolist()), packed)
 
 
 def _closest_on_triangle(px: float, py: float, pz: float, t) -> tuple[float, float, float]:
@@ -205,14 +212,28 @@ def _closest_on_triangle(px: float, py: float, pz: float, t) -> tuple[float, flo
     return ax + abx * v + acx * w, ay + aby * v + acy * w, az + abz * v + acz * w
 
 
-def nearest_surface_point_planes(p, mesh: MeshPlanes, tol: float = ON_SURFACE_TOL) -> SurfacePoint:
-    """:func:`nearest_surface_point` on a prepared mesh, with plain floats on the few triangles
-    that can matter: a triangle's plane distance ``|n . p - offset|`` (and, with bounds, its
+def nearest_surface_point_planes(p, mesh: MeshPlanes, tol: float = ON_SURFACE_TOL,
+                                 compiled: bool = True) -> SurfacePoint:
+    """:func:`nearest_surface_point` on a prepared mesh, measuring only the few triangles that
+    can matter: a triangle's plane distance ``|n . p - offset|`` (and, with bounds, its
     bounding-sphere distance) is a lower bound of its distance to ``p``; the nearest triangle and
     every triangle within ``tol`` of the nearest point lie within ``ub + tol`` of ``p``, ``ub``
     the distance to any one triangle, so only the triangles with a lower bound up to that are
-    measured (the same answer as :func:`nearest_surface_point`, up to rounding)."""
+    measured (the same answer as :func:`nearest_surface_point`, up to rounding). The search runs
+    compiled (``_geometry.nearest_on_mesh``) unless ``compiled=False`` or it is not built."""
     px, py, pz = (float(c) for c in p)
+    if compiled and _geometry is not None and mesh.packed is not None:
+        k, x, best, on = _geometry.nearest_on_mesh(mesh.packed, (px, py, pz), tol)
+    else:
+        k, x, best, on = _nearest_candidates(px, py, pz, mesh, tol)
+    if k < 0:  # every candidate degenerate: the reference path
+        return nearest_surface_point(np.array((px, py, pz)), np.array(mesh.triangles), mesh.normal_array, tol)
+    return _surface_point(mesh, k, x, best, on)
+
+
+def _nearest_candidates(px: float, py: float, pz: float, mesh: MeshPlanes, tol: float) -> tuple:
+    """``(k, x, d, on)``: the nearest triangle k, point x and distance d, and the faces whose
+    nearest point lies within tol of x (in face order); k = -1 when all candidates are degenerate."""
     tris = mesh.triangles
     normals = mesh.normals
     if mesh.bounds is None:  # small mesh: plain floats throughout
@@ -239,23 +260,27 @@ def nearest_surface_point_planes(p, mesh: MeshPlanes, tol: float = ON_SURFACE_TO
         qs.append((f, q))
         if d < best:
             best, k, x = d, f, q
-    if k < 0:  # every candidate degenerate: the reference path
-        return nearest_surface_point(np.array((px, py, pz)), np.array(tris), mesh.normal_array, tol)
-    planes: list = []
     t2 = tol * tol
     x0, x1, x2 = x
+    on = [f for f, q in qs if (q[0] - x0) ** 2 + (q[1] - x1) ** 2 + (q[2] - x2) ** 2 <= t2]
+    return k, x, best, on
+
+
+def _surface_point(mesh: MeshPlanes, k: int, x, best: float, on) -> SurfacePoint:
+    """The feature and inward normal at x from the distinct planes of the faces ``on``."""
+    normals = mesh.normals
+    planes: list = []
     nx = ny = nz = 0.0
-    for f, q in qs:
-        if (q[0] - x0) ** 2 + (q[1] - x1) ** 2 + (q[2] - x2) ** 2 <= t2:
-            n = normals[f]
-            for m in planes:
-                if n[0] * m[0] + n[1] * m[1] + n[2] * m[2] > SAME_PLANE_DOT:
-                    break
-            else:
-                planes.append(n)
-                nx += n[0]
-                ny += n[1]
-                nz += n[2]
+    for f in on:
+        n = normals[f]
+        for m in planes:
+            if n[0] * m[0] + n[1] * m[1] + n[2] * m[2] > SAME_PLANE_DOT:
+                break
+        else:
+            planes.append(n)
+            nx += n[0]
+            ny += n[1]
+            nz += n[2]
     np_ = len(planes)
     feature = "face" if np_ <= 1 else ("edge" if np_ == 2 else "vertex")
     if np_ > 2 and min(m[0] * nx + m[1] * ny + m[2] * nz for m in planes) <= 0.0:

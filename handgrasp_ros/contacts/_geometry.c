@@ -1,8 +1,9 @@
-/* Conservative advancement of one planar capsule finger against an object, compiled.
+/* Compiled geometry kernels of the contacts layer: capsule-to-object distances, the
+ * first-contact search of planar capsule fingers, and the nearest surface point of a mesh.
  *
- * The same search as FirstContactSolver._search_planar (first_contact.py: the certificates
- * are explained there), with its own distances in place of coal's; every step still rests on
- * a lower bound of the distance:
+ * search(): the same conservative advancement as FirstContactSolver._search_planar
+ * (first_contact.py: the certificates are explained there), with its own distances in place
+ * of coal's; every step still rests on a lower bound of the distance:
  *
  * - convex parts: GJK (van den Bergen's form) on the part's vertices keeps a point v of the
  *   Minkowski difference C = P - S (part minus the capsule's axis segment) and the support
@@ -15,6 +16,8 @@
  *
  * The capsule's distance is the segment's minus its radius. The second-order (slab) step uses
  * the exact support of the object's vertices along the witness direction.
+ *
+ * nearest_on_mesh(): the candidate search of surface.nearest_surface_point_planes (see there).
  *
  * Finger buffer (float64), n links:
  *   [0] n, [1..3] o0, [4..6] w,
@@ -694,16 +697,92 @@ static PyObject *py_capsule_distance(PyObject *self, PyObject *args) {
     return Py_BuildValue("(d(ddd))", d, dir.x, dir.y, dir.z);
 }
 
+/* ------------------------------------------------------------------ nearest surface point */
+PyDoc_STRVAR(nearest_doc,
+"nearest_on_mesh(packed, p, tol) -> (k, x, d, on)\n\n"
+"The nearest point x (distance d) to p on the triangles of packed (F x 17 float64: triangle\n"
+"9, outward unit normal 3, plane offset 1, bounding sphere 4), on triangle k, and the faces\n"
+"whose nearest point lies within tol of x, in face order (surface.nearest_surface_point_planes).\n"
+"Only triangles whose plane or bounding sphere is within d + 2 tol of p are measured;\n"
+"degenerate (zero-area) triangles are skipped. k = -1 when every triangle is degenerate.");
+
+/* nearest point of a proper triangle to p; 0 (and no point) for a zero-area triangle */
+static int triangle_point(v3 p, const double *T, v3 *q) {
+    v3 a = V3(T[0], T[1], T[2]), b = V3(T[3], T[4], T[5]), c = V3(T[6], T[7], T[8]);
+    v3 n = vcross(vsub(b, a), vsub(c, a));
+    if (vdot(n, n) == 0.0) return 0;
+    *q = closest_on_triangle(p, a, b, c);
+    return 1;
+}
+
+static PyObject *py_nearest_on_mesh(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *po;
+    double px, py, pz, tol;
+    if (!PyArg_ParseTuple(args, "O(ddd)d", &po, &px, &py, &pz, &tol)) return NULL;
+    Py_buffer b;
+    if (buffer_of(po, &b, 17 * 8, "packed") < 0) return NULL;
+    const double *M = (const double *)b.buf;
+    int F = (int)(b.len / (17 * 8));
+    v3 p = V3(px, py, pz);
+    PyObject *ret = NULL, *on = NULL;
+    double *lb = (double *)PyMem_Malloc(sizeof(double) * (size_t)(F > 0 ? F : 1));
+    if (!lb) { PyErr_NoMemory(); goto done; }
+    int k0 = -1;
+    for (int f = 0; f < F; ++f) {
+        const double *R = M + 17 * f;
+        double pl = fabs(R[9] * px + R[10] * py + R[11] * pz - R[12]);
+        v3 d = vsub(p, V3(R[13], R[14], R[15]));
+        double sp = sqrt(vdot(d, d)) - R[16];
+        lb[f] = pl > sp ? pl : sp;
+        if (k0 < 0 || lb[f] < lb[k0]) k0 = f;
+    }
+    /* an upper bound from the most promising proper triangle */
+    double ub = INFINITY;
+    v3 q;
+    if (k0 >= 0 && triangle_point(p, M + 17 * k0, &q)) ub = sqrt(vdot(vsub(q, p), vsub(q, p)));
+    else
+        for (int f = 0; f < F; ++f)
+            if (triangle_point(p, M + 17 * f, &q)) { ub = sqrt(vdot(vsub(q, p), vsub(q, p))); break; }
+    double thr = ub + 2.0 * tol + 1e-12 * (1.0 + ub);
+    int k = -1;
+    double best = INFINITY;
+    v3 x = V3(0, 0, 0);
+    for (int f = 0; f < F; ++f) {
+        if (!(lb[f] <= thr) || !triangle_point(p, M + 17 * f, &q)) continue;
+        double d = sqrt(vdot(vsub(q, p), vsub(q, p)));
+        if (d < best) { best = d; k = f; x = q; }
+    }
+    on = PyList_New(0);
+    if (!on) goto done;
+    double t2 = tol * tol;
+    for (int f = 0; f < F && k >= 0; ++f) {
+        if (!(lb[f] <= thr) || !triangle_point(p, M + 17 * f, &q)) continue;
+        if (vdot(vsub(q, x), vsub(q, x)) <= t2) {
+            PyObject *i = PyLong_FromLong(f);
+            if (!i || PyList_Append(on, i) < 0) { Py_XDECREF(i); goto done; }
+            Py_DECREF(i);
+        }
+    }
+    ret = Py_BuildValue("(i(ddd)dO)", k, x.x, x.y, x.z, best, on);
+done:
+    Py_XDECREF(on);
+    PyMem_Free(lb);
+    PyBuffer_Release(&b);
+    return ret;
+}
+
 static PyMethodDef methods[] = {
+    {"nearest_on_mesh", py_nearest_on_mesh, METH_VARARGS, nearest_doc},
     {"search", search, METH_VARARGS, search_doc},
     {"capsule_distance", py_capsule_distance, METH_VARARGS, distance_doc},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_advance",
+    PyModuleDef_HEAD_INIT, "_geometry",
     "Compiled conservative advancement of planar capsule fingers against convex parts (see first_contact.py).",
     -1, methods, NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__advance(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__geometry(void) { return PyModule_Create(&module); }
