@@ -2,8 +2,10 @@
 and the same without epsilon (the issue's figure: close + contacts + G + QP + closure + tension).
 
 The objects of config/demo.yaml (the YCB ones when ../shared/data/ycb is present), its gravity
-[0, -1, 0] and mu; each evaluated ``repeat`` times after one warm-up (the first call builds the
-object's collision scene). Figures per object: median total / close / analyse time, ms; and the
+[0, -1, 0] and mu; each evaluated ``repeat`` times with epsilon (when force closure), then
+``repeat`` times without, after one warm-up of each (the first call builds the object's
+collision scene). Until 2026-12-13 the two settings alternated call by call, which charged each
+no-epsilon call the cache misses of the qhull call before it (~0.2-0.4 ms, measured). Figures per object: median total / close / analyse time, ms; and the
 median over the objects.
 
 ``python -m bench.bench_evaluate``; :func:`run` returns a dict.
@@ -43,11 +45,13 @@ def run(repeat: int = 20) -> dict:
             spec["mesh_path"] = str(YCB / spec["mesh_path"])
         obj = load_object(spec)
         ev = evaluate_grasp(kin, obj, settings)
+        evaluate_grasp(kin, obj, no_epsilon)
         ts = {"total": [], "close": [], "analyse": [], "total_no_epsilon": []}
         for _ in range(repeat):
             e = evaluate_grasp(kin, obj, settings)
             for k in ("total", "close", "analyse"):
                 ts[k].append(e.timings_s[k])
+        for _ in range(repeat):
             ts["total_no_epsilon"].append(evaluate_grasp(kin, obj, no_epsilon).timings_s["total"])
         out["objects"][spec["name"]] = {f"{k}_ms": 1e3 * float(np.median(v)) for k, v in ts.items()} | {
             "level": ev.result.level, "contacts": len(ev.result.contacts)}

@@ -11,6 +11,11 @@ a ~1000-face YCB collision mesh when ../shared/data is present: the pear (one no
 close and touch it (``ycb_fingers_touching``); before 2026-12-13 it sat at [0.09, 0, -0.045],
 where four fingers overlapped it at s = 0 and the figure timed mostly those overlap checks.
 
+Ours runs compiled (``contacts/_geometry.c``: the same certified search with GJK / triangle
+distances, and the compiled nearest-surface lookup); ``python_*`` is the same search in Python
+(``FirstContactSolver.compiled = False``, the surface lookup in Python too), timed side by side on
+the same objects.
+
 ``python -m bench.bench_first_contact`` prints the figures; :func:`run` returns them.
 """
 
@@ -38,25 +43,47 @@ def _median_time(fn, repeat: int = 5) -> float:
     return float(np.median(ts))
 
 
+class _PythonSearch:
+    """The Python search and surface lookup, for the side-by-side figure."""
+
+    def __init__(self, solver: FirstContactSolver) -> None:
+        self.solver = solver
+
+    def close_hand(self, obj):
+        from handgrasp_ros.contacts import surface
+
+        saved, surface._geometry = surface._geometry, None
+        self.solver.compiled = False
+        try:
+            return self.solver.close_hand(obj)
+        finally:
+            surface._geometry = saved
+            self.solver.compiled = True
+
+
 def run(n_objects: int = 100) -> dict:
     kin = HandKinematics()
     solver = FirstContactSolver(kin)
+    python = _PythonSearch(solver)
     fingers = kin.config.finger_names
-    ours, grid, faces, touching, evals = [], [], [], 0, []
+    ours, py, grid, faces, touching, evals = [], [], [], [], 0, []
     for seed in range(n_objects):
         obj = random_polyhedron(seed, 16, (0.03, 0.025, 0.02), offset=(0.08, 0.0, -0.045))
         faces.append(len(obj.collision_parts[0].faces))
-        solver.scene(obj)  # build the fcl objects once (cached)
+        solver.scene(obj)  # build the collision objects once (cached)
         hc = solver.close_hand(obj)
         touching += sum(r.s_contact is not None for r in hc.results.values())
         evals.append(sum(r.evaluations for r in hc.results.values()))
         ours.append(_median_time(lambda: solver.close_hand(obj)))
+        py.append(_median_time(lambda: python.close_hand(obj)))
         grid.append(_median_time(lambda: [grid_first_contact(kin, obj, f, 0.02) for f in fingers], repeat=3))
     out = {
         "objects": n_objects,
         "faces_median": float(np.median(faces)),
         "fingers_touching_per_object": touching / n_objects,
         "ours_median_ms": 1e3 * float(np.median(ours)),
+        "python_median_ms": 1e3 * float(np.median(py)),
+        "python_over_ours": float(np.median(py) / np.median(ours)),
         "ours_evals_per_hand": float(np.mean(evals)),
         "grid_median_ms": 1e3 * float(np.median(grid)),
         "grid_over_ours": float(np.median(grid) / np.median(ours)),
@@ -71,6 +98,7 @@ def run(n_objects: int = 100) -> dict:
         out["ycb_fingers_touching"] = sum(r.s_contact is not None for r in hc.results.values())
         out["ycb_ours_evals"] = sum(r.evaluations for r in hc.results.values())
         out["ycb_ours_median_ms"] = 1e3 * _median_time(lambda: solver.close_hand(pear), repeat=21)
+        out["ycb_python_median_ms"] = 1e3 * _median_time(lambda: python.close_hand(pear), repeat=21)
         out["ycb_grid_median_ms"] = 1e3 * _median_time(
             lambda: [grid_first_contact(kin, pear, f, 0.02) for f in fingers], repeat=5)
     return out

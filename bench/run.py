@@ -48,15 +48,20 @@ def _first_contact(ctx) -> dict:
 
 
 def _first_contact_figs(r) -> tuple[list[Fig], list[Ratio]]:
-    f = [(f"first contact, 5 fingers, ours (median over {r['objects']} polyhedra)", "ms", r["ours_median_ms"]),
+    f = [(f"first contact, 5 fingers, ours compiled (median over {r['objects']} polyhedra)", "ms", r["ours_median_ms"]),
+         ("first contact, 5 fingers, the same search in Python", "ms", r["python_median_ms"]),
          ("first contact, 5 fingers, study's grid 0.02 rad", "ms", r["grid_median_ms"])]
-    q = [("study grid / ours (polyhedra)", r["grid_over_ours"], "study's grid search, same objects")]
+    q = [("study grid / ours (polyhedra)", r["grid_over_ours"], "study's grid search, same objects"),
+         ("Python search / compiled (polyhedra)", r["python_over_ours"], "the same search in Python, same objects")]
     if "ours_evals_per_hand" in r:
         f.append(("first contact, distance evaluations per hand", "count", r["ours_evals_per_hand"]))
     if "ycb_ours_median_ms" in r:
-        f += [(f"first contact on {r['ycb']} ({r['ycb_faces']} faces), ours", "ms", r["ycb_ours_median_ms"]),
+        f += [(f"first contact on {r['ycb']} ({r['ycb_faces']} faces), ours compiled", "ms", r["ycb_ours_median_ms"]),
+              (f"first contact on {r['ycb']}, the same search in Python", "ms", r["ycb_python_median_ms"]),
               (f"first contact on {r['ycb']}, study's grid", "ms", r["ycb_grid_median_ms"])]
-        q.append((f"study grid / ours ({r['ycb']})", r["ycb_grid_median_ms"] / r["ycb_ours_median_ms"], "study's grid search"))
+        q += [(f"study grid / ours ({r['ycb']})", r["ycb_grid_median_ms"] / r["ycb_ours_median_ms"], "study's grid search"),
+              (f"Python search / compiled ({r['ycb']})", r["ycb_python_median_ms"] / r["ycb_ours_median_ms"],
+               "the same search in Python")]
     return f, q
 
 
