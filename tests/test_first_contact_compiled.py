@@ -182,8 +182,7 @@ def _compare(kin, objects, ds_tol):
                 assert x.depth == 0.0 and x.finger == y.finger == f
                 if ds_tol < 1e-6:  # the same fold: the same nearest points, faces and normals
                     np.testing.assert_allclose(x.point, y.point, atol=1e-6)
-                    assert x.feature == y.feature
-                    assert x.face == y.face or x.feature != "face"  # an edge or vertex: either adjacent face
+                    assert x.feature == y.feature and x.face == y.face
                     np.testing.assert_allclose(x.normal, y.normal, atol=1e-9)
     return touched
 

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from handgrasp_ros.grasp import analyse_grasp
 from handgrasp_ros.grasp.cable_tension import finger_tensions
@@ -62,3 +63,36 @@ def test_min_tension_random_five_contacts():
         assert t.total_N <= t.min_norm_total_N + 1e-7 * max(1.0, t.min_norm_total_N)
         strict += t.total_N < 0.99 * t.min_norm_total_N
     assert both >= 5 and strict >= 1
+
+
+def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
+    """The demo's box with its contacts rounded to float32 (as grasp_node receives them): the
+    least-tension answer's amplified round-off (~4e-8 |f|) pushes a row the NNLS left inactive
+    just past 0, beyond the 1e-8 verification; polishing onto it too keeps the exact answer
+    (before: the OSQP fallback, which ran out of iterations: 'does not hold')."""
+    import dataclasses
+    from pathlib import Path
+
+    import yaml
+
+    import handgrasp_ros.grasp.cable_tension as ct
+    from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
+    from handgrasp_ros.objects.spec import load_object
+
+    demo = yaml.safe_load((Path(repo) / "config" / "demo.yaml").read_text())
+    settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"])
+    box = load_object(dict(next(s for s in demo["objects"] if s["name"] == "box")))
+    ev = evaluate_grasp(kin, box, settings)
+    c32 = []
+    for c in ev.result.contacts:
+        n = c.normal.astype(np.float32).astype(float)
+        c32.append(dataclasses.replace(c, point=c.point.astype(np.float32).astype(float), normal=n / np.linalg.norm(n)))
+    fallbacks = []
+    orig = ct._osqp_tension
+    ct._osqp_tension = lambda *a, **k: fallbacks.append(1) or orig(*a, **k)
+    try:
+        r = analyse_contacts(kin, box, c32, ev.angles, settings)
+    finally:
+        ct._osqp_tension = orig
+    assert not fallbacks and r.holds and r.tension.feasible
+    assert r.tension.total_N == pytest.approx(ev.result.tension.total_N, rel=1e-4)

@@ -18,7 +18,8 @@ class Contact:
         finger: finger name (``thumb``, ``index``, ``middle``, ``ring``, ``pinky``)
             or ``palm``.
         link: URDF link name that touches (e.g. ``index_distal``, ``palm``).
-        face: index of the object face touched (-1 when not a mesh face).
+        face: index of the object face touched (-1 when not a mesh face); at an edge or a
+            vertex, the lowest-numbered of the faces meeting there.
         depth: penetration depth, m (>= 0; 0 for a touching contact).
         part: index of the object's collision part touched.
         feature: what was touched: ``face``, ``edge`` or ``vertex`` (normals at

@@ -33,7 +33,9 @@ class SurfacePoint:
 
     Attributes:
         point: nearest point on the surface, (3,), m.
-        face: index of the nearest triangle.
+        face: index of a nearest triangle: the lowest-numbered one of those within the
+            on-surface tolerance of the point (at an edge or a vertex every adjacent
+            triangle is nearest; this choice does not depend on round-off).
         distance: distance from the query point, m.
         feature: ``face``, ``edge`` or ``vertex``.
         inward_normal: unit normal pointing into the solid, (3,).
@@ -128,7 +130,8 @@ def nearest_surface_point(p: np.ndarray, tri: np.ndarray, face_normals: np.ndarr
         n = _min_norm_in_hull(np.array(planes))
     norm = float(np.linalg.norm(n))
     n = n / norm if norm > 0 else face_normals[k]
-    face = k if idx is None else int(idx[k])
+    face = int(on.min()) if on.size else k  # canonical: the lowest-numbered face meeting at x
+    face = face if idx is None else int(idx[face])
     return SurfacePoint(point=x, face=face, distance=float(d[k]), feature=feature, inward_normal=-n)
 
 
@@ -290,4 +293,5 @@ def _surface_point(mesh: MeshPlanes, k: int, x, best: float, on) -> SurfacePoint
         nrm = np.array((-nx / norm, -ny / norm, -nz / norm))
     else:
         nrm = -np.array(normals[k])
-    return SurfacePoint(point=np.array(x), face=k, distance=best, feature=feature, inward_normal=nrm)
+    face = min(on) if on else k  # canonical: the lowest-numbered face meeting at x
+    return SurfacePoint(point=np.array(x), face=face, distance=best, feature=feature, inward_normal=nrm)

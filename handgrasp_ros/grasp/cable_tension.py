@@ -196,7 +196,10 @@ def min_tension_forces(
     elif ex.status == "solved":
         eq = verified(ex.x)
         if eq is None:  # round-off amplified by 1/delta: project onto the active rows
-            eq = verified(polish(G, -w, H, ex))
+            xp = polish(G, -w, H, ex)
+            eq = verified(xp)
+            if eq is None:  # and onto the rows it pushed just past 0 (weakly active)
+                eq = verified(polish(G, -w, H, ex, np.flatnonzero(H @ xp > 0.0)))
     sol_x = None if eq is None else eq.f
     if eq is None:
         sol = _osqp_tension(G, cone, k, d, w, R, c, delta, fingers, finger_of_contact)

@@ -54,14 +54,19 @@ class ExactSolution:
     active_rows: np.ndarray | None = None
 
 
-def polish(G: np.ndarray, b: np.ndarray, H: np.ndarray, sol: ExactSolution) -> np.ndarray:
-    """Project ``sol.x`` onto ``{G f = b, H_A f = 0}`` (A = its active rows), min-norm step.
+def polish(G: np.ndarray, b: np.ndarray, H: np.ndarray, sol: ExactSolution, also: np.ndarray | None = None) -> np.ndarray:
+    """Project ``sol.x`` onto ``{G f = b, H_A f = 0}`` (A = its active rows, plus the rows
+    ``also``), min-norm step.
 
     The least-tension problem recovers f from the LDP variable with a 1/delta (~1e6)
     amplification of round-off; this step makes the equality and active rows exact to
-    the round-off of |f| again while moving f by that round-off only.
+    the round-off of |f| again while moving f by that round-off only. A row the amplified
+    round-off pushed just past 0 (``H_j x ~ 1e-8 |x|``) is weakly active at the optimum:
+    passing it in ``also`` projects onto it as well.
     """
     rows = sol.active_rows if sol.active_rows is not None else np.zeros(0, dtype=int)
+    if also is not None and also.size:
+        rows = np.union1d(rows, also)
     M = np.vstack((G, H[rows]))
     rhs = np.concatenate((b, np.zeros(rows.size)))
     step = np.linalg.lstsq(M, M @ sol.x - rhs, rcond=None)[0]
