@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797179774, nanosec: 408726482}
+  stamp: {sec: 1797195163, nanosec: 993271236}
   frame_id: palm
 height: 1
 width: 5

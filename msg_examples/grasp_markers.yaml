@@ -1,6 +1,6 @@
 markers:
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: grasp
   id: 0
@@ -30,7 +30,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: contacts
   id: 0
@@ -65,7 +65,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: normals
   id: 0
@@ -97,7 +97,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: forces
   id: 0
@@ -111,7 +111,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: -0.034717570801978695, y: 0.0336211578406837, z: -0.14935785697626425}
+  - {x: -0.03471757080197847, y: 0.033621157840683674, z: -0.14935785697626403}
   - {x: 0.035898562520742416, y: 0.03500000014901161, z: -0.07144495844841003}
   colors: []
   texture_resource: ''
@@ -129,7 +129,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: normals
   id: 1
@@ -161,7 +161,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: forces
   id: 1
@@ -175,7 +175,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.14910566643548334, y: -0.0020190451287402066, z: 0.04060889905273243}
+  - {x: 0.14910566643548318, y: -0.002019045128739974, z: 0.04060889905273217}
   - {x: 0.081498883664608, y: 0.02850000001490116, z: -0.021132756024599075}
   colors: []
   texture_resource: ''
@@ -193,7 +193,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: normals
   id: 2
@@ -225,7 +225,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: forces
   id: 2
@@ -239,7 +239,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.08226524957763111, y: 0.008687132461879429, z: -0.019698986224736547}
+  - {x: 0.08226524957763108, y: 0.008687132461879585, z: -0.019698986224736544}
   - {x: 0.081498883664608, y: 0.009499999694526196, z: -0.021132756024599075}
   colors: []
   texture_resource: ''
@@ -257,7 +257,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: normals
   id: 3
@@ -289,7 +289,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: forces
   id: 3
@@ -303,7 +303,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.08374186830343087, y: -0.014469060747055649, z: -0.006395282373938743}
+  - {x: 0.08374186830343065, y: -0.014469060747055607, z: -0.0063952823739387085}
   - {x: 0.081498883664608, y: -0.009499999694526196, z: -0.021132756024599075}
   colors: []
   texture_resource: ''
@@ -321,7 +321,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: normals
   id: 4
@@ -353,7 +353,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: forces
   id: 4
@@ -367,7 +367,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.08444495499134047, y: -0.028500000014900783, z: -0.022898564115166747}
+  - {x: 0.08444495499134065, y: -0.028500000014901182, z: -0.022898564115166782}
   - {x: 0.08444495499134064, y: -0.02850000001490116, z: -0.022898564115166664}
   colors: []
   texture_resource: ''
@@ -385,7 +385,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797179774, nanosec: 408726482}
+    stamp: {sec: 1797195163, nanosec: 993271236}
     frame_id: palm
   ns: cones
   id: 0

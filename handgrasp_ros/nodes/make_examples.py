@@ -246,9 +246,14 @@ def run(out: Path, logs: Path, force: bool = False) -> dict[str, object]:
         for m in reader.messages():
             last[m.topic] = (m.msgtype, m.data)
     n_in = counts.get(topics.WRIST_ANGLE, 0)
-    if n_in != RAMP_N or counts.get(topics.VERDICT, 0) != RAMP_N:
+    # one message per input on every output topic (fingertips: for /hand/joint_states and for
+    # /grasp/joint_states); a topic the run does not use (the palm's wrench without palm
+    # contacts) is absent. A short count is a message the recorder missed (discovery).
+    want = {topics.FINGERTIPS: 2 * RAMP_N}
+    short = {t: counts[t] for t in EXPECTED_TOPICS if t in counts and counts[t] != want.get(t, RAMP_N)}
+    if n_in != RAMP_N or counts.get(topics.VERDICT, 0) != RAMP_N or short:
         raise RuntimeError(f"incomplete run: {n_in} wrist angles and {counts.get(topics.VERDICT, 0)} verdicts "
-                           f"recorded, {RAMP_N} expected (see {logs})")
+                           f"recorded, {RAMP_N} expected; other short topics {short} (see {logs})")
     examples: dict[str, tuple[str, object]] = {}
     for t, (msgtype, data) in last.items():
         if t == topics.ROBOT_DESCRIPTION:

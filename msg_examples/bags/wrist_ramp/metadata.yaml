@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1999966810
+    nanoseconds: 2000278809
   files:
   - duration:
-      nanoseconds: 1999966810
+      nanoseconds: 2000278809
     message_count: 201
     path: wrist_ramp.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797179772406674752
+      nanoseconds_since_epoch: 1797195161991409427
   message_count: 201
   relative_file_paths:
   - wrist_ramp.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797179772406674752
+    nanoseconds_since_epoch: 1797195161991409427
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1691632195
+    nanoseconds: 2003510370
   files:
   - duration:
-      nanoseconds: 1691632195
+      nanoseconds: 2003510370
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797179772724926822
+      nanoseconds_since_epoch: 1797195161993005912
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797179772724926822
+    nanoseconds_since_epoch: 1797195161993005912
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
