@@ -17,7 +17,7 @@ from handgrasp_ros.contacts.first_contact import (
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
-from geometry_helpers import inside_convex
+from geometry_helpers import inside_convex, l_shape
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):
@@ -336,24 +336,15 @@ def test_planar_search_agrees_with_the_chain_search(kin, solver):
     assert ev_fast <= ev_chain
 
 
-def _l_shape(pose):
-    """A non-convex object: an L of two overlapping boxes (a single BVH part)."""
-    import trimesh
-
-    from handgrasp_ros.objects import from_arrays
-
-    a = trimesh.creation.box(extents=[0.04, 0.06, 0.012])
-    b = trimesh.creation.box(extents=[0.012, 0.06, 0.04])
-    b.apply_translation([-0.014, 0.0, 0.014])
-    m = trimesh.util.concatenate([a, b])
-    return from_arrays(m.vertices, m.faces, mass=0.1, pose=pose)
-
-
 @pytest.mark.parametrize("x,z", [(0.10, -0.05), (0.09, -0.045), (0.11, -0.06)])
-def test_non_convex_parts_coal_bvh_with_hull_bound(kin, solver, x, z):
+def test_non_convex_parts_coal_bvh_with_hull_bound(kin, x, z):
     """Non-convex parts: coal's BVH near the part, its convex hull's distance (a lower bound)
-    farther: the same first contacts as python-fcl's BVH everywhere, certified clear before."""
-    obj = _l_shape(_at([x, 0.0, z]))
+    farther: the same first contacts as python-fcl's BVH everywhere, certified clear before.
+    (The Python search: the compiled one measures the triangles itself, see
+    test_first_contact_compiled.)"""
+    solver = FirstContactSolver(kin)
+    solver.compiled = False
+    obj = l_shape(_at([x, 0.0, z]))
     scene = solver.scene(obj)
     assert not scene.single_convex and scene.parts[0].coal_geometry is not None
     fcl_only = FirstContactSolver(kin, use_coal=False)

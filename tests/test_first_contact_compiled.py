@@ -8,7 +8,6 @@ import math
 import coal
 import numpy as np
 import pytest
-import trimesh
 
 from handgrasp_ros.contacts import first_contact
 from handgrasp_ros.contacts.contact_query import LEAF_SIZE, coal_bvh, coal_convex, kernel_object
@@ -16,6 +15,7 @@ from handgrasp_ros.contacts.first_contact import CONTACT, FirstContactSolver
 from handgrasp_ros.contacts.surface import closest_points_on_triangles
 from handgrasp_ros.objects import from_arrays, load_ycb, pose_from_position_rpy, random_polyhedron
 from handgrasp_ros.objects.polyhedron import random_hull
+from geometry_helpers import l_shape
 
 _geometry = first_contact._geometry
 
@@ -121,16 +121,8 @@ def _reference_distance(e0, e1, tri, n=4001):
     return min(best, f(0.5 * (lo + hi)))
 
 
-def _l_shape(pose):
-    a = trimesh.creation.box(extents=[0.04, 0.06, 0.012])
-    b = trimesh.creation.box(extents=[0.012, 0.06, 0.04])
-    b.apply_translation([-0.014, 0.0, 0.014])
-    m = trimesh.util.concatenate([a, b])
-    return from_arrays(m.vertices, m.faces, mass=0.1, pose=pose)
-
-
 def test_mesh_distance_is_exact_on_a_non_convex_part():
-    obj = _l_shape(np.eye(4))
+    obj = l_shape(np.eye(4))
     ko = kernel_object_of(obj)
     assert len(ko[5]) >= 2  # the L's 24 triangles in leaves of at most LEAF_SIZE
     assert max(np.diff(ko[6])) <= LEAF_SIZE
@@ -196,7 +188,7 @@ def test_compiled_search_agrees_with_python_on_polyhedra(kin):
 def test_compiled_search_agrees_with_python_on_a_non_convex_part(kin, x, z):
     # Python bounds the part by its hull's distance and coal's BVH; the kernel measures the
     # triangles exactly: different steps, the same first contacts within the certificate band
-    assert _compare(kin, [_l_shape(_at([x, 0.0, z]))], 2e-3) >= 2
+    assert _compare(kin, [l_shape(_at([x, 0.0, z]))], 2e-3) >= 2
 
 
 @pytest.mark.parametrize("name,position", [("YcbBanana", [0.09, 0.0, -0.06]), ("YcbPear", [0.08, 0.0, -0.10]),

@@ -47,6 +47,39 @@ static inline v3 vcross(v3 a, v3 b) {
     return V3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
 
+/* The nearest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5)
+ * and the feature it lies on: a vertex, an edge or the interior (a zero-area triangle: a). */
+enum { R_A, R_B, R_C, R_AB, R_AC, R_BC, R_ABC };
+static v3 triangle_nearest(v3 p, v3 a, v3 b, v3 c, int *region) {
+    v3 ab = vsub(b, a), ac = vsub(c, a), ap = vsub(p, a);
+    double d1 = vdot(ab, ap), d2 = vdot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) { *region = R_A; return a; }
+    v3 bp = vsub(p, b);
+    double d3 = vdot(ab, bp), d4 = vdot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) { *region = R_B; return b; }
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) { *region = R_AB; return vadd(a, vscale(ab, d1 / (d1 - d3))); }
+    v3 cp = vsub(p, c);
+    double d5 = vdot(ab, cp), d6 = vdot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) { *region = R_C; return c; }
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) { *region = R_AC; return vadd(a, vscale(ac, d2 / (d2 - d6))); }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        *region = R_BC;
+        return vadd(b, vscale(vsub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    }
+    double den = va + vb + vc;
+    if (den == 0.0) { *region = R_A; return a; }
+    *region = R_ABC;
+    return vadd(a, vadd(vscale(ab, vb / den), vscale(ac, vc / den)));
+}
+
+static inline v3 closest_on_triangle(v3 p, v3 a, v3 b, v3 c) {
+    int region;
+    return triangle_nearest(p, a, b, c, &region);
+}
+
 /* ------------------------------------------------------------------ GJK */
 typedef struct {
     int n;
@@ -62,53 +95,24 @@ static v3 closest_segment(simplex *s) {
     if (t >= dd) { s->w[0] = s->w[1]; s->a[0] = s->a[1]; s->b[0] = s->b[1]; s->n = 1; return B; }
     t /= dd;
     s->n = 2;
-    /* barycentric weights kept implicitly: recomputed by witness() */
+    /* barycentric weights kept implicitly: recomputed by part_witness() */
     return vadd(A, vscale(AB, t));
 }
 
-/* Ericson, Real-Time Collision Detection 5.1.5, with p = origin; reduces s to the feature */
+/* closest point to the origin on triangle (0, 1, 2) of s; reduces s to the feature it lies on */
 static v3 closest_triangle(simplex *s) {
-    v3 a = s->w[0], b = s->w[1], c = s->w[2];
-    v3 ab = vsub(b, a), ac = vsub(c, a);
-    v3 ap = vscale(a, -1.0);
-    double d1 = vdot(ab, ap), d2 = vdot(ac, ap);
+    int region;
+    v3 q = triangle_nearest(V3(0, 0, 0), s->w[0], s->w[1], s->w[2], &region);
     simplex t = *s;
-    if (d1 <= 0.0 && d2 <= 0.0) { s->n = 1; return a; }
-    v3 bp = vscale(b, -1.0);
-    double d3 = vdot(ab, bp), d4 = vdot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) {
-        s->n = 1; s->w[0] = t.w[1]; s->a[0] = t.a[1]; s->b[0] = t.b[1]; return b;
+    static const int keep[7][3] = {{0}, {1}, {2}, {0, 1}, {0, 2}, {1, 2}, {0, 1, 2}};
+    static const int size[7] = {1, 1, 1, 2, 2, 2, 3};
+    s->n = size[region];
+    for (int k = 0; k < s->n; ++k) {
+        s->w[k] = t.w[keep[region][k]];
+        s->a[k] = t.a[keep[region][k]];
+        s->b[k] = t.b[keep[region][k]];
     }
-    double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        s->n = 2; /* edge ab */
-        double v = d1 / (d1 - d3);
-        return vadd(a, vscale(ab, v));
-    }
-    v3 cp = vscale(c, -1.0);
-    double d5 = vdot(ab, cp), d6 = vdot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) {
-        s->n = 1; s->w[0] = t.w[2]; s->a[0] = t.a[2]; s->b[0] = t.b[2]; return c;
-    }
-    double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        s->n = 2; /* edge ac */
-        s->w[1] = t.w[2]; s->a[1] = t.a[2]; s->b[1] = t.b[2];
-        double w = d2 / (d2 - d6);
-        return vadd(a, vscale(ac, w));
-    }
-    double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        s->n = 2; /* edge bc */
-        s->w[0] = t.w[1]; s->a[0] = t.a[1]; s->b[0] = t.b[1];
-        s->w[1] = t.w[2]; s->a[1] = t.a[2]; s->b[1] = t.b[2];
-        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return vadd(b, vscale(vsub(c, b), w));
-    }
-    double den = 1.0 / (va + vb + vc);
-    double v = vb * den, w = vc * den;
-    s->n = 3;
-    return vadd(a, vadd(vscale(ab, v), vscale(ac, w)));
+    return q;
 }
 
 /* 1 when the origin and d lie on opposite sides of plane (a, b, c), or the tetrahedron is flat */
@@ -226,29 +230,6 @@ static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *i
 }
 
 /* ------------------------------------------------------------------ triangle meshes */
-/* nearest point of triangle (a, b, c) to p: Ericson, Real-Time Collision Detection 5.1.5 */
-static v3 closest_on_triangle(v3 p, v3 a, v3 b, v3 c) {
-    v3 ab = vsub(b, a), ac = vsub(c, a), ap = vsub(p, a);
-    double d1 = vdot(ab, ap), d2 = vdot(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) return a;
-    v3 bp = vsub(p, b);
-    double d3 = vdot(ab, bp), d4 = vdot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) return b;
-    double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return vadd(a, vscale(ab, d1 / (d1 - d3)));
-    v3 cp = vsub(p, c);
-    double d5 = vdot(ab, cp), d6 = vdot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) return c;
-    double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return vadd(a, vscale(ac, d2 / (d2 - d6)));
-    double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
-        return vadd(b, vscale(vsub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
-    double den = va + vb + vc;
-    if (den == 0.0) return a; /* degenerate triangle: its edges are measured anyway */
-    return vadd(a, vadd(vscale(ab, vb / den), vscale(ac, vc / den)));
-}
-
 /* nearest points of segments p1 q1 and p2 q2: Ericson 5.1.9 */
 static void closest_segments(v3 p1, v3 q1, v3 p2, v3 q2, v3 *c1, v3 *c2) {
     v3 d1 = vsub(q1, p1), d2 = vsub(q2, p2), r = vsub(p1, p2);
