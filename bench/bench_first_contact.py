@@ -1,9 +1,8 @@
-"""Benchmark: first contact of all 5 fingers, ours (conservative advancement, fcl) vs the study's grid.
+"""Benchmark: first contact of all 5 fingers, ours (certified conservative advancement) vs the study's grid.
 
 Same 100 random polyhedra (seeds 0..99, 16 points, half-extents 30 x 25 x 20 mm, centre at
 [0.08, 0, -0.045] m in the palm frame, in front of and under the fingers). Ours: any_link mode,
-capsule links, collision scene built once per object (not timed; coal: GJK for convex parts,
-a BVH (bounded by its convex hull while that is > 0.3 mm away) for non-convex ones), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
+capsule links, collision scene built once per object (not timed), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
 (5 fingers): unlike the times, they do not depend on the machine's load. Grid: the study's
 test along the cam path at theta_1 step 0.02 rad (vectorised numpy, line fingertip). Plus ours on
 a ~1000-face YCB collision mesh when ../shared/data is present: the pear (one non-convex part of
