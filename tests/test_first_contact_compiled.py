@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from handgrasp_ros.contacts import first_contact
-from handgrasp_ros.contacts.contact_query import LEAF_SIZE, coal_bvh, coal_convex, kernel_object
+from handgrasp_ros.contacts.contact_query import LEAF_SIZE, coal_bvh, coal_convex
 from handgrasp_ros.contacts.first_contact import CONTACT, FirstContactSolver
 from handgrasp_ros.contacts.surface import closest_points_on_triangles
 from handgrasp_ros.objects import from_arrays, load_ycb, pose_from_position_rpy, random_polyhedron
@@ -126,6 +126,7 @@ def test_mesh_distance_is_exact_on_a_non_convex_part():
     ko = kernel_object_of(obj)
     assert len(ko[5]) >= 2  # the L's 24 triangles in leaves of at most LEAF_SIZE
     assert max(np.diff(ko[6])) <= LEAF_SIZE
+    _assert_leaves_hold_their_triangles(ko)
     tri = obj.parts_in_palm()[0].triangles
     bvh = coal_bvh(obj.collision_parts[0])
     rng = np.random.default_rng(3)
@@ -141,6 +142,46 @@ def test_mesh_distance_is_exact_on_a_non_convex_part():
             n_sep += 1
             assert abs(d - dc) < 1e-6  # coal's BVH: its leaves' GJK tolerance
     assert n_sep > 20
+
+
+def _assert_leaves_hold_their_triangles(ko):
+    tris, leaf_s, start = ko[3].reshape(-1, 3, 3), ko[5], ko[6]
+    for l in range(len(leaf_s)):
+        pts = tris[start[l]:start[l + 1]].reshape(-1, 3)
+        assert np.linalg.norm(pts - leaf_s[l, :3], axis=1).max() <= leaf_s[l, 3] * (1 + 1e-12)
+
+
+def test_mesh_distance_over_several_non_convex_parts_and_poses():
+    """Two L-shaped parts of one body and a convex one, in two poses (the leaves are computed
+    once, in the parts' frame): the distance is the exact minimum over both parts' triangles."""
+    import trimesh as tm
+
+    from handgrasp_ros.contacts.contact_query import ContactScene
+    from handgrasp_ros.contacts.hand_geometry import HandGeometry
+    from handgrasp_ros.objects.body import GraspObject
+
+    a = l_shape(np.eye(4)).collision_parts[0]
+    b = a.copy()
+    b.apply_translation([0.0, 0.07, 0.0])
+    c = tm.creation.box(extents=[0.01, 0.01, 0.01])
+    c.apply_translation([0.05, 0.0, 0.0])
+    obj = GraspObject.from_parts("two Ls", [a, b, c], mass=0.2)
+    scene = ContactScene(HandGeometry("palm", {}, {}), obj)
+    rng = np.random.default_rng(4)
+    for pose in (np.eye(4), _at([0.02, -0.01, 0.03], (0.3, -0.5, 1.1))):
+        scene.set_object_pose(pose)
+        ko = scene.kernel_object
+        assert list(ko[7]) == [0, len(ko[5]) // 2, len(ko[5]), len(ko[5])]  # the box has no leaves
+        _assert_leaves_hold_their_triangles(ko)
+        tri = np.vstack([p.triangles for p in scene.parts])
+        for p, ax, L, r in _random_capsules(rng, pose[:3, 3] + [0.0, 0.035, 0.0], 0.07, 25):
+            e0, e1 = p - 0.5 * L * ax, p + 0.5 * L * ax
+            d, _n = _geometry.capsule_distance(ko, tuple(e0), tuple(e1), r)
+            ref = _reference_distance(e0, e1, tri) - r
+            if ref > 0.0:
+                assert d == pytest.approx(ref, abs=1e-9)
+            else:  # overlapping a convex part, or inside an L (its surface distance, as a BVH)
+                assert d <= ref + 1e-9 or d == pytest.approx(ref, abs=1e-9)
 
 
 def _compare(kin, objects, ds_tol):

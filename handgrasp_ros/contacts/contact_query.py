@@ -182,35 +182,49 @@ def _leaves(centres: np.ndarray, index: np.ndarray, out: list) -> None:
     _leaves(centres, order[half:], out)
 
 
-def kernel_object(parts: Sequence[_Part]) -> tuple:
-    """The object for the compiled first-contact search (``first_contact._geometry``), palm
+def leaf_order(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
+    """A non-convex part's triangles in leaves of at most LEAF_SIZE nearby ones (a median split
+    of their centres): ``(order, starts)``, leaf l being ``order[starts[l]:starts[l + 1]]``. Any
+    rigid pose keeps the leaves compact, so this is computed once per part, in its own frame."""
+    groups: list = []
+    c = np.asarray(mesh.triangles_center, dtype=float)
+    _leaves(c, np.arange(len(c)), groups)
+    return np.concatenate(groups), np.cumsum([0] + [len(g) for g in groups])
+
+
+def kernel_object(parts: Sequence[_Part], leaves: Sequence[tuple | None]) -> tuple:
+    """The object for the compiled first-contact search (``contacts._geometry``), palm
     frame, as 8 arrays: every part's vertices (N, 3) and their offsets per part (int32, P + 1),
     part bounding spheres (P, 4); then the triangles of the non-convex parts (M, 9), leaf by
-    leaf (runs of at most LEAF_SIZE nearby triangles: a median split of their centres), their
-    bounding spheres (M, 4), the leaves' bounding spheres (L, 4), each leaf's first triangle
-    (int32, L + 1) and each part's first leaf (int32, P + 1; a convex part has none)."""
-    tris, tri_s, leaf_s, leaf_start, part_leaves = [], [], [], [0], [0]
-    for p in parts:
-        if not p.convex:
+    leaf (``leaves``: :func:`leaf_order` per part, None for a convex one), their bounding
+    spheres (M, 4), the leaves' bounding spheres (L, 4), each leaf's first triangle (int32,
+    L + 1) and each part's first leaf (int32, P + 1; a convex part has none)."""
+    tris, tri_s, leaf_s, leaf_start, part_leaves = [], [], [], [np.zeros(1, dtype=np.int64)], [0]
+    m = 0  # triangles so far
+    for p, lv in zip(parts, leaves):
+        if lv is not None:
+            order, starts = lv
             c, r = p.bounds
-            groups: list = []
-            _leaves(c, np.arange(len(c)), groups)
-            for g in groups:
-                tris.append(p.triangles[g].reshape(-1, 9))
-                tri_s.append(np.hstack([c[g], r[g][:, None]]))
-                pts = p.triangles[g].reshape(-1, 3)
-                lc = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-                leaf_s.append([*lc, float(np.linalg.norm(pts - lc, axis=1).max())])
-                leaf_start.append(leaf_start[-1] + len(g))
-        part_leaves.append(len(leaf_s))
+            T = p.triangles[order]
+            tris.append(T.reshape(-1, 9))
+            tri_s.append(np.hstack([c[order], r[order][:, None]]))
+            # per leaf: the centre of its vertices' box, and their farthest distance from it
+            pts = T.reshape(-1, 3)
+            first = 3 * starts[:-1]
+            lc = 0.5 * (np.minimum.reduceat(pts, first, axis=0) + np.maximum.reduceat(pts, first, axis=0))
+            d = np.linalg.norm(pts - np.repeat(lc, 3 * np.diff(starts), axis=0), axis=1)
+            leaf_s.append(np.hstack([lc, np.maximum.reduceat(d, first)[:, None]]))
+            leaf_start.append(m + starts[1:])
+            m += len(order)
+        part_leaves.append(part_leaves[-1] + (0 if lv is None else len(lv[1]) - 1))
     return (
         np.ascontiguousarray(np.vstack([p.vertices for p in parts]), dtype=float),
         np.cumsum([0] + [len(p.vertices) for p in parts]).astype(np.int32),
         np.array([[*p.centre, p.radius] for p in parts], dtype=float),
         np.ascontiguousarray(np.vstack(tris) if tris else np.zeros((0, 9)), dtype=float),
         np.ascontiguousarray(np.vstack(tri_s) if tri_s else np.zeros((0, 4)), dtype=float),
-        np.array(leaf_s, dtype=float).reshape(-1, 4),
-        np.array(leaf_start, dtype=np.int32),
+        np.ascontiguousarray(np.vstack(leaf_s) if leaf_s else np.zeros((0, 4)), dtype=float),
+        np.concatenate(leaf_start).astype(np.int32),
         np.array(part_leaves, dtype=np.int32),
     )
 
@@ -237,6 +251,7 @@ class ContactScene:
         # a non-convex part's convex hull: its distance is a cheap lower bound of the part's
         self._hull_geoms = [coal_convex(p) if (self.use_coal and not convex) else None
                             for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
+        self._leaves = [None if convex else leaf_order(p) for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
         self.links: dict[str, _LinkObjects] = {}
         for link, shapes in hand.shapes.items():
             objs = [fcl.CollisionObject(s.geometry, fcl.Transform()) for s in shapes]
@@ -287,7 +302,7 @@ class ContactScene:
         self.parts = parts
         #: the object for the compiled first-contact search (see :func:`kernel_object`); None
         #: when a part is not queried with coal
-        self.kernel_object = kernel_object(parts) if parts and all(p.coal_geometry is not None for p in parts) \
+        self.kernel_object = kernel_object(parts, self._leaves) if parts and all(p.coal_geometry is not None for p in parts) \
             else None
         #: exactly one convex part, queried with coal: link_distance_witness's object point is
         #: exact and the part's support plane passes through it
@@ -472,7 +487,6 @@ class ContactScene:
     def link_contacts(self, link: str, margin: float = DEFAULT_MARGIN) -> list[Contact]:
         """Contacts of one placed link with every object part within ``margin`` (m)."""
         lo = self.links[link]
-        finger = self.finger_of_link.get(link, "palm")
         c = lo.world_centre
         out: list[Contact] = []
         for part in self.parts:
@@ -520,11 +534,16 @@ class ContactScene:
                     best = (sd, point)
             if best is None:
                 continue
-            sd, point = best
-            sp = nearest_surface_point_planes(point, part.planes)
-            out.append(Contact(point=sp.point, normal=sp.inward_normal, finger=finger, link=link,
-                               face=sp.face, depth=max(0.0, -sd), part=part.index, feature=sp.feature))
+            out.append(self.surface_contact(link, part.index, best[1], best[0]))
         return out
+
+    def surface_contact(self, link: str, part: int, point, sd: float = 0.0) -> Contact:
+        """The contact of ``link`` with object part ``part`` at its nearest ``point`` there (palm
+        frame; ``sd``: their signed distance, m): face, feature and inward normal from the part's
+        triangles (:func:`nearest_surface_point_planes`), depth ``max(0, -sd)``."""
+        sp = nearest_surface_point_planes(point, self.parts[part].planes)
+        return Contact(point=sp.point, normal=sp.inward_normal, finger=self.finger_of_link.get(link, "palm"),
+                       link=link, face=sp.face, depth=max(0.0, -sd), part=part, feature=sp.feature)
 
     def contacts(self, links: Iterable[str] | None = None, margin: float = DEFAULT_MARGIN) -> list[Contact]:
         """Contacts of the placed links (all by default, palm included) with the object."""

@@ -68,7 +68,6 @@ import numpy as np
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _bounding_sphere
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
-from handgrasp_ros.contacts.surface import nearest_surface_point_planes
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
 
@@ -639,7 +638,7 @@ class FirstContactSolver:
         with GJK lower bounds on convex parts' vertices and exact segment-triangle distances on
         non-convex parts instead of coal's). At the stop the kernel also returns every
         (link, part) pair within the contact margin with the part's nearest point; the face,
-        feature and normal there come from :func:`nearest_surface_point_planes`, as in
+        feature and normal there come from :meth:`ContactScene.surface_contact`, as in
         :meth:`ContactScene.link_contacts` (which still serves overlaps at the open hand)."""
         code, s, j, d, evals, near = _geometry.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
                                                      int(self.newton), self.slab_below, int(self.broad_phase),
@@ -648,23 +647,10 @@ class FirstContactSolver:
             return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                        f"{f.name}: no contact up to s = {s_max:g}")
         if any(dn <= 0.0 for _j, _p, dn, _x in near):  # only at the open hand: overlap depths are coal's
-            link = f.links[j]
             self._place_finger_planar(scene, f, s)
-            contacts = scene.link_contacts(link, self.margin)
-            depth = max((c.depth for c in contacts), default=0.0)
-            if s == 0.0 and d <= 0.0 and depth > self.gap_tol:
-                return FingerContactResult(
-                    f.name, IN_COLLISION_AT_OPEN, None, np.zeros(len(f.links)), tuple(contacts), link, evals,
-                    f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
-                )
-            return self._result(scene, f, s, j, mode, evals)
-        contacts = []
-        for jn, pn, _dn, x in near:
-            link = f.links[jn]
-            part = scene.parts[pn]
-            sp = nearest_surface_point_planes(x, part.planes)
-            contacts.append(Contact(point=sp.point, normal=sp.inward_normal, finger=scene.finger_of_link.get(link, "palm"),
-                                    link=link, face=sp.face, depth=0.0, part=pn, feature=sp.feature))
+            overlap = self._open_overlap(scene, f, j, d, evals) if s == 0.0 else None
+            return overlap or self._result(scene, f, s, j, mode, evals)
+        contacts = [scene.surface_contact(f.links[jn], pn, x) for jn, pn, _dn, x in near]
         return self._finish(f, s, j, mode, evals, contacts)
 
     def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
@@ -696,14 +682,10 @@ class FirstContactSolver:
             d, wl, wo = measure(link, inf, slab, hull)
             evals += 1
             if d <= tol:
-                contacts = scene.link_contacts(link, self.margin)
-                depth = max((c.depth for c in contacts), default=0.0)
-                if d <= 0.0 and depth > tol:
+                overlap = self._open_overlap(scene, f, j, d, evals)
+                if overlap is not None:
                     self._place_finger_planar(scene, f, 0.0)
-                    return FingerContactResult(
-                        f.name, IN_COLLISION_AT_OPEN, None, np.zeros(n), tuple(contacts), link, evals,
-                        f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
-                    )
+                    return overlap
                 return self._result(scene, f, 0.0, j, mode, evals)
             step = (d - lev) / V[j]
             if slab and d < slab_below:
@@ -769,14 +751,7 @@ class FirstContactSolver:
             d, wl, wo = scene.link_distance_witness(link, witness=slab, hull_above=self.hull_above)
             evals += 1
             if d <= tol:
-                contacts = scene.link_contacts(link, self.margin)
-                depth = max((c.depth for c in contacts), default=0.0)
-                if d <= 0.0 and depth > tol:
-                    return FingerContactResult(
-                        f.name, IN_COLLISION_AT_OPEN, None, np.zeros(n), tuple(contacts), link, evals,
-                        f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)",
-                    )
-                return self._result(scene, f, 0.0, j, mode, evals)
+                return self._open_overlap(scene, f, j, d, evals) or self._result(scene, f, 0.0, j, mode, evals)
             step = (d - lev) / V[j]
             if slab and d < self.slab_below:
                 step = max(step, self._slab_step(scene, f, j, poses[: j + 1], wl, wo, lev))
@@ -802,6 +777,19 @@ class FirstContactSolver:
             guard += 1
             if guard > 1_000_000:  # cannot happen: every step is >= (gap_tol - lev) / V
                 raise ContactError(f"{f.name}: first-contact search did not converge")
+
+    def _open_overlap(self, scene: ContactScene, f: _Finger, j: int, d: float, evals: int) -> FingerContactResult | None:
+        """``in_collision_at_open`` when link j, placed at s = 0 at distance d, overlaps the object
+        deeper than gap_tol (coal's depth), else None."""
+        if d > 0.0:
+            return None
+        link = f.links[j]
+        contacts = scene.link_contacts(link, self.margin)
+        depth = max((c.depth for c in contacts), default=0.0)
+        if depth <= self.gap_tol:
+            return None
+        return FingerContactResult(f.name, IN_COLLISION_AT_OPEN, None, np.zeros(len(f.links)), tuple(contacts), link,
+                                   evals, f"{f.name}: {link} already overlaps the object by {depth:.3g} m at s = 0 (open hand)")
 
     def _result(self, scene: ContactScene, f: _Finger, s: float, j: int, mode: str, evals: int) -> FingerContactResult:
         """The finger stopped at fold s by link j, with its contacts there."""
