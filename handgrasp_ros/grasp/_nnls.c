@@ -4,8 +4,8 @@
  *
  * Lawson & Hanson's active-set algorithm ("Solving Least Squares Problems", 1974, ch. 23,
  * algorithm NNLS), the one scipy.optimize.nnls implements, with each passive-set least-squares
- * subproblem solved afresh by Householder QR (the problems here have m <= ~50 rows, and the
- * passive set holds at most m columns, so a fresh QR costs less than updating one). The
+ * subproblem solved afresh by Householder QR (simple, and cheap here: m <= ~50 rows, and the
+ * passive set holds at most m columns). The
  * tolerance on the dual w = A'(b - A x) is scipy's suggested ``max(m, n) ||A||_1 eps``; a
  * column entering the passive set is rejected (its w_j set to 0 until x changes) when it is
  * numerically dependent on the passive columns or its least-squares coefficient is not
