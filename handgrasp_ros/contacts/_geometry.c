@@ -169,16 +169,14 @@ static v3 part_witness(const simplex *s, v3 v) {
 
 /* Lower bound of the distance between segment (e0, e1) and the hull of P[0..np-1] (>= 0;
  * 0 when they intersect), the unit direction segment -> part in *dir (zero when unknown). */
-static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *iters, v3 *wa) {
+static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, v3 *wa) {
     simplex s;
     /* start from the part vertex nearest the segment's middle direction */
     v3 mid = vscale(vadd(e0, e1), 0.5);
     s.n = 1;
-    s.a[0] = V3(P[0], P[1], P[2]);
-    s.b[0] = mid;
     {
-        /* support of C along -(a0 - mid): a better first point than an arbitrary vertex */
-        v3 d = vsub(s.a[0], mid);
+        /* support of C along -(P_0 - mid): a better first point than an arbitrary vertex */
+        v3 d = vsub(V3(P[0], P[1], P[2]), mid);
         double best = INFINITY;
         int bi = 0;
         for (int i = 0; i < np; ++i) {
@@ -192,8 +190,7 @@ static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *i
     v3 v = s.w[0];
     double lb = 0.0;
     *dir = V3(0, 0, 0);
-    int it;
-    for (it = 0; it < 64; ++it) {
+    for (int it = 0; it < 64; ++it) {
         double vv = vdot(v, v);
         if (vv <= 1e-30) { lb = 0.0; *dir = V3(0, 0, 0); break; }
         /* support of C = P - S along -v: part vertex minimising v . a, segment end maximising v . b */
@@ -223,7 +220,6 @@ static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, int *i
             if (inside) { lb = 0.0; *dir = V3(0, 0, 0); break; }
         }
     }
-    if (iters) *iters += it + 1;
     if (lb > 0.0 && dir->x == 0.0 && dir->y == 0.0 && dir->z == 0.0) lb = 0.0;
     if (wa) *wa = part_witness(&s, v);
     return lb;
@@ -344,14 +340,14 @@ static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, 
 }
 
 /* segment to part p (GJK or triangles; see above); *wa: the part's nearest point when wa */
-static double part_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir, int *iters, v3 *wa) {
+static double part_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir, v3 *wa) {
     if (o->part_leaves[p + 1] > o->part_leaves[p]) return mesh_distance(o, p, e0, e1, upper, dir, wa);
-    return gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, dir, iters, wa);
+    return gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, dir, wa);
 }
 
 /* capsule (segment e0 e1, radius r) to object: lower bound of the distance (<= 0: overlap) and
  * the unit direction capsule -> object of the nearest part (zero when overlapping) */
-static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir, int *iters) {
+static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir) {
     v3 mid = vscale(vadd(e0, e1), 0.5);
     v3 h = vscale(vsub(e1, e0), 0.5);
     double hl = sqrt(vdot(h, h));
@@ -363,8 +359,7 @@ static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir,
         double lbs = sqrt(vdot(vsub(mid, c), vsub(mid, c))) - hl - sp[3];
         if (lbs >= best) continue;
         v3 d;
-        double g;
-        g = part_distance(o, p, e0, e1, best, &d, iters, NULL);
+        double g = part_distance(o, p, e0, e1, best, &d, NULL);
         if (g < best) { best = g; *dir = d; }
         if (best <= 0.0) break;
     }
@@ -415,9 +410,7 @@ static int sweep_misses(const finger *f, const object *o, int j, double s_max) {
     v3 os[MAX_LINKS];
     double sm = 0.5 * s_max, trig[3];
     origins(f, sm, j, os, trig);
-    double phi = f->cum[j] * sm;
-    double c = cos(phi), sn = sin(phi);
-    v3 z = point9(os[j], L + 24, c, sn, 1.0 - c);
+    v3 z = point9(os[j], L + 24, trig[0], trig[1], trig[2]);
     double grow = L[33] + f->V[j] * 0.5 * s_max;
     for (int p = 0; p < o->nparts; ++p) {
         const double *sp = o->spheres + 4 * p;
@@ -457,13 +450,29 @@ static double slab_step(const finger *f, const object *o, int j, const v3 *os, c
     return step;
 }
 
-static double measure(const finger *f, const object *o, int j, double s, v3 *os, double *trig, v3 *dir,
-                      int *iters) {
+/* link j's capsule axis ends at fold s (and the joint origins and angle, as origins()) */
+static void link_axis(const finger *f, int j, double s, v3 *os, double *trig, v3 *e0, v3 *e1) {
     const double *L = f->links + LINK_STRIDE * j;
     origins(f, s, j, os, trig);
-    v3 e0 = point9(os[j], L + 2, trig[0], trig[1], trig[2]);
-    v3 e1 = point9(os[j], L + 11, trig[0], trig[1], trig[2]);
-    return capsule_distance(o, e0, e1, L[1], dir, iters);
+    *e0 = point9(os[j], L + 2, trig[0], trig[1], trig[2]);
+    *e1 = point9(os[j], L + 11, trig[0], trig[1], trig[2]);
+}
+
+static double measure(const finger *f, const object *o, int j, double s, v3 *os, double *trig, v3 *dir) {
+    v3 e0, e1;
+    link_axis(f, j, s, os, trig, &e0, &e1);
+    return capsule_distance(o, e0, e1, f->links[LINK_STRIDE * j + 1], dir);
+}
+
+/* the certified clear step of link j from its distance d (the longer of Lipschitz and slab) */
+static double clear_step(const finger *f, const object *o, int j, double d, const v3 *os, const double *trig,
+                         v3 dir, double lev, int slab, double slab_below) {
+    double step = (d - lev) / f->V[j];
+    if (slab && d < slab_below) {
+        double s2 = slab_step(f, o, j, os, trig, dir, lev);
+        if (s2 > step) step = s2;
+    }
+    return step;
 }
 
 enum { TOUCH = 0, NO_CONTACT = 1 };
@@ -590,19 +599,14 @@ static PyObject *search(PyObject *self, PyObject *args) {
         double horizon[MAX_LINKS];
         v3 os[MAX_LINKS], dir;
         double trig[3];
-        int evals = 0, iters = 0, code = NO_CONTACT, jt = -1;
+        int evals = 0, code = NO_CONTACT, jt = -1;
         double st = s_max, dt = 0.0;
         for (int j = 0; j < f.n; ++j) {
             if (broad && sweep_misses(&f, &o, j, s_max)) { horizon[j] = INFINITY; continue; }
-            double d = measure(&f, &o, j, 0.0, os, trig, &dir, &iters);
+            double d = measure(&f, &o, j, 0.0, os, trig, &dir);
             ++evals;
             if (d <= tol) { code = TOUCH; jt = j; st = 0.0; dt = d; break; }
-            double step = (d - lev) / f.V[j];
-            if (slab && d < slab_below) {
-                double s2 = slab_step(&f, &o, j, os, trig, dir, lev);
-                if (s2 > step) step = s2;
-            }
-            horizon[j] = step;
+            horizon[j] = clear_step(&f, &o, j, d, os, trig, dir, lev, slab, slab_below);
         }
         while (jt < 0) {
             int j = 0;
@@ -610,15 +614,10 @@ static PyObject *search(PyObject *self, PyObject *args) {
                 if (horizon[k] < horizon[j]) j = k;
             double s = horizon[j];
             if (!(s < s_max)) break;
-            double d = measure(&f, &o, j, s, os, trig, &dir, &iters);
+            double d = measure(&f, &o, j, s, os, trig, &dir);
             ++evals;
             if (d <= tol) { code = TOUCH; jt = j; st = s; dt = d; break; }
-            double step = (d - lev) / f.V[j];
-            if (slab && d < slab_below) {
-                double s2 = slab_step(&f, &o, j, os, trig, dir, lev);
-                if (s2 > step) step = s2;
-            }
-            horizon[j] = s + step;
+            horizon[j] = s + clear_step(&f, &o, j, d, os, trig, dir, lev, slab, slab_below);
             if (evals > 1000000) {
                 PyErr_SetString(PyExc_RuntimeError, "first-contact search did not converge");
                 goto done;
@@ -629,9 +628,8 @@ static PyObject *search(PyObject *self, PyObject *args) {
         if (!near) goto done;
         for (int j = 0; jt >= 0 && j < f.n; ++j) {
             const double *L = f.links + LINK_STRIDE * j;
-            origins(&f, st, j, os, trig);
-            v3 e0 = point9(os[j], L + 2, trig[0], trig[1], trig[2]);
-            v3 e1 = point9(os[j], L + 11, trig[0], trig[1], trig[2]);
+            v3 e0, e1;
+            link_axis(&f, j, st, os, trig, &e0, &e1);
             v3 mid = vscale(vadd(e0, e1), 0.5), h = vscale(vsub(e1, e0), 0.5);
             double hl = sqrt(vdot(h, h));
             for (int p = 0; p < o.nparts; ++p) {
@@ -639,7 +637,7 @@ static PyObject *search(PyObject *self, PyObject *args) {
                 v3 c = V3(sp[0], sp[1], sp[2]);
                 if (sqrt(vdot(vsub(mid, c), vsub(mid, c))) - hl - sp[3] - L[1] > margin) continue;
                 v3 wa = V3(0, 0, 0);
-                double d = part_distance(&o, p, e0, e1, INFINITY, &dir, &iters, &wa) - L[1];
+                double d = part_distance(&o, p, e0, e1, INFINITY, &dir, &wa) - L[1];
                 if (d > margin) continue;
                 PyObject *item = Py_BuildValue("(iid(ddd))", j, p, d, wa.x, wa.y, wa.z);
                 if (!item || PyList_Append(near, item) < 0) { Py_XDECREF(item); Py_DECREF(near); goto done; }
@@ -671,8 +669,7 @@ static PyObject *py_capsule_distance(PyObject *self, PyObject *args) {
     held h;
     if (parse_object(obj, &o, &h) < 0) return NULL;
     v3 dir;
-    int iters = 0;
-    double d = capsule_distance(&o, V3(a[0], a[1], a[2]), V3(b[0], b[1], b[2]), r, &dir, &iters);
+    double d = capsule_distance(&o, V3(a[0], a[1], a[2]), V3(b[0], b[1], b[2]), r, &dir);
     PyMem_Free(o.lb);
     release(&h);
     return Py_BuildValue("(d(ddd))", d, dir.x, dir.y, dir.z);
