@@ -1,7 +1,7 @@
 """Shared harness of the ROS pipeline benchmarks (latency, throughput).
 
 Starts cable_node -> contact_node -> grasp_node, with kinematics_node alongside, each its own
-process from a colcon build, with the package's ``config/<node>.yaml`` (the default object: a
+process from a colcon build, with the package's ``config/handgrasp.yaml`` (the default object: a
 cup-sized cylinder; gravity ``[0, -1, 0]``). A driver node in this process publishes
 ``/hand/wrist_angle`` at a paced rate with a distinct value per input, and records the receive
 time (``time.perf_counter_ns``, in its subscription callback) of ``/hand/joint_states``,
@@ -146,7 +146,7 @@ class Pipeline:
         self.i_mcp = list(self.config.joint_names).index("index_mcp")
         env = install_env(install)
         share = install / "handgrasp_ros" / "share" / "handgrasp_ros" / "config"
-        self.procs = {n: NodeProcess.start(install, n, env, params_file=share / f"{n}.yaml") for n in nodes}
+        self.procs = {n: NodeProcess.start(install, n, env, params_file=share / "handgrasp.yaml") for n in nodes}
         if not rclpy.ok():
             rclpy.init()
         self.node = rclpy.create_node(f"bench_pipeline_{os.getpid()}")

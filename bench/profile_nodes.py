@@ -27,7 +27,7 @@ sys.path.insert(0, str(REPO))
 
 
 def _load_params(node_name: str) -> list[str]:
-    return ["--ros-args", "--params-file", str(REPO / "config" / f"{node_name}.yaml")]
+    return ["--ros-args", "--params-file", str(REPO / "config" / "handgrasp.yaml")]
 
 
 def _grasp_step(grasp, gj, cloud) -> None:
@@ -48,9 +48,7 @@ def run(n: int = 600, profile: str | None = None) -> dict:
 
     if rclpy.ok():  # a context left by an earlier benchmark of the runner: start afresh with the params files
         rclpy.try_shutdown()
-    rclpy.init(args=_load_params("cable_node") + ["--params-file", str(REPO / "config" / "contact_node.yaml"),
-                                                   "--params-file", str(REPO / "config" / "grasp_node.yaml"),
-                                                   "--params-file", str(REPO / "config" / "kinematics_node.yaml")])
+    rclpy.init(args=_load_params("cable_node"))
     from handgrasp_ros.nodes.cable_node import CableNode
     from handgrasp_ros.nodes.contact_node import ContactNode
     from handgrasp_ros.nodes.grasp_node import GraspNode

@@ -27,3 +27,21 @@ def share_dir() -> Path:
 
 def default_hand_config() -> Path:
     return share_dir() / "config" / "raptor_hand.yaml"
+
+
+def shared_config() -> Path:
+    """The suite's one configuration, ``config/handgrasp.yaml`` (the params file of every node)."""
+    return share_dir() / "config" / "handgrasp.yaml"
+
+
+def node_parameters(node: str, path: Path | str | None = None) -> dict:
+    """The values a node gets from a ROS params file (default :func:`shared_config`): the ``/**``
+    section, then the node's own section over it (as rcl applies them). Keys the node does not
+    declare are included (the node ignores them)."""
+    import yaml
+
+    doc = yaml.safe_load(Path(path or shared_config()).read_text()) or {}
+    values: dict = {}
+    for key in ("/**", node, "/" + node):
+        values.update((doc.get(key) or {}).get("ros__parameters") or {})
+    return values

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 from scipy.optimize import brentq
 
 from bench.study_grid_contact import chain_points, grid_first_contact
@@ -16,6 +15,7 @@ from handgrasp_ros.contacts.first_contact import (
 )
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
 from geometry_helpers import inside_convex, l_shape
 
@@ -169,7 +169,7 @@ def test_agrees_with_the_study_grid(hand_config):
 
 
 def _cup(repo):
-    params = yaml.safe_load((repo / "config" / "contact_node.yaml").read_text())["contact_node"]["ros__parameters"]
+    params = node_parameters("contact_node", repo / "config" / "handgrasp.yaml")
     keys = ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")
     return load_object({k: params[k] for k in keys if k in params})
 

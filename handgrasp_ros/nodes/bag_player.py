@@ -34,13 +34,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from handgrasp_ros.bags import BagReader, is_latched
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.msg_types import message_class
+from handgrasp_ros.nodes.node_main import init_ros
+from handgrasp_ros.nodes.parameters import Param, ParameterSet
 from handgrasp_ros.nodes.stop_signal import stop_on_signals
 
 #: A rate factor at or above this (or <= 0) means "as fast as possible".
@@ -80,19 +81,29 @@ def _string_array(node: Node, name: str) -> list[str]:
         return []
 
 
+_PLAYBACK = "the bag is opened and its playback scheduled at start-up: restart the player"
+
+#: bag_player's parameters: all read at start-up (read-only at run time), checked there.
+PARAMETERS = (
+    Param("bag", "", "bag folder (or .mcap / .db3 file) to play", read_only=_PLAYBACK),
+    Param("rate", 1.0, "playback speed factor (<= 0 or >= 1000: as fast as possible)", low=-1.0, high=1e6,
+          read_only=_PLAYBACK),
+    Param("loop", False, "play the bag again and again", read_only=_PLAYBACK),
+    Param("topics", Parameter.Type.STRING_ARRAY, "topics to play (not given: all)", read_only=_PLAYBACK),
+    Param("remap", Parameter.Type.STRING_ARRAY, "remaps 'from:=to' of played topics", read_only=_PLAYBACK),
+    Param("clock", False, "also publish /clock from the bag's time", read_only=_PLAYBACK),
+    Param("wait_for_subscribers", 0, "subscribers to wait for on every played topic before playing",
+          low=0, high=1000, read_only=_PLAYBACK),
+    Param("wait_timeout", 10.0, "longest wait for them, s", low=0.0, high=3600.0, read_only=_PLAYBACK),
+    Param("exit_when_done", True, "exit once the bag is played", read_only=_PLAYBACK),
+    Param("validate", True, "check messages against the suite's rules before publishing", read_only=_PLAYBACK),
+)
+
+
 class BagPlayer(Node):
     def __init__(self) -> None:
         super().__init__("bag_player")
-        self.declare_parameter("bag", "")
-        self.declare_parameter("rate", 1.0)
-        self.declare_parameter("loop", False)
-        self.declare_parameter("topics", Parameter.Type.STRING_ARRAY)
-        self.declare_parameter("remap", Parameter.Type.STRING_ARRAY)
-        self.declare_parameter("clock", False)
-        self.declare_parameter("wait_for_subscribers", 0)
-        self.declare_parameter("wait_timeout", 10.0)
-        self.declare_parameter("exit_when_done", True)
-        self.declare_parameter("validate", True)
+        self.params = ParameterSet(self, PARAMETERS)
         path = str(self.get_parameter("bag").value)
         if not path:
             raise HandgraspError("parameter bag is empty: give the bag folder (or .mcap / .db3 file) to play")
@@ -209,7 +220,11 @@ class BagPlayer(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        init_ros(args)
+    except HandgraspError as e:
+        print(f"bag_player: error: {e}", file=sys.stderr)
+        return 2
     stop = stop_on_signals()
     node = None
     try:

@@ -31,6 +31,7 @@ from handgrasp_ros import topics as suite
 from handgrasp_ros.bags import BagWriter, make_qos, message_definition
 from handgrasp_ros.exceptions import BagError, HandgraspError
 from handgrasp_ros.nodes.msg_types import message_class, qos_numbers
+from handgrasp_ros.nodes.parameters import Param, ParameterSet
 from handgrasp_ros.nodes.node_main import run_node
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
@@ -49,16 +50,28 @@ def _string_array(node: Node, name: str) -> list[str]:
         return []
 
 
+_RECORDING = "the bag is opened and the topics subscribed at start-up: restart the recorder"
+
+#: bag_recorder's parameters: all read at start-up (read-only at run time), checked there.
+PARAMETERS = (
+    Param("output", "", "bag folder to write; empty: bags/handgrasp_<date>_<time>", read_only=_RECORDING),
+    Param("topics", sorted(suite.TOPIC_TYPES), "topics to record (default: every topic of the suite)",
+          read_only=_RECORDING),
+    Param("types", Parameter.Type.STRING_ARRAY, "message type per topic (not given / empty: discovered)",
+          read_only=_RECORDING),
+    Param("storage", "mcap", "bag storage", choices=("mcap", "sqlite3"), read_only=_RECORDING),
+    Param("chunk_kib", 64, "MCAP chunk size, KiB", low=1, high=1 << 20, read_only=_RECORDING),
+    Param("flush_interval", 0.5, "longest time a message stays unwritten, s", low=0.0, high=60.0, low_open=True,
+          read_only=_RECORDING),
+    Param("discovery_period", 0.5, "how often topics still without a publisher are looked up, s", low=0.0,
+          high=60.0, low_open=True, read_only=_RECORDING),
+)
+
+
 class BagRecorder(Node):
     def __init__(self) -> None:
         super().__init__("bag_recorder")
-        self.declare_parameter("output", "")
-        self.declare_parameter("topics", sorted(suite.TOPIC_TYPES))
-        self.declare_parameter("types", Parameter.Type.STRING_ARRAY)
-        self.declare_parameter("storage", "mcap")
-        self.declare_parameter("chunk_kib", 64)
-        self.declare_parameter("flush_interval", 0.5)
-        self.declare_parameter("discovery_period", 0.5)
+        self.params = ParameterSet(self, PARAMETERS)
         wanted = [str(t) for t in self.get_parameter("topics").value]
         types = _string_array(self, "types")
         if types and len(types) != len(wanted):

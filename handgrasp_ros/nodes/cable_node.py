@@ -8,7 +8,6 @@ plays a built-in profile (``profile``: hold | ramp | sine). Publishes
 
 from __future__ import annotations
 
-import math
 import sys
 
 from rclpy.node import Node
@@ -19,36 +18,42 @@ from handgrasp_ros import topics
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.cable import CableModel
 from handgrasp_ros.hand.config import load_hand_config
-from handgrasp_ros.hand.profiles import fold_profile
+from handgrasp_ros.hand.profiles import PROFILES, fold_profile
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
+
+
+#: cable_node's parameters (code defaults = config/handgrasp.yaml).
+PARAMETERS = (
+    HAND_CONFIG,
+    Param("rate_hz", 100.0, "joint-state rate without input, Hz", low=0.0, high=2000.0, low_open=True),
+    Param("profile", "", "built-in fold profile; empty: follow /hand/wrist_angle and /hand/cable_excursion",
+          choices=("",) + PROFILES),
+    Param("profile_period", 4.0, "profile period, s", low=0.0, high=3600.0, low_open=True),
+    Param("profile_amplitude", 1.0, "fold reached by the profile", low=0.0, high=1.0),
+    Param("initial_fold", 0.0, "fold before the first input", low=0.0, high=1.0,
+          read_only="the fold at start-up only: move the hand with /hand/wrist_angle or /hand/cable_excursion"),
+)
 
 
 class CableNode(Node):
     def __init__(self) -> None:
         super().__init__("cable_node")
-        self.declare_parameter("hand_config", "")
-        self.declare_parameter("rate_hz", 100.0)
-        self.declare_parameter("profile", "")
-        self.declare_parameter("profile_period", 4.0)
-        self.declare_parameter("profile_amplitude", 1.0)
-        self.declare_parameter("initial_fold", 0.0)
-        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.params = ParameterSet(self, PARAMETERS)
+        config = load_hand_config(self.params["hand_config"] or None)
         self.cable = CableModel(config)
         self.joint_names = config.joint_names
         self.bad = BadInputLog(self.get_logger())
-        self.fold = float(self.get_parameter("initial_fold").value)
-        self.profile = str(self.get_parameter("profile").value)
-        self.period = float(self.get_parameter("profile_period").value)
-        self.amplitude = float(self.get_parameter("profile_amplitude").value)
-        if self.profile:
-            fold_profile(self.profile, 0.0, self.period, self.amplitude)  # validates the parameters
-        rate = float(self.get_parameter("rate_hz").value)
-        if not (math.isfinite(rate) and rate > 0):
-            raise HandgraspError(f"parameter rate_hz must be > 0, got {rate}")
+        self.fold = float(self.params["initial_fold"])
+        self.profile = str(self.params["profile"])
+        self.period = float(self.params["profile_period"])
+        self.amplitude = float(self.params["profile_amplitude"])
+        rate = float(self.params["rate_hz"])
+        self.params.on_change(("rate_hz", "profile", "profile_period", "profile_amplitude"), self._prepare)
 
         self.pub_js = self.create_publisher(JointState, topics.JOINT_STATES, STREAM)
         self.pub_fold = self.create_publisher(Float64, topics.FOLD, STREAM)
@@ -60,11 +65,26 @@ class CableNode(Node):
         self._published_since_tick = False
         self.published = 0
         self._first_stamp = self._last_stamp = None
-        self.create_timer(1.0 / rate, self.on_timer)
+        self.timer = self.create_timer(1.0 / rate, self.on_timer)
         self.get_logger().info(
             f"cable_node: {len(self.joint_names)} joints at {rate:g} Hz"
             + (f", profile {self.profile} (period {self.period:g} s, amplitude {self.amplitude:g})" if self.profile else "")
         )
+
+    def _prepare(self, values, changed):
+        """rate_hz, profile, profile_period, profile_amplitude at run time (the next tick uses them)."""
+        def commit() -> None:
+            if "rate_hz" in changed:
+                self.timer.cancel()
+                self.destroy_timer(self.timer)
+                self.timer = self.create_timer(1.0 / float(values["rate_hz"]), self.on_timer)
+            if "profile" in changed:
+                self.profile = str(values["profile"])
+                self._t0 = self.get_clock().now()
+            self.period = float(values["profile_period"])
+            self.amplitude = float(values["profile_amplitude"])
+
+        return commit
 
     def _accept(self, kind: str, convert, value: float) -> None:
         try:

@@ -19,7 +19,6 @@ logged once, counted and dropped.
 
 from __future__ import annotations
 
-import math
 import sys
 
 from rclpy.node import Node
@@ -35,27 +34,34 @@ from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject
+
+
+#: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
+#: (:mod:`handgrasp_ros.nodes.object_params`) are added by :class:`ObjectInput`: contact_node owns them.
+PARAMETERS = (
+    HAND_CONFIG,
+    Param("mode", "any_link", "first-contact rule: any link may touch first, or the fingertip link must (the "
+          "rule of Hwang 2025)", choices=MODES),
+    Param("s_max", 1.0, "largest fold searched for a first contact", low=0.0, high=1.0, low_open=True),
+)
 
 
 class ContactNode(Node):
     def __init__(self) -> None:
         super().__init__("contact_node")
-        self.declare_parameter("hand_config", "")
-        self.declare_parameter("mode", "any_link")
-        self.declare_parameter("s_max", 1.0)
-        self.object_input = ObjectInput(self, on_change=lambda obj: self.get_logger().info(f"new object: {obj!r}"))
-        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.params = ParameterSet(self, PARAMETERS)
+        self.object_input = ObjectInput(self, self.params, owner=True,
+                                        on_change=lambda obj: self.get_logger().info(f"new object: {obj!r}"))
+        config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
         self.cable = self.kin.cable
         self.solver = FirstContactSolver(self.kin)
-        self.mode = str(self.get_parameter("mode").value)
-        if self.mode not in MODES:
-            raise HandgraspError(f"parameter mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        self.s_max = float(self.get_parameter("s_max").value)
-        if not (math.isfinite(self.s_max) and self.s_max > 0):
-            raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
+        self.mode = str(self.params["mode"])
+        self.s_max = float(self.params["s_max"])
+        self.params.on_change(("mode", "s_max"), self._prepare_search)
         self.bad = BadInputLog(self.get_logger())
         self.closure: HandClosure | None = None
         self._closure_version = -1
@@ -67,6 +73,14 @@ class ContactNode(Node):
             f"contact_node: mode {self.mode}, object {self.obj!r}" if self.obj is not None
             else f"contact_node: mode {self.mode}, no object yet (waiting for {topics.OBJECT_MESH})"
         )
+
+    def _prepare_search(self, values, changed):
+        """mode / s_max at run time: the first contacts are searched again for the next joint state."""
+        def commit() -> None:
+            self.mode, self.s_max = str(values["mode"]), float(values["s_max"])
+            self.closure = None
+
+        return commit
 
     # ------------------------------------------------------------------ object input
     @property

@@ -1,9 +1,10 @@
 """The main job (``make demo``): the node suite closes the hand on default objects in turn.
 
-Starts cable_node, kinematics_node, contact_node, grasp_node and rerun_node as separate
-processes, drives ``/hand/wrist_angle`` from open to a full fold for each object of
-``config/demo.yaml`` (the object is swapped at run time through the nodes' object
-parameters), reads the verdicts the suite publishes, stops every process it started, then
+Starts the nodes of ``launch/handgrasp.launch.xml`` (cable_node, kinematics_node,
+contact_node, grasp_node, rerun_node; read by :mod:`handgrasp_ros.nodes.launch_file`) as
+separate processes, drives ``/hand/wrist_angle`` from open to a full fold for each object of
+``config/demo.yaml`` (the object is swapped at run time through contact_node's object
+parameters; grasp_node and rerun_node follow it), reads the verdicts the suite publishes, stops every process it started, then
 prints one table, writes ``out/handgrasp_demo.rrd`` (Rerun), ``out/handgrasp_demo.png`` (a
 summary to look at without a viewer) and ``out/handgrasp_demo.json`` (the table's data).
 Exits non-zero, with the reason, if a node fails.
@@ -23,12 +24,13 @@ from typing import Any
 
 import yaml
 
+from handgrasp_ros.nodes.launch_file import LaunchNode, read_launch_file
 from handgrasp_ros.nodes.process import NodeProcess
 from handgrasp_ros.resources import share_dir
 
-NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node")
-#: Nodes whose object is swapped for each demo object.
-OBJECT_NODES = ("contact_node", "grasp_node", "rerun_node")
+#: The node that owns the object: it is swapped there for each demo object; grasp_node and
+#: rerun_node follow it (``object_source``).
+OBJECT_NODES = ("contact_node",)
 OUT = Path("out")
 
 
@@ -82,18 +84,18 @@ def parameter_values(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 class NodeProcesses:
-    """The suite's node processes (``python -m handgrasp_ros.nodes.<node>``), stopped together."""
+    """The suite's node processes, stopped together: each ``<node>`` of the launch file run as
+    ``python -m handgrasp_ros.nodes.<exec>`` with the file's params files and params."""
 
     def __init__(self, logs: Path) -> None:
         self.logs = logs
         self.procs: dict[str, NodeProcess] = {}
 
-    def start(self, name: str, params: dict[str, Any]) -> None:
-        args = [sys.executable, "-m", f"handgrasp_ros.nodes.{name}", "--ros-args"]
-        for k, v in params.items():
-            args += ["-p", f"{k}:={_param_text(v)}"]
+    def start(self, node: LaunchNode, params: dict[str, Any]) -> None:
+        """Start ``node`` with ``params`` set after the launch file's (``-p``, they win)."""
+        args = [sys.executable, "-m", node.module, *node.ros_args(params)]
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.procs[name] = NodeProcess(name, args, env, self.logs / f"{name}.log")
+        self.procs[node.name] = NodeProcess(node.name, args, env, self.logs / f"{node.name}.log")
 
     def check(self) -> None:
         for name, p in self.procs.items():
@@ -105,16 +107,6 @@ class NodeProcesses:
         for p in self.procs.values():  # all at once: each drains while the others stop
             p.interrupt()
         return {name: p.stop(timeout) for name, p in self.procs.items()}
-
-
-def _param_text(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, list):
-        return "[" + ",".join(_param_text(x) for x in v) + "]"
-    if isinstance(v, str):
-        return v if v else "''"
-    return repr(v)
 
 
 class DemoDriver:
@@ -276,16 +268,16 @@ def main(argv: list[str] | None = None) -> int:
                     "fatigue_free_fraction": float(cfg["fatigue_free_fraction"])}
     first = parameter_values(runs[0].spec)
     procs = NodeProcesses(logs)
-    print(f"starting {', '.join(NODES)} (logs in {logs}/)")
+    suite = read_launch_file().nodes({"rerun": "true", "rerun_save": str(rrd.resolve())})
+    print(f"starting {', '.join(n.name for n in suite)} (logs in {logs}/)")
     if skipped:
         print(f"skipping {', '.join(skipped)}: {ycb_root} is absent")
     driver = None
     try:
-        procs.start("cable_node", {})
-        procs.start("kinematics_node", {})
-        procs.start("contact_node", first)
-        procs.start("grasp_node", {**first, **grasp_params})
-        procs.start("rerun_node", {**first, "save": str(rrd.resolve()), "mu": float(cfg["mu"])})
+        overrides = {"contact_node": first, "grasp_node": {**first, **grasp_params},
+                     "rerun_node": {**first, "mu": float(cfg["mu"])}}
+        for node in suite:
+            procs.start(node, overrides.get(node.name, {}))
         driver = DemoDriver(procs)
         from handgrasp_ros.hand.cable import CableModel
         from handgrasp_ros.hand.config import load_hand_config

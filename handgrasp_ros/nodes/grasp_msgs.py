@@ -6,6 +6,7 @@ Conversions only: the numbers come from :func:`handgrasp_ros.grasp.analyse_grasp
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -20,6 +21,56 @@ from handgrasp_ros.grasp.contact_frame import contact_basis
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 STATUS_NAME = "handgrasp_ros: grasp"
+
+
+@dataclass(frozen=True)
+class ResultOutputs:
+    """The numbers of one analysis as the result topics carry them (see :func:`result_outputs`).
+
+    Attributes:
+        wrenches: finger (and ``palm`` when the palm touches) -> (6,) wrench on the object,
+            N / N m, palm frame, about the object centroid.
+        net: (6,) their sum.
+        forces: (3,) force per contact, N (the markers' arrows).
+        tension_N: least total cable tension, N; NaN when the grasp cannot hold.
+        required_tension_N: least total cable tension of the forces that balance gravity,
+            N, even over the wearer's limit; NaN when no such forces exist.
+    """
+
+    wrenches: dict[str, np.ndarray]
+    net: np.ndarray
+    forces: list[np.ndarray]
+    tension_N: float
+    required_tension_N: float
+
+
+def result_outputs(result: GraspResult, wrenches: Mapping[str, np.ndarray], fingers: Sequence[str]) -> ResultOutputs:
+    """The one meaning of "cannot hold" on every result topic.
+
+    The grasp holds (verdict ``holds = true``): the wrenches are those of the min-norm contact
+    forces, so ``/grasp/wrench/net`` = -m g (gravity_direction x 9.80665 m/s^2 x mass), and
+    ``/grasp/cable_tension`` is the least total tension (within the limit).
+    It cannot hold (``holds = false``: no contact, gravity not resistible, tension over the
+    limit, solver failure): every wrench (net included) is zero, the hand holds nothing, and
+    the tension is NaN; the verdict says why (``reason_code``) and carries the tension the
+    balancing forces would need, when they exist, as ``required_cable_tension_N``. The tension
+    is the only result topic that can carry a non-finite value.
+
+    ``wrenches``: finger -> (6,) wrench of the analysis (missing fingers touch nothing).
+    """
+    t = result.tension
+    required = float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else float("nan")
+    names = list(fingers) + (["palm"] if "palm" in wrenches else [])
+    if result.holds:
+        out = {f: np.asarray(wrenches.get(f, np.zeros(6)), dtype=float) for f in names}
+        forces = [np.asarray(cf.force_N, dtype=float) for cf in result.forces]
+        tension = required
+    else:
+        out = {f: np.zeros(6) for f in names}
+        forces = [np.zeros(3) for _ in result.contacts]
+        tension = float("nan")
+    net = np.sum(list(out.values()), axis=0) if out else np.zeros(6)
+    return ResultOutputs(out, net, forces, tension, required)
 
 
 def wrench_msg(w: np.ndarray, header: Header) -> WrenchStamped:
@@ -40,8 +91,12 @@ def _kv(key: str, value) -> KeyValue:
     return KeyValue(key=key, value=text)
 
 
-def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float, solve_time_s: float) -> DiagnosticArray:
-    """The verdict: level OK (holds + force closure) / WARN (holds only) / ERROR, the reason, key-values."""
+def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float, solve_time_s: float,
+                outputs: ResultOutputs | None = None) -> DiagnosticArray:
+    """The verdict: level OK (holds + force closure) / WARN (holds only) / ERROR, the reason, key-values.
+
+    ``cable_tension_N`` is the value of ``/grasp/cable_tension`` for the same stamp (NaN when
+    it cannot hold): the verdict is the stamped source of the tension."""
     st = DiagnosticStatus(level=LEVELS[result.level], name=STATUS_NAME, message=result.reason, hardware_id=object_name)
     t = result.tension
     values = [
@@ -52,7 +107,10 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
         ("force_closure_margin", float(result.force_closure_margin)),
         ("epsilon", float("nan") if result.epsilon is None else float(result.epsilon)),
         ("contacts", len(result.contacts)),
-        ("cable_tension_N", float("nan") if t is None else float(t.total_N)),
+        ("cable_tension_N", outputs.tension_N if outputs is not None else
+         (float("nan") if t is None else float(t.total_N))),
+        ("required_cable_tension_N", outputs.required_tension_N if outputs is not None else
+         (float("nan") if t is None else float(t.total_N))),
         ("cable_tension_ratio", float("nan") if t is None else float(t.ratio)),
         ("object", object_name),
         ("mass_kg", float(mass)),

@@ -14,7 +14,6 @@ state of the touching fingers, same object) is not analysed again: the last resu
 
 from __future__ import annotations
 
-import math
 import sys
 from collections import OrderedDict, deque
 
@@ -35,11 +34,48 @@ from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
+from handgrasp_ros.nodes.grasp_msgs import ResultOutputs, markers_msg, result_outputs, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM
+from handgrasp_ros.nodes.parameters import (
+    CONE_FACETS,
+    CONTACT_MODEL,
+    GRAVITY_DIRECTION,
+    HAND_CONFIG,
+    MU,
+    Param,
+    ParameterSet,
+)
+from handgrasp_ros.nodes.qos import LATCHED, STREAM
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
+
+#: grasp_node's parameters (code defaults = config/handgrasp.yaml). All but hand_config are
+#: applied at run time (the next contact cloud is analysed with them); the object parameters
+#: follow ``object_source`` (:class:`ObjectInput`).
+PARAMETERS = (
+    HAND_CONFIG,
+    MU,
+    CONTACT_MODEL,
+    CONE_FACETS,
+    GRAVITY_DIRECTION,
+    Param("epsilon", "auto", "epsilon quality: when force closure, always or never", choices=tuple(EPSILON_CHOICES)),
+    Param("wearer_max_cable_force_N", 200.0, "the wearer's maximum cable force, N", low=0.0, high=5000.0,
+          low_open=True),
+    Param("fatigue_free_fraction", 0.2, "fraction of the maximum the wearer sustains without fatigue "
+          "(limit = fraction x maximum)", low=0.0, high=1.0, low_open=True),
+    Param("marker_force_scale", 0.01, "m of arrow per N in /grasp/markers", low=0.0, high=1.0, low_open=True),
+)
+SETTINGS_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
+
+
+def settings_from_values(values) -> GraspSettings:
+    """The analysis settings of grasp_node's (already validated) parameter values."""
+    return GraspSettings(mu=float(values["mu"]), model=str(values["contact_model"]),
+                         cone_facets=int(values["cone_facets"]),
+                         gravity_direction=tuple(float(x) for x in values["gravity_direction"]),
+                         compute_epsilon=EPSILON_CHOICES[str(values["epsilon"])],
+                         wearer_max_cable_force_N=float(values["wearer_max_cable_force_N"]),
+                         fatigue_free_fraction=float(values["fatigue_free_fraction"]))
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
 JOINT_STATE_HISTORY = 200
 
@@ -47,19 +83,13 @@ JOINT_STATE_HISTORY = 200
 class GraspNode(Node):
     def __init__(self) -> None:
         super().__init__("grasp_node")
-        self.declare_parameter("hand_config", "")
-        self.declare_parameter("mu", 0.5)
-        self.declare_parameter("contact_model", "hard_finger")
-        self.declare_parameter("cone_facets", 8)
-        self.declare_parameter("gravity_direction", [0.0, 0.0, -1.0])
-        self.declare_parameter("epsilon", "auto")
-        self.declare_parameter("wearer_max_cable_force_N", 200.0)
-        self.declare_parameter("fatigue_free_fraction", 0.2)
-        self.declare_parameter("marker_force_scale", 0.01)
-        self.object_input = ObjectInput(self)
-        self.kin = HandKinematics(load_hand_config(self.get_parameter("hand_config").value or None))
-        self.settings = self._settings()
-        self.force_scale = float(self.get_parameter("marker_force_scale").value)
+        self.params = ParameterSet(self, PARAMETERS)
+        self.object_input = ObjectInput(self, self.params, owner=False)
+        self.kin = HandKinematics(load_hand_config(self.params["hand_config"] or None))
+        self.settings = settings_from_values(self.params.values())
+        self.force_scale = float(self.params["marker_force_scale"])
+        self.settings_version = 0
+        self.params.on_change(SETTINGS_PARAMETERS, self._prepare_settings)
         self.bad = BadInputLog(self.get_logger())
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
@@ -73,7 +103,7 @@ class GraspNode(Node):
                            for f in self.fingers + ("palm",)}
         self.pub_net = self.create_publisher(WrenchStamped, topics.WRENCH_NET, STREAM)
         self.pub_tension = self.create_publisher(Float64, topics.CABLE_TENSION, STREAM)
-        self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED_STREAM)
+        self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED)
         self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
         self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
@@ -82,21 +112,16 @@ class GraspNode(Node):
         obj = self.object_input.obj
         self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
 
-    def _settings(self) -> GraspSettings:
-        p = lambda name: self.get_parameter(name).value  # noqa: E731
-        eps = str(p("epsilon"))
-        if eps not in EPSILON_CHOICES:
-            raise HandgraspError(f"parameter epsilon must be one of {', '.join(EPSILON_CHOICES)}, got {eps!r}")
-        g = [float(x) for x in p("gravity_direction")]
-        if len(g) != 3 or not all(math.isfinite(x) for x in g) or math.hypot(*g) < 1e-9:
-            raise HandgraspError(f"parameter gravity_direction must be a finite non-zero 3-vector, got {g}")
-        model = str(p("contact_model"))
-        if model not in ("frictionless", "hard_finger", "soft_finger"):
-            raise HandgraspError(f"parameter contact_model must be frictionless, hard_finger or soft_finger, got {model!r}")
-        return GraspSettings(mu=float(p("mu")), model=model, cone_facets=int(p("cone_facets")),
-                             gravity_direction=tuple(g), compute_epsilon=EPSILON_CHOICES[eps],
-                             wearer_max_cable_force_N=float(p("wearer_max_cable_force_N")),
-                             fatigue_free_fraction=float(p("fatigue_free_fraction")))
+    def _prepare_settings(self, values, changed):
+        """Analysis parameters at run time: the next contact cloud is analysed with them."""
+        settings = settings_from_values(values)
+
+        def commit() -> None:
+            self.settings = settings
+            self.force_scale = float(values["marker_force_scale"])
+            self.settings_version += 1
+
+        return commit
 
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, msg: JointState) -> None:
@@ -153,7 +178,7 @@ class GraspNode(Node):
             angles = self.kin.angles_from_folds(0.0)
         # Only the touching fingers' joints enter the analysis (their contact Jacobians).
         touching = sorted({c.finger for c in contacts if c.finger != "palm"})
-        key = (bytes(msg.data), self.object_input.version,
+        key = (bytes(msg.data), self.object_input.version, self.settings_version,
                tuple(angles[self.kin.cable.finger_slice(f)].tobytes() for f in touching))
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
@@ -166,34 +191,32 @@ class GraspNode(Node):
         self.analysed += 1
         forces = [cf.force_N for cf in result.forces]
         torsions = [cf.torsion_Nm for cf in result.forces]
-        wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces else {}
-        out = self._messages(msg.header, result, wrenches, forces, obj.name, obj.mass)
+        wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces and result.holds else {}
+        if any(c.finger == "palm" for c in result.contacts):
+            wrenches.setdefault("palm", np.zeros(6))
+        outputs = result_outputs(result, wrenches, self.fingers)
+        out = self._messages(msg.header, result, outputs, obj.name, obj.mass)
         self._last_key, self._last_out = key, out
         self._send(out, msg.header.stamp)
 
     # ------------------------------------------------------------------ outputs
-    def _messages(self, cloud_header: Header, result, wrenches, forces, name: str, mass: float) -> list[tuple]:
+    def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float) -> list[tuple]:
         """(publisher, message) of every output of one analysis, built once.
 
-        An unchanged contact set republishes these with the new stamp (:meth:`_send`): building
-        the markers and the verdict again for every cloud cost ~3 ms of the ~3.5 ms per message.
+        ``outputs`` (:func:`~handgrasp_ros.nodes.grasp_msgs.result_outputs`) holds the one
+        meaning of "cannot hold" on every topic. An unchanged contact set republishes these with
+        the new stamp (:meth:`_send`): building the markers and the verdict again for every
+        cloud cost ~3 ms of the ~3.5 ms per message.
         """
         header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
-        out: list[tuple] = []
-        net = np.zeros(6)
-        for f in self.fingers + ("palm",):
-            w = wrenches.get(f)
-            if w is None and f == "palm":
-                continue
-            w = np.zeros(6) if w is None else w
-            net += w
-            out.append((self.pub_wrench[f], wrench_msg(w, header)))
-        out.append((self.pub_net, wrench_msg(net, header)))
-        t = result.tension
-        out.append((self.pub_tension, Float64(data=float(t.total_N) if t is not None and t.feasible else float("nan"))))
+        out: list[tuple] = [(self.pub_wrench[f], wrench_msg(w, header)) for f, w in outputs.wrenches.items()]
+        out.append((self.pub_net, wrench_msg(outputs.net, header)))
+        out.append((self.pub_tension, Float64(data=outputs.tension_N)))
         out.append((self.pub_closure, Bool(data=bool(result.force_closure))))
-        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0))))
-        out.append((self.pub_markers, markers_msg(result.contacts, forces, self.settings.mu, header, self.force_scale)))
+        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0),
+                                                  outputs)))
+        out.append((self.pub_markers, markers_msg(result.contacts, outputs.forces, self.settings.mu, header,
+                                                  self.force_scale)))
         return out
 
     @staticmethod

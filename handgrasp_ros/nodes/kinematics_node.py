@@ -43,6 +43,7 @@ from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 
 
@@ -93,20 +94,27 @@ def _pose(T: np.ndarray) -> Pose:
     return p
 
 
+#: kinematics_node's parameters (code defaults = config/handgrasp.yaml).
+PARAMETERS = (
+    HAND_CONFIG,
+    Param("fabrik_tolerance", 1e-4, "tip distance that counts as reached, m", low=0.0, high=0.1, low_open=True),
+    Param("fabrik_max_iterations", 30, "FABRIK iterations (forward + backward reach) per IK target", low=1, high=10000),
+)
+
+
 class KinematicsNode(Node):
     def __init__(self) -> None:
         super().__init__("kinematics_node")
-        self.declare_parameter("hand_config", "")
-        self.declare_parameter("fabrik_tolerance", 1e-4)
-        self.declare_parameter("fabrik_max_iterations", 30)
-        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        self.params = ParameterSet(self, PARAMETERS)
+        config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
         self.kin.model  # load Pinocchio now (HandKinematics defers it), not in the first callback
         self.ik = FabrikSolver(
             config,
-            tolerance=float(self.get_parameter("fabrik_tolerance").value),
-            max_iterations=int(self.get_parameter("fabrik_max_iterations").value),
+            tolerance=float(self.params["fabrik_tolerance"]),
+            max_iterations=int(self.params["fabrik_max_iterations"]),
         )
+        self.params.on_change(("fabrik_tolerance", "fabrik_max_iterations"), self._prepare_ik)
         self.bad = BadInputLog(self.get_logger())
         self.states = {t: JointStateMerger(self.kin.joint_names) for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES)}
         self.pub_tips = self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM)
@@ -119,6 +127,14 @@ class KinematicsNode(Node):
             f"kinematics_node: {len(self.kin.joint_names)} joints, fingers {', '.join(config.finger_names)}; "
             f"FABRIK tolerance {self.ik.tolerance:g} m, max {self.ik.max_iterations} iterations"
         )
+
+    def _prepare_ik(self, values, changed):
+        """FABRIK tolerance and iteration cap at run time (the next IK target uses them)."""
+        def commit() -> None:
+            self.ik.tolerance = float(values["fabrik_tolerance"])
+            self.ik.max_iterations = int(values["fabrik_max_iterations"])
+
+        return commit
 
     def on_joint_state(self, topic: str, msg: JointState) -> None:
         try:

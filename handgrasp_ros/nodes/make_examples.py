@@ -3,8 +3,7 @@
 ``python -m handgrasp_ros.nodes.make_examples [--out msg_examples] [--logs DIR]``
 
 Runs the node suite from the source tree (``python -m handgrasp_ros.nodes.<node>`` processes:
-cable_node, kinematics_node, contact_node with ``config/contact_node.yaml``, grasp_node with
-``config/grasp_node.yaml``), records every suite topic with the suite's own ``bag_recorder``,
+cable_node, kinematics_node, contact_node and grasp_node with ``config/handgrasp.yaml``), records every suite topic with the suite's own ``bag_recorder``,
 publishes a wrist-flexion ramp on ``/hand/wrist_angle`` (0 to 1.05 rad, 201 messages at 100 Hz,
 ~2 s) and then one IK target, and writes
 
@@ -38,6 +37,7 @@ import yaml
 
 from handgrasp_ros import topics
 from handgrasp_ros.nodes.process import NodeProcess
+from handgrasp_ros.resources import node_parameters
 
 REPO = Path(__file__).resolve().parents[2]
 SUITE = ("cable_node", "kinematics_node", "contact_node", "grasp_node")
@@ -67,8 +67,7 @@ def node_ros_args(node: str, repo: Path = REPO, cable_rate_hz: float = REPLAY_RA
                   overrides: Mapping[str, Mapping[str, str]] | None = None) -> list[str]:
     """``--ros-args`` of a suite node for a replay run (config files of ``repo``, ``-p`` overrides)."""
     args = ["--ros-args"]
-    if node in ("contact_node", "grasp_node"):
-        args += ["--params-file", str(repo / "config" / f"{node}.yaml")]
+    args += ["--params-file", str(repo / "config" / "handgrasp.yaml")]
     params = {"rate_hz": repr(float(cable_rate_hz))} if node == "cable_node" else {}
     params.update((overrides or {}).get(node, {}))
     for k, v in params.items():
@@ -167,7 +166,7 @@ def _hand_made_inputs() -> dict[str, object]:
 
     pose = PoseStamped()
     pose.header.frame_id = topics.PALM_FRAME
-    cfg = yaml.safe_load((REPO / "config" / "contact_node.yaml").read_text())["contact_node"]["ros__parameters"]
+    cfg = node_parameters("contact_node", REPO / "config" / "handgrasp.yaml")
     pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in cfg["position"])
     roll = float(cfg["orientation_rpy"][0])  # rpy (roll, 0, 0) -> quaternion (x, y, z, w)
     pose.pose.orientation.x, pose.pose.orientation.w = float(np.sin(roll / 2)), float(np.cos(roll / 2))

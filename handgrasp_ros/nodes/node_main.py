@@ -16,12 +16,16 @@ import sys
 from typing import Callable
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.exceptions import ConfigError, HandgraspError
 from handgrasp_ros.nodes.stop_signal import stop_on_signals
+
+RCLError = _rclpy.RCLError
 
 
 def make_executor(events: bool = True) -> Executor:
@@ -43,16 +47,32 @@ def make_executor(events: bool = True) -> Executor:
     return SingleThreadedExecutor()
 
 
+def init_ros(args: list[str] | None = None) -> None:
+    """``rclpy.init`` without rclpy's signal handlers; a command line or params file rcl cannot
+    parse (e.g. a YAML list mixing types, a key without a value) raises :class:`ConfigError`
+    with rcl's message instead of an RCLError traceback."""
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as e:
+        rclpy.try_shutdown()
+        why = str(e).splitlines()[0].split(", at /")[0].removeprefix("failed to initialize rcl: ")
+        raise ConfigError(f"cannot read the ROS arguments / params file: {why}") from None
+
+
 def run_node(name: str, factory: Callable[[], Node], args: list[str] | None = None, *,
              events_executor: bool = True) -> int:
     """Build the node with ``factory`` and spin it until a stop signal; returns the exit code.
 
     ``events_executor``: spin with rclpy's events executor (see :func:`make_executor`)."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        init_ros(args)
+    except HandgraspError as e:
+        print(f"{name}: error: {e}", file=sys.stderr)
+        return 2
     stop = stop_on_signals()
     try:
         node = factory()
-    except HandgraspError as e:
+    except (HandgraspError, ParameterException) as e:
         print(f"{name}: error: {e}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2

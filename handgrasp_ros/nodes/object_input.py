@@ -1,26 +1,32 @@
 """The object a node works on: from parameters, replaced by /grasp/object and /grasp/object_pose.
 
-Shared by contact_node and grasp_node so both see the same object the same way.
+Shared by contact_node, grasp_node and rerun_node so all see the same object the same way.
+One node owns the object parameters (contact_node: the object it closes the hand on); the
+others follow it (``object_source``, default ``/contact_node``): they start from the same
+shared values (``/**:`` section of config/handgrasp.yaml), copy the owner's values once it is
+up (its GetParameters service) and every later change (its ``/parameter_events``), and refuse
+a direct change of their own object parameters with the reason. Mass, centroid and shape are
+then computed by the same loader from the same values in every node.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import dataclasses
+from typing import Any, Callable
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterEvent
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import parameter_value_to_python
+from rclpy.qos import qos_profile_parameter_events
 
 from handgrasp_ros.exceptions import HandgraspError, ObjectError
-from handgrasp_ros.nodes.object_params import (
-    OBJECT_PARAMETERS,
-    declare_object_parameters,
-    object_from_parameters,
-    spec_from_values,
-)
+from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS, OBJECT_PARAMS, object_from_parameters, spec_from_values
+from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
 
@@ -58,21 +64,78 @@ def mesh_arrays(msg: Mesh) -> tuple[np.ndarray, np.ndarray]:
 class ObjectInput:
     """The current object of a node and a version number that changes with it.
 
-    Declares the shared object parameters on ``node``; :meth:`on_mesh` and :meth:`on_pose`
-    raise :class:`ObjectError` for bad messages (the node drops them with the reason).
-    Setting the object parameters at run time (``ros2 param set``, or the
-    SetParametersAtomically service for several at once) loads the new object; a spec that
-    does not load is refused with the reason, and the old object stays.
+    Declares the shared object parameters in ``params``. ``owner``: this node owns them
+    (writable at run time: a spec that does not load is refused with the reason and the old
+    object stays); otherwise the node also declares ``object_source`` and follows that node's
+    object parameters (see the module doc). :meth:`on_mesh` and :meth:`on_pose` raise
+    :class:`ObjectError` for bad messages (the node drops them with the reason).
     """
 
-    def __init__(self, node, on_change: Callable[[GraspObject | None], None] | None = None) -> None:
+    def __init__(self, node, params: ParameterSet, on_change: Callable[[GraspObject | None], None] | None = None,
+                 *, owner: bool = True) -> None:
         self._node = node
+        self._params = params
         self._on_change = on_change
-        declare_object_parameters(node)
+        self.source = ""
+        if not owner:
+            params.add(OBJECT_SOURCE)
+            self.source = str(params["object_source"])
+        why = f"the object is owned by {self.source}: set it there (object_source)" if self.source else ""
+        for p in OBJECT_PARAMS:
+            params.add(dataclasses.replace(p, read_only=why) if why else p)
         self.obj: GraspObject | None = object_from_parameters(node)
         self.version = 0
-        node.add_on_set_parameters_callback(self._on_set_parameters)
+        self.mirrored = 0
+        params.on_change(OBJECT_PARAMETERS, self._prepare)
+        if self.source:
+            self._events_seen = 0
+            node.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
+                                     qos_profile_parameter_events)
+            self._client = node.create_client(GetParameters, f"{self.source}/get_parameters")
+            self._sync_timer = node.create_timer(0.25, self._sync_once)
 
+    # ------------------------------------------------------------------ following the owner
+    def _mirror(self, values: dict[str, Any], what: str) -> None:
+        values = {k: v for k, v in values.items() if k in OBJECT_PARAMETERS and v is not None}
+        if not values:
+            return
+        current = self._params.values()
+        if all(current.get(k) == (list(v) if isinstance(v, (list, tuple)) else v) for k, v in values.items()):
+            return
+        result = self._params.set_internal({k: (list(v) if isinstance(v, (list, tuple)) else v)
+                                            for k, v in values.items()})
+        if result.successful:
+            self.mirrored += 1
+            self._node.get_logger().info(f"object from {self.source} ({what}): {self.obj!r}")
+        else:
+            self._node.get_logger().warning(f"object from {self.source} ({what}) refused: {result.reason}")
+
+    def _on_parameter_event(self, msg: ParameterEvent) -> None:
+        if msg.node != self.source:
+            return
+        self._events_seen += 1
+        self._mirror({p.name: parameter_value_to_python(p.value)
+                      for p in list(msg.new_parameters) + list(msg.changed_parameters)}, "parameter event")
+
+    def _sync_once(self) -> None:
+        """Once the owner's GetParameters service is up: copy its object parameters (a later
+        parameter event, if one came first, is newer and wins)."""
+        if not self._client.service_is_ready():
+            return
+        self._sync_timer.cancel()
+        events_before = self._events_seen
+        names = list(OBJECT_PARAMETERS)
+        future = self._client.call_async(GetParameters.Request(names=names))
+
+        def done(fut) -> None:
+            if self._events_seen != events_before or fut.result() is None:
+                return
+            self._mirror({n: parameter_value_to_python(v) for n, v in zip(names, fut.result().values)},
+                         "start-up copy")
+
+        future.add_done_callback(done)
+
+    # ------------------------------------------------------------------ inputs
     def subscribe(self, bad) -> None:
         """Subscribe ``/grasp/object`` and ``/grasp/object_pose``; a bad message is dropped via ``bad``
         (a :class:`~handgrasp_ros.nodes.bad_input.BadInputLog`) with its reason."""
@@ -96,19 +159,11 @@ class ObjectInput:
             self._on_change(obj)
         return obj
 
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        changes = {p.name: p.value for p in params if p.name in OBJECT_PARAMETERS}
-        if not changes:
-            return SetParametersResult(successful=True)
-        values = {name: self._node.get_parameter(name).value for name in OBJECT_PARAMETERS}
-        values.update(changes)
-        try:
-            spec = spec_from_values(values)
-            obj = load_object(spec) if spec is not None else None
-        except HandgraspError as e:
-            return SetParametersResult(successful=False, reason=str(e))
-        self._changed(obj)
-        return SetParametersResult(successful=True)
+    def _prepare(self, values: dict[str, Any], changed: set[str]):
+        """Load the object of the new values (raises ObjectError to refuse them)."""
+        spec = spec_from_values(values)
+        obj = load_object(spec) if spec is not None else None
+        return lambda: self._changed(obj)
 
     def on_mesh(self, msg: Mesh) -> GraspObject:
         v, t = mesh_arrays(msg)

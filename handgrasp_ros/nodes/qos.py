@@ -5,19 +5,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 #: Streams: reliable, keep the last 100 (joint states at up to 1 kHz must not drop).
 STREAM = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
-#: Latched: a late subscriber still gets the last message (/robot_description, /grasp/force_closure).
+#: Latched: a late subscriber gets the latest message only (depth 1), never a stale history
+#: (/robot_description, /grasp/force_closure). A recorder that must keep every result subscribes
+#: /grasp/verdict (a stream; its force_closure key carries the same value with the stamp).
 LATCHED = QoSProfile(
     depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    history=HistoryPolicy.KEEP_LAST,
-)
-
-#: Latched stream (/grasp/force_closure): transient local, but a history of 100 so that a slow
-#: reliable reader does not lose results overwritten before they were acknowledged (seen with
-#: depth 1 while recording under load); a late subscriber still gets the latest.
-LATCHED_STREAM = QoSProfile(
-    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
     history=HistoryPolicy.KEEP_LAST,

@@ -42,6 +42,7 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.parameters import CONE_FACETS, HAND_CONFIG, MU, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
@@ -53,30 +54,37 @@ def _stamp_or_now(node: Node, header) -> Nanos:
     return Nanos(ns if ns > 0 else node.get_clock().now().nanoseconds)
 
 
+_SINK = "the recording (file, viewer connection or served viewer) is opened at start-up: restart the node"
+
+#: rerun_node's parameters (code defaults = config/handgrasp.yaml); the object parameters follow
+#: ``object_source`` (:class:`ObjectInput`).
+PARAMETERS = (
+    Param("save", "", "path of an .rrd recording to write; empty: no file", read_only=_SINK),
+    Param("connect", "", "URL of a running Rerun viewer / proxy; empty: serve one", read_only=_SINK),
+    Param("grpc_port", 9876, "port of the served viewer's gRPC proxy (0: a free port)", low=0, high=65535,
+          read_only=_SINK),
+    Param("web_port", 9090, "port of the served web viewer (0: a free port)", low=0, high=65535, read_only=_SINK),
+    HAND_CONFIG,
+    MU,
+    CONE_FACETS,
+)
+
+
 class RerunNode(Node):
     def __init__(self) -> None:
         super().__init__("rerun_node")
-        self.declare_parameter("save", "")
-        self.declare_parameter("connect", "")
-        self.declare_parameter("grpc_port", 9876)
-        self.declare_parameter("web_port", 9090)
-        self.declare_parameter("hand_config", "")
-        self.declare_parameter("mu", 0.5)
-        self.declare_parameter("cone_facets", 8)
+        self.params = ParameterSet(self, PARAMETERS)
         self.bad = BadInputLog(self.get_logger())
-        config = load_hand_config(self.get_parameter("hand_config").value or None)
+        config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
-        self.mu = float(self.get_parameter("mu").value)
-        self.cone_facets = int(self.get_parameter("cone_facets").value)
-        if not (math.isfinite(self.mu) and self.mu >= 0):
-            raise HandgraspError(f"parameter mu must be >= 0, got {self.mu}")
-        if self.cone_facets < 3:
-            raise HandgraspError(f"parameter cone_facets must be >= 3, got {self.cone_facets}")
-        self.object_input = ObjectInput(self, on_change=self._log_object)
+        self.mu = float(self.params["mu"])
+        self.cone_facets = int(self.params["cone_facets"])
+        self.params.on_change(("mu", "cone_facets"), self._prepare_cones)
+        self.object_input = ObjectInput(self, self.params, on_change=self._log_object, owner=False)
         obj = self.object_input.obj
 
-        save = str(self.get_parameter("save").value or "")
-        connect = str(self.get_parameter("connect").value or "")
+        save = str(self.params["save"] or "")
+        connect = str(self.params["connect"] or "")
         if save:
             self.recorder = GraspRecorder(kinematics=self.kin, save=save)
             where = f"writing {save}"
@@ -86,8 +94,8 @@ class RerunNode(Node):
         else:
             try:
                 self.recorder = GraspRecorder(kinematics=self.kin, serve=True,
-                                              grpc_port=int(self.get_parameter("grpc_port").value),
-                                              web_port=int(self.get_parameter("web_port").value))
+                                              grpc_port=int(self.params["grpc_port"]),
+                                              web_port=int(self.params["web_port"]))
             except RuntimeError as e:
                 raise HandgraspError(f"cannot serve a Rerun viewer: {e} (give save:=<file.rrd> instead)") from None
             where = f"web viewer at {self.recorder.web_url}"
@@ -117,6 +125,13 @@ class RerunNode(Node):
         sub(DiagnosticArray, topics.VERDICT, self.on_verdict, STREAM)
         sub(String, topics.ROBOT_DESCRIPTION, self.on_robot_description, LATCHED)
         self.get_logger().info(f"rerun_node: {where}" + (f", object {obj.name}" if obj is not None else ""))
+
+    def _prepare_cones(self, values, changed):
+        """mu / cone_facets at run time: the next contacts are drawn with them."""
+        def commit() -> None:
+            self.mu, self.cone_facets = float(values["mu"]), int(values["cone_facets"])
+
+        return commit
 
     # ------------------------------------------------------------------ object
     def _log_object(self, obj) -> None:
@@ -230,6 +245,8 @@ class RerunNode(Node):
         self.recorder.log_net_force(_stamp_or_now(self, msg.header), f)
 
     def on_tension(self, msg: Float64) -> None:
+        if math.isnan(msg.data):
+            return  # NaN = the grasp cannot hold (documented), not a bad message: nothing to plot
         if not math.isfinite(msg.data):
             self.bad.drop("cable tension", f"not finite: {msg.data}")
             return

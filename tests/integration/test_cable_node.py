@@ -25,7 +25,7 @@ def _latest_positions(listener, names):
 
 
 def test_wrist_angle_drives_joint_states(start_node, listener, hand_config, cable, repo):
-    node = start_node("cable_node", params_file=repo / "config" / "cable_node.yaml")
+    node = start_node("cable_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.JOINT_STATES, JointState)
     listener.subscribe(topics.FOLD, Float64)
     pub = listener.publisher(topics.WRIST_ANGLE, Float64)

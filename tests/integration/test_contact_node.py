@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import yaml
 from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState, PointCloud2
 from shape_msgs.msg import Mesh, MeshTriangle
@@ -15,16 +14,17 @@ from handgrasp_ros.contacts.first_contact import close_hand
 from handgrasp_ros.nodes.contact_cloud import cloud_to_array, cloud_to_contacts
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_object
+from handgrasp_ros.resources import node_parameters
 
 
 def _cup(repo):
-    params = yaml.safe_load((repo / "config" / "contact_node.yaml").read_text())["contact_node"]["ros__parameters"]
+    params = node_parameters("contact_node", repo / "config" / "handgrasp.yaml")
     keys = ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")
     return load_object({k: params[k] for k in keys})
 
 
 def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
-    node = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
+    node = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
     listener.subscribe(topics.CONTACTS, PointCloud2)
     pub = listener.publisher(topics.JOINT_STATES, JointState)

@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 import pytest
-import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState, PointCloud2
@@ -18,13 +17,14 @@ from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_object
+from handgrasp_ros.resources import node_parameters
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
 
 @pytest.fixture(scope="module")
 def grasp_params(repo):
-    return yaml.safe_load((repo / "config" / "grasp_node.yaml").read_text())["grasp_node"]["ros__parameters"]
+    return node_parameters("grasp_node", repo / "config" / "handgrasp.yaml")
 
 
 def _wrench(m: WrenchStamped) -> np.ndarray:
@@ -49,8 +49,8 @@ def _subscribe_outputs(listener):
 
 
 def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, grasp_params):
-    contact = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
-    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    contact = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
+    grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
     procs = [contact, grasp]
     _subscribe_outputs(listener)
     pub = listener.publisher(topics.JOINT_STATES, JointState)
@@ -102,7 +102,7 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
 
 
 def test_malformed_clouds_are_dropped(start_node, listener, repo):
-    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.VERDICT, DiagnosticArray)
     pub = listener.publisher(topics.CONTACTS, PointCloud2)
     listener.wait_for_subscribers(topics.CONTACTS)

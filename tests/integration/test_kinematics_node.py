@@ -28,7 +28,7 @@ def _tips(msg: PoseArray) -> np.ndarray:
 
 @pytest.fixture
 def kin_node(start_node, listener, repo):
-    node = start_node("kinematics_node", params_file=repo / "config" / "kinematics_node.yaml")
+    node = start_node("kinematics_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.FINGERTIPS, PoseArray)
     listener.subscribe(topics.IK_JOINT_STATES, JointState)
     listener.publisher(topics.JOINT_STATES, JointState)

@@ -52,8 +52,8 @@ def _start_suite(install: Path, env: dict, tmp: Path, grasp_overrides: dict | No
     share = install / "handgrasp_ros" / "share" / "handgrasp_ros" / "config"
     procs = {"cable_node": NodeProcess.start(install, "cable_node", env, (f"rate_hz:={REPLAY_RATE_HZ}",)),
              "kinematics_node": NodeProcess.start(install, "kinematics_node", env),
-             "contact_node": NodeProcess.start(install, "contact_node", env, params_file=share / "contact_node.yaml")}
-    grasp_file = share / "grasp_node.yaml"
+             "contact_node": NodeProcess.start(install, "contact_node", env, params_file=share / "handgrasp.yaml")}
+    grasp_file = share / "handgrasp.yaml"
     if grasp_overrides:
         cfg = yaml.safe_load(grasp_file.read_text())
         cfg["grasp_node"]["ros__parameters"].update(grasp_overrides)

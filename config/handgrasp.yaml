@@ -1,0 +1,86 @@
+# The suite's one configuration: every node reads this file (--params-file, or the launch file).
+# `/**:` holds what several nodes share (the hand, the object, gravity, friction, contact model);
+# each node's own section holds only its own parameters. A node ignores shared keys it does not
+# declare. The code defaults equal these values, so `ros2 run handgrasp_ros <node>` without a
+# params file behaves as documented. SI units, palm frame (REP 103). Write vectors as floats.
+# Changing the object at run time: set it on contact_node (`ros2 param set /contact_node ...`);
+# grasp_node and rerun_node follow it (object_source) and refuse a direct change.
+/**:
+  ros__parameters:
+    hand_config: ""                      # empty: the package's config/raptor_hand.yaml
+    # Analysis (grasp_node; mu and cone_facets also draw rerun_node's cones).
+    gravity_direction: [0.0, -1.0, 0.0]  # palm frame: the hand held thumb up, the cup's axis vertical
+    mu: 0.5                              # Coulomb friction coefficient
+    contact_model: hard_finger           # frictionless | hard_finger | soft_finger
+    cone_facets: 8                       # facets of the inscribed friction pyramid
+    # The object (flat spec of handgrasp_ros.objects.load_object). Default: the demo's cup, a
+    # 0.2 kg cylinder, axis along the palm y axis, under the palm in front of it, so that the
+    # thumb and the fingers close on opposite sides; it holds with 32.6 N of cable tension,
+    # under the 40 N fatigue-free limit (20 % of 200 N).
+    shape: cylinder                      # box | sphere | cylinder | capsule | polyhedron | mesh | ycb | "" (none)
+    size: [0.0, 0.0, 0.0]                # m, box (zeros: not given)
+    radius: 0.035                        # m
+    length: 0.10                         # m
+    seed: -1                             # polyhedron seed (-1: not given)
+    n_points: 12                         # polyhedron hull points
+    scale: [0.03, 0.02, 0.02]            # m, polyhedron half-extents
+    mesh_path: ""                        # mesh file or YCB folder
+    mesh_scale: 1.0                      # mesh units -> m
+    mass: 0.2                            # kg; 0 = density x volume
+    density: 1000.0                      # kg/m^3
+    position: [0.045, 0.0, -0.06]        # m, palm frame
+    orientation_rpy: [1.5707963267948966, 0.0, 0.0]  # rad: object z (cylinder axis) -> palm y
+    name: ""                             # empty: from the shape
+    object_source: /contact_node         # grasp_node, rerun_node: the node that owns the object
+
+cable_node:
+  ros__parameters:
+    rate_hz: 100.0           # Hz, joint states without input
+    profile: ""              # "", hold, ramp or sine ("" = follow /hand/wrist_angle and /hand/cable_excursion)
+    profile_period: 4.0      # s
+    profile_amplitude: 1.0   # fold reached, in [0, 1]
+    initial_fold: 0.0        # read-only at run time
+
+kinematics_node:
+  ros__parameters:
+    fabrik_tolerance: 0.0001     # m, tip distance that counts as reached
+    fabrik_max_iterations: 30    # FABRIK iterations (forward + backward reach) per IK target
+
+contact_node:
+  ros__parameters:
+    mode: any_link           # any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
+    s_max: 1.0               # largest fold searched for a first contact, in (0, 1]
+
+grasp_node:
+  ros__parameters:
+    epsilon: auto                    # auto (when force closure) | always | never
+    wearer_max_cable_force_N: 200.0  # N
+    fatigue_free_fraction: 0.2       # limit = 20% of the wearer's maximum
+    marker_force_scale: 0.01         # m of arrow per N in /grasp/markers
+
+rerun_node:
+  ros__parameters:
+    save: ""                 # .rrd file to write; empty: stream (connect) or serve a web viewer
+    connect: ""              # URL of a running Rerun viewer / proxy
+    grpc_port: 9876          # served viewer (0: a free port)
+    web_port: 9090
+
+bag_recorder:
+  ros__parameters:
+    output: ""               # empty: bags/handgrasp_<date>_<time>
+    storage: mcap            # mcap | sqlite3
+    chunk_kib: 64
+    flush_interval: 0.5      # s
+    discovery_period: 0.5    # s
+    # topics: every topic of the suite (handgrasp_ros.topics.TOPIC_TYPES); types: discovered
+
+bag_player:
+  ros__parameters:
+    bag: ""                  # required: the bag folder (or .mcap / .db3 file) to play
+    rate: 1.0                # speed factor (<= 0 or >= 1000: as fast as possible)
+    loop: false
+    clock: false
+    wait_for_subscribers: 0
+    wait_timeout: 10.0       # s
+    exit_when_done: true
+    validate: true

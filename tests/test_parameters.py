@@ -1,0 +1,212 @@
+"""Node parameters: descriptors and checks, the shared configuration, the launch file (no DDS traffic)."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import math
+import re
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from handgrasp_ros.nodes.launch_file import LaunchFileError, read_launch_file
+from handgrasp_ros.nodes.object_params import OBJECT_PARAMS
+from handgrasp_ros.nodes.parameters import (
+    CONE_FACETS,
+    GRAVITY_DIRECTION,
+    MU,
+    OBJECT_SOURCE,
+    Param,
+    ParameterError,
+)
+from handgrasp_ros.resources import node_parameters
+
+NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node", "bag_player", "bag_recorder")
+#: Nodes whose ObjectInput adds the object parameters (and, when following, object_source).
+OBJECT_OWNER, OBJECT_FOLLOWERS = ("contact_node",), ("grasp_node", "rerun_node")
+
+
+def declared(node: str) -> dict[str, Param]:
+    """Every parameter the node declares: its PARAMETERS plus the object parameters."""
+    params = {p.name: p for p in importlib.import_module(f"handgrasp_ros.nodes.{node}").PARAMETERS}
+    if node in OBJECT_OWNER + OBJECT_FOLLOWERS:
+        params.update({p.name: p for p in OBJECT_PARAMS})
+    if node in OBJECT_FOLLOWERS:
+        params[OBJECT_SOURCE.name] = OBJECT_SOURCE
+    return params
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return math.isclose(float(a), float(b), rel_tol=1e-12, abs_tol=0.0)
+    return a == b and type(a) is type(b)
+
+
+@pytest.mark.parametrize("node", NODES)
+def test_code_defaults_equal_the_shared_yaml(repo, node):
+    doc = yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text())
+    specs = declared(node)
+    own = doc[node]["ros__parameters"]
+    assert set(own) <= set(specs), f"{node} section has keys {sorted(set(own) - set(specs))} the node does not declare"
+    values = node_parameters(node, repo / "config" / "handgrasp.yaml")
+    for name, p in specs.items():
+        if not isinstance(p.default, (bool, int, float, str, list)):
+            continue  # typed, no default (e.g. bag_player's topics): not given = empty
+        if name == "topics":
+            continue  # bag_recorder: the suite's topic list (too long to repeat; a comment says so)
+        assert name in values, f"{node}: {name} is not in config/handgrasp.yaml"
+        assert _same(values[name], p.default), f"{node}: {name} = {values[name]!r} in the YAML, {p.default!r} in code"
+        p.check(values[name])
+
+
+def test_every_shared_key_is_declared_by_a_node(repo):
+    shared = yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text())["/**"]["ros__parameters"]
+    every = set().union(*(declared(n) for n in NODES))
+    assert set(shared) <= every, sorted(set(shared) - every)
+    # What several nodes share is written once: in /**, not in a node's section.
+    for name in ("mu", "cone_facets", "gravity_direction", "contact_model", "hand_config", "shape", "mass", "position"):
+        assert name in shared
+
+
+@pytest.mark.parametrize("param, value, why", [
+    (MU, float("nan"), "finite"),
+    (MU, -0.1, ">= 0"),
+    (MU, float("inf"), "finite"),
+    (CONE_FACETS, 2, ">= 3"),
+    (GRAVITY_DIRECTION, [0.0, 0.0, 0.0], "non-zero"),
+    (GRAVITY_DIRECTION, [0.0, -1.0], "3 elements"),
+    (GRAVITY_DIRECTION, [0.0, float("nan"), 1.0], "finite"),
+    (Param("profile", "", "", choices=("", "hold")), "bogus", "one of"),
+    (Param("rate_hz", 100.0, "", low=0.0, low_open=True), -1.0, "> 0"),
+    (Param("rate_hz", 100.0, "", low=0.0, low_open=True), 0.0, "> 0"),
+    (Param("s_max", 1.0, "", low=0.0, high=1.0, low_open=True), 1.5, "<= 1"),
+])
+def test_bad_values_are_refused_with_the_reason(param, value, why):
+    with pytest.raises(ParameterError, match=re.escape(why)) as e:
+        param.check(value)
+    assert param.name in str(e.value)
+
+
+@pytest.mark.parametrize("param, value", [(MU, 0.0), (MU, 0.1), (CONE_FACETS, 3), (GRAVITY_DIRECTION, [0.0, 0.0, -2.0])])
+def test_good_values_pass(param, value):
+    param.check(value)
+
+
+def test_parameter_set_validates_applies_and_refuses_read_only():
+    """The one callback on a real rclpy node (in-process, no DDS traffic needed)."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from handgrasp_ros.nodes.parameters import HAND_CONFIG, ParameterSet
+
+    ctx = rclpy.Context()
+    rclpy.init(args=["--ros-args", "-p", "mu:=0.3"], context=ctx)
+    try:
+        node = rclpy.create_node("parameter_set_test", context=ctx)
+        ps = ParameterSet(node, (HAND_CONFIG, MU, GRAVITY_DIRECTION))
+        assert ps["mu"] == 0.3  # the start-up override
+        applied = []
+        ps.on_change(("mu", "gravity_direction"), lambda values, changed: lambda: applied.append(dict(values)))
+        r = node.set_parameters([Parameter("mu", value=float("nan"))])[0]
+        assert not r.successful and "finite" in r.reason and ps["mu"] == 0.3
+        r = node.set_parameters([Parameter("gravity_direction", value=[0.0, 0.0, 0.0])])[0]
+        assert not r.successful and "non-zero" in r.reason
+        r = node.set_parameters([Parameter("hand_config", value="/tmp/other.yaml")])[0]
+        assert not r.successful and "read-only" in r.reason and "restart" in r.reason
+        assert applied == []
+        r = node.set_parameters([Parameter("mu", value=0.1)])[0]
+        assert r.successful and ps["mu"] == 0.1 and applied[-1]["mu"] == 0.1
+        # A batch with one bad value changes nothing.
+        r = node.set_parameters_atomically([Parameter("mu", value=0.2), Parameter("gravity_direction", value=[1.0])])
+        assert not r.successful and ps["mu"] == 0.1 and len(applied) == 1
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
+def test_a_bad_start_up_value_stops_the_node_with_one_line(repo):
+    cmd = [sys.executable, "-m", "handgrasp_ros.nodes.grasp_node", "--ros-args", "-p", "cone_facets:=2"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=repo)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.strip() == "grasp_node: error: parameter cone_facets must be >= 3, got 2"
+
+
+def test_an_unparsable_params_file_is_one_line_not_a_traceback(repo, tmp_path):
+    bad = tmp_path / "rerun_node.yaml"
+    bad.write_text("rerun_node:\n  ros__parameters:\n    position: [0.0, 1, 'x']\n")
+    cmd = [sys.executable, "-m", "handgrasp_ros.nodes.rerun_node", "--ros-args", "--params-file", str(bad)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=repo)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]  # (rcl logs its own "[ERROR] ... [rcl]" line first)
+    assert last.startswith("rerun_node: error: cannot read the ROS arguments / params file: Couldn't parse params file")
+    assert "Sequence should be of same type" in last
+
+
+# ------------------------------------------------------------------ the launch file (checked, not launched)
+def _console_scripts(repo) -> dict[str, str]:
+    tree = ast.parse((repo / "setup.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "NODES":
+            return ast.literal_eval(node.value)
+    raise AssertionError("setup.py has no NODES")
+
+
+def test_launch_file_is_consistent_with_the_package(repo):
+    desc = read_launch_file(repo / "launch" / "handgrasp.launch.xml")
+    scripts = _console_scripts(repo)
+    used: set[str] = set()
+    nodes = desc.nodes(used=used)
+    assert [n.exec for n in nodes] == ["cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node"]
+    for n in nodes:
+        assert n.pkg == "handgrasp_ros"
+        assert scripts[n.exec] == f"{n.module}:main"
+        assert n.params_files, n.exec
+        for f in n.params_files:
+            assert f.is_file(), f
+            doc = yaml.safe_load(f.read_text())
+            values = {**doc.get("/**", {}).get("ros__parameters", {}),
+                      **doc.get(n.name, {}).get("ros__parameters", {})}
+            names = declared(n.exec)
+            for k, v in values.items():
+                if k in names:
+                    names[k].check(v)
+    assert used == set(desc.arguments), f"arguments never used: {set(desc.arguments) - used}"
+    assert "rerun_node" not in [n.exec for n in desc.nodes({"rerun": "false"})]
+    rerun = [n for n in desc.nodes({"rerun_save": "/tmp/x.rrd"}) if n.exec == "rerun_node"][0]
+    assert rerun.params == {"save": "/tmp/x.rrd"}
+    assert rerun.params_files[-1] == desc.nodes()[0].params_files[0]  # default object = the shared file
+    box = [n for n in desc.nodes({"object": str(repo / "config" / "object_box.yaml")}) if n.exec == "contact_node"][0]
+    assert box.params_files[-1].name == "object_box.yaml"
+    with pytest.raises(LaunchFileError, match="unknown launch arguments"):
+        desc.nodes({"objekt": "x"})
+
+
+def test_every_params_file_loads_in_rcl(repo):
+    """rcl's own parser (the one --params-file uses) reads every shipped params file."""
+    import rclpy
+
+    for f in sorted((repo / "config").glob("*.yaml")):
+        if f.name in ("raptor_hand.yaml", "demo.yaml"):
+            continue  # not params files
+        ctx = rclpy.Context()
+        rclpy.init(args=["--ros-args", "--params-file", str(f)], context=ctx)
+        rclpy.shutdown(context=ctx)
+
+
+def test_setup_installs_the_launch_file(repo):
+    text = (repo / "setup.py").read_text()
+    assert '("share/" + package_name + "/launch", glob("launch/*.launch.xml"))' in text
+
+
+def test_the_demo_has_no_list_of_nodes_of_its_own(repo):
+    """One list of nodes: the demo reads the launch file (no second list to keep in step)."""
+    src = (repo / "handgrasp_ros" / "nodes" / "demo.py").read_text()
+    assert "read_launch_file()" in src
+    for name in ("cable_node", "kinematics_node"):
+        assert f'"{name}"' not in src
