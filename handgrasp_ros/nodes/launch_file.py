@@ -52,12 +52,15 @@ class LaunchNode:
         return f"{PACKAGE}.nodes.{self.exec}"
 
     def ros_args(self, extra: Mapping[str, Any] | None = None) -> list[str]:
-        """``--ros-args`` of this node: its params files, then its params, then ``extra`` (-p, last wins)."""
+        """``--ros-args`` of this node: its params files, then its params, then ``extra``.
+
+        The params are given as ``-p <node>:<name>:=<value>`` after the files: rcl lets a node's
+        own section of a params file win over a plain ``-p name:=value``, not over this."""
         args = ["--ros-args", "-r", f"__node:={self.name}"]
         for f in self.params_files:
             args += ["--params-file", str(f)]
         for k, v in {**self.params, **(extra or {})}.items():
-            args += ["-p", f"{k}:={param_text(v)}"]
+            args += ["-p", f"{self.name}:{k}:={param_text(v)}"]
         return args
 
 

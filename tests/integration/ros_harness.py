@@ -60,10 +60,10 @@ class NodeProcess(_Process):
         args = [str(install / "handgrasp_ros" / "lib" / "handgrasp_ros" / name)]
         if ros_args or params_file:
             args.append("--ros-args")
-            for a in ros_args:
-                args += ["-p", a]
             if params_file:
                 args += ["--params-file", str(params_file)]
+            for a in ros_args:  # node-qualified and after the file: overrides the node's own section too
+                args += ["-p", f"{name}:{a}"]
         return cls(name, args, env, install.parent / f"{name}-{time.monotonic_ns()}.log")
 
     def wait_started(self, timeout: float = 60.0) -> "NodeProcess":
