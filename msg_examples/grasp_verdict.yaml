@@ -1,31 +1,32 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797406103, nanosec: 648866560}
   frame_id: palm
 status:
-- level: 2
+- level: 0
   name: 'handgrasp_ros: grasp'
-  message: total cable tension 113.9 N exceeds the wearer's fatigue-free limit 40.0 N (20% of 200 N)
+  message: holds; force closure with 5 contacts (thumb_distal, index_distal, middle_distal, ring_distal, pinky_distal)
   hardware_id: cylinder
   values:
-  - {key: holds, value: 'false'}
-  - {key: reason_code, value: tension_over_limit}
+  - {key: holds, value: 'true'}
+  - {key: reason_code, value: ok}
   - {key: equilibrium, value: 'true'}
   - {key: force_closure, value: 'true'}
-  - {key: force_closure_margin, value: '0.134888625'}
-  - {key: epsilon, value: '0.0354308851'}
+  - {key: force_closure_margin, value: '0.200764092'}
+  - {key: epsilon, value: '0.0416047635'}
   - {key: contacts, value: '5'}
-  - {key: cable_tension_N, value: '113.929745'}
-  - {key: cable_tension_ratio, value: '2.84824363'}
+  - {key: cable_tension_N, value: '32.6452494'}
+  - {key: required_cable_tension_N, value: '32.6452494'}
+  - {key: cable_tension_ratio, value: '0.816131235'}
   - {key: object, value: cylinder}
-  - {key: mass_kg, value: '0.38422719'}
-  - {key: solve_time_ms, value: '3.210937'}
-  - {key: normal_force_thumb_N, value: '10.2001257'}
-  - {key: normal_force_index_N, value: '8.63208951'}
-  - {key: normal_force_middle_N, value: '0.162573447'}
-  - {key: normal_force_ring_N, value: '1.40546271'}
-  - {key: normal_force_pinky_N, value: '-8.88951229e-15'}
-  - {key: cable_tension_thumb_N, value: '74.0940113'}
-  - {key: cable_tension_index_N, value: '34.5338611'}
+  - {key: mass_kg, value: '0.2'}
+  - {key: solve_time_ms, value: '3.738068'}
+  - {key: normal_force_thumb_N, value: '2.77035136'}
+  - {key: normal_force_index_N, value: '2.69059847'}
+  - {key: normal_force_middle_N, value: '1.70798733e-15'}
+  - {key: normal_force_ring_N, value: '-1.90532451e-15'}
+  - {key: normal_force_pinky_N, value: '0.0948539882'}
+  - {key: cable_tension_thumb_N, value: '13.4797728'}
+  - {key: cable_tension_index_N, value: '18.4480621'}
   - {key: cable_tension_middle_N, value: '0'}
-  - {key: cable_tension_ring_N, value: '5.30187266'}
-  - {key: cable_tension_pinky_N, value: '0'}
+  - {key: cable_tension_ring_N, value: '0'}
+  - {key: cable_tension_pinky_N, value: '0.717414505'}

@@ -70,8 +70,8 @@ def node_ros_args(node: str, repo: Path = REPO, cable_rate_hz: float = REPLAY_RA
     args += ["--params-file", str(repo / "config" / "handgrasp.yaml")]
     params = {"rate_hz": repr(float(cable_rate_hz))} if node == "cable_node" else {}
     params.update((overrides or {}).get(node, {}))
-    for k, v in params.items():
-        args += ["-p", f"{k}:={v}"]
+    for k, v in params.items():  # node-qualified: wins over the node's own section of the file
+        args += ["-p", f"{node}:{k}:={v}"]
     return args
 
 

@@ -68,7 +68,7 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
 
     # The core on the same (float32) contacts and stopped joint state.
-    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "density", "position", "orientation_rpy")})
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
     contacts = cloud_to_contacts(cloud, kin.link_names)
     settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"])
     core = analyse_contacts(kin, obj, contacts, np.array(js.position), settings)
@@ -77,6 +77,7 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     v = _values(st)
     assert st.level == {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}[core.level]
     assert st.message == core.reason and st.message
+    assert core.holds and v["holds"] == "true"  # the shipped default object holds within the limit
     assert v["holds"] == ("true" if core.holds else "false")
     assert v["force_closure"] == ("true" if core.force_closure else "false")
     assert int(v["contacts"]) == len(core.contacts) == len(contacts) > 0

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2003510370
+    nanoseconds: 1999673522
   files:
   - duration:
-      nanoseconds: 2003510370
+      nanoseconds: 1999673522
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797195161993005912
+      nanoseconds_since_epoch: 1797406101653618119
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797195161993005912
+    nanoseconds_since_epoch: 1797406101653618119
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
