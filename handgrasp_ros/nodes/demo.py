@@ -66,10 +66,10 @@ def load_demo_config(path: Path, ycb_root: Path) -> tuple[dict, list[ObjectRun],
 
 def parameter_values(spec: dict[str, Any]) -> dict[str, Any]:
     """Every object parameter (typed as declared) for one object spec: unset ones back to defaults."""
-    from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS
+    from handgrasp_ros.nodes.object_params import OBJECT_UNSET
 
     values = {}
-    for name, default in OBJECT_PARAMETERS.items():
+    for name, default in OBJECT_UNSET.items():
         v = spec.get(name, default)
         if isinstance(default, list):
             v = [float(x) for x in (v if isinstance(v, (list, tuple)) else [v] * len(default))]
@@ -211,9 +211,15 @@ def run_object(driver: DemoDriver, run: ObjectRun, wrist_full: float, cfg: dict,
     for v in driver.verdicts:
         st = v.status[0]
         fold = driver.fold_at.get((v.header.stamp.sec, v.header.stamp.nanosec))
-        tension = float({kv.key: kv.value for kv in st.values}.get("cable_tension_N", "nan"))
+        tension = _required_tension({kv.key: kv.value for kv in st.values})
         if fold is not None:
             run.curve.append((fold, tension))
+
+
+def _required_tension(values: dict[str, str]) -> float:
+    """The least cable tension of the forces that balance gravity, N, also over the limit (the
+    verdict's ``required_cable_tension_N``; ``cable_tension_N`` is NaN whenever it cannot hold)."""
+    return float(values.get("required_cable_tension_N", values.get("cable_tension_N", "nan")))
 
 
 def _stamp_ns(msg) -> int:
@@ -224,7 +230,7 @@ def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
     rows = []
     for r in runs:
         v = r.verdict
-        tension = float(v.get("cable_tension_N", "nan"))
+        tension = _required_tension(v)
         eps = float(v.get("epsilon", "nan"))
         rows.append({
             "object": r.name, "mass_kg": float(v.get("mass_kg", "nan")), "contacts": int(v.get("contacts", 0)),

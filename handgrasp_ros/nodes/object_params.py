@@ -48,6 +48,11 @@ OBJECT_PARAMS: tuple[Param, ...] = (
 #: name -> default (its type is the parameter's ROS type).
 OBJECT_PARAMETERS: dict[str, Any] = {p.name: p.default for p in OBJECT_PARAMS}
 
+#: name -> the value that means "not given" (to set a whole new object at run time: every
+#: parameter the new spec leaves out goes back to this, not to the default cup's value).
+OBJECT_UNSET: dict[str, Any] = {**OBJECT_PARAMETERS, "shape": "", "radius": 0.0, "length": 0.0, "mass": 0.0,
+                                "position": [0.0, 0.0, 0.0], "orientation_rpy": [0.0, 0.0, 0.0]}
+
 
 def object_spec(node) -> dict[str, Any] | None:
     """The :func:`load_object` spec of the node's parameters; None when ``shape`` is empty."""
