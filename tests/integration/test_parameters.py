@@ -111,12 +111,6 @@ def _subscribe_results(listener):
         listener.subscribe(topics.finger_wrench(f), WrenchStamped)
 
 
-def _tension_for(listener, verdict) -> float:
-    """/grasp/cable_tension is unstamped: the value published with this verdict's analysis (the
-    node publishes the tension right before the verdict, so it is the last one at that moment)."""
-    return float(_values(verdict)["cable_tension_N"])
-
-
 def test_grasp_parameters_apply_at_run_time_and_cannot_hold_has_one_meaning(start_node, listener, kin, shared):
     """Default set-up holds; mu 0.1 (no equilibrium) and a 20 N limit (over the limit) both give
     the one "cannot hold": zero wrenches, NaN tension; bad values and read-only ones are refused."""
@@ -328,3 +322,20 @@ def test_every_node_starts_with_the_shared_params_file(start_node, listener, kin
     assert rerun.alive() and get_params(listener, "rerun_node", "mu")["mu"] == 0.4, rerun.log()[-2000:]
     assert "writing" in rerun.log()
     assert rerun.stop() == 0
+
+
+def test_without_a_params_file_the_nodes_close_on_the_default_cup(start_node, listener, kin, repo):
+    """``ros2 run`` with no params file: the code defaults are the shipped configuration."""
+    contact = start_node("contact_node")
+    grasp = start_node("grasp_node")
+    _subscribe_results(listener)
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    listener.wait_for_publishers(topics.VERDICT, topics.CONTACTS)
+    drive = Driver(listener, kin, [contact, grasp])
+    cfg = node_parameters("contact_node", repo / "config" / "handgrasp.yaml")
+    ref = close_hand(kin, load_object({k: cfg[k] for k in ("shape", "radius", "length", "mass", "position",
+                                                            "orientation_rpy")}))
+    v = drive.verdict_after_now()
+    assert drive.at_stamp(topics.CONTACTS, v.header.stamp).width == len(ref.contacts_at(1.0)) == 5
+    kv = _values(v)
+    assert kv["holds"] == "true" and kv["force_closure"] == "true" and kv["mass_kg"] == "0.2", kv
