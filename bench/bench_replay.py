@@ -1,7 +1,7 @@
 """Replay msg_examples/bags/wrist_ramp through the node suite at increasing rate factors.
 
 ``run() -> dict``: starts the suite once from the source tree (cable_node with rate_hz 0.01,
-kinematics_node, contact_node and grasp_node with config/*.yaml; ``python -m
+kinematics_node, contact_node and grasp_node with config/handgrasp.yaml; ``python -m
 handgrasp_ros.nodes.<node>`` processes), then for each rate factor in RATES plays the input bag
 with bag_player, records the outputs with bag_recorder and counts them against the expected bag
 (201 inputs: one message per input on every output topic, two on /hand/fingertips). ``complete``
