@@ -40,3 +40,7 @@ class GraspInputError(HandgraspError):
 
 class BagError(HandgraspError):
     """A bag cannot be written or read: missing, truncated, corrupt, or an unknown message type."""
+
+
+class PlanningError(HandgraspError):
+    """A grasp plan was asked with a bad budget, option or perturbation."""

@@ -1,0 +1,229 @@
+"""Candidates of a grasp plan: one presentation of the object, its evaluation and its rank key.
+
+A *presentation* is the object's pose in the palm frame, written ``(c, R)``: ``c`` the palm-frame
+position of the object's centre of mass (m) and ``R`` the rotation palm <- object; the object's
+``T_palm_object`` is ``[R, c - R centroid; 0 1]`` (:func:`pose_matrix`). Parametrising by the
+centre of mass keeps a rotation from swinging the object across the hand.
+
+Ranking (:func:`rank_key`, larger is better), in this order:
+
+1. admissible: the object does not overlap the open hand (no finger ``in_collision_at_open``,
+   no palm contact deeper than the contact tolerance), so it can be presented;
+2. holds: equilibrium with every cable tension ``T_i >= 0`` and at least two contacts;
+3. within the wearer's fatigue-free cable limit;
+4. least total cable tension (the wearer's effort), N, in bins of 1 % of the fatigue-free limit;
+5. hold probability (when computed, see :mod:`handgrasp_ros.planning.robustness`), then the
+   Ferrari-Canny epsilon, then the exact tension.
+
+Admissible grasps that do not hold are ordered by how many fingers touch and by the
+force-closure margin, which gives a search a slope toward holding before anything holds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from handgrasp_ros.contacts.first_contact import GAP_TOL, IN_COLLISION_AT_OPEN
+from handgrasp_ros.evaluation import GraspEvaluation
+from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
+
+#: Width of a tension bin of :func:`rank_key`, as a fraction of the fatigue-free limit.
+TENSION_BIN_FRACTION = 0.01
+
+#: Tiers of :func:`rank_key`.
+INADMISSIBLE, NO_HOLD, OVER_LIMIT, HOLDS = 0, 1, 2, 3
+
+
+def pose_matrix(c: np.ndarray, R: np.ndarray, centroid: np.ndarray) -> np.ndarray:
+    """``T_palm_object`` (4x4) of the presentation ``(c, R)`` of an object whose centre of
+    mass is ``centroid`` (object frame, m)."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(c, dtype=float) - R @ np.asarray(centroid, dtype=float)
+    return T
+
+
+def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """Angle of the rotation ``Ra^T Rb``, rad, in [0, pi]."""
+    cos = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
+    return float(math.acos(min(1.0, max(-1.0, cos))))
+
+
+def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll-pitch-yaw (rad) of a rotation matrix, ``R = Rz(y) Ry(p) Rx(r)``."""
+    p = math.asin(max(-1.0, min(1.0, -float(R[2, 0]))))
+    if abs(math.cos(p)) > 1e-9:
+        r = math.atan2(float(R[2, 1]), float(R[2, 2]))
+        y = math.atan2(float(R[1, 0]), float(R[0, 0]))
+    else:  # gimbal lock: put the whole turn in roll
+        r = math.atan2(-float(R[1, 2]), float(R[1, 1]))
+        y = 0.0
+    return (r, p, y)
+
+
+def admissible(ev: GraspEvaluation) -> bool:
+    """True when the object does not overlap the open hand (it can be presented)."""
+    if any(r.status == IN_COLLISION_AT_OPEN for r in ev.closure.results.values()):
+        return False
+    return all(c.depth <= GAP_TOL for c in ev.closure.palm_contacts)
+
+
+def tier(ev: GraspEvaluation | None) -> int:
+    """Rank tier of an evaluation (None: the evaluation failed on bad geometry)."""
+    if ev is None or not admissible(ev):
+        return INADMISSIBLE
+    r = ev.result
+    if len(r.contacts) < MIN_GRASP_CONTACTS:
+        return NO_HOLD
+    if r.holds and r.reason_code is ReasonCode.OK:
+        return HOLDS
+    if r.reason_code is ReasonCode.TENSION_OVER_LIMIT:
+        return OVER_LIMIT
+    return NO_HOLD
+
+
+def holds_in_limit(ev: GraspEvaluation | None) -> bool:
+    """True when the grasp holds within the wearer's fatigue-free cable limit."""
+    return tier(ev) == HOLDS
+
+
+def fingers_touching(ev: GraspEvaluation) -> int:
+    """Fingers (and the palm) with a contact."""
+    return len({c.finger for c in ev.result.contacts})
+
+
+def tension_N(ev: GraspEvaluation | None) -> float:
+    """Least total cable tension, N (inf when it does not hold physically)."""
+    if ev is None:
+        return math.inf
+    t = ev.result.tension
+    return float(t.total_N) if t is not None and t.feasible else math.inf
+
+
+def rank_key(ev: GraspEvaluation | None, hold_probability: float | None = None) -> tuple:
+    """The ranking of the module docstring as a tuple (larger is better)."""
+    k = tier(ev)
+    if k == INADMISSIBLE:
+        return (k, 0.0, 0.0, 0.0, 0.0)
+    assert ev is not None
+    if k == NO_HOLD:
+        return (k, float(fingers_touching(ev)), float(ev.result.force_closure_margin), 0.0, 0.0)
+    eps = ev.result.epsilon
+    t = tension_N(ev)
+    return (k, -math.floor(t / tension_bin_N(ev)), -1.0 if hold_probability is None else float(hold_probability),
+            0.0 if eps is None or not math.isfinite(eps) else float(eps), -t)
+
+
+def tension_bin_N(ev: GraspEvaluation) -> float:
+    """Tensions within one bin (1 % of the fatigue-free limit, N) rank as equal, so hold
+    probability and epsilon decide between grasps the wearer cannot tell apart."""
+    s = ev.settings
+    return max(1e-9, TENSION_BIN_FRACTION * s.fatigue_free_fraction * s.wearer_max_cable_force_N)
+
+
+def energy(key: tuple) -> float:
+    """A scalar of :func:`rank_key` (smaller is better) for searches that need one (annealing).
+
+    Tiers are 1000 apart; within a tier the tension (N) or the finger count sets the level.
+    """
+    k = key[0]
+    if k >= OVER_LIMIT:
+        return -1000.0 * k + min(999.0, -key[4])
+    if k == NO_HOLD:
+        return -1000.0 + 999.0 - 100.0 * key[1] - 10.0 * key[2]
+    return 0.0
+
+
+@dataclass
+class Candidate:
+    """One presentation of the object and its evaluation.
+
+    Attributes:
+        position: palm-frame position of the object's centre of mass, (3,), m.
+        rotation: rotation palm <- object, (3, 3).
+        pose: ``T_palm_object``, 4x4.
+        evaluation: the hand closed on it (None when the evaluation raised on the geometry).
+        index: which evaluation of the search it was (0-based).
+        hold_probability: fraction of perturbed presentations that still hold within the
+            limit (None until computed).
+        worst_tension_N: the largest tension among the perturbed presentations that hold, N.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    pose: np.ndarray
+    evaluation: GraspEvaluation | None
+    index: int = 0
+    hold_probability: float | None = None
+    worst_tension_N: float | None = None
+
+    @property
+    def key(self) -> tuple:
+        """:func:`rank_key` of this candidate (larger is better)."""
+        return rank_key(self.evaluation, self.hold_probability)
+
+    @property
+    def tier(self) -> int:
+        return self.key[0]
+
+    @property
+    def admissible(self) -> bool:
+        return self.tier > INADMISSIBLE
+
+    @property
+    def holds(self) -> bool:
+        """Holds within the wearer's fatigue-free limit."""
+        return self.tier == HOLDS
+
+    @property
+    def tension_N(self) -> float:
+        return tension_N(self.evaluation)
+
+    @property
+    def tension_ratio(self) -> float:
+        """Tension over the fatigue-free limit (NaN when it does not hold physically)."""
+        ev = self.evaluation
+        t = None if ev is None else ev.result.tension
+        return float(t.ratio) if t is not None and t.feasible else math.nan
+
+    @property
+    def epsilon(self) -> float:
+        ev = self.evaluation
+        e = None if ev is None else ev.result.epsilon
+        return math.nan if e is None else float(e)
+
+    @property
+    def rpy(self) -> tuple[float, float, float]:
+        """Roll-pitch-yaw of ``T_palm_object``, rad."""
+        return rpy_from_matrix(self.rotation)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the object pose (origin and rpy, as ``evaluate --position --rpy`` takes
+        them), the centre of mass, the verdict fields and the robustness."""
+        ev = self.evaluation
+        r = None if ev is None else ev.result
+        return {
+            "position_m": [float(v) for v in self.pose[:3, 3]],
+            "rpy_rad": [float(v) for v in self.rpy],
+            "centroid_m": [float(v) for v in self.position],
+            "admissible": self.admissible,
+            "holds": self.holds,
+            "level": "ERROR" if r is None else r.level,
+            "reason_code": "error" if r is None else r.reason_code.value,
+            "reason": "evaluation failed" if r is None else r.reason,
+            "cable_tension_N": _f(self.tension_N),
+            "cable_tension_ratio": _f(self.tension_ratio),
+            "epsilon": _f(self.epsilon),
+            "force_closure": bool(r is not None and r.force_closure),
+            "num_contacts": 0 if r is None else len(r.contacts),
+            "hold_probability": self.hold_probability,
+            "worst_tension_N": _f(self.worst_tension_N),
+            "evaluation_index": self.index,
+        }
+
+
+def _f(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)

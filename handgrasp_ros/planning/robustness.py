@@ -1,0 +1,91 @@
+"""Hold probability of a presentation (Dex-Net style robustness, for the body-powered wearer).
+
+The wearer presents the object by moving the arm, so a planned pose is met only roughly. The
+hold probability of a presentation ``(c, R)`` is the fraction of ``N`` perturbed presentations
+that still hold within the fatigue-free cable limit (Mahler et al. 2017, Dex-Net 2.0: robust
+quality = probability of success under pose and friction noise):
+
+* ``c' = c + dp``, ``dp ~ N(0, sigma_p^2 I)`` (m, palm frame);
+* ``R' = exp([w]x) R``, ``w ~ N(0, sigma_r^2 I)`` (rad, palm frame, about the centre of mass);
+* ``mu' = max(0, mu + dmu)``, ``dmu ~ N(0, sigma_mu^2)``.
+
+A perturbed presentation that would overlap the palm or the thumb is first pushed out of them
+(:func:`~handgrasp_ros.planning.geometry.repair`: a palm pushes an object back), then judged;
+one still overlapping the open hand counts as not holding. Draws are seeded: the same
+arguments give the same probability. Also reported: the worst (largest) tension among the
+perturbed presentations that hold, N.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from handgrasp_ros.evaluation import GraspSettings
+from handgrasp_ros.exceptions import PlanningError
+from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.planning.candidate import Candidate
+from handgrasp_ros.planning.geometry import grasp_region, object_shape, repair
+
+
+@dataclass(frozen=True)
+class HoldProbability:
+    """Result of :func:`hold_probability`.
+
+    Attributes:
+        probability: fraction of the samples that hold within the limit, in [0, 1].
+        samples: N.
+        holding: how many held.
+        worst_tension_N: largest tension among those that held, N (None: none held).
+        tensions_N: the tension of every sample (inf where it did not hold physically).
+    """
+
+    probability: float
+    samples: int
+    holding: int
+    worst_tension_N: float | None
+    tensions_N: tuple[float, ...]
+
+
+def _check_sigma(name: str, v: float) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v) or v < 0:
+        raise PlanningError(f"{name} must be a finite number >= 0, got {v!r}")
+    return float(v)
+
+
+def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: GraspSettings = GraspSettings(),
+                     samples: int = 25, sigma_position_m: float = 0.005, sigma_rotation_rad: float = 0.05,
+                     sigma_mu: float = 0.1, seed: int = 0) -> HoldProbability:
+    """Hold probability of ``presentation`` (its ``position`` and ``rotation``), see the module docstring.
+
+    Raises:
+        PlanningError: samples < 1 or a sigma that is negative or not finite.
+    """
+    from handgrasp_ros.planning.planner import evaluate_presentation
+
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise PlanningError(f"samples must be an integer >= 1, got {samples!r}")
+    sp = _check_sigma("sigma_position_m", sigma_position_m)
+    sr = _check_sigma("sigma_rotation_rad", sigma_rotation_rad)
+    sm = _check_sigma("sigma_mu", sigma_mu)
+    rng = np.random.default_rng(seed)
+    shape, region = object_shape(obj), grasp_region(kin)
+    held, tensions = 0, []
+    worst = None
+    for _ in range(int(samples)):
+        dp = rng.normal(0.0, sp, 3)
+        w = rng.normal(0.0, sr, 3)
+        dmu = rng.normal(0.0, sm)
+        R = Rotation.from_rotvec(w).as_matrix() @ presentation.rotation
+        c = repair(presentation.position + dp, R, shape, region)
+        s = settings.with_(mu=max(0.0, settings.mu + dmu))
+        cand = evaluate_presentation(kin, obj, c, R, s)
+        t = cand.tension_N
+        tensions.append(t)
+        if cand.holds:
+            held += 1
+            worst = t if worst is None else max(worst, t)
+    return HoldProbability(held / samples, int(samples), held, worst, tuple(tensions))
