@@ -121,7 +121,7 @@ class GraspPlan:
             (``overlaps_open_hand`` counts the inadmissible ones).
         aperture_m: the hand's maximum opening; min_width_m: the object's smallest width.
         limit_N: the fatigue-free cable limit, N.
-        time_s: wall time of the whole plan, s.
+        time_s: wall time of the whole plan, s; cpu_s: its CPU time (this process), s.
         settings, options: what was planned with.
     """
 
@@ -141,6 +141,7 @@ class GraspPlan:
     settings: GraspSettings
     options: PlanOptions
     best_over_limit_N: float | None = None
+    cpu_s: float = 0.0
 
     @property
     def best(self) -> Candidate | None:
@@ -153,7 +154,7 @@ class GraspPlan:
             "evaluations": self.evaluations, "robust_evaluations": self.robust_evaluations,
             "first_hold_evaluation": self.first_hold_evaluation, "verdicts": dict(self.verdicts),
             "aperture_m": self.aperture_m, "min_width_m": self.min_width_m, "limit_N": self.limit_N,
-            "time_s": self.time_s, "rank": self.options.rank, "strategy": self.options.strategy,
+            "time_s": self.time_s, "cpu_s": self.cpu_s, "rank": self.options.rank, "strategy": self.options.strategy,
             "candidates": [c.to_dict() for c in self.candidates],
         }
 
@@ -234,8 +235,8 @@ class _Search:
         self.tried.append(cand)
         if self.first_hold is None and cand.tier == HOLDS:
             self.first_hold = len(self.tried)
-        if self.progress is not None and len(self.tried) % 50 == 0:
-            self.progress(len(self.tried), self.budget)
+        if self.progress is not None and len(self.tried) % 10 == 0:
+            self.progress(len(self.tried), self.budget + self.options.robust_top * self.options.robust_samples)
         return cand
 
     def elites(self, n: int, min_distance: float) -> list[Candidate]:
@@ -394,7 +395,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
         budget: grasp evaluations the search may spend (>= 1); the hold probabilities add
             ``robust_top x robust_samples`` more.
         options: :class:`PlanOptions`.
-        progress: called with ``(evaluations done, total)`` every 50 evaluations.
+        progress: called with ``(evaluations done, total)`` every 10 evaluations.
 
     Returns:
         a :class:`GraspPlan` (``holds`` False with a reason when nothing holds).
@@ -407,7 +408,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
         raise PlanningError(f"budget must be an integer >= 1 evaluation, got {budget!r}")
     options.check()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     search = _Search(kin, obj, settings, int(budget), options, progress)
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
@@ -437,7 +438,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
         evaluations=len(search.tried), robust_evaluations=robust_evals, first_hold_evaluation=search.first_hold,
         verdicts=dict(_verdict_counts(search.tried)), aperture_m=search.region.aperture_m,
         min_width_m=search.shape.min_width, limit_N=limit, time_s=time.perf_counter() - t0,
-        settings=settings, options=options, best_over_limit_N=over,
+        settings=settings, options=options, best_over_limit_N=over, cpu_s=time.process_time() - c0,
     )
 
 

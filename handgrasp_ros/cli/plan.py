@@ -1,0 +1,148 @@
+"""``handgrasp plan``: find how to present an object so the hand holds it with the least pull.
+
+Examples::
+
+    handgrasp plan cylinder:radius=0.035,length=0.1 --mass 0.2 --gravity 0 -1 0
+    handgrasp plan ycb:YcbTennisBall --ycb-root ../shared/data/ycb --top 5 --rank robust --json
+
+The object and settings options are those of ``handgrasp evaluate`` (its ``--position`` /
+``--rpy`` are not taken: the pose is what is planned). Exit 0 when the plan ran, even if nothing
+holds (the reason is printed); 2 with one line on stderr for bad input. Plans longer than ~1 s
+print a progress line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from handgrasp_ros.cli.evaluate import DEFAULT_YCB_ROOT, _check
+from handgrasp_ros.exceptions import HandgraspError
+
+#: Default search budget (grasp evaluations).
+DEFAULT_BUDGET = 250
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="handgrasp plan", description="Plan how to present an object to the hand.")
+    p.add_argument("object", help="cylinder:radius=R,length=L | box:size=XxYxZ | sphere:radius=R | capsule:... | "
+                                  "polyhedron:seed=N[,n_points=K] | ycb:<Folder> | a mesh file (STL/OBJ/PLY)")
+    p.add_argument("--top", type=int, default=20, help="distinct candidates kept (default 20)")
+    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET,
+                   help=f"grasp evaluations of the search (default {DEFAULT_BUDGET})")
+    p.add_argument("--robust-samples", type=int, default=25,
+                   help="perturbed presentations per hold probability (default 25)")
+    p.add_argument("--robust-top", type=int, default=5, help="candidates given a hold probability (default 5)")
+    p.add_argument("--sigma-position", type=float, default=0.005, help="presentation noise, m (default 0.005)")
+    p.add_argument("--sigma-rotation", type=float, default=0.05, help="orientation noise, rad (default 0.05)")
+    p.add_argument("--sigma-mu", type=float, default=0.1, help="friction noise (default 0.1)")
+    p.add_argument("--rank", choices=("tension", "robust", "epsilon"), default="tension",
+                   help="tension: holds, in limit, least tension (default); robust: hold probability first; "
+                        "epsilon: epsilon before tension")
+    p.add_argument("--strategy", choices=("ours", "random", "anneal"), default="ours",
+                   help="search (default ours: geometric seeds + cross-entropy); random / anneal: the baselines")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
+    p.add_argument("--mass", type=float, help="object mass, kg (default: density x volume; YCB: its model.urdf)")
+    p.add_argument("--density", type=float, help="object density, kg/m^3 (default 1000)")
+    p.add_argument("--mesh-scale", type=float, help="mesh file units -> m (0.001 for a millimetre STL)")
+    p.add_argument("--ycb-root", type=Path, default=DEFAULT_YCB_ROOT, help="folder of YCB objects for ycb:<Folder>")
+    p.add_argument("--hand-config", type=Path, help="hand description YAML (default: the package's raptor_hand.yaml)")
+    p.add_argument("--fold", type=float, default=1.0, help="commanded fold s in [0, 1] (default 1: close fully)")
+    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link", help="first-contact rule")
+    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, 0.0, -1.0),
+                   help="gravity direction in the palm frame (default 0 0 -1: palm down)")
+    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
+    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
+    p.add_argument("--cone-facets", type=int, default=8, help="facets of the linearised friction cone (default 8)")
+    eps = p.add_mutually_exclusive_group()
+    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
+    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
+    p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
+    p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    return p
+
+
+def format_plan(d: dict) -> str:
+    """A readable table of a plan (the dict of GraspPlan.to_dict())."""
+    lines = [f"object   {d['object']}: {d['evaluations']} poses tried + {d['robust_evaluations']} robustness samples "
+             f"in {d['time_s']:.2f} s (first holding grasp after "
+             + ("none" if d["first_hold_evaluation"] is None else str(d["first_hold_evaluation"])) + ")"]
+    lines.append(f"{'#':>2} {'position m (palm frame)':<26} {'rpy rad':<22} {'holds':<5} {'tension N':>9} "
+                 f"{'% limit':>7} {'P(hold)':>7} {'epsilon':>8}  reason")
+
+    def num(v, fmt):
+        return "-" if v is None else format(v, fmt)
+
+    for i, c in enumerate(d["candidates"]):
+        pos = " ".join(f"{v:+.4f}" for v in c["position_m"])
+        rpy = " ".join(f"{v:+.3f}" for v in c["rpy_rad"])
+        ratio = None if c["cable_tension_ratio"] is None else 100 * c["cable_tension_ratio"]
+        lines.append(f"{i + 1:>2} {pos:<26} {rpy:<22} {'yes' if c['holds'] else 'no':<5} "
+                     f"{num(c['cable_tension_N'], '9.2f'):>9} {num(ratio, '7.0f'):>7} "
+                     f"{num(c['hold_probability'], '7.2f'):>7} {num(c['epsilon'], '8.4f'):>8}  {c['reason_code']}")
+    lines.append(f"plan     {'holds' if d['holds'] else 'NOTHING HOLDS'}: {d['reason']}")
+    return "\n".join(lines)
+
+
+class Progress:
+    """Writes ``handgrasp plan: NAME: N/M evaluations`` on stderr, once the plan has run ~1 s and
+    then at most once a second."""
+
+    def __init__(self, name: str, after_s: float = 1.0) -> None:
+        self.name, self.after_s = name, after_s
+        self.next_t = time.perf_counter() + after_s
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if now >= self.next_t:
+            self.next_t = now + 1.0
+            print(f"handgrasp plan: {self.name}: {done}/{total} evaluations", file=sys.stderr, flush=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        _check(args)
+        for name in ("sigma_position", "sigma_rotation", "sigma_mu"):
+            v = getattr(args, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise HandgraspError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+        if args.budget < 1:
+            raise HandgraspError(f"--budget must be >= 1 evaluation, got {args.budget}")
+        from handgrasp_ros.evaluation import GraspSettings
+        from handgrasp_ros.hand.config import load_hand_config
+        from handgrasp_ros.kinematics.model import HandKinematics
+        from handgrasp_ros.objects.spec import load_object, parse_object_string
+        from handgrasp_ros.planning import PlanOptions, plan_grasps
+
+        spec = parse_object_string(args.object, ycb_root=args.ycb_root)
+        for key, value in (("mass", args.mass), ("density", args.density), ("mesh_scale", args.mesh_scale)):
+            if value is not None:
+                spec[key] = value
+        kin = HandKinematics(load_hand_config(args.hand_config))
+        obj = load_object(spec, base_dir=Path.cwd())
+        settings = GraspSettings(
+            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
+            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
+        )
+        options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
+                              sigma_position_m=args.sigma_position, sigma_rotation_rad=args.sigma_rotation,
+                              sigma_mu=args.sigma_mu, rank=args.rank, strategy=args.strategy, seed=args.seed)
+        plan = plan_grasps(kin, obj, settings, args.budget, options, progress=Progress(obj.name))
+    except HandgraspError as e:
+        print(f"handgrasp plan: error: {e}", file=sys.stderr)
+        return 2
+    d = plan.to_dict()
+    print(json.dumps(d, allow_nan=False) if args.json else format_plan(d))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
