@@ -1,0 +1,239 @@
+"""The grasp planner: plans that hold, reasons when nothing holds, distinct admissible candidates,
+hold probability, the command line."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.exceptions import PlanningError
+from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.objects.spec import load_object
+from handgrasp_ros.planning import PlanOptions, hold_probability, plan_grasps, pose_distance
+from tests.conftest import REPO
+
+THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))  # the demo's hand orientation
+PALM_DOWN = GraspSettings(gravity_direction=(0.0, 0.0, -1.0))
+FAST = PlanOptions(robust_top=0)
+
+CUP = {"shape": "cylinder", "radius": 0.035, "length": 0.10, "mass": 0.2, "name": "cup"}
+BOX = {"shape": "box", "size": [0.05, 0.09, 0.05], "density": 1000.0, "name": "box"}
+
+
+def _check_holds(kin, plan, settings):
+    """The best candidate, re-evaluated from its pose alone, holds in limit with the same tension."""
+    assert plan.holds and plan.reason_code == "ok"
+    best = plan.best
+    ev = evaluate_grasp(kin, plan_object(plan, best), settings)
+    assert ev.result.holds and ev.result.reason_code.value == "ok"
+    assert ev.result.tension.total_N == pytest.approx(best.tension_N, rel=1e-6, abs=1e-9)
+    assert ev.result.tension.total_N <= settings.fatigue_free_fraction * settings.wearer_max_cable_force_N
+
+
+def plan_object(plan, cand):
+    return cand.evaluation.object.with_pose(cand.pose)
+
+
+@pytest.mark.parametrize("spec", [CUP, BOX], ids=["cup", "box"])
+def test_plans_a_holding_in_limit_grasp_without_a_pose(kin, spec):
+    obj = load_object(spec)
+    plan = plan_grasps(kin, obj, THUMB_UP, 150, FAST)
+    _check_holds(kin, plan, THUMB_UP)
+    assert plan.first_hold_evaluation is not None and plan.first_hold_evaluation <= plan.evaluations
+
+
+def test_plans_the_tennis_ball(kin, shared_data):
+    obj = load_object({"shape": "ycb", "mesh_path": str(shared_data / "ycb" / "YcbTennisBall")})
+    plan = plan_grasps(kin, obj, THUMB_UP, 150, FAST)
+    _check_holds(kin, plan, THUMB_UP)
+
+
+def test_planned_cup_needs_less_pull_than_the_hand_tuned_demo_pose(kin):
+    tuned = load_object({**CUP, "position": [0.045, 0.0, -0.06], "orientation_rpy": [math.pi / 2, 0.0, 0.0]})
+    t_tuned = evaluate_grasp(kin, tuned, THUMB_UP).result.tension.total_N
+    plan = plan_grasps(kin, load_object(CUP), THUMB_UP, 150, FAST)
+    assert plan.best.tension_N < t_tuned
+
+
+def test_candidates_are_ranked_and_distinct(kin):
+    obj = load_object(BOX)
+    opts = PlanOptions(top=8, robust_top=0, min_distance_m=0.006)
+    plan = plan_grasps(kin, obj, THUMB_UP, 120, opts)
+    keys = [c.key for c in plan.candidates]
+    assert keys == sorted(keys, reverse=True)
+    assert len(plan.candidates) == 8
+    L = obj.characteristic_length
+    for i, a in enumerate(plan.candidates):
+        for b in plan.candidates[:i]:
+            assert pose_distance(a, b, L) >= 0.006
+    holding = [c for c in plan.candidates if c.holds]
+    assert all(c.tension_N >= plan.best.tension_N - 0.01 * plan.limit_N for c in holding)
+
+
+def _sphere(rot=np.eye(3)):
+    m = trimesh.creation.icosphere(subdivisions=2, radius=0.03)
+    T = np.eye(4)
+    T[:3, :3] = rot
+    m.apply_transform(T)
+    return GraspObject.from_parts("sphere", [m])
+
+
+def test_sphere_plans_agree_under_rotation_of_the_sphere(kin):
+    a = plan_grasps(kin, _sphere(), PALM_DOWN, 150, FAST)
+    b = plan_grasps(kin, _sphere(Rotation.from_rotvec([0.3, 1.1, -0.7]).as_matrix()), PALM_DOWN, 150, FAST)
+    assert a.holds and b.holds
+    assert b.best.tension_N == pytest.approx(a.best.tension_N, rel=0.1)
+
+
+def test_a_box_wider_than_the_hand_gets_the_aperture_reason(kin):
+    plan = plan_grasps(kin, load_object({"shape": "box", "size": [0.25, 0.25, 0.25]}), THUMB_UP, 60, FAST)
+    assert not plan.holds and plan.reason_code == "wider_than_aperture"
+    # aperture: thumb tip to the farthest open fingertip, computed here from the config
+    tips = kin.fingertip_positions(np.zeros(kin.n_joints))
+    names = [f.name for f in kin.config.fingers]
+    t = tips[names.index("thumb")]
+    aperture = max(np.linalg.norm(tips[i] - t) for i, n in enumerate(names) if n != "thumb")
+    assert plan.aperture_m == pytest.approx(aperture)
+    assert plan.min_width_m == pytest.approx(0.25)
+    assert f"{aperture:.3f} m" in plan.reason and "0.250 m" in plan.reason
+
+
+def test_a_3kg_can_gets_the_over_limit_reason_with_the_best_tension(kin):
+    can = {"shape": "cylinder", "radius": 0.033, "length": 0.10, "mass": 3.0}
+    plan = plan_grasps(kin, load_object(can), PALM_DOWN, 120, FAST)
+    assert not plan.holds and plan.reason_code == "tension_over_limit"
+    assert plan.best_over_limit_N > plan.limit_N == pytest.approx(40.0)
+    over = [c.tension_N for c in plan.candidates if c.tier == 2]
+    assert plan.best_over_limit_N == pytest.approx(min(over))
+    assert f"best {plan.best_over_limit_N:.1f} N of 40.0 N" in plan.reason
+    # the best over-limit pose, judged alone, needs that tension
+    best = min((c for c in plan.candidates if c.tier == 2), key=lambda c: c.tension_N)
+    ev = evaluate_grasp(kin, plan_object(plan, best), PALM_DOWN)
+    assert ev.result.reason_code.value == "tension_over_limit"
+    assert ev.result.tension.total_N == pytest.approx(plan.best_over_limit_N, rel=1e-6)
+
+
+def _open_hand_meshes(kin, shrink=2e-4):
+    """The open hand as trimesh capsules and a box, built from the config (not the URDF parser)."""
+    cfg = kin.config
+    meshes = [trimesh.creation.box(extents=np.asarray(cfg.palm_size) - 2 * shrink)]
+    for f in cfg.fingers:
+        R0 = f.rotation() if callable(getattr(f, "rotation", None)) else Rotation.from_euler("xyz", f.base_rpy).as_matrix()
+        p = np.asarray(f.base_xyz, dtype=float)
+        for length, radius in zip(f.link_lengths, f.link_radii):
+            end = p + R0 @ np.array([length, 0.0, 0.0])
+            cap = trimesh.creation.capsule(height=length, radius=radius - shrink, count=[16, 16])
+            # trimesh's capsule runs along z from 0 to height... centre it on the segment
+            cap.apply_translation(-cap.bounds.mean(axis=0))
+            z = (end - p) / length
+            T = np.eye(4)
+            T[:3, :3] = trimesh.geometry.align_vectors([0, 0, 1], z)[:3, :3]
+            T[:3, 3] = 0.5 * (p + end)
+            cap.apply_transform(T)
+            meshes.append(cap)
+            p = end
+    return meshes
+
+
+def _overlaps(hand_meshes, obj):
+    cm = trimesh.collision.CollisionManager()
+    for i, m in enumerate(hand_meshes):
+        cm.add_object(f"h{i}", m)
+    return any(cm.in_collision_single(part) for part in obj.parts_in_palm())
+
+
+def test_candidates_never_overlap_the_open_hand(kin):
+    hand = _open_hand_meshes(kin)
+    obj = load_object({"shape": "polyhedron", "seed": 2003, "scale": [0.03, 0.045, 0.03]})
+    # the independent check sees an overlap where there is one
+    assert _overlaps(hand, obj.with_pose(np.eye(4)))
+    plan = plan_grasps(kin, obj, THUMB_UP, 120, PlanOptions(top=20, robust_top=0, min_distance_m=0.003))
+    assert plan.candidates and all(c.admissible for c in plan.candidates)
+    for c in plan.candidates:
+        assert not _overlaps(hand, obj.with_pose(c.pose)), c.to_dict()
+
+
+def test_hold_probability_one_when_robust_below_one_at_the_edge(kin):
+    from handgrasp_ros.planning.planner import evaluate_presentation
+
+    # robust: the cup wrapped by the fingers (the demo's pose), mu 1, a 200 N fatigue-free limit
+    cup = load_object({**CUP, "position": [0.045, 0.0, -0.06], "orientation_rpy": [math.pi / 2, 0.0, 0.0]})
+    grippy = THUMB_UP.with_(mu=1.0, wearer_max_cable_force_N=1000.0)
+    cand = evaluate_presentation(kin, cup, cup.centroid_palm, cup.pose[:3, :3], grippy)
+    assert cand.holds
+    for seed in (0, 3):
+        robust = hold_probability(kin, cup, cand, grippy, 25, seed=seed)
+        assert robust.probability == 1.0 and robust.holding == 25
+        assert robust.worst_tension_N == pytest.approx(max(robust.tensions_N))
+    # the same presentation with the limit 1 % above its tension: at the edge of holding
+    edge = grippy.with_(wearer_max_cable_force_N=1.01 * cand.tension_N / grippy.fatigue_free_fraction)
+    assert evaluate_presentation(kin, cup, cup.centroid_palm, cup.pose[:3, :3], edge).holds
+    at_edge = hold_probability(kin, cup, cand, edge, 25)
+    assert at_edge.probability < 1.0
+    limit = edge.fatigue_free_fraction * edge.wearer_max_cable_force_N
+    assert at_edge.holding == sum(t <= limit for t in at_edge.tensions_N)
+    # without perturbation it holds every time: the perturbations make the difference
+    assert hold_probability(kin, cup, cand, edge, 5, 0.0, 0.0, 0.0).probability == 1.0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"budget": 0}, "budget"),
+    ({"options": PlanOptions(sigma_mu=math.nan)}, "sigma_mu"),
+    ({"options": PlanOptions(rank="best")}, "rank"),
+    ({"options": PlanOptions(top=0)}, "top"),
+])
+def test_bad_plan_input_is_refused(kin, kwargs, message):
+    obj = load_object(BOX)
+    with pytest.raises(PlanningError, match=message):
+        plan_grasps(kin, obj, THUMB_UP, **{"budget": 10, **kwargs})
+
+
+def test_hold_probability_refuses_a_nan_sigma(kin):
+    obj = load_object(BOX)
+    plan = plan_grasps(kin, obj, THUMB_UP, 5, FAST)
+    with pytest.raises(PlanningError, match="sigma_position_m"):
+        hold_probability(kin, obj, plan.best, THUMB_UP, 5, sigma_position_m=math.nan)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "plan", *args], capture_output=True,
+                          text=True, cwd=REPO, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}, timeout=300)
+
+
+def test_cli_json_plan_matches_the_core(kin):
+    proc = _cli("box:size=0.05x0.09x0.05", "--gravity", "0", "-1", "0", "--budget", "60", "--top", "3",
+                "--robust-top", "1", "--robust-samples", "5", "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    assert d["holds"] and d["evaluations"] == 60 and d["robust_evaluations"] == 5 and len(d["candidates"]) == 3
+    best = d["candidates"][0]
+    obj = load_object({**BOX, "position": best["position_m"], "orientation_rpy": best["rpy_rad"]})
+    ev = evaluate_grasp(kin, obj, THUMB_UP)
+    assert ev.result.tension.total_N == pytest.approx(best["cable_tension_N"], rel=1e-5)
+
+
+def test_cli_table_says_why_nothing_holds():
+    proc = _cli("box:size=0.25x0.25x0.25", "--budget", "20")
+    assert proc.returncode == 0, proc.stderr
+    assert "NOTHING HOLDS" in proc.stdout and "aperture" in proc.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (("nothing_here.stl",), "does not exist"),
+    (("box:size=0.05x0.05x0.05", "--budget", "0"), "--budget"),
+    (("box:size=0.05x0.05x0.05", "--sigma-mu", "nan"), "--sigma-mu"),
+    (("box:size=0.05x0.05x0.05", "--top", "0"), "top"),
+])
+def test_cli_bad_input_is_one_line(args, message):
+    proc = _cli(*args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
