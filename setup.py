@@ -10,6 +10,7 @@ NODES = {
     "contact_node": "handgrasp_ros.nodes.contact_node:main",
     "grasp_node": "handgrasp_ros.nodes.grasp_node:main",
     "rerun_node": "handgrasp_ros.nodes.rerun_node:main",
+    "grasp_planner_node": "handgrasp_ros.nodes.grasp_planner_node:main",
     "bag_player": "handgrasp_ros.nodes.bag_player:main",
     "bag_recorder": "handgrasp_ros.nodes.bag_recorder:main",
 }

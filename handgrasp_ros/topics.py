@@ -24,6 +24,10 @@ VERDICT = "/grasp/verdict"
 MARKERS = "/grasp/markers"
 OBJECT_MESH = "/grasp/object"
 OBJECT_POSE = "/grasp/object_pose"
+PLAN_POSES = "/grasp/plan/poses"
+PLAN_SCORES = "/grasp/plan/scores"
+PLAN_VERDICTS = "/grasp/plan/verdicts"
+PLAN_JOINT_STATES = "/grasp/plan/joint_states"
 
 
 def ik_target(finger: str) -> str:
@@ -52,12 +56,16 @@ TOPIC_TYPES: dict[str, str] = {
     MARKERS: "visualization_msgs/msg/MarkerArray",
     OBJECT_MESH: "shape_msgs/msg/Mesh",
     OBJECT_POSE: "geometry_msgs/msg/PoseStamped",
+    PLAN_POSES: "geometry_msgs/msg/PoseArray",
+    PLAN_SCORES: "std_msgs/msg/Float64MultiArray",
+    PLAN_VERDICTS: "diagnostic_msgs/msg/DiagnosticArray",
+    PLAN_JOINT_STATES: "sensor_msgs/msg/JointState",
     **{ik_target(f): "geometry_msgs/msg/PointStamped" for f in FINGERS},
     **{finger_wrench(f): "geometry_msgs/msg/WrenchStamped" for f in FINGERS},
 }
 
 #: Topics published with transient-local durability (late subscribers get the last one).
-LATCHED = frozenset({ROBOT_DESCRIPTION, FORCE_CLOSURE})
+LATCHED = frozenset({ROBOT_DESCRIPTION, FORCE_CLOSURE, PLAN_POSES, PLAN_SCORES, PLAN_VERDICTS, PLAN_JOINT_STATES})
 
 #: The frame of every geometric quantity the suite publishes.
 PALM_FRAME = "palm"
