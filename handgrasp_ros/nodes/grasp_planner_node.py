@@ -18,7 +18,7 @@ candidate's stopped hand). With ``apply_best`` the best pose is also published o
 Parameters: ``hand_config``, ``mu``, ``contact_model``, ``cone_facets``, ``gravity_direction``,
 ``wearer_max_cable_force_N``, ``fatigue_free_fraction``, ``mode``, ``budget`` (evaluations),
 ``top``, ``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
-``sigma_mu``, ``rank`` (tension/robust/epsilon), ``seed``, ``apply_best``, ``plan_on_start``,
+``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws), ``apply_best``, ``plan_on_start``,
 and the object parameters. They are read when a plan starts, so a change applies to the next plan.
 """
 
@@ -30,6 +30,7 @@ import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -65,7 +66,7 @@ PARAMETERS = {
     "sigma_rotation_rad": 0.05,
     "sigma_mu": 0.1,
     "rank": "tension",
-    "seed": 0,
+    "plan_seed": 0,
     "apply_best": False,
     "plan_on_start": False,
 }
@@ -88,7 +89,9 @@ class GraspPlannerNode(Node):
         self.pub_joints = self.create_publisher(JointState, topics.PLAN_JOINT_STATES, LATCHED)
         self.pub_object_pose = self.create_publisher(PoseStamped, topics.OBJECT_POSE, STREAM)
         self.object_input.subscribe(self.bad)
-        self.create_service(Trigger, "~/plan", self.on_plan)
+        # reentrant: the awaiting service callback must not hold the default (mutually exclusive)
+        # group, which serves the parameters, the object topics and a second ~/plan request
+        self.create_service(Trigger, "~/plan", self.on_plan, callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"grasp_planner_node: object {self.object_input.obj!r}; call ~/plan")
         if self.get_parameter("plan_on_start").value:
             self._start(Future())
@@ -121,7 +124,7 @@ class GraspPlannerNode(Node):
                               robust_samples=int(self._p("robust_samples")),
                               sigma_position_m=float(self._p("sigma_position_m")),
                               sigma_rotation_rad=float(self._p("sigma_rotation_rad")), sigma_mu=float(self._p("sigma_mu")),
-                              rank=str(self._p("rank")), seed=int(self._p("seed")))
+                              rank=str(self._p("rank")), seed=int(self._p("plan_seed")))
         options.check()
         return settings, int(self._p("budget")), options
 
@@ -150,6 +153,7 @@ class GraspPlannerNode(Node):
                 self.bad.drop("plan parameters", str(e))
                 return f"bad parameters: {e}"
             self._running = True
+        self.get_logger().info(f"planning {obj.name}: budget {request[1]} evaluations")
         threading.Thread(target=self._work, args=(obj, request, done), daemon=True).start()
         return None
 

@@ -1,0 +1,127 @@
+"""grasp_planner_node in its own process: ~/plan over DDS, latched results for a late subscriber."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseArray, PoseStamped
+from rcl_interfaces.srv import GetParameters
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from handgrasp_ros import topics
+from handgrasp_ros.contacts.hand_geometry import quat_to_matrix
+from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.objects import load_object
+
+BOX = ("shape:=box", "size:=[0.05,0.09,0.05]", "gravity_direction:=[0.0,-1.0,0.0]")
+
+
+def _call(listener, name: str, srv_type, request, timeout: float = 120.0):
+    client = listener.node.create_client(srv_type, name)
+    assert client.wait_for_service(timeout_sec=30.0), f"{name} not offered"
+    fut = client.call_async(request)
+    done = threading.Event()
+    fut.add_done_callback(lambda _f: done.set())
+    assert done.wait(timeout), f"{name} did not answer within {timeout} s"
+    listener.node.destroy_client(client)
+    return fut.result()
+
+
+def _pose_matrix(p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = quat_to_matrix((p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z))
+    T[:3, 3] = [p.position.x, p.position.y, p.position.z]
+    return T
+
+
+def test_plan_service_and_latched_results(start_node, listener, kin):
+    node = start_node("grasp_planner_node", *BOX, "budget:=80", "top:=4", "robust_top:=2", "robust_samples:=5",
+                      "apply_best:=true")
+    listener.subscribe(topics.OBJECT_POSE, PoseStamped)
+    listener.wait_for_publishers(topics.OBJECT_POSE)
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request())
+    assert res.success, res.message
+    assert "box" in res.message and "holds with" in res.message
+    assert node.alive()
+
+    # a late subscriber gets every result (transient local)
+    for topic, typ in ((topics.PLAN_POSES, PoseArray), (topics.PLAN_SCORES, Float64MultiArray),
+                       (topics.PLAN_VERDICTS, DiagnosticArray), (topics.PLAN_JOINT_STATES, JointState)):
+        listener.subscribe(topic, typ, latched=True)
+    poses = listener.wait_for(topics.PLAN_POSES, procs=[node])[-1]
+    scores = listener.wait_for(topics.PLAN_SCORES, procs=[node])[-1]
+    verdicts = listener.wait_for(topics.PLAN_VERDICTS, procs=[node])[-1]
+    joints = listener.wait_for(topics.PLAN_JOINT_STATES, procs=[node])[-1]
+    assert poses.header.frame_id == topics.PALM_FRAME and len(poses.poses) == 4
+    assert [d.label for d in scores.layout.dim] == ["candidates", "total_tension_N,tension_ratio,hold_probability,epsilon"]
+    rows = np.array(scores.data).reshape(4, 4)
+    assert len(verdicts.status) == 4 and verdicts.status[0].level == DiagnosticStatus.OK
+    assert not math.isnan(rows[0, 2]) and 0.0 <= rows[0, 2] <= 1.0  # hold probability of the best
+    assert math.isnan(rows[3, 2])  # not computed past robust_top
+    # the best pose, judged by the core on its own, needs the published tension
+    T = _pose_matrix(poses.poses[0])
+    obj = load_object({"shape": "box", "size": [0.05, 0.09, 0.05]}).with_pose(T)
+    ev = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=(0.0, -1.0, 0.0)))
+    assert ev.result.holds
+    assert ev.result.tension.total_N == pytest.approx(rows[0, 0], rel=1e-5, abs=1e-7)
+    assert np.allclose(np.array(joints.position), ev.angles, atol=1e-9)
+    # apply_best: the best pose went out on /grasp/object_pose
+    applied = listener.wait_for(topics.OBJECT_POSE, procs=[node])[-1]
+    assert np.allclose(_pose_matrix(applied.pose), T, atol=1e-9)
+
+
+def test_second_request_refused_while_planning_and_other_callbacks_served(start_node, listener):
+    node = start_node("grasp_planner_node", *BOX, "budget:=600", "robust_top:=5")
+    client = listener.node.create_client(Trigger, "/grasp_planner_node/plan")
+    assert client.wait_for_service(timeout_sec=30.0)
+    first = client.call_async(Trigger.Request())
+    deadline = time.monotonic() + 30
+    while "planning box" not in node.log():
+        assert time.monotonic() < deadline and node.alive(), node.log()[-2000:]
+        time.sleep(0.02)
+    t0 = time.monotonic()
+    # the same client (two clients of one service in one process may see each other's responses:
+    # both number their first request 1)
+    fut = client.call_async(Trigger.Request())
+    deadline = time.monotonic() + 30
+    while not fut.done():
+        assert time.monotonic() < deadline, "the second request was not answered"
+        time.sleep(0.02)
+    second = fut.result()
+    assert not second.success and "already running" in second.message
+    req = GetParameters.Request(names=["budget"])
+    got = _call(listener, "/grasp_planner_node/get_parameters", GetParameters, req, timeout=30.0)
+    assert got.values[0].integer_value == 600
+    answered = time.monotonic() - t0
+    assert not first.done(), f"the plan ended before the other requests were served ({answered:.2f} s)"
+    deadline = time.monotonic() + 180
+    while not first.done():
+        assert time.monotonic() < deadline and node.alive(), node.log()[-2000:]
+        time.sleep(0.05)
+    assert first.result().success, first.result().message
+    listener.node.destroy_client(client)
+
+
+def test_bad_plan_parameters_are_refused_and_the_node_keeps_running(start_node, listener):
+    node = start_node("grasp_planner_node", *BOX, "budget:=0")
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=60.0)
+    assert not res.success and "budget" in res.message
+    assert node.alive()
+    # a parameter set at run time applies to the next plan: a NaN sigma is refused with its name
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    req = SetParameters.Request(parameters=[
+        Parameter(name="sigma_mu", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=math.nan)),
+        Parameter(name="budget", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=20))])
+    assert all(r.successful for r in _call(listener, "/grasp_planner_node/set_parameters", SetParameters, req).results)
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=60.0)
+    assert not res.success and "sigma_mu" in res.message
+    assert node.alive()
