@@ -37,8 +37,13 @@ def run(repeat: int = 20) -> dict:
     no_epsilon = settings.with_(compute_epsilon=False)
     kin = HandKinematics()
     out: dict = {"objects": {}}
+    from bench.bench_planner import DEMO_TUNED
+
+    tuned = {s["name"]: (list(p), list(r)) for s, p, r in DEMO_TUNED}
     for spec in demo["objects"]:
         spec = dict(spec)
+        if "position" not in spec:  # planned by the demo: time the pose tuned by hand before the planner
+            spec["position"], spec["orientation_rpy"] = tuned[spec["name"]]
         if spec.pop("ycb", False):
             if not YCB.is_dir():
                 continue

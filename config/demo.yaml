@@ -1,7 +1,9 @@
 # The demo (make demo): objects closed in turn, under one gravity direction.
 # Every object is a flat spec of handgrasp_ros.objects.load_object (SI units, palm frame);
 # entries with `ycb: true` need ../shared/data/ycb and are skipped when it is absent
-# (their mesh_path is relative to that folder).
+# (their mesh_path is relative to that folder). An object without `position` is planned
+# (handgrasp_ros.planning: least cable tension that holds, with its hold probability); the
+# box keeps a fixed pose (tests/test_grasp_tension.py uses it).
 gravity_direction: [0.0, -1.0, 0.0]   # the hand held thumb up (a cup's axis vertical)
 mu: 0.5
 wearer_max_cable_force_N: 200.0
@@ -9,12 +11,10 @@ fatigue_free_fraction: 0.2
 ramp_seconds: 2.0                     # wrist flexion from open to a full fold
 hold_seconds: 0.4
 objects:
-  - {name: cup, shape: cylinder, radius: 0.035, length: 0.10, mass: 0.2,
-     position: [0.045, 0.0, -0.06], orientation_rpy: [1.5707963267948966, 0.0, 0.0]}
+  - {name: cup, shape: cylinder, radius: 0.035, length: 0.10, mass: 0.2}
   - {name: box, shape: box, size: [0.05, 0.09, 0.05], density: 1000.0, position: [0.04, 0.0, -0.035]}
-  - {name: polyhedron_7, shape: polyhedron, seed: 7, scale: [0.03, 0.045, 0.03], position: [0.065, 0.0, -0.055]}
-  - {name: polyhedron_11, shape: polyhedron, seed: 11, scale: [0.03, 0.045, 0.03], position: [0.05, 0.0, -0.05]}
-  - {name: polyhedron_3, shape: polyhedron, seed: 3, scale: [0.03, 0.045, 0.03], position: [0.08, 0.0, -0.06]}
-  - {name: tennis_ball, shape: ycb, ycb: true, mesh_path: YcbTennisBall, position: [0.025, -0.0068, -0.072]}
-  - {name: soup_can, shape: ycb, ycb: true, mesh_path: YcbTomatoSoupCan,
-     position: [0.0454, -0.0068, -0.0578], orientation_rpy: [1.5707963267948966, 0.0, 0.0]}
+  - {name: polyhedron_7, shape: polyhedron, seed: 7, scale: [0.03, 0.045, 0.03]}
+  - {name: polyhedron_11, shape: polyhedron, seed: 11, scale: [0.03, 0.045, 0.03]}
+  - {name: polyhedron_3, shape: polyhedron, seed: 3, scale: [0.03, 0.045, 0.03]}
+  - {name: tennis_ball, shape: ycb, ycb: true, mesh_path: YcbTennisBall}
+  - {name: soup_can, shape: ycb, ycb: true, mesh_path: YcbTomatoSoupCan}

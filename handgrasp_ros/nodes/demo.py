@@ -44,6 +44,7 @@ class ObjectRun:
     message: str = ""
     level: int = -1
     curve: list[tuple[float, float]] = field(default_factory=list)  # (fold, cable tension N)
+    plan: dict[str, Any] = field(default_factory=dict)  # the planner's answer when the pose was planned
 
 
 def load_demo_config(path: Path, ycb_root: Path) -> tuple[dict, list[ObjectRun], list[str]]:
@@ -60,6 +61,82 @@ def load_demo_config(path: Path, ycb_root: Path) -> tuple[dict, list[ObjectRun],
             spec["mesh_path"] = str(folder.resolve())
         runs.append(ObjectRun(name, spec))
     return cfg, runs, skipped
+
+
+def plan_poses(runs: list[ObjectRun], cfg: dict, budget: int = 250) -> None:
+    """Plan the pose of every object given without one (handgrasp_ros.planning, the demo's settings).
+
+    The best candidate's pose goes into the object's spec (position and orientation_rpy, so the
+    nodes and the table use it); ``run.plan`` keeps its tension, hold probability, the reason and
+    every candidate (pose, tension) for the recording.
+    """
+    from handgrasp_ros.evaluation import GraspSettings
+    from handgrasp_ros.hand.config import load_hand_config
+    from handgrasp_ros.kinematics import HandKinematics
+    from handgrasp_ros.objects.spec import load_object
+    from handgrasp_ros.planning import plan_grasps
+
+    todo = [r for r in runs if "position" not in r.spec]
+    if not todo:
+        return
+    settings = GraspSettings(gravity_direction=tuple(float(x) for x in cfg["gravity_direction"]), mu=float(cfg["mu"]),
+                             wearer_max_cable_force_N=float(cfg["wearer_max_cable_force_N"]),
+                             fatigue_free_fraction=float(cfg["fatigue_free_fraction"]))
+    kin = HandKinematics(load_hand_config())
+    for run in todo:
+        plan = plan_grasps(kin, load_object(run.spec), settings, budget)
+        best = plan.best
+        if best is None:
+            raise DemoError(f"{run.name}: the planner found no pose at all: {plan.reason}")
+        d = best.to_dict()
+        run.spec["position"] = d["position_m"]
+        run.spec["orientation_rpy"] = d["rpy_rad"]
+        run.plan = {"holds": plan.holds, "reason": plan.reason, "tension_N": d["cable_tension_N"],
+                    "hold_probability": d["hold_probability"], "time_s": plan.time_s,
+                    "evaluations": plan.evaluations + plan.robust_evaluations,
+                    "candidates": [{"pose": c.pose.tolist(), "tension_N": c.to_dict()["cable_tension_N"],
+                                    "holds": c.holds} for c in plan.candidates]}
+        pos = " ".join(f"{v:+.4f}" for v in d["position_m"])
+        rpy = " ".join(f"{v:+.3f}" for v in d["rpy_rad"])
+        hp = "-" if d["hold_probability"] is None else f"{d['hold_probability']:.2f}"
+        print(f"planned {run.name:<14} position {pos} m, rpy {rpy} rad: P(hold) {hp}, {plan.reason} "
+              f"({plan.evaluations + plan.robust_evaluations} evaluations, {plan.time_s:.2f} s)", flush=True)
+
+
+def write_plan_recording(path: Path, runs: list[ObjectRun], limit_N: float) -> Path | None:
+    """A Rerun recording of every planned object's candidates: the object's mesh at each candidate
+    pose (palm frame), coloured by tension (green: none, red: the fatigue-free limit or more; grey:
+    does not hold). None when no pose was planned."""
+    planned = [r for r in runs if r.plan]
+    if not planned:
+        return None
+    import numpy as np
+    import rerun as rr
+
+    from handgrasp_ros.objects.spec import load_object
+
+    rec = rr.RecordingStream("handgrasp_plans")
+    for run in planned:
+        mesh = load_object(run.spec).display_mesh
+        v = np.asarray(mesh.vertices, dtype=np.float32)
+        f = np.asarray(mesh.faces, dtype=np.uint32)
+        for i, c in enumerate(run.plan["candidates"]):
+            t = c["tension_N"]
+            if t is None or not c["holds"]:
+                colour = [128, 128, 128, 90]
+            else:
+                x = min(1.0, max(0.0, t / limit_N))
+                colour = [int(255 * x), int(255 * (1 - x)), 40, 160 if i else 255]
+            T = np.asarray(c["pose"], dtype=float)
+            entity = f"plan/{run.name}/candidate_{i + 1:02d}"
+            rec.log(entity, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
+            rec.log(entity, rr.Mesh3D(vertex_positions=v, triangle_indices=f, albedo_factor=colour), static=True)
+            rec.log(f"{entity}/label", rr.TextDocument(
+                f"{run.name} #{i + 1}: " + ("does not hold" if t is None or not c["holds"] else f"{t:.2f} N")), static=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(str(path))
+    rec.flush()
+    return path
 
 
 def parameter_values(spec: dict[str, Any]) -> dict[str, Any]:
@@ -241,20 +318,30 @@ def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
             "cable_tension_N": None if math.isnan(tension) else tension,
             "percent_of_limit": None if math.isnan(tension) else 100.0 * tension / limit_N,
             "reason": r.message,
+            "pose": "planned" if r.plan else "given",
+            "position_m": [float(x) for x in r.spec.get("position", (0.0, 0.0, 0.0))],
+            "orientation_rpy": [float(x) for x in r.spec.get("orientation_rpy", (0.0, 0.0, 0.0))],
+            "hold_probability": r.plan.get("hold_probability"),
+            "planned_tension_N": r.plan.get("tension_N"),
         })
     return rows
 
 
 def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
-    head = f"{'object':<14} {'mass kg':>7} {'contacts':>8} {'holds':>5} {'closure':>7} {'epsilon':>8} {'tension N':>9} {'% limit':>7}"
+    head = (f"{'object':<14} {'mass kg':>7} {'contacts':>8} {'holds':>5} {'closure':>7} {'epsilon':>8} {'tension N':>9} "
+            f"{'% limit':>7} {'pose':>7} {'P(hold)':>7}  position m (palm frame)")
     lines = [head, "-" * len(head)]
     for r in rows:
         eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.4f}"
         t = "-" if r["cable_tension_N"] is None else f"{r['cable_tension_N']:.2f}"
         pct = "-" if r["percent_of_limit"] is None else f"{r['percent_of_limit']:.0f}%"
+        hp = "-" if r.get("hold_probability") is None else f"{r['hold_probability']:.2f}"
+        pos = " ".join(f"{x:+.4f}" for x in r.get("position_m", ()))
         lines.append(f"{r['object']:<14} {r['mass_kg']:7.3f} {r['contacts']:8d} {'yes' if r['holds'] else 'no':>5} "
-                     f"{'yes' if r['force_closure'] else 'no':>7} {eps:>8} {t:>9} {pct:>7}")
-    lines.append(f"(% limit: of the wearer's fatigue-free cable force, {limit_N:.0f} N)")
+                     f"{'yes' if r['force_closure'] else 'no':>7} {eps:>8} {t:>9} {pct:>7} {r.get('pose', 'given'):>7} "
+                     f"{hp:>7}  {pos}")
+    lines.append(f"(% limit: of the wearer's fatigue-free cable force, {limit_N:.0f} N; pose planned by "
+                 "handgrasp_ros.planning where config/demo.yaml gives none; P(hold): its hold probability)")
     for r in rows:
         lines.append(f"  {r['object']}: {r['reason']}")
     return "\n".join(lines)
@@ -266,6 +353,11 @@ def main(argv: list[str] | None = None) -> int:
     ycb_root = (root.parent / "shared" / "data" / "ycb")
     cfg, runs, skipped = load_demo_config(root / "config" / "demo.yaml", ycb_root)
     OUT.mkdir(exist_ok=True)
+    try:
+        plan_poses(runs, cfg)
+    except DemoError as e:
+        print(f"demo: error: {e}", file=sys.stderr)
+        return 1
     logs = OUT / "logs"
     logs.mkdir(exist_ok=True)
     rrd = OUT / "handgrasp_demo.rrd"
@@ -313,14 +405,18 @@ def main(argv: list[str] | None = None) -> int:
     limit = cfg["wearer_max_cable_force_N"] * cfg["fatigue_free_fraction"]
     rows = table_rows(runs, limit)
     print(format_rows(rows, limit))
+    plans_rrd = write_plan_recording(OUT / "handgrasp_plans.rrd", runs, limit)
     (OUT / "handgrasp_demo.json").write_text(json.dumps({"rows": rows, "curves": {r.name: r.curve for r in runs},
                                                          "objects": {r.name: r.spec for r in runs},
+                                                         "plans": {r.name: r.plan for r in runs if r.plan},
                                                          "settings": grasp_params}, indent=1))
     png = OUT / "handgrasp_demo.png"
     from handgrasp_ros.viz.summary_png import write_summary
 
     write_summary(png, runs, cfg)
     print(f"Rerun recording: {rrd.resolve()}  (rerun {rrd})")
+    if plans_rrd is not None:
+        print(f"planned poses:   {plans_rrd.resolve()}  (every candidate, coloured by tension)")
     print(f"summary picture: {png.resolve()}")
     print(f"table data:      {(OUT / 'handgrasp_demo.json').resolve()}")
     print(f"demo wall time:  {time.monotonic() - t_start:.1f} s")
