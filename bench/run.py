@@ -241,6 +241,30 @@ def _nodes_figs(r):
     return f, []
 
 
+def _planner(ctx) -> dict:
+    from bench import bench_planner
+    return bench_planner.run(quick=ctx["quick"])
+
+
+def _planner_figs(r):
+    f, q = [], []
+    for key, label in (("polyhedra", "polyhedra 0-99"), ("ycb", "YCB objects")):
+        if key not in r:
+            continue
+        c = r[key]
+        for st in ("ours", "random", "anneal"):
+            f.append((f"planner {st}, {label}: holding in-limit grasp found", "%", 100.0 * c[st]["fraction_holding"]))
+            f.append((f"planner {st}, {label}: evaluations to the first hold (mean, misses = budget+1)", "count",
+                      c[st]["first_hold_mean_with_misses"]))
+            f.append((f"planner {st}, {label}: best tension (median over objects all hold)", "N",
+                      c[st]["best_tension_median_N"]))
+        q += [(f"evaluations to first hold, random / ours ({label})", c["first_hold_random_over_ours"], "uniform random, same budget"),
+              (f"evaluations to first hold, annealing / ours ({label})", c["first_hold_anneal_over_ours"], "simulated annealing, same budget")]
+    f.append(("planner: demo objects, full plan (top 20 + P(hold) of top 5 x 25), median wall", "s", r["demo"]["plan_time_median_s"]))
+    f.append(("planner: demo objects, full plan, median CPU", "s", r["demo"]["plan_cpu_median_s"]))
+    return f, q
+
+
 #: (key, title, run, figures, repeats quick, repeats full)
 BENCHES: list[tuple[str, str, Callable, Callable, int, int]] = [
     ("first_contact", "First contact vs the study's grid", _first_contact, _first_contact_figs, 1, 2),
@@ -249,6 +273,7 @@ BENCHES: list[tuple[str, str, Callable, Callable, int, int]] = [
     ("grasp_qp", "Force QP vs exact cone vs SLSQP", _qp, _qp_figs, 2, 3),
     ("rerun", "Rerun logging", _rerun, _rerun_figs, 1, 3),
     ("batch", "Batch evaluation (multiprocessing)", _batch, _batch_figs, 1, 1),
+    ("planner", "Grasp planner vs random vs annealing (same budget)", _planner, _planner_figs, 1, 1),
     ("cable_rate", "cable_node joint-state rate", _cable_rate, _cable_rate_figs, 1, 1),
     ("kinematics_node", "kinematics_node across processes", _kin_node, _kin_node_figs, 1, 1),
     ("bags", "Bag recorder and player", _bags, _bags_figs, 1, 1),
