@@ -33,6 +33,9 @@ class GraspSettings:
         mu: Coulomb friction coefficient.
         model: contact model: ``frictionless``, ``hard_finger`` or ``soft_finger``.
         cone_facets: facets of the inscribed friction pyramid.
+        cone: ``pyramid`` (the linearised cone; a "cannot hold" / "over the limit" is
+            confirmed on the exact cone before it is reported) or ``exact`` (the exact
+            Coulomb cone, SOCP, throughout); see ``grasp.analysis.analyse_grasp``.
         gravity_direction: unit gravity direction in the palm frame (the hand can be
             held in any orientation; (0, 0, -1) is palm down).
         compute_epsilon: True / False / None (only when force closure).
@@ -51,6 +54,7 @@ class GraspSettings:
     compute_volume: bool = False
     wearer_max_cable_force_N: float = 200.0
     fatigue_free_fraction: float = 0.2
+    cone: str = "pyramid"
 
     def with_(self, **changes) -> "GraspSettings":
         return replace(self, **changes)
@@ -106,6 +110,11 @@ def fold_jacobians(kin: HandKinematics, contacts: Sequence[Contact], angles: np.
     return kin.fold_jacobians([c.link for c in contacts], [c.point for c in contacts], angles)
 
 
+def fold_angular_jacobians(kin: HandKinematics, contacts: Sequence[Contact], angles: np.ndarray) -> np.ndarray:
+    """(k, 3) per contact: its link's angular velocity per unit fold, rad, palm frame (zero on the palm)."""
+    return kin.fold_angular_jacobians([c.link for c in contacts], angles)
+
+
 def cable_excursion_per_fold(kin: HandKinematics) -> dict[str, float]:
     """dx/ds per finger, m: the cable excursion of a full fold (the cam is linear in s)."""
     return {f.name: f.cable_excursion for f in kin.config.fingers}
@@ -114,6 +123,7 @@ def cable_excursion_per_fold(kin: HandKinematics) -> dict[str, float]:
 def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[Contact], angles: np.ndarray,
                      settings: GraspSettings = GraspSettings()) -> GraspResult:
     """Analyse contacts found at joint angles ``angles`` on ``obj`` (forces, tension, verdict)."""
+    omega = fold_angular_jacobians(kin, contacts, angles) if settings.model == "soft_finger" else None
     return analyse_grasp(
         contacts,
         obj.centroid_palm,
@@ -129,6 +139,8 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
         compute_volume=settings.compute_volume,
         wearer_max_cable_force_N=settings.wearer_max_cable_force_N,
         fatigue_free_fraction=settings.fatigue_free_fraction,
+        omega_s=omega,
+        cone=settings.cone,
     )
 
 

@@ -84,18 +84,24 @@ def test_pyramid_against_exact_socp(m):
     assert n_feasible >= 15 and n_checked >= 15
 
 
-def test_warm_updates_match_cold_and_residual():
-    from handgrasp_ros.grasp.qp_cache import clear_cache
+def test_osqp_fallback_has_no_memory_and_nnls_is_linear_in_w():
+    """The OSQP fallback gives bit-identical answers whatever was solved before (issue 19: a
+    cached, warm-started OSQP changed verdicts); the exact path is linear in w."""
+    from handgrasp_ros.grasp.equilibrium import _osqp_min_norm
 
     G, B, w = setup(2, 5)
+    G2, B2, w2 = setup(7, 5)
     cone = HARD_FINGER.cone(0.5, 8)
-    clear_cache()
+    a = _osqp_min_norm(G, B, HARD_FINGER, cone, 2 * w)
+    _osqp_min_norm(G, B, HARD_FINGER, cone, w)  # same pattern and matrix, another load
+    _osqp_min_norm(G2, B2, HARD_FINGER, cone, w2)  # same shape, another contact set
+    b = _osqp_min_norm(G, B, HARD_FINGER, cone, 2 * w)
+    assert a.status == b.status and a.iterations == b.iterations
+    assert np.array_equal(a.f, b.f)
     r1 = min_norm_forces(G, B, HARD_FINGER, cone, w)
     r2 = min_norm_forces(G, B, HARD_FINGER, cone, 2 * w)
-    clear_cache()
-    r2c = min_norm_forces(G, B, HARD_FINGER, cone, 2 * w)
-    assert r1.feasible and r2.feasible
-    np.testing.assert_allclose(r2.f, r2c.f, atol=1e-7)
+    assert r1.feasible and r2.feasible and r1.solver == "nnls"
+    np.testing.assert_allclose(r2.f, a.f, atol=1e-7)
     np.testing.assert_allclose(r2.f, 2 * r1.f, atol=1e-7)  # linear in w
     np.testing.assert_allclose(G @ r2.f, -2 * w, atol=1e-6)
     np.testing.assert_allclose(r1.forces.sum(axis=0), -w[:3], atol=1e-6)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from handgrasp_ros.grasp import grasp_map, gravity_wrench
 from handgrasp_ros.grasp import force_closure as fcm
@@ -48,14 +49,14 @@ def test_exact_tension_matches_osqp_where_it_converges_and_polish_keeps_optimum(
         R = tension_rows(B, 3, J, [c.finger for c in cs], fingers, dx)
         c = R.sum(axis=0)
         delta = 1e-6 * np.linalg.norm(c) / max(np.linalg.norm(w[:3]), 1.0)
-        H = np.vstack((cone_rows(cone, 5), -R))
+        H = sp.vstack((cone_rows(cone, 5), sp.csr_matrix(-R)), format="csr")
         ex = solve_qp(G, -w, H, c, delta)
         if ex.status != "solved":
             continue
         xp = polish(G, -w, H, ex)
         np.testing.assert_allclose(G @ xp, -w, atol=1e-12)
         assert abs(c @ xp - c @ ex.x) <= 1e-8 * max(1.0, abs(c @ ex.x))
-        ref = _osqp_tension(G, cone, 5, 3, w, R, c, delta, fingers, [x.finger for x in cs])
+        ref = _osqp_tension(G, cone, 5, 3, w, R, c, delta)
         if ref.status == "solved":
             checked += 1
             # the exact optimum is never worse than OSQP's (within OSQP's tolerance)

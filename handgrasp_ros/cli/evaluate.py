@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
     p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
     p.add_argument("--cone-facets", type=int, default=8, help="facets of the linearised friction cone (default 8)")
+    p.add_argument("--cone", choices=("pyramid", "exact"), default="pyramid",
+                   help="friction cone of the force problems: pyramid (linearised; every 'cannot hold' or "
+                        "'over the limit' is confirmed on the exact cone) or exact (Coulomb cone, SOCP) (default pyramid)")
     eps = p.add_mutually_exclusive_group()
     eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
     eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
@@ -103,7 +106,7 @@ def format_table(d: dict) -> str:
     if t:
         lines.append(f"cable    total {t['total_N']:.2f} N = {100 * t['ratio']:.0f}% of the wearer's fatigue-free "
                      f"limit {t['limit_N']:.1f} N")
-    lines.append(f"verdict  {d['level']}: {d['reason']}")
+    lines.append(f"verdict  {d['level']}: {d['reason']}  [cone {d['cone_decided']}, solver {d['solver']}]")
     return "\n".join(lines)
 
 
@@ -120,6 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         obj = load_object(object_spec(args), base_dir=Path.cwd())
         settings = GraspSettings(
             fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
+            cone=args.cone,
             gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon, compute_volume=args.volume,
             wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
         )
@@ -147,6 +151,7 @@ def build_batch_parser() -> argparse.ArgumentParser:
     p.add_argument("--mu", type=float, default=0.5)
     p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
     p.add_argument("--cone-facets", type=int, default=8)
+    p.add_argument("--cone", choices=("pyramid", "exact"), default="pyramid")
     p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link")
     p.add_argument("--fold", type=float, default=1.0)
     eps = p.add_mutually_exclusive_group()
@@ -177,7 +182,7 @@ def batch_main(argv: Sequence[str] | None = None) -> int:
             raise HandgraspError("--poses must be >= 1")
         settings = GraspSettings(
             fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            cone=args.cone, gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
             wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
         )
         jobs = polyhedron_jobs(args.polyhedra, poses, args.seed0, args.n_points, args.scale)

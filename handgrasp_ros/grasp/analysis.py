@@ -17,7 +17,7 @@ from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.cable_tension import TensionResult, min_tension_forces
 from handgrasp_ros.grasp.contact_model import get_model
-from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces
+from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces, min_norm_forces_exact
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
@@ -25,6 +25,8 @@ from handgrasp_ros.grasp.verdict import ReasonCode, decide
 
 #: Tolerance on |n| - 1 for contact normals (they are re-normalised within it).
 NORMAL_TOL: float = 1e-3
+#: Friction cones the force problems can be solved on (``cone`` of :func:`analyse_grasp`).
+CONES: tuple[str, ...] = ("pyramid", "exact")
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,11 @@ class GraspResult:
         holds, reason, reason_code: the verdict (see verdict.py).
         w_ext: (6,) external wrench balanced (gravity + extra), N / N m.
         model, mu, cone_facets: the contact model used.
+        cone: the cone asked for (``pyramid``: linearised, every "cannot hold" / "over the
+            limit" confirmed on the exact cone; ``exact``: the exact Coulomb cone throughout).
+        cone_decided: the cone whose solution decided the verdict (``pyramid`` or ``exact``).
+        solver: the solver whose answer decided the verdict (``nnls``, ``osqp``, ``clarabel``;
+            ``none`` without contacts).
         timings_s: wall time per stage, s (keys: inputs, grasp_map, equilibrium,
             tension, force_closure, quality, total).
     """
@@ -83,6 +90,9 @@ class GraspResult:
     mu: float
     cone_facets: int
     timings_s: dict[str, float] = field(default_factory=dict)
+    cone: str = "pyramid"
+    cone_decided: str = "pyramid"
+    solver: str = "none"
 
     @property
     def level(self) -> str:
@@ -110,6 +120,9 @@ class GraspResult:
             "model": self.model,
             "mu": float(self.mu),
             "cone_facets": int(self.cone_facets),
+            "cone": self.cone,
+            "cone_decided": self.cone_decided,
+            "solver": self.solver,
             "num_contacts": len(self.contacts),
             "contacts": [
                 {"point": [float(v) for v in c.point], "normal": [float(v) for v in c.normal],
@@ -128,6 +141,7 @@ class GraspResult:
             "equilibrium": None if eq is None else {
                 "feasible": bool(eq.feasible), "status": eq.status, "iterations": int(eq.iterations),
                 "solve_time_s": float(eq.solve_time_s), "residual_N": float(eq.residual_N),
+                "solver": eq.solver, "cone": eq.cone,
             },
             "tension": None,
             "force_closure": bool(self.force_closure),
@@ -148,6 +162,7 @@ class GraspResult:
                 "min_norm_total_N": float(t.min_norm_total_N),
                 "limit_N": float(t.limit_N), "ratio": float(t.ratio), "within_limit": bool(t.within_limit),
                 "feasible": bool(t.feasible), "status": t.equilibrium.status,
+                "solver": t.equilibrium.solver, "cone": t.equilibrium.cone,
                 "wearer_max_cable_force_N": float(t.wearer_max_cable_force_N),
                 "fatigue_free_fraction": float(t.fatigue_free_fraction),
                 "solve_time_s": float(t.equilibrium.solve_time_s),
@@ -224,6 +239,8 @@ def analyse_grasp(
     wearer_max_cable_force_N: float = 200.0,
     fatigue_free_fraction: float = 0.2,
     torsion_gamma_m: float | None = None,
+    omega_s=None,
+    cone: str = "pyramid",
 ) -> GraspResult:
     """Analyse a grasp: min-norm forces, cable tensions, force closure, quality, verdict.
 
@@ -248,6 +265,12 @@ def analyse_grasp(
         wearer_max_cable_force_N: the wearer's maximum cable force, N.
         fatigue_free_fraction: sustainable fraction of it (limit = product).
         torsion_gamma_m: soft-finger torsional coefficient, m (default 0.005).
+        omega_s: (k, 3) per contact: angular velocity of its link per unit fold, rad, palm
+            frame; the soft-finger torsion then enters the cable balance (cable_tension).
+        cone: ``pyramid`` (default: the linearised cone, fast; a "cannot hold" or "over the
+            limit" is confirmed on the exact cone before it is reported, since the inscribed
+            pyramid admits fewer forces) or ``exact`` (the exact Coulomb cone, SOCP, for both
+            force problems). Force closure and epsilon use the pyramid's primitive wrenches.
 
     Returns:
         :class:`GraspResult`. Raises GraspInputError only for malformed input; an
@@ -260,6 +283,8 @@ def analyse_grasp(
     if not np.isfinite(mu) or mu < 0:
         raise GraspInputError(f"friction coefficient mu must be finite and >= 0, got {mu}")
     mdl = get_model(model, torsion_gamma_m)
+    if cone not in CONES:
+        raise GraspInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
     w_ext = gravity_wrench(mass, gravity_direction)
     if extra_wrench is not None:
         ew = np.asarray(extra_wrench, dtype=float).reshape(-1)
@@ -280,7 +305,8 @@ def analyse_grasp(
             raise GraspInputError(f"characteristic_length must be > 0 m, got {characteristic_length}")
     t1 = time.perf_counter()
     timings["inputs"] = t1 - t0
-    common = dict(w_ext=w_ext, model=mdl.name, mu=float(mu), cone_facets=int(cone_facets), torque_scale_m=L)
+    common = dict(w_ext=w_ext, model=mdl.name, mu=float(mu), cone_facets=int(cone_facets), torque_scale_m=L,
+                  cone=cone)
 
     if k == 0:
         holds, code, reason = decide([], mdl.name, mdl.min_contacts, None, None, False, 0)
@@ -289,24 +315,40 @@ def analyse_grasp(
                            force_closure_margin=0.0, epsilon=None, volume=None, sigma_min=0.0, holds=holds,
                            reason=reason, reason_code=code, timings_s=timings, **common)
 
-    cone = mdl.cone(mu, cone_facets)
+    lin = mdl.cone(mu, cone_facets)
     G, B = grasp_map_and_bases(N, r, mdl.dim)
     t2 = time.perf_counter()
     timings["grasp_map"] = t2 - t1
 
-    eq = min_norm_forces(G, B, mdl, cone, w_ext)
+    # The pyramid is inscribed in the exact cone: a pyramid "holds" / "within the limit"
+    # holds on the exact cone too; only the other answers are confirmed there (exact_cone).
+    confirm = cone == "pyramid" and mdl.dim >= 3
+    exact_mu = float(mu)
+    cone_decided = "exact" if cone == "exact" else "pyramid"
+    eq = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext) if cone == "exact" else min_norm_forces(G, B, mdl, lin, w_ext)
+    if confirm and not eq.feasible:
+        eqx = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext)
+        if eqx.feasible or eqx.infeasible or not eq.infeasible:
+            eq, cone_decided = eqx, "exact"
     t3 = time.perf_counter()
     timings["equilibrium"] = t3 - t2
 
     tension = None
     if j_s is not None and eq.feasible:
-        tension = min_tension_forces(
-            G, B, mdl, cone, w_ext, j_s, [ct.finger for ct in contacts], dx_ds, min_norm=eq,
-            wearer_max_cable_force_N=wearer_max_cable_force_N, fatigue_free_fraction=fatigue_free_fraction)
+        targs = dict(min_norm=eq, wearer_max_cable_force_N=wearer_max_cable_force_N,
+                     fatigue_free_fraction=fatigue_free_fraction, omega_s=omega_s)
+        fingers_of = [ct.finger for ct in contacts]
+        on_exact = cone == "exact" or eq.cone == "exact"
+        tension = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds,
+                                     exact_mu=exact_mu if on_exact else None, **targs)
+        if confirm and not on_exact and not (tension.feasible and tension.within_limit):
+            tx = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds, exact_mu=exact_mu, **targs)
+            if tx.feasible or tx.equilibrium.infeasible or not tension.equilibrium.infeasible:
+                tension, cone_decided = tx, "exact"
     t4 = time.perf_counter()
     timings["tension"] = t4 - t3
 
-    W = primitive_wrenches(G, cone, k)
+    W = primitive_wrenches(G, lin, k)
     # one SVD (of the row-normalised W) gives the closure certificate and rank(W)
     fc, margin, rank = force_closure_rank(W)
     t5 = time.perf_counter()
@@ -326,7 +368,9 @@ def analyse_grasp(
                      tangential_N=eq.tangential_forces[i], torsion_Nm=float(eq.torsion_moments[i]))
         for i, ct in enumerate(contacts)
     )
+    decider = tension.equilibrium if tension is not None else eq
     timings["total"] = time.perf_counter() - t0
     return GraspResult(contacts=contacts, forces=forces, equilibrium=eq, tension=tension, force_closure=fc,
                        force_closure_margin=margin, epsilon=eps, volume=vol, sigma_min=smin, holds=holds,
-                       reason=reason, reason_code=code, timings_s=timings, **common)
+                       reason=reason, reason_code=code, timings_s=timings, cone_decided=cone_decided,
+                       solver=decider.solver, **common)

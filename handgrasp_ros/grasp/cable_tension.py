@@ -6,11 +6,15 @@ of the contact point per unit fold (m per unit fold, ``J_c dtheta/ds``), and per
 finger ``dx_ds_i`` (> 0): cable excursion per unit fold (m). The force ``f_c`` the
 finger applies to the object loads the fold by virtual work (DESIGN.md, "The cable")
 
-    tau_s,i = sum_{c on i} j_s_c . f_c        (N m per unit fold)
-    T_i     = tau_s,i / dx_ds_i               (N), and a cable only pulls: T_i >= 0.
+    tau_s,i = sum_{c on i} (j_s_c . f_c + (w_s_c . n_c) m_n,c)   (N m per unit fold)
+    T_i     = tau_s,i / dx_ds_i                                (N), and a cable only pulls: T_i >= 0.
 
-Palm contacts (finger ``palm``) carry no cable. The soft-finger torsional moment is
-assumed to do no work on the fold (it is not part of tau_s).
+Palm contacts (finger ``palm``) carry no cable. ``w_s_c`` (3,) is the angular velocity
+of the touching link per unit fold (rad per unit fold, ``J_omega dtheta/ds``, palm
+frame) and ``m_n,c`` the soft-finger torsional moment the contact applies to the object
+about its normal n_c: its virtual work on the fold is ``(dtheta/ds)' J_omega' n m_n``
+(zero for the hard-finger and frictionless models, which carry no m_n; without
+``w_s`` the torsion term is left out, as before issue 13).
 
 Least-tension forces (a second OSQP problem, same constraint rows as equilibrium):
 
@@ -21,7 +25,9 @@ The objective is linear; the tiny regulariser ``delta = 1e-6 ||c|| / max(|F_ext|
 (c the objective gradient, F_ext the external force) makes the QP strictly convex with
 a unique solution and changes the total tension by a relative ~1e-6 at most.
 Solved exactly like the min-norm problem (``ldp.py``: equality elimination + LDP by
-NNLS), verified in numpy, with the cached OSQP problem as a fallback.
+NNLS), verified in numpy, with a fresh OSQP problem as the fallback and Clarabel
+deciding when neither gives a verified answer (``equilibrium``); with ``exact=True``
+the same problem is solved on the exact Coulomb cone (SOCP, ``exact_cone``).
 """
 
 from __future__ import annotations
@@ -34,9 +40,12 @@ import numpy as np
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+import scipy.sparse as sp
+
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, cone_rows, constraint_rows, forces_from_local
+from handgrasp_ros.grasp.exact_cone import solve_conic
 from handgrasp_ros.grasp.ldp import polish, solve_qp
-from handgrasp_ros.grasp.qp_cache import cached_qp
+from handgrasp_ros.grasp.qp_cache import solve_osqp
 
 #: Finger name of contacts that carry no cable.
 PALM = "palm"
@@ -98,18 +107,23 @@ def finger_tensions(
     j_s: np.ndarray,
     finger_of_contact: Sequence[str],
     dx_ds: Mapping[str, float],
+    torsion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, float]:
-    """Cable tension per finger, ``T_i = sum_{c on i} j_s_c . f_c / dx_ds_i`` (N).
+    """Cable tension per finger, ``T_i = sum_{c on i} (j_s_c . f_c + (w_s_c . n_c) m_n,c) / dx_ds_i`` (N).
 
     Args:
         f: (k, 3) palm-frame forces applied TO the object by each contact, N.
         j_s: (k, 3) contact-point velocity per unit fold, palm frame, m.
         finger_of_contact: (k,) finger name per contact (``palm`` = no cable).
         dx_ds: cable excursion per unit fold per finger, m.
+        torsion: optional ``(w_s (k, 3) rad per unit fold, normals (k, 3), m_n (k,) N m)``.
     """
     J, fingers = _check_inputs(j_s, finger_of_contact, dx_ds)
     F = np.asarray(f, dtype=float).reshape(J.shape)
     tau = np.einsum("ki,ki->k", J, F)
+    if torsion is not None:
+        W, Nn, mn = (np.asarray(x, dtype=float) for x in torsion)
+        tau = tau + np.einsum("ki,ki->k", W.reshape(J.shape), Nn.reshape(J.shape)) * mn.reshape(-1)
     out = {fi: 0.0 for fi in fingers}
     for c, fi in enumerate(finger_of_contact):
         if fi != PALM:
@@ -118,8 +132,13 @@ def finger_tensions(
 
 
 def tension_rows(bases: np.ndarray, d: int, J: np.ndarray, finger_of_contact: Sequence[str],
-                 fingers: tuple[str, ...], dx_ds: Mapping[str, float]) -> np.ndarray:
-    """R (n_fingers, d k) with ``T = R f`` for stacked local forces f."""
+                 fingers: tuple[str, ...], dx_ds: Mapping[str, float],
+                 omega_s: np.ndarray | None = None) -> np.ndarray:
+    """R (n_fingers, d k) with ``T = R f`` for stacked local forces f.
+
+    ``omega_s`` (k, 3): link angular velocity per unit fold (rad, palm frame); with the
+    soft-finger model (d = 4) it puts ``(w_s . n) / dx_ds`` on the torsion component m_n.
+    """
     k = bases.shape[0]
     R = np.zeros((len(fingers), k, d))
     idx = {fi: i for i, fi in enumerate(fingers)}
@@ -134,6 +153,9 @@ def tension_rows(bases: np.ndarray, d: int, J: np.ndarray, finger_of_contact: Se
             scale.append(float(dx_ds[fi]))
     if rows:
         R[rows, cols, :dd] = local[cols, :dd] / np.array(scale)[:, None]
+        if d == 4 and omega_s is not None:
+            Wn = np.einsum("ki,ki->k", np.asarray(omega_s, dtype=float), bases[:, :, 0])  # w_s . n
+            R[rows, cols, 3] = Wn[cols] / np.array(scale)
     return R.reshape(len(fingers), k * d)
 
 
@@ -150,6 +172,8 @@ def min_tension_forces(
     min_norm: EquilibriumResult | None = None,
     wearer_max_cable_force_N: float = 200.0,
     fatigue_free_fraction: float = 0.2,
+    omega_s: np.ndarray | None = None,
+    exact_mu: float | None = None,
 ) -> TensionResult:
     """Least-total-tension forces holding the object, and the tensions (see module doc).
 
@@ -162,6 +186,10 @@ def min_tension_forces(
         min_norm: the min-norm solution, to report its tensions too.
         wearer_max_cable_force_N: the wearer's maximum cable force, N.
         fatigue_free_fraction: fraction of it sustainable without fatigue (0, 1].
+        omega_s: (k, 3) angular velocity of each contact's link per unit fold, rad, palm
+            frame: the soft-finger torsion's share of the fold balance (module doc).
+        exact_mu: solve on the exact Coulomb cone of this friction coefficient (SOCP by
+            Clarabel) instead of the pyramid ``cone``.
     """
     if not (np.isfinite(wearer_max_cable_force_N) and wearer_max_cable_force_N > 0):
         raise GraspInputError(f"wearer_max_cable_force_N must be > 0 N, got {wearer_max_cable_force_N}")
@@ -170,23 +198,40 @@ def min_tension_forces(
     J, fingers = _check_inputs(j_s, finger_of_contact, dx_ds)
     k = bases.shape[0]
     d = model.dim
+    if omega_s is not None:
+        omega_s = np.asarray(omega_s, dtype=float)
+        if omega_s.shape != (k, 3) or not np.isfinite(omega_s).all():
+            raise GraspInputError(f"omega_s must be a finite ({k}, 3) array (rad per unit fold), got {omega_s.shape}")
     w = np.asarray(w_ext, dtype=float).reshape(6)
-    R = tension_rows(bases, d, J, finger_of_contact, fingers, dx_ds)
+    R = tension_rows(bases, d, J, finger_of_contact, fingers, dx_ds, omega_s)
     nf = len(fingers)
     c = R.sum(axis=0)
     w3 = w[:3]
     delta = REGULARISATION_REL * max(math.sqrt(float(c @ c)), 1e-12) / max(math.sqrt(float(w3 @ w3)), 1.0)
+
+    def pushes(e: EquilibriumResult) -> bool:
+        Tx = R @ e.f
+        return bool(nf and Tx.min() < -1e-9 * max(1.0, float(np.abs(Tx).max())))
+
+    if exact_mu is not None:
+        sol = solve_conic(G, w, d, float(exact_mu), model.gamma, R=R, c=c, delta=delta)
+        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True,
+                               exact=(float(exact_mu), model.gamma), solver="clarabel", cone="exact")
+        if eq.feasible and pushes(eq):  # T >= -1e-7 relative is Clarabel's accuracy
+            Tx = R @ eq.f
+            if Tx.min() < -1e-7 * max(1.0, float(np.abs(Tx).max())):
+                eq = forces_from_local(eq.f, bases, d, w, G, f"solved, but a cable pushes (T = {Tx.min():.3g} N)",
+                                       eq.iterations, eq.solve_time_s, False, solver="clarabel", cone="exact")
+        return _result(eq, R, fingers, min_norm, wearer_max_cable_force_N, fatigue_free_fraction, delta)
+
     Hc = cone_rows(cone, k)
-    H = np.concatenate((Hc, -R))
+    H = sp.vstack((Hc, sp.csr_matrix(-R)), format="csr")
     ex = solve_qp(G, -w, H, c, delta)
     eq = None
 
-    def verified(x):
-        e = forces_from_local(x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone.A)
-        if not e.feasible:
-            return None
-        Tx = R @ e.f
-        if nf and Tx.min() < -1e-9 * max(1.0, float(np.abs(Tx).max())):
+    def verified(x, solver="nnls", status="solved", iters=ex.active, t=ex.solve_time_s):
+        e = forces_from_local(x, bases, d, w, G, status, iters, t, True, cone.A, solver=solver)
+        if not e.feasible or pushes(e):
             return None
         return e
 
@@ -200,15 +245,26 @@ def min_tension_forces(
             eq = verified(xp)
             if eq is None:  # and onto the rows it pushed just past 0 (weakly active)
                 eq = verified(polish(G, -w, H, ex, np.flatnonzero(H @ xp > 0.0)))
-    sol_x = None if eq is None else eq.f
     if eq is None:
-        sol = _osqp_tension(G, cone, k, d, w, R, c, delta, fingers, finger_of_contact)
-        sol_x = sol.x
-        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)
+        sol = _osqp_tension(G, cone, k, d, w, R, c, delta)
+        if sol.status == "solved":
+            eq = verified(sol.x, "osqp", sol.status, sol.iterations, sol.solve_time_s)
+    if eq is None:  # NNLS and OSQP gave no verified answer: the interior-point method decides
+        sol = _clarabel_tension(G, cone, d, w, R, c, delta, model)
+        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+                               solver="clarabel")
+        if eq.feasible and pushes(eq):
+            Tx = R @ eq.f
+            if Tx.min() < -1e-7 * max(1.0, float(np.abs(Tx).max())):
+                eq = forces_from_local(eq.f, bases, d, w, G, f"solved, but a cable pushes (T = {Tx.min():.3g} N)",
+                                       eq.iterations, eq.solve_time_s, False, solver="clarabel")
+    return _result(eq, R, fingers, min_norm, wearer_max_cable_force_N, fatigue_free_fraction, delta)
+
+
+def _result(eq: EquilibriumResult, R: np.ndarray, fingers: tuple[str, ...], min_norm: EquilibriumResult | None,
+            wearer_max_cable_force_N: float, fatigue_free_fraction: float, delta: float) -> TensionResult:
+    nf = len(fingers)
     T = R @ eq.f if eq.feasible else np.full(nf, np.nan)
-    if eq.feasible and nf and T.min() < -1e-9 * max(1.0, float(np.abs(T).max())):
-        eq = forces_from_local(sol_x, bases, d, w, G, f"solved, but a cable pushes (T = {T.min():.3g} N)",
-                               eq.iterations, eq.solve_time_s, False)
     T = np.maximum(T, 0.0) if eq.feasible else T
     tensions = {fi: float(T[i]) for i, fi in enumerate(fingers)}
     total = float(T.sum()) if eq.feasible else float("nan")
@@ -228,24 +284,18 @@ def min_tension_forces(
     )
 
 
-def _osqp_tension(G, cone, k, d, w, R, c, delta, fingers, finger_of_contact):
-    """The cached-OSQP least-tension problem (fallback when the exact answer fails verification)."""
-    A0, mask0 = constraint_rows(G, cone, k)
-    A = np.vstack((A0, R))
+def _osqp_tension(G, cone, k, d, w, R, c, delta):
+    """The OSQP least-tension problem (fallback when the exact answer fails verification)."""
+    A0 = constraint_rows(G, cone, k)
+    A = sp.vstack((A0, sp.csr_matrix(R)), format="csc")
     n_cone = A0.shape[0] - 6
-    nf = len(fingers)
+    nf = R.shape[0]
     l = np.concatenate((-w, np.full(n_cone, -np.inf), np.zeros(nf)))
     u = np.concatenate((-w, np.zeros(n_cone), np.full(nf, np.inf)))
-    groups = tuple(fingers.index(fi) if fi != PALM else -1 for fi in finger_of_contact)
-    key = ("min_tension", d, k, cone.A.shape[0], groups)
-
-    def mask():
-        Rm = np.zeros((nf, k * d), dtype=bool)
-        for cidx, g in enumerate(groups):
-            if g >= 0:
-                Rm[g, cidx * d: cidx * d + min(d, 3)] = True
-        return np.vstack((mask0, Rm))
-
-    qp = cached_qp(key, mask)
     # Scaled objective: (1/delta) c'f + 1/2 ||f||^2 has the same minimiser, P = I.
-    return qp.solve(np.ones(k * d), c / delta, A, l, u)
+    return solve_osqp(np.ones(k * d), c / delta, A, l, u)
+
+
+def _clarabel_tension(G, cone, d, w, R, c, delta, model):
+    """The least-tension problem on the pyramid rows by Clarabel (the last resort)."""
+    return solve_conic(G, w, d, 0.0, model.gamma, pyramid_A=cone.A, R=R, c=c, delta=delta)

@@ -11,10 +11,16 @@ force norm (soft finger: plus the torsional moments, N m, weighted 1 N per N m).
 palm frame: gravity (:func:`gravity_wrench`) plus an optional extra 6-vector.
 Solved exactly (equality elimination + least-distance programming by NNLS, see
 ``ldp.py``): finite, no ADMM tolerances, ~50-150 us for 5 contacts. The answer is
-verified in numpy (residual <= RESIDUAL_TOL_N, cone rows); should that check fail, the
-cached OSQP problem (set up once per shape, then updated; see qp_cache) is solved as
-a fallback. An infeasible grasp is a result (``feasible=False``, status
-``primal infeasible``), never an exception.
+verified in numpy (residual <= RESIDUAL_TOL_N, cone rows); should that check fail,
+OSQP is solved as a fallback (set up afresh: no warm start from an earlier grasp, see
+qp_cache), and should OSQP not give a verified solution either, Clarabel's
+interior-point method decides (``exact_cone.solve_conic`` on the pyramid rows). Each of
+the three is stateless, so a grasp's answer never depends on what was solved before it
+(issue 19). ``EquilibriumResult.solver`` says which one decided. An infeasible grasp is
+a result (``feasible=False``, status ``primal infeasible``), never an exception.
+
+:func:`min_norm_forces_exact` solves the same problem on the exact Coulomb cone (an
+SOCP, ``exact_cone``).
 """
 
 from __future__ import annotations
@@ -23,11 +29,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+from handgrasp_ros.grasp.exact_cone import EXACT_CONE_TOL_REL, exact_cone_violation, solve_conic
 from handgrasp_ros.grasp.ldp import solve_qp
-from handgrasp_ros.grasp.qp_cache import block_diag_mask, cached_qp
+from handgrasp_ros.grasp.qp_cache import solve_osqp
 
 #: Standard gravity, m/s^2.
 STANDARD_GRAVITY: float = 9.80665
@@ -89,6 +97,9 @@ class EquilibriumResult:
         tangential_forces: (k, 3) palm-frame tangential (friction) part, N.
         torsion_moments: (k,) soft-finger moment about n, N m (0 otherwise).
         w_ext: (6,) external wrench balanced.
+        solver: which solver decided: ``nnls`` (the exact active-set path), ``osqp`` (its
+            fallback) or ``clarabel`` (the last resort, and every exact-cone problem).
+        cone: the friction cone solved on: ``pyramid`` (linearised) or ``exact`` (Coulomb).
     """
 
     feasible: bool
@@ -103,41 +114,54 @@ class EquilibriumResult:
     tangential_forces: np.ndarray
     torsion_moments: np.ndarray
     w_ext: np.ndarray
+    solver: str = "nnls"
+    cone: str = "pyramid"
 
     @property
     def infeasible(self) -> bool:
-        """True when OSQP proved (certificate) that no admissible forces exist."""
+        """True when a solver proved (certificate) that no admissible forces exist."""
         return self.status.startswith("primal infeasible")
 
 
 _H_CACHE: dict = {}
 
 
-def cone_rows(cone: LinearCone, k: int) -> np.ndarray:
-    """``blockdiag(A_cone)`` (k rows_cone, k d), cached per (cone, k); read-only."""
+def cone_rows(cone: LinearCone, k: int) -> sp.csr_matrix:
+    """``blockdiag(A_cone)`` (k rows_cone, k d) as a sparse matrix built block by block
+    (memory linear in k: no dense Kronecker product), cached per (cone, k); read-only."""
     key = (cone.A.tobytes(), cone.A.shape, k)
     H = _H_CACHE.get(key)
     if H is None:
         if len(_H_CACHE) > 256:
             _H_CACHE.clear()
-        H = np.kron(np.eye(k), cone.A)
-        H.setflags(write=False)
+        H = block_diag_sparse(np.asarray(cone.A, dtype=float), k)
         _H_CACHE[key] = H
     return H
 
 
-def constraint_rows(G: np.ndarray, cone: LinearCone, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Dense constraint matrix ``[G; blockdiag(A_cone)]`` and its pattern mask."""
-    rows, d = cone.A.shape
-    Ac = np.kron(np.eye(k), cone.A)
-    mask = np.vstack((np.ones((6, k * d), dtype=bool), block_diag_mask(k, rows, d)))
-    return np.vstack((G, Ac)), mask
+def block_diag_sparse(block: np.ndarray, k: int) -> sp.csr_matrix:
+    """k copies of ``block`` (rows, d) on the diagonal, CSR (explicit zeros of the block kept)."""
+    rows, d = block.shape
+    r = (np.arange(k)[:, None, None] * rows + np.arange(rows)[None, :, None]) + np.zeros((1, 1, d), dtype=int)
+    c = (np.arange(k)[:, None, None] * d + np.arange(d)[None, None, :]) + np.zeros((1, rows, 1), dtype=int)
+    v = np.broadcast_to(block, (k, rows, d))
+    return sp.csr_matrix((v.ravel(), (r.ravel(), c.ravel())), shape=(k * rows, k * d))
+
+
+def constraint_rows(G: np.ndarray, cone: LinearCone, k: int) -> sp.csc_matrix:
+    """Constraint matrix ``[G; blockdiag(A_cone)]`` of the OSQP problems, sparse (CSC)."""
+    return sp.vstack((sp.csr_matrix(G), cone_rows(cone, k)), format="csc")
 
 
 def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarray, G: np.ndarray, status: str,
                       iterations: int, solve_time_s: float, ok: bool,
-                      cone_A: np.ndarray | None = None) -> EquilibriumResult:
-    """Package a stacked local force vector into an :class:`EquilibriumResult`."""
+                      cone_A: np.ndarray | None = None, *, exact: tuple[float, float] | None = None,
+                      solver: str = "nnls", cone: str = "pyramid") -> EquilibriumResult:
+    """Package a stacked local force vector into an :class:`EquilibriumResult`.
+
+    With ``cone_A`` the pyramid rows ``A_i f_i <= 0`` are verified; with ``exact = (mu,
+    gamma)`` the exact cone's rows (``exact_cone.exact_cone_violation``).
+    """
     k = bases.shape[0]
     fl = f.reshape(k, d)
     if np.isfinite(f).all():
@@ -154,6 +178,11 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
         if viol > CONE_TOL_REL * max(float(np.abs(fl).max()), 1e-12):
             feasible = False
             status = f"solved, but a cone constraint is violated by {viol:.3g}"
+    if feasible and exact is not None:
+        viol = exact_cone_violation(fl, exact[0], exact[1])
+        if viol > EXACT_CONE_TOL_REL * max(float(np.abs(fl).max()), 1e-12):
+            feasible = False
+            status = f"solved, but the friction cone is violated by {viol:.3g}"
     fn = fl[:, 0].copy()
     normal = bases[:, :, 0] * fn[:, None]
     if d >= 3:
@@ -164,7 +193,7 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
     return EquilibriumResult(
         feasible=feasible, status=status, iterations=iterations, solve_time_s=solve_time_s,
         residual_N=residual, f=f, f_local=fl, forces=normal + tangential, normal_forces=fn,
-        tangential_forces=tangential, torsion_moments=torsion, w_ext=w_ext,
+        tangential_forces=tangential, torsion_moments=torsion, w_ext=w_ext, solver=solver, cone=cone,
     )
 
 
@@ -176,7 +205,7 @@ def min_norm_forces(
     w_ext: np.ndarray,
     cone_facets: int = 8,
 ) -> EquilibriumResult:
-    """Solve ``min ||f||^2 s.t. G f = -w_ext, A_i f_i <= 0`` with a cached OSQP problem.
+    """Solve ``min ||f||^2 s.t. G f = -w_ext, A_i f_i <= 0`` (pyramid): NNLS, then OSQP, then Clarabel.
 
     Args:
         G: (6, d k) grasp map.
@@ -184,7 +213,7 @@ def min_norm_forces(
         model: the contact model (gives d).
         cone: its linearised cone (same for every contact).
         w_ext: (6,) external wrench on the object, palm frame, about the reference.
-        cone_facets: facet count m, part of the cache key.
+        cone_facets: facet count m (kept for callers; the cone carries it).
     """
     k = bases.shape[0]
     d = model.dim
@@ -197,17 +226,37 @@ def min_norm_forces(
         res = forces_from_local(ex.x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone.A)
         if res.feasible:
             return res
-    return _osqp_min_norm(G, bases, model, cone, w)
+    res = _osqp_min_norm(G, bases, model, cone, w)
+    if res.feasible:
+        return res
+    # NNLS and OSQP gave no verified answer (or disagree): the interior-point method decides
+    sol = solve_conic(G, w, d, 0.0, model.gamma, pyramid_A=cone.A)
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+                             solver="clarabel")
+
+
+def min_norm_forces_exact(G: np.ndarray, bases: np.ndarray, model: ContactModel, mu: float,
+                          w_ext: np.ndarray) -> EquilibriumResult:
+    """``min ||f||^2 s.t. G f = -w_ext`` on the exact Coulomb cone (SOCP by Clarabel, ``exact_cone``).
+
+    Args: as :func:`min_norm_forces`, with ``mu`` the friction coefficient instead of a pyramid.
+    """
+    k = bases.shape[0]
+    d = model.dim
+    w = np.asarray(w_ext, dtype=float).reshape(6)
+    sol = solve_conic(G, w, d, mu, model.gamma)
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True,
+                             exact=(mu, model.gamma), solver="clarabel", cone="exact")
 
 
 def _osqp_min_norm(G, bases, model, cone, w) -> EquilibriumResult:
-    """The cached-OSQP path (fallback when the exact answer fails verification)."""
+    """The OSQP path (fallback when the exact answer fails verification)."""
     k = bases.shape[0]
     d = model.dim
-    A, mask = constraint_rows(G, cone, k)
+    A = constraint_rows(G, cone, k)
     n_cone = A.shape[0] - 6
     l = np.concatenate((-w, np.full(n_cone, -np.inf)))
     u = np.concatenate((-w, np.zeros(n_cone)))
-    qp = cached_qp(("min_norm", model.name, k, cone.A.shape[0]), lambda: mask)
-    sol = qp.solve(np.ones(k * d), np.zeros(k * d), A, l, u)
-    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A)
+    sol = solve_osqp(np.ones(k * d), np.zeros(k * d), A, l, u)
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+                             solver="osqp")

@@ -67,7 +67,8 @@ def polish(G: np.ndarray, b: np.ndarray, H: np.ndarray, sol: ExactSolution, also
     rows = sol.active_rows if sol.active_rows is not None else np.zeros(0, dtype=int)
     if also is not None and also.size:
         rows = np.union1d(rows, also)
-    M = np.vstack((G, H[rows]))
+    Hr = H[rows]
+    M = np.vstack((G, Hr.toarray() if hasattr(Hr, "toarray") else Hr))
     rhs = np.concatenate((b, np.zeros(rows.size)))
     step = np.linalg.lstsq(M, M @ sol.x - rhs, rcond=None)[0]
     return sol.x - step
@@ -105,7 +106,8 @@ def solve_qp(G: np.ndarray, b: np.ndarray, H: np.ndarray, c: np.ndarray | None =
 
     Args:
         G: (6, n) equality matrix; b: (6,) right-hand side.
-        H: (m, n) inequality rows (``H f <= 0``).
+        H: (m, n) inequality rows (``H f <= 0``), dense or scipy.sparse (the block-diagonal
+            cone rows are sparse: memory linear in the contact count).
         c: (n,) linear cost (None: pure min-norm); delta: > 0 weight of the quadratic.
 
     Returns:
@@ -144,8 +146,8 @@ def solve_qp(G: np.ndarray, b: np.ndarray, H: np.ndarray, c: np.ndarray | None =
         x = g * bn if bn > 0 else g
         return ExactSolution(x if ok else np.full(n, np.nan), "solved" if ok else "primal infeasible", n,
                              time.perf_counter() - t0)
-    C = -(H @ Z)  # (m, nz)
-    e = H @ p  # (m,)
+    C = -np.asarray(H @ Z)  # (m, nz)
+    e = np.asarray(H @ p).reshape(-1)  # (m,)
     E = np.empty((nz + 1, C.shape[0]))
     E[:nz] = C.T
     E[nz] = e

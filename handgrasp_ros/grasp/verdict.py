@@ -3,8 +3,11 @@
 Rules, checked in this order (the first that applies gives ``reason_code``):
 
 1. ``NO_CONTACT``: no contact at all -> does not hold.
-2. ``SOLVER_FAILURE``: OSQP ended without a verified answer (status quoted).
-3. ``GRAVITY_NOT_RESISTIBLE``: OSQP proved the min-norm QP infeasible: the external
+2. ``SOLVER_FAILURE``: no solver gave a verified answer: the exact NNLS path, its OSQP
+   fallback and Clarabel's interior-point method (the last resort) all failed their
+   checks (the last status quoted). Not expected on a well-posed problem (see README,
+   "When the verdict is solver_failure").
+3. ``GRAVITY_NOT_RESISTIBLE``: a solver proved the min-norm QP infeasible: the external
    (gravity + extra) wrench is not in the span of the contacts' friction cones; or,
    with cables, it is only balanced with some cable pushing (T_i < 0).
 4. ``TENSION_OVER_LIMIT``: the least total cable tension exceeds the wearer's
@@ -72,7 +75,7 @@ def decide(
             if k < MIN_GRASP_CONTACTS:
                 msg += "; a single contact can only hold an object resting on it"
             return False, ReasonCode.GRAVITY_NOT_RESISTIBLE, msg
-        return False, ReasonCode.SOLVER_FAILURE, f"OSQP status: {eq.status}"
+        return False, ReasonCode.SOLVER_FAILURE, f"no verified solution ({eq.solver}: {eq.status})"
     if tension is not None:
         if not tension.feasible:
             st = tension.equilibrium.status
@@ -80,7 +83,8 @@ def decide(
                 return (False, ReasonCode.GRAVITY_NOT_RESISTIBLE,
                         f"the contact forces of {who} balance gravity only with a cable pushing: "
                         f"no solution with every cable tension T_i >= 0")
-            return False, ReasonCode.SOLVER_FAILURE, f"OSQP status (least-tension problem): {st}"
+            return (False, ReasonCode.SOLVER_FAILURE,
+                    f"no verified solution of the least-tension problem ({tension.equilibrium.solver}: {st})")
         if not tension.within_limit:
             return (False, ReasonCode.TENSION_OVER_LIMIT,
                     f"total cable tension {tension.total_N:.1f} N exceeds the wearer's fatigue-free limit "

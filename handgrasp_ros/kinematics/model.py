@@ -206,6 +206,25 @@ class HandKinematics:
                 out[c] = self.chain.point_velocity(fr, points[c], self._fold_rates[finger])
         return out
 
+    def fold_angular_jacobians(self, links: Sequence[str], angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(k, 3): angular velocity of each link per unit fold of its finger, rad, palm frame
+        (zero on the palm): ``w_s = J_omega dtheta/ds = sum_k (dtheta_k/ds) w_k`` over the
+        link's revolute joints (unit axes w_k, palm frame). Used by the soft-finger torsion
+        term of the cable balance (``grasp.cable_tension``)."""
+        by_name = self._angles_by_name(angles)
+        out = np.zeros((len(links), 3))
+        rows: dict[str, np.ndarray] = {}
+        for c, link in enumerate(links):
+            finger = self._finger_of_link.get(link)
+            if finger is None:
+                continue
+            if link not in rows:
+                rates = self._fold_rates[finger]
+                frames = self.chain.joint_frames(link, by_name, pose=False)[0]
+                rows[link] = sum((rates.get(name, 0.0) * np.asarray(w) for name, _o, w in frames), np.zeros(3))
+            out[c] = rows[link]
+        return out
+
     def _angle_vector(self, angles) -> np.ndarray:
         a = np.asarray(angles, dtype=float)
         if a.shape != (self.n_joints,):

@@ -47,6 +47,8 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
     values = [
         ("holds", bool(result.holds)),
         ("reason_code", result.reason_code.value),
+        ("cone_decided", result.cone_decided),
+        ("solver", result.solver),
         ("equilibrium", bool(result.equilibrium is not None and result.equilibrium.feasible)),
         ("force_closure", bool(result.force_closure)),
         ("force_closure_margin", float(result.force_closure_margin)),

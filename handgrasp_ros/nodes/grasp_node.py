@@ -51,6 +51,7 @@ class GraspNode(Node):
         self.declare_parameter("mu", 0.5)
         self.declare_parameter("contact_model", "hard_finger")
         self.declare_parameter("cone_facets", 8)
+        self.declare_parameter("cone", "pyramid")
         self.declare_parameter("gravity_direction", [0.0, 0.0, -1.0])
         self.declare_parameter("epsilon", "auto")
         self.declare_parameter("wearer_max_cable_force_N", 200.0)
@@ -93,7 +94,10 @@ class GraspNode(Node):
         model = str(p("contact_model"))
         if model not in ("frictionless", "hard_finger", "soft_finger"):
             raise HandgraspError(f"parameter contact_model must be frictionless, hard_finger or soft_finger, got {model!r}")
-        return GraspSettings(mu=float(p("mu")), model=model, cone_facets=int(p("cone_facets")),
+        cone = str(p("cone"))
+        if cone not in ("pyramid", "exact"):
+            raise HandgraspError(f"parameter cone must be pyramid or exact, got {cone!r}")
+        return GraspSettings(mu=float(p("mu")), model=model, cone_facets=int(p("cone_facets")), cone=cone,
                              gravity_direction=tuple(g), compute_epsilon=EPSILON_CHOICES[eps],
                              wearer_max_cable_force_N=float(p("wearer_max_cable_force_N")),
                              fatigue_free_fraction=float(p("fatigue_free_fraction")))
