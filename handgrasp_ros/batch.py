@@ -42,10 +42,11 @@ COLUMNS: tuple[str, ...] = (
     "level", "holds", "reason_code", "reason", "cone_decided", "solver", "equilibrium", "force_closure", "force_closure_margin",
     "epsilon", "num_contacts", "sigma_min", "cable_tension_N", "cable_tension_ratio",
     *(f"s_contact_{f}" for f in FINGERS), *(f"normal_force_{f}_N" for f in FINGERS), "palm_contact",
-    "error", "time_ms",
+    "error", "time_ms", "forces_ms", "exact_cone_ms",
 )
-#: Columns that depend on the machine, not on the grasp.
-TIMING_COLUMNS = ("time_ms",)
+#: Columns that depend on the machine, not on the grasp (forces_ms: the equilibrium and
+#: least-tension solves; exact_cone_ms: the part of it confirming a pyramid answer on the exact cone).
+TIMING_COLUMNS = ("time_ms", "forces_ms", "exact_cone_ms")
 
 
 def polyhedron_jobs(n: int, poses: Sequence = DEFAULT_POSES, seed0: int = 0, n_points: int = 12,
@@ -57,6 +58,57 @@ def polyhedron_jobs(n: int, poses: Sequence = DEFAULT_POSES, seed0: int = 0, n_p
             jobs.append({"shape": "polyhedron", "seed": seed, "n_points": n_points, "scale": [float(v) for v in scale],
                          "density": density, "position": [float(v) for v in pos],
                          "orientation_rpy": [float(v) for v in rpy], "name": f"polyhedron_{seed}"})
+    return jobs
+
+
+def random_polyhedron_jobs(seeds: Sequence[int], per_seed: int, rng_seed: int = 0, n_points: int = 12,
+                           scale: Sequence[float] = (0.03, 0.045, 0.03), density: float = 1000.0,
+                           centre: Sequence[float] = (0.065, 0.0, -0.055),
+                           half_range: Sequence[float] = (0.02, 0.02, 0.015)) -> list[dict[str, Any]]:
+    """Seeded polyhedra in random presentations: ``per_seed`` poses per seed, reproducible from ``rng_seed``.
+
+    Per seed, a quarter of the poses each are nearly degenerate in one of three ways, the
+    rest uniform: (1) uniform: position uniform in ``centre +- half_range`` (palm frame, m),
+    orientation uniform on SO(3) (rpy of a uniform unit quaternion); (2) axis-aligned:
+    roll, pitch, yaw multiples of pi/2 (symmetric, rank-deficient contact sets); (3) a
+    uniform pose moved to the far end of the range (grazing first contacts); (4) a copy of
+    the previous pose moved by ~1e-9 m / rad (nearly identical problems one after another).
+    """
+    import numpy as np
+
+    rng = np.random.default_rng(rng_seed)
+    c = np.asarray(centre, dtype=float)
+    h = np.asarray(half_range, dtype=float)
+
+    def uniform_rpy():
+        q = rng.normal(size=4)
+        x, y, z, w = q / np.linalg.norm(q)
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return [roll, pitch, yaw]
+
+    jobs: list[dict[str, Any]] = []
+    for seed in seeds:
+        prev = None
+        for i in range(per_seed):
+            kind = i % 4
+            if kind == 1:
+                pos = c + rng.uniform(-1, 1, 3) * h
+                rpy = [float(v) for v in rng.integers(-2, 3, 3) * (math.pi / 2)]
+            elif kind == 2:
+                pos = c + np.sign(rng.uniform(-1, 1, 3)) * h * rng.uniform(0.9, 1.0, 3)
+                rpy = uniform_rpy()
+            elif kind == 3 and prev is not None:
+                pos = np.asarray(prev[0]) + rng.normal(size=3) * 1e-9
+                rpy = [float(v) for v in np.asarray(prev[1]) + rng.normal(size=3) * 1e-9]
+            else:
+                pos = c + rng.uniform(-1, 1, 3) * h
+                rpy = uniform_rpy()
+            prev = ([float(v) for v in pos], [float(v) for v in rpy])
+            jobs.append({"shape": "polyhedron", "seed": int(seed), "n_points": n_points,
+                         "scale": [float(v) for v in scale], "density": density, "position": prev[0],
+                         "orientation_rpy": prev[1], "name": f"polyhedron_{seed}"})
     return jobs
 
 
@@ -84,6 +136,8 @@ def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int =
         "cable_tension_N": float("nan") if t is None or not t.feasible else float(t.total_N),
         "cable_tension_ratio": float("nan") if t is None or not t.feasible else float(t.ratio),
         "palm_contact": palm, "error": "", "time_ms": 1e3 * float(ev.timings_s.get("total", 0.0)),
+        "forces_ms": 1e3 * float(r.timings_s.get("equilibrium", 0.0) + r.timings_s.get("tension", 0.0)),
+        "exact_cone_ms": 1e3 * float(r.timings_s.get("exact_confirmation", 0.0)),
     })
     for f in FINGERS:
         fr = ev.closure.results.get(f)

@@ -69,7 +69,8 @@ class GraspResult:
         solver: the solver whose answer decided the verdict (``nnls``, ``osqp``, ``clarabel``;
             ``none`` without contacts).
         timings_s: wall time per stage, s (keys: inputs, grasp_map, equilibrium,
-            tension, force_closure, quality, total).
+            tension, force_closure, quality, total; exact_confirmation: the part of
+            equilibrium + tension spent confirming a pyramid answer on the exact cone).
     """
 
     contacts: tuple[Contact, ...]
@@ -326,8 +327,11 @@ def analyse_grasp(
     exact_mu = float(mu)
     cone_decided = "exact" if cone == "exact" else "pyramid"
     eq = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext) if cone == "exact" else min_norm_forces(G, B, mdl, lin, w_ext)
+    t_exact = 0.0  # wall time of the exact-cone confirmations, s
     if confirm and not eq.feasible:
+        tc = time.perf_counter()
         eqx = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext)
+        t_exact += time.perf_counter() - tc
         if eqx.feasible or eqx.infeasible or not eq.infeasible:
             eq, cone_decided = eqx, "exact"
     t3 = time.perf_counter()
@@ -342,11 +346,14 @@ def analyse_grasp(
         tension = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds,
                                      exact_mu=exact_mu if on_exact else None, **targs)
         if confirm and not on_exact and not (tension.feasible and tension.within_limit):
+            tc = time.perf_counter()
             tx = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds, exact_mu=exact_mu, **targs)
+            t_exact += time.perf_counter() - tc
             if tx.feasible or tx.equilibrium.infeasible or not tension.equilibrium.infeasible:
                 tension, cone_decided = tx, "exact"
     t4 = time.perf_counter()
     timings["tension"] = t4 - t3
+    timings["exact_confirmation"] = t_exact
 
     W = primitive_wrenches(G, lin, k)
     # one SVD (of the row-normalised W) gives the closure certificate and rank(W)

@@ -42,6 +42,10 @@ EXACT_CONE_TOL_REL: float = 1e-7
 #: Clarabel settings: tight gaps (the answers are verified in numpy afterwards).
 CLARABEL_SETTINGS: dict = dict(verbose=False, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10,
                                tol_infeas_abs=1e-10, tol_infeas_rel=1e-10, max_iter=200)
+#: Further attempts, in order, when Clarabel stops without an answer (InsufficientProgress,
+#: NumericalError, MaxIterations): without Ruiz equilibration, then with more static
+#: regularisation. Deterministic: the same data take the same path.
+CLARABEL_RETRIES: tuple[dict, ...] = (dict(equilibrate_enable=False), dict(static_regularization_constant=1e-7))
 
 
 @dataclass(frozen=True)
@@ -169,15 +173,19 @@ def solve_conic(G: np.ndarray, w_ext: np.ndarray, d: int, mu: float, gamma: floa
         all_cones.append(clarabel.NonnegativeConeT(R.shape[0]))
         m += R.shape[0]
     A = sp.csc_matrix((np.concatenate(A_vals), (np.concatenate(A_rows), np.concatenate(A_cols))), shape=(m, n))
-    settings = clarabel.DefaultSettings()
-    for key, val in CLARABEL_SETTINGS.items():
-        setattr(settings, key, val)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        solver = clarabel.DefaultSolver(P, q, A, np.concatenate(b), all_cones, settings)
-        sol = solver.solve()
-    st = str(sol.status).split(".")[-1]
-    iters = int(sol.iterations)
+    bb = np.concatenate(b)
+    iters = 0
+    for extra in ({},) + CLARABEL_RETRIES:
+        settings = clarabel.DefaultSettings()
+        for key, val in {**CLARABEL_SETTINGS, **extra}.items():
+            setattr(settings, key, val)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = clarabel.DefaultSolver(P, q, A, bb, all_cones, settings).solve()
+        st = str(sol.status).split(".")[-1]
+        iters += int(sol.iterations)
+        if st in ("Solved", "AlmostSolved", "PrimalInfeasible", "AlmostPrimalInfeasible"):
+            break
     dt = time.perf_counter() - t0
     if st in ("Solved", "AlmostSolved"):
         return ConicSolution(np.asarray(sol.x, dtype=float) * sc, "solved", iters, dt)
