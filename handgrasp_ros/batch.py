@@ -39,7 +39,7 @@ DEFAULT_POSES: tuple[tuple[tuple[float, float, float], tuple[float, float, float
 #: Columns of a row, in order (per-finger columns for thumb..pinky).
 COLUMNS: tuple[str, ...] = (
     "job", "object", "kind", "seed", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "mass_kg",
-    "level", "holds", "reason_code", "reason", "cone_decided", "solver", "equilibrium", "force_closure", "force_closure_margin",
+    "level", "holds", "reason_code", "reason", "cone_decided", "solver", "pyramid_reason_code", "equilibrium", "force_closure", "force_closure_margin",
     "epsilon", "num_contacts", "sigma_min", "cable_tension_N", "cable_tension_ratio",
     *(f"s_contact_{f}" for f in FINGERS), *(f"normal_force_{f}_N" for f in FINGERS), "palm_contact",
     "error", "time_ms", "forces_ms", "exact_cone_ms",
@@ -129,6 +129,7 @@ def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int =
         "object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass),
         "level": r.level, "holds": bool(r.holds), "reason_code": r.reason_code.value, "reason": r.reason,
         "cone_decided": r.cone_decided, "solver": r.solver,
+        "pyramid_reason_code": "" if r.pyramid_reason_code is None else r.pyramid_reason_code.value,
         "equilibrium": bool(r.equilibrium is not None and r.equilibrium.feasible),
         "force_closure": bool(r.force_closure), "force_closure_margin": float(r.force_closure_margin),
         "epsilon": float("nan") if r.epsilon is None else float(r.epsilon),

@@ -68,6 +68,8 @@ class GraspResult:
         cone_decided: the cone whose solution decided the verdict (``pyramid`` or ``exact``).
         solver: the solver whose answer decided the verdict (``nnls``, ``osqp``, ``clarabel``;
             ``none`` without contacts).
+        pyramid_reason_code: with ``cone="pyramid"``, the reason code the pyramid alone gave
+            (differs from ``reason_code`` where the exact cone overturned it); None with ``exact``.
         timings_s: wall time per stage, s (keys: inputs, grasp_map, equilibrium,
             tension, force_closure, quality, total; exact_confirmation: the part of
             equilibrium + tension spent confirming a pyramid answer on the exact cone).
@@ -94,6 +96,7 @@ class GraspResult:
     cone: str = "pyramid"
     cone_decided: str = "pyramid"
     solver: str = "none"
+    pyramid_reason_code: ReasonCode | None = None
 
     @property
     def level(self) -> str:
@@ -124,6 +127,7 @@ class GraspResult:
             "cone": self.cone,
             "cone_decided": self.cone_decided,
             "solver": self.solver,
+            "pyramid_reason_code": None if self.pyramid_reason_code is None else self.pyramid_reason_code.value,
             "num_contacts": len(self.contacts),
             "contacts": [
                 {"point": [float(v) for v in c.point], "normal": [float(v) for v in c.normal],
@@ -328,12 +332,13 @@ def analyse_grasp(
     cone_decided = "exact" if cone == "exact" else "pyramid"
     eq = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext) if cone == "exact" else min_norm_forces(G, B, mdl, lin, w_ext)
     t_exact = 0.0  # wall time of the exact-cone confirmations, s
+    eq_pyr = ten_pyr = None  # the pyramid answers an exact-cone answer replaced
     if confirm and not eq.feasible:
         tc = time.perf_counter()
         eqx = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext)
         t_exact += time.perf_counter() - tc
         if eqx.feasible or eqx.infeasible or not eq.infeasible:
-            eq, cone_decided = eqx, "exact"
+            eq_pyr, eq, cone_decided = eq, eqx, "exact"
     t3 = time.perf_counter()
     timings["equilibrium"] = t3 - t2
 
@@ -350,7 +355,7 @@ def analyse_grasp(
             tx = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds, exact_mu=exact_mu, **targs)
             t_exact += time.perf_counter() - tc
             if tx.feasible or tx.equilibrium.infeasible or not tension.equilibrium.infeasible:
-                tension, cone_decided = tx, "exact"
+                ten_pyr, tension, cone_decided = tension, tx, "exact"
     t4 = time.perf_counter()
     timings["tension"] = t4 - t3
     timings["exact_confirmation"] = t_exact
@@ -370,6 +375,10 @@ def analyse_grasp(
 
     labels = [ct.link for ct in contacts]
     holds, code, reason = decide(labels, mdl.name, mdl.min_contacts, eq, tension, fc, rank)
+    pyramid_code = code if cone == "pyramid" else None
+    if eq_pyr is not None or ten_pyr is not None:  # what the pyramid alone would have said
+        pyramid_code = decide(labels, mdl.name, mdl.min_contacts, eq_pyr or eq,
+                              None if eq_pyr is not None else ten_pyr, fc, rank)[1]
     forces = tuple(
         ContactForce(finger=ct.finger, link=ct.link, force_N=eq.forces[i], normal_N=float(eq.normal_forces[i]),
                      tangential_N=eq.tangential_forces[i], torsion_Nm=float(eq.torsion_moments[i]))
@@ -380,4 +389,5 @@ def analyse_grasp(
     return GraspResult(contacts=contacts, forces=forces, equilibrium=eq, tension=tension, force_closure=fc,
                        force_closure_margin=margin, epsilon=eps, volume=vol, sigma_min=smin, holds=holds,
                        reason=reason, reason_code=code, timings_s=timings, cone_decided=cone_decided,
+                       pyramid_reason_code=pyramid_code,
                        solver=decider.solver, **common)
