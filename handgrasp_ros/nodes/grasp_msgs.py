@@ -49,6 +49,7 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
         ("reason_code", result.reason_code.value),
         ("cone_decided", result.cone_decided),
         ("solver", result.solver),
+        ("pyramid_reason_code", "" if result.pyramid_reason_code is None else result.pyramid_reason_code.value),
         ("equilibrium", bool(result.equilibrium is not None and result.equilibrium.feasible)),
         ("force_closure", bool(result.force_closure)),
         ("force_closure_margin", float(result.force_closure_margin)),
