@@ -78,6 +78,7 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     assert st.level == {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}[core.level]
     assert st.message == core.reason and st.message
     assert v["holds"] == ("true" if core.holds else "false")
+    assert (v["cone_decided"], v["solver"]) == (core.cone_decided, core.solver)  # which cone and solver decided
     assert v["force_closure"] == ("true" if core.force_closure else "false")
     assert int(v["contacts"]) == len(core.contacts) == len(contacts) > 0
     assert float(v["cable_tension_N"]) == pytest.approx(core.tension.total_N, rel=1e-6)
