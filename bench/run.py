@@ -225,6 +225,28 @@ def _batch_figs(r):
     return f, [("2 processes / 1 process (scaling)", r["speedup_2_over_1"], "the same jobs in one process")]
 
 
+def _reasons(ctx) -> dict:
+    # a fresh process, as _batch (its pool forks)
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "reasons.json"
+        cmd = [sys.executable, "-m", "bench.bench_reasons", "--json-out", str(out)] + (
+            ["--seeds", "50"] if ctx["quick"] else [])
+        subprocess.run(cmd, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), check=True,
+                       stdout=subprocess.DEVNULL, timeout=1800)
+        return json.loads(out.read_text())
+
+
+def _reasons_figs(r):
+    n = r["presentations"]
+    f = [(f"{n} random presentations, 2 processes", "grasps/s", r["grasps_per_s"]),
+         ("solver failures", "count", r["solver_failures"])]
+    f += [(f"reason {k}", "count", v) for k, v in r["reasons"].items()]
+    f += [("verdicts the exact cone overturned", "count", sum(r["verdicts_changed_by_exact_cone"].values())),
+          ("exact-cone confirmation per confirmed grasp", "ms", r["exact_cone_ms_per_confirmed_row"]),
+          ("exact-cone confirmation, share of evaluation time", "%", 100 * r["exact_cone_share_of_evaluation"])]
+    return f, []
+
+
 def _nodes(ctx) -> dict:
     from bench import profile_nodes
     return profile_nodes.run(n=300 if ctx["quick"] else 600)
@@ -249,6 +271,7 @@ BENCHES: list[tuple[str, str, Callable, Callable, int, int]] = [
     ("grasp_qp", "Force QP vs exact cone vs SLSQP", _qp, _qp_figs, 2, 3),
     ("rerun", "Rerun logging", _rerun, _rerun_figs, 1, 3),
     ("batch", "Batch evaluation (multiprocessing)", _batch, _batch_figs, 1, 1),
+    ("reasons", "Verdict reasons and solvers over random presentations", _reasons, _reasons_figs, 1, 1),
     ("cable_rate", "cable_node joint-state rate", _cable_rate, _cable_rate_figs, 1, 1),
     ("kinematics_node", "kinematics_node across processes", _kin_node, _kin_node_figs, 1, 1),
     ("bags", "Bag recorder and player", _bags, _bags_figs, 1, 1),
