@@ -16,7 +16,7 @@ about its normal n_c: its virtual work on the fold is ``(dtheta/ds)' J_omega' n 
 (zero for the hard-finger and frictionless models, which carry no m_n; without
 ``w_s`` the torsion term is left out, as before issue 13).
 
-Least-tension forces (a second OSQP problem, same constraint rows as equilibrium):
+Least-tension forces (a second QP, same constraint rows as equilibrium):
 
     min_f  sum_i T_i(f) + (delta / 2) ||f||^2
     s.t.   G f = -w_ext,  A_c f_c <= 0,  T_i(f) >= 0

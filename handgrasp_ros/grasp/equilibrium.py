@@ -83,11 +83,11 @@ class EquilibriumResult:
     """Contact forces holding the object (min-norm, or min-tension in cable_tension).
 
     Attributes:
-        feasible: OSQP solved and ``residual_N <= 1e-6``.
-        status: OSQP status string (``solved``, ``primal infeasible``, ...), with a
+        feasible: a solver solved it and the answer passed verification (``residual_N <= 1e-6``, cone rows).
+        status: the deciding solver's status (``solved``, ``primal infeasible``, ...), with a
             note appended when the residual check fails.
-        iterations: OSQP ADMM iterations; for the exact (NNLS) path the number of
-            active inequality constraints at the solution.
+        iterations: OSQP ADMM / Clarabel interior-point iterations; for the exact (NNLS)
+            path the number of active inequality constraints at the solution.
         solve_time_s: wall time of the solve, s.
         residual_N: ``||G f + w_ext||`` (force N and torque N m stacked).
         f: (d k,) stacked local forces.
