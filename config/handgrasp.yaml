@@ -53,6 +53,7 @@ contact_node:
 
 grasp_node:
   ros__parameters:
+    cone: pyramid                    # pyramid (every "cannot hold" confirmed on the exact cone) | exact
     epsilon: auto                    # auto (when force closure) | always | never
     wearer_max_cable_force_N: 200.0  # N
     fatigue_free_fraction: 0.2       # limit = 20% of the wearer's maximum

@@ -57,6 +57,8 @@ PARAMETERS = (
     MU,
     CONTACT_MODEL,
     CONE_FACETS,
+    Param("cone", "pyramid", "friction cone of the force problems: the inscribed pyramid (every 'cannot hold' "
+          "confirmed on the exact cone) or the exact Coulomb cone throughout", choices=("pyramid", "exact")),
     GRAVITY_DIRECTION,
     Param("epsilon", "auto", "epsilon quality: when force closure, always or never", choices=tuple(EPSILON_CHOICES)),
     Param("wearer_max_cable_force_N", 200.0, "the wearer's maximum cable force, N", low=0.0, high=5000.0,
@@ -71,7 +73,7 @@ SETTINGS_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
 def settings_from_values(values) -> GraspSettings:
     """The analysis settings of grasp_node's (already validated) parameter values."""
     return GraspSettings(mu=float(values["mu"]), model=str(values["contact_model"]),
-                         cone_facets=int(values["cone_facets"]),
+                         cone_facets=int(values["cone_facets"]), cone=str(values["cone"]),
                          gravity_direction=tuple(float(x) for x in values["gravity_direction"]),
                          compute_epsilon=EPSILON_CHOICES[str(values["epsilon"])],
                          wearer_max_cable_force_N=float(values["wearer_max_cable_force_N"]),
