@@ -13,7 +13,8 @@ CABLE_EXCURSION = "/hand/cable_excursion"
 FOLD = "/hand/fold"
 JOINT_STATES = "/hand/joint_states"
 ROBOT_DESCRIPTION = "/robot_description"
-FINGERTIPS = "/hand/fingertips"
+FINGERTIPS = "/hand/fingertips"  # the free hand (from JOINT_STATES)
+GRASP_FINGERTIPS = "/grasp/fingertips"  # the hand stopped at the object (from GRASP_JOINT_STATES)
 IK_JOINT_STATES = "/hand/ik/joint_states"
 GRASP_JOINT_STATES = "/grasp/joint_states"
 CONTACTS = "/grasp/contacts"
@@ -42,6 +43,7 @@ TOPIC_TYPES: dict[str, str] = {
     JOINT_STATES: "sensor_msgs/msg/JointState",
     ROBOT_DESCRIPTION: "std_msgs/msg/String",
     FINGERTIPS: "geometry_msgs/msg/PoseArray",
+    GRASP_FINGERTIPS: "geometry_msgs/msg/PoseArray",
     IK_JOINT_STATES: "sensor_msgs/msg/JointState",
     GRASP_JOINT_STATES: "sensor_msgs/msg/JointState",
     CONTACTS: "sensor_msgs/msg/PointCloud2",

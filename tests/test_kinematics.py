@@ -5,6 +5,8 @@ FK against the study's planar equations is tested in tests/test_fk_planar.py.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -128,3 +130,33 @@ def test_contact_and_grasp_nodes_do_not_load_pinocchio():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "False"]
+
+
+def _rss_bytes() -> int:
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_fingertip_pose_message_is_fk_and_does_not_leak(kin):
+    """kinematics_node's Pose: the FK rotation as a unit quaternion (w >= 0), and no memory kept per
+    call (pin.Quaternion(R).coeffs() kept 80 B per call: 8 MB per 100,000 here)."""
+    from handgrasp_ros.nodes.kinematics_node import _pose
+
+    rng = np.random.default_rng(3)
+    for s in rng.uniform(0, 1, 20):
+        for T in kin.fingertip_poses(kin.angles_from_folds(float(s))):
+            p = _pose(T)
+            x, y, z, w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+            assert w >= 0 and abs(x * x + y * y + z * z + w * w - 1) < 1e-12
+            R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                          [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+            np.testing.assert_allclose(R, T[:3, :3], atol=1e-12)
+            np.testing.assert_allclose([p.position.x, p.position.y, p.position.z], T[:3, 3], atol=0)
+    T = kin.fingertip_poses(kin.angles_from_folds(0.5))[1]
+    for _ in range(20000):  # warm up the allocator
+        _pose(T)
+    before = _rss_bytes()
+    for _ in range(100000):
+        _pose(T)
+    assert _rss_bytes() - before < 1_000_000

@@ -13,8 +13,8 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
 
 First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
-``hand_config``. Bad input (NaN joint states, an empty or malformed mesh, an unknown frame) is
-logged once, counted and dropped.
+``hand_config``. Bad input (NaN joint states, angles outside the URDF joint limits, an empty
+or malformed mesh, an unknown frame) is logged once, counted and dropped.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject
@@ -57,6 +57,7 @@ class ContactNode(Node):
         if not (math.isfinite(self.s_max) and self.s_max > 0):
             raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
         self.bad = BadInputLog(self.get_logger())
+        self.limits = JointLimits(config)
         self.closure: HandClosure | None = None
         self._closure_version = -1
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
@@ -81,6 +82,9 @@ class ContactNode(Node):
                      for f in self.kin.config.fingers}
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
+            return
+        if why := self.limits.violation(msg.name, msg.position):
+            self.bad.drop("joint state (outside the joint limits)", why)
             return
         if self.obj is None:
             return

@@ -36,6 +36,7 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
+from handgrasp_ros.nodes.joint_state_msg import JointLimits
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM
 
@@ -61,6 +62,7 @@ class GraspNode(Node):
         self.settings = self._settings()
         self.force_scale = float(self.get_parameter("marker_force_scale").value)
         self.bad = BadInputLog(self.get_logger())
+        self.limits = JointLimits(self.kin.config)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
         self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
@@ -104,6 +106,9 @@ class GraspNode(Node):
             angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
+            return
+        if why := self.limits.violation(msg.name, msg.position):
+            self.bad.drop("joint state (outside the joint limits)", why)
             return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.latest_angles = angles

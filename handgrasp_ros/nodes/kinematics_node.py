@@ -1,12 +1,13 @@
 """kinematics_node: joint states -> fingertip poses; IK targets -> joint states.
 
 Subscribes
-  ``/hand/joint_states`` and ``/grasp/joint_states`` (sensor_msgs/JointState). Every accepted
-  message gives one ``/hand/fingertips`` (geometry_msgs/PoseArray, frame ``palm``, stamp
-  copied from the joint state, order thumb, index, middle, ring, pinky). The two topics are
-  kept as two separate configurations (free space and stopped at the object): a message
-  on either updates its own configuration and publishes its fingertips, so a listener that
-  needs to tell them apart should subscribe to the joint-state topic it cares about.
+  ``/hand/joint_states`` (the free hand) and ``/grasp/joint_states`` (the hand stopped at the
+  object), sensor_msgs/JointState. One topic, one meaning: every accepted message on
+  ``/hand/joint_states`` gives one ``/hand/fingertips``, every accepted message on
+  ``/grasp/joint_states`` one ``/grasp/fingertips`` (geometry_msgs/PoseArray, frame ``palm``,
+  stamp copied from the joint state, order thumb, index, middle, ring, pinky). The two are
+  kept as two separate configurations, and each output topic follows its own input in order,
+  so its stamps go forwards whenever its joint states' do (cable_node's and contact_node's do).
   Partial joint states (a subset of the 14 names, any order) are accepted: the named
   joints are updated, the others keep their last values (0 rad = open hand before the first
   message).
@@ -15,8 +16,9 @@ Subscribes
   with that finger's joint names, rad; stamp copied from the target, or now when it is 0) and
   logs the residual and whether the target is reachable.
 
-Bad input — non-finite values, unknown or repeated joint names, names and positions of
-different lengths, an IK target in another frame — is dropped with a reason through
+Bad input — non-finite values, angles outside the URDF joint limits (beyond
+:data:`~handgrasp_ros.nodes.joint_state_msg.LIMIT_TOLERANCE_RAD`), unknown or repeated joint
+names, names and positions of different lengths, an IK target in another frame — is dropped with a reason through
 :class:`BadInputLog` (logged once per kind, counted); the node keeps its last good state.
 
 Parameters: ``hand_config`` (path, "" = the package's), ``fabrik_tolerance`` (m),
@@ -30,19 +32,19 @@ import sys
 from typing import Sequence
 
 import numpy as np
-import pinocchio as pin
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from handgrasp_ros import topics
+from handgrasp_ros.contacts.hand_geometry import quat_from_matrix
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.qos import STREAM
 
 
@@ -61,8 +63,9 @@ class JointStateMerger:
     reason (:class:`JointStateRejected`) and leaves the state untouched when the message is bad.
     """
 
-    def __init__(self, joint_names: Sequence[str]) -> None:
+    def __init__(self, joint_names: Sequence[str], limits: JointLimits | None = None) -> None:
         self.joint_names = tuple(joint_names)
+        self.limits = limits
         self._index = {n: i for i, n in enumerate(self.joint_names)}
         self.angles = np.zeros(len(self.joint_names))
 
@@ -79,16 +82,23 @@ class JointStateMerger:
         bad = [n for n, p in zip(names, positions) if not math.isfinite(p)]
         if bad:
             raise JointStateRejected("non-finite", f"non-finite positions for joints {bad}")
+        if self.limits is not None and (why := self.limits.violation(names, positions)):
+            raise JointStateRejected("outside the joint limits", why)
         for n, p in zip(names, positions):
             self.angles[self._index[n]] = p
         return self.angles
 
 
 def _pose(T: np.ndarray) -> Pose:
-    """geometry_msgs/Pose from a 4x4 homogeneous transform (m)."""
+    """geometry_msgs/Pose from a 4x4 homogeneous transform (m); quaternion with w >= 0.
+
+    Plain Python (Shepperd's method): ``pin.Quaternion(R).coeffs()`` leaked 80 B per call
+    (kinematics_node grew 365 KiB per 1,000 joint states)."""
     p = Pose()
     p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-    x, y, z, w = pin.Quaternion(np.ascontiguousarray(T[:3, :3])).coeffs()
+    w, x, y, z = quat_from_matrix(T[:3, :3])
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = float(x), float(y), float(z), float(w)
     return p
 
@@ -108,8 +118,12 @@ class KinematicsNode(Node):
             max_iterations=int(self.get_parameter("fabrik_max_iterations").value),
         )
         self.bad = BadInputLog(self.get_logger())
-        self.states = {t: JointStateMerger(self.kin.joint_names) for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES)}
-        self.pub_tips = self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM)
+        limits = JointLimits(config)
+        self.states = {t: JointStateMerger(self.kin.joint_names, limits)
+                       for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES)}
+        #: joint-state topic -> its fingertips topic (free hand, stopped hand)
+        self.pub_tips = {topics.JOINT_STATES: self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM),
+                         topics.GRASP_JOINT_STATES: self.create_publisher(PoseArray, topics.GRASP_FINGERTIPS, STREAM)}
         self.pub_ik = self.create_publisher(JointState, topics.IK_JOINT_STATES, STREAM)
         for t in self.states:
             self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), STREAM)
@@ -130,7 +144,7 @@ class KinematicsNode(Node):
         out.header.stamp = msg.header.stamp
         out.header.frame_id = topics.PALM_FRAME
         out.poses = [_pose(T) for T in self.kin.fingertip_poses(angles)]
-        self.pub_tips.publish(out)
+        self.pub_tips[topic].publish(out)
 
     def on_target(self, finger: str, msg: PointStamped) -> None:
         frame = msg.header.frame_id

@@ -109,6 +109,7 @@ class RerunNode(Node):
         sub(JointState, topics.GRASP_JOINT_STATES, self.on_grasp_joint_states, STREAM)
         sub(Float64, topics.FOLD, self.on_fold, STREAM)
         sub(PoseArray, topics.FINGERTIPS, self.on_fingertips, STREAM)
+        sub(PoseArray, topics.GRASP_FINGERTIPS, lambda m: self.on_fingertips(m, "kinematics/grasp_fingertips"), STREAM)
         sub(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
         for f in config.finger_names:
             sub(WrenchStamped, topics.finger_wrench(f), lambda m, f=f: self.on_finger_wrench(f, m), STREAM)
@@ -160,12 +161,14 @@ class RerunNode(Node):
             return
         self.recorder.log_scalars(Nanos(self.get_clock().now().nanoseconds), fold=msg.data)
 
-    def on_fingertips(self, msg: PoseArray) -> None:
+    def on_fingertips(self, msg: PoseArray, entity: str = "kinematics/fingertips") -> None:
+        """/hand/fingertips (free hand) -> ``kinematics/fingertips``; /grasp/fingertips (stopped
+        hand) -> ``kinematics/grasp_fingertips``."""
         p = np.array([[q.position.x, q.position.y, q.position.z] for q in msg.poses], dtype=float).reshape(-1, 3)
         if not np.all(np.isfinite(p)):
             self.bad.drop("fingertips", "non-finite position")
             return
-        self.recorder.log_fingertips(_stamp_or_now(self, msg.header), p)
+        self.recorder.log_fingertips(_stamp_or_now(self, msg.header), p, entity)
 
     # ------------------------------------------------------------------ grasp
     def _decode_cloud(self, msg: PointCloud2):

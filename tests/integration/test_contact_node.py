@@ -67,3 +67,34 @@ def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
     log = node.log()
     assert log.count("dropped object mesh") == 1 and "dropped joint state" in log
     assert node.alive()
+
+
+def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, kin, hand_config, repo):
+    """-1, 10 and 1e308 rad: no stopped joint state, no contacts, one log line; round-off at a limit passes."""
+    node = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
+    listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    listener.wait_for_publishers(topics.GRASP_JOINT_STATES, topics.CONTACTS)
+    from builtin_interfaces.msg import Time
+
+    i_mcp = hand_config.joint_names.index("middle_mcp")
+    hi = hand_config.finger("middle").joint_limits[0][1]
+    q = kin.angles_from_folds(0.5)
+    for k, bad in enumerate((-1.0, 10.0, 1e308)):
+        b = q.copy()
+        b[i_mcp] = bad
+        pub.publish(make_joint_state(kin.joint_names, b, Time(sec=10 + k)))
+    edge = kin.angles_from_folds(0.5)
+    edge[i_mcp] = hi + 5e-7
+    pub.publish(make_joint_state(kin.joint_names, edge, Time(sec=20)))
+    listener.wait_for(topics.GRASP_JOINT_STATES, lambda m: any(x.header.stamp.sec == 20 for x in m), procs=[node])
+    listener.wait_for(topics.CONTACTS, lambda m: any(x.header.stamp.sec == 20 for x in m), procs=[node])
+    time.sleep(0.2)
+    assert [m.header.stamp.sec for m in listener.get(topics.GRASP_JOINT_STATES)] == [20]
+    assert [m.header.stamp.sec for m in listener.get(topics.CONTACTS)] == [20]
+    log = node.log()
+    assert log.count("dropped joint state (outside the joint limits)") == 1, log
+    assert f"middle_mcp = -1 rad not in [0, {hi:.6g}]" in log
+    assert node.alive()

@@ -130,3 +130,48 @@ def test_malformed_clouds_are_dropped(start_node, listener, repo):
     assert v.status[0].level == DiagnosticStatus.ERROR and "contact" in v.status[0].message.lower()
     log = grasp.log()
     assert "malformed point cloud" in log and "is not 'palm'" in log
+
+
+def test_joint_states_outside_the_urdf_limits_are_not_used(start_node, listener, kin, hand_config, repo, grasp_params):
+    """A stopped joint state with angles outside the limits is refused: the cloud of its stamp is
+    analysed with the next good joint state (as the core computes it), not with the bad angles."""
+    from builtin_interfaces.msg import Time
+
+    from handgrasp_ros.contacts.first_contact import close_hand
+    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+
+    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    js_pub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
+    cloud_pub = listener.publisher(topics.CONTACTS, PointCloud2)
+    listener.wait_for_subscribers(topics.GRASP_JOINT_STATES)
+    listener.wait_for_subscribers(topics.CONTACTS)
+    listener.wait_for_publishers(topics.VERDICT)
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "density", "position", "orientation_rpy")})
+    closure = close_hand(kin, obj)
+    good = closure.joint_angles(1.0)
+    contacts = closure.contacts_at(1.0)
+    cloud = contacts_to_cloud(contacts, kin.link_names, Time(sec=5), "palm")
+    touching = sorted({c.finger for c in contacts if c.finger != "palm"})
+    bad = good.copy()
+    for f in touching:
+        bad[kin.cable.finger_slice(f)] = [lo - 1.0 for lo, _ in hand_config.finger(f).joint_limits]
+    js_pub.publish(make_joint_state(kin.joint_names, good, Time(sec=4)))
+    time.sleep(0.2)
+    js_pub.publish(make_joint_state(kin.joint_names, bad, Time(sec=5)))  # refused
+    time.sleep(0.2)
+    cloud_pub.publish(cloud)  # waits for a joint state of its stamp or later
+    time.sleep(0.3)
+    js_pub.publish(make_joint_state(kin.joint_names, good, Time(sec=6)))
+    v = listener.wait_for(topics.VERDICT, lambda m: any(x.header.stamp.sec == 5 for x in m), procs=[grasp])[-1]
+    settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"])
+    got = _values(v.status[0])
+    ref = analyse_contacts(kin, obj, cloud_to_contacts(cloud, kin.link_names), good, settings)
+    with_bad = analyse_contacts(kin, obj, cloud_to_contacts(cloud, kin.link_names), bad, settings)
+    assert float(got["cable_tension_N"]) == pytest.approx(ref.tension.total_N, rel=1e-6)
+    # the bad angles would have given another tension: the check above tells them apart
+    assert with_bad.tension is None or not with_bad.tension.feasible or \
+        abs(with_bad.tension.total_N - ref.tension.total_N) > 1e-3 * abs(ref.tension.total_N)
+    log = grasp.log()
+    assert log.count("dropped joint state (outside the joint limits)") == 1, log
+    assert grasp.alive()

@@ -30,10 +30,13 @@ def _tips(msg: PoseArray) -> np.ndarray:
 def kin_node(start_node, listener, repo):
     node = start_node("kinematics_node", params_file=repo / "config" / "kinematics_node.yaml")
     listener.subscribe(topics.FINGERTIPS, PoseArray)
+    listener.subscribe(topics.GRASP_FINGERTIPS, PoseArray)
     listener.subscribe(topics.IK_JOINT_STATES, JointState)
     listener.publisher(topics.JOINT_STATES, JointState)
+    listener.publisher(topics.GRASP_JOINT_STATES, JointState)
     listener.wait_for_subscribers(topics.JOINT_STATES)
-    listener.wait_for_publishers(topics.FINGERTIPS, topics.IK_JOINT_STATES)
+    listener.wait_for_subscribers(topics.GRASP_JOINT_STATES)
+    listener.wait_for_publishers(topics.FINGERTIPS, topics.GRASP_FINGERTIPS, topics.IK_JOINT_STATES)
     return node
 
 
@@ -66,13 +69,63 @@ def test_joint_states_give_fingertips_equal_to_core_fk(kin_node, listener, kin, 
     m = listener.wait_for(topics.FINGERTIPS, procs=[kin_node])[-1]
     np.testing.assert_allclose(_tips(m), kin.fingertip_positions(q_partial), atol=1e-9)
 
-    # /grasp/joint_states also gives fingertips
-    listener.clear(topics.FINGERTIPS)
+
+def test_free_and_stopped_hand_have_one_topic_each(kin_node, listener, kin, hand_config):
+    """/hand/fingertips = FK of /hand/joint_states only, /grasp/fingertips = FK of /grasp/joint_states
+    only, each with its input's stamp, in order, even when both carry the same stamps interleaved."""
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
     gpub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
-    listener.wait_for_subscribers(topics.GRASP_JOINT_STATES)
-    gpub.publish(_joint_state(hand_config.joint_names, qs[0], sec=300))
-    m = listener.wait_for(topics.FINGERTIPS, procs=[kin_node])[-1]
-    np.testing.assert_allclose(_tips(m), kin.fingertip_positions(qs[0]), atol=1e-9)
+    n = 20
+    free = [kin.angles_from_folds(0.9 * i / n) for i in range(n)]
+    stopped = [kin.angles_from_folds(min(0.9 * i / n, 0.4)) for i in range(n)]  # "stopped" at s = 0.4
+    for i in range(n):
+        pub.publish(_joint_state(hand_config.joint_names, free[i], sec=500 + i))
+        gpub.publish(_joint_state(hand_config.joint_names, stopped[i], sec=500 + i))
+    hand = listener.wait_for(topics.FINGERTIPS, lambda m: len(m) >= n, procs=[kin_node])
+    grasp = listener.wait_for(topics.GRASP_FINGERTIPS, lambda m: len(m) >= n, procs=[kin_node])
+    time.sleep(0.3)
+    hand, grasp = listener.get(topics.FINGERTIPS), listener.get(topics.GRASP_FINGERTIPS)
+    assert [m.header.stamp.sec for m in hand] == list(range(500, 500 + n))  # one each, never backwards
+    assert [m.header.stamp.sec for m in grasp] == list(range(500, 500 + n))
+    for i in range(n):
+        np.testing.assert_allclose(_tips(hand[i]), kin.fingertip_positions(free[i]), atol=1e-9)
+        np.testing.assert_allclose(_tips(grasp[i]), kin.fingertip_positions(stopped[i]), atol=1e-9)
+    # the two differ where the fingers were stopped (> 1 cm at the end): a topic mixing them would fail above
+    assert np.linalg.norm(_tips(hand[-1]) - _tips(grasp[-1]), axis=1).max() > 0.01
+
+
+def test_joint_states_outside_the_urdf_limits_are_dropped(kin_node, listener, kin, hand_config):
+    """-1, 10 and 1e308 rad are refused (logged once with the joint and its limits, counted);
+    a value within the 1e-6 rad round-off tolerance of a limit is accepted."""
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    gpub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
+    i_mcp = hand_config.joint_names.index("index_mcp")
+    lo, hi = hand_config.finger("index").joint_limits[0]
+    q = kin.angles_from_folds(0.3)
+    sec = 700
+    for bad in (-1.0, 10.0, 1e308, hi + 1e-4, lo - 1e-4):
+        b = q.copy()
+        b[i_mcp] = bad
+        pub.publish(_joint_state(hand_config.joint_names, b, sec=sec))
+        gpub.publish(_joint_state(hand_config.joint_names, b, sec=sec))
+        sec += 1
+    pub.publish(_joint_state(["index_mcp"], [10.0], sec=sec))  # a partial one too
+    edge = q.copy()
+    edge[i_mcp] = hi + 5e-7  # round-off at the limit: accepted
+    pub.publish(_joint_state(hand_config.joint_names, edge, sec=800))
+    gpub.publish(_joint_state(hand_config.joint_names, edge, sec=800))
+    hand = listener.wait_for(topics.FINGERTIPS, lambda m: any(x.header.stamp.sec == 800 for x in m), procs=[kin_node])
+    grasp = listener.wait_for(topics.GRASP_FINGERTIPS, lambda m: any(x.header.stamp.sec == 800 for x in m), procs=[kin_node])
+    time.sleep(0.2)
+    assert [m.header.stamp.sec for m in listener.get(topics.FINGERTIPS)] == [800]
+    assert [m.header.stamp.sec for m in listener.get(topics.GRASP_FINGERTIPS)] == [800]
+    np.testing.assert_allclose(_tips(hand[-1]), kin.fingertip_positions(edge), atol=1e-9)
+    np.testing.assert_allclose(_tips(grasp[-1]), kin.fingertip_positions(edge), atol=1e-9)
+    log = kin_node.log()
+    for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES):
+        assert log.count(f"dropped joint state on {t} (outside the joint limits)") == 1, log
+    assert f"index_mcp = -1 rad not in [0, {hi:.6g}]" in log
+    assert kin_node.alive()
 
 
 def test_bad_joint_states_are_dropped(kin_node, listener, kin, hand_config):
