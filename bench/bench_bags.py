@@ -1,4 +1,12 @@
-"""Bench the bag nodes: recorder throughput (nothing lost) and the player's top rate factor.
+"""Bench the bag nodes: recorder throughput (nothing lost), the player's top rate factor, and the
+recorder's loss inside a running pipeline against a subscriber of the same run.
+
+``bench_recorder_pipeline(rate)``: the four pipeline nodes (colcon build, see
+:mod:`bench.pipeline_common`) driven at ``rate`` Hz while ``bag_recorder`` records every suite
+topic; the driver's own subscriptions (``/hand/joint_states``, ``/grasp/joint_states``,
+``/grasp/verdict``, ``/hand/fingertips``, ``/grasp/fingertips``) are the reference: lost = stamps
+the driver received that are not in the bag, per topic (and ``/grasp/wrench/<finger>`` against
+the verdicts: one wrench per finger per verdict). Target 0.
 
 ``run() -> dict``; ``python bench/bench_bags.py`` prints a table. Nodes run from this source tree
 (``python -m handgrasp_ros.nodes.<node>``) in their own processes, with ROS_DOMAIN_ID from the
@@ -122,26 +130,90 @@ def bench_player(tmp: Path, rate: float, n: int = 1000) -> dict:
             "achieved_factor": achieved, "in_order": in_order}
 
 
-def run(quick: bool = False) -> dict:
-    """``quick``: 1.5 s recordings and player rates 10, 200 and max only."""
+def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10.0,
+                            install: Path | None = None) -> list[dict]:
+    """The recorder inside the pipeline at each of ``rates``: messages missing from the bag that a
+    subscriber of the same run received (see the module docstring)."""
+    from bench.pipeline_common import Pipeline, build
+    from tests.integration.ros_harness import NodeProcess, install_env
+
+    from handgrasp_ros import topics
+    from handgrasp_ros.bags import BagReader
+    from handgrasp_ros.bags.typedefs import typestore
+
+    install = install or build(tmp / "ws")
+    rows = []
+    pipe = Pipeline(install)
+    try:
+        pipe.wait_ready()
+        for rate in rates:
+            bag = tmp / f"pipeline_{int(rate)}"
+            params = tmp / f"rec_{int(rate)}.yaml"
+            params.write_text(f"/**:\n  ros__parameters:\n    output: '{bag}'\n")
+            rec = NodeProcess.start(install, "bag_recorder", install_env(install), params_file=params).wait_started()
+            time.sleep(2.0)  # every topic matched (the recorder subscribes the suite's topics at start)
+            r = pipe.drive(rate, seconds)
+            time.sleep(1.0)
+            rec.stop()
+            store = typestore()
+            in_bag: dict[str, set] = {}
+            with BagReader(bag) as rd:
+                for m in rd.messages():
+                    msg = store.deserialize_cdr(m.data, m.msgtype)
+                    h = getattr(msg, "header", None)
+                    if h is not None:
+                        in_bag.setdefault(m.topic, set()).add((h.stamp.sec, h.stamp.nanosec))
+            lost = {t: len(set(r.recv[t]) - in_bag.get(t, set())) for t in pipe.TOPICS}
+            verdicts = set(r.recv[topics.VERDICT])
+            for f in topics.FINGERS:
+                t = topics.finger_wrench(f)
+                lost[t] = len(verdicts - in_bag.get(t, set()))
+            rows.append({"rate_hz": rate, "inputs": r.n, "seconds": seconds,
+                         "received_by_subscriber": sum(len(r.recv[t]) for t in pipe.TOPICS) + 5 * len(verdicts),
+                         "lost": sum(lost.values()), "lost_per_topic": {t: n for t, n in lost.items() if n},
+                         "recorder_exit": rec.proc.returncode})
+    finally:
+        pipe.close()
+    return rows
+
+
+def run(quick: bool = False, pipeline: bool = True, install: Path | None = None) -> dict:
+    """``quick``: 1.5 s recordings and player rates 10, 200 and max only (pipeline runs of 4 s)."""
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         rec = [bench_recorder(tmp, r, seconds=1.5 if quick else 3.0) for r in (1000.0, 5000.0, 0.0)]
         play = [bench_player(tmp, r) for r in ((10.0, 200.0, 0.0) if quick else (1.0, 10.0, 50.0, 200.0, 500.0, 0.0))]
+        in_pipe = bench_recorder_pipeline(tmp, seconds=4.0 if quick else 10.0, install=install) if pipeline else []
     lossless_rec = [r["msgs_per_s"] for r in rec if r["lost"] == 0]
     lossless_play = [p["achieved_factor"] for p in play if p["lost"] == 0]
-    return {"recorder": rec, "player": play,
+    return {"recorder": rec, "player": play, "recorder_in_pipeline": in_pipe,
             "recorder_max_lossless_msgs_per_s": max(lossless_rec) if lossless_rec else 0.0,
             "player_max_lossless_rate_factor": max(lossless_play) if lossless_play else 0.0}
 
 
 if __name__ == "__main__":
-    res = run()
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--pipeline-only", action="store_true", help="only the recorder's loss in the pipeline")
+    a = ap.parse_args()
+    if a.pipeline_only:
+        with tempfile.TemporaryDirectory() as d:
+            rows = bench_recorder_pipeline(Path(d), seconds=4.0 if a.quick else 10.0)
+        for x in rows:
+            print(f"recorder in the pipeline at {x['rate_hz']:.0f} Hz: {x['lost']} of {x['received_by_subscriber']} "
+                  f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}")
+        sys.exit(0)
+    res = run(quick=a.quick)
     print(f"{'recorder target':>16} {'sent':>7} {'recorded':>9} {'lost':>5} {'msg/s':>9}")
     for r in res["recorder"]:
         print(f"{str(r['target_hz']):>16} {r['sent']:>7} {r['recorded']:>9} {r['lost']:>5} {r['msgs_per_s']:>9.0f}")
     print(f"{'player rate':>16} {'received':>9} {'lost':>5} {'achieved':>9} {'in order':>9}")
     for p in res["player"]:
         print(f"{str(p['rate']):>16} {p['received']:>9} {p['lost']:>5} {p['achieved_factor']:>9.3g} {str(p['in_order']):>9}")
+    for x in res["recorder_in_pipeline"]:
+        print(f"recorder in the pipeline at {x['rate_hz']:.0f} Hz: {x['lost']} of {x['received_by_subscriber']} "
+              f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}")
     print(f"recorder: {res['recorder_max_lossless_msgs_per_s']:.0f} msg/s lossless; "
           f"player: rate factor {res['player_max_lossless_rate_factor']:.3g} lossless on a 100 Hz joint-state bag")

@@ -158,12 +158,14 @@ def _kin_node_figs(r):
 
 def _bags(ctx) -> dict:
     from bench import bench_bags
-    return bench_bags.run(quick=ctx["quick"])
+    return bench_bags.run(quick=ctx["quick"], install=ctx["install"]())
 
 
 def _bags_figs(r):
     return [("bag_recorder, most msgs/s with nothing lost", "msg/s", r["recorder_max_lossless_msgs_per_s"]),
-            ("bag_player, top rate factor with nothing lost (100 Hz bag)", "x", r["player_max_lossless_rate_factor"])], []
+            ("bag_player, top rate factor with nothing lost (100 Hz bag)", "x", r["player_max_lossless_rate_factor"])] + [
+            (f"bag_recorder in the pipeline at {x['rate_hz']:.0f} Hz: messages a subscriber got, missing from the bag",
+             "msgs", x["lost"]) for x in r.get("recorder_in_pipeline", [])], []
 
 
 def _latency(ctx) -> dict:

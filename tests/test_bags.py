@@ -189,3 +189,33 @@ def test_since_first_drops_only_latched_leftovers(tmp_path):
     assert report.counts[topics.FOLD] == (5, 5) and report.counts[topics.ROBOT_DESCRIPTION] == (0, 0)
     # without since_first the differing leftovers are compared (and differ)
     assert not compare_bags(actual, expected).equal
+
+
+def test_salvage_cli_rewrites_a_cut_recording_as_a_finalised_bag(tmp_path, capsys):
+    """A recording cut mid-file (what SIGKILL leaves): the CLI writes every complete message to a new
+    bag that rosbags' indexed reader opens, with the types and the offered QoS as recorded."""
+    from handgrasp_ros.bags.salvage import main as salvage_main
+
+    write_sample_bag(tmp_path / "bag", n=400, chunk_bytes=4096)
+    cut_dir = tmp_path / "killed"
+    cut_dir.mkdir()
+    data = next((tmp_path / "bag").glob("*.mcap")).read_bytes()
+    (cut_dir / "killed_0.mcap").write_bytes(data[: int(len(data) * 0.6)])
+    with pytest.raises(Exception):
+        BagReader(cut_dir)
+    part, _ = salvage_mcap(cut_dir)
+    assert salvage_main([str(cut_dir)]) == 0
+    out = tmp_path / "killed_salvaged"
+    line = capsys.readouterr().out
+    assert f"salvage: {len(part)} messages on" in line and "last partial chunk is lost" in line
+    assert (out / "metadata.yaml").exists()
+    with BagReader(out) as r:
+        got = list(r.messages())
+        assert r.topics[topics.JOINT_STATES].msgtype == "sensor_msgs/msg/JointState"
+        assert is_latched(r.topics[topics.ROBOT_DESCRIPTION].qos)
+    assert [(m.topic, m.log_time_ns, m.data) for m in got] == \
+        sorted([(m.topic, m.log_time_ns, m.data) for m in part], key=lambda x: x[1])
+    assert salvage_main([str(cut_dir)]) == 2  # the output exists: never overwritten
+    assert "exists already" in capsys.readouterr().err
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
+    assert salvage_main([str(tmp_path / "junk.mcap"), str(tmp_path / "j")]) == 2

@@ -11,8 +11,7 @@ cable_node's clock, so they differ between runs):
   topic with rank k in ``actual`` are matched with those of rank k in ``expected``. Each input
   of the suite gives one cable_node stamp that every downstream output copies, so rank k is
   "the outputs of the k-th input" in both bags, whatever the clock said. A rank with several
-  messages on one topic (``/hand/fingertips`` gets one per joint-state topic, in either order)
-  is matched as a set: each expected message with the actual one it agrees with best.
+  messages on one topic is matched as a set: each expected message with the actual one it agrees with best.
 * Messages without a header (``std_msgs/Float64``, ``Bool``) are matched by order within
   their topic (the n-th with the n-th).
 
@@ -113,7 +112,7 @@ DEFAULT_TOLERANCES = Tolerances(
     rules=(
         ("*joint_states", "position*", 1e-9),
         ("/hand/fold", "*", 1e-9),
-        ("/hand/fingertips", "*", 1e-6),
+        ("*/fingertips", "*", 1e-6),
         ("/grasp/contacts", "*", 1e-6),
         ("/grasp/wrench/*", "*", 1e-5),
         ("/grasp/cable_tension", "*", 1e-5),

@@ -3,9 +3,13 @@
 Parameters: ``bag`` (bag folder, or a .mcap / .db3 file), ``rate`` (time factor, 1.0; 0 or
 >= 1e6 = as fast as possible), ``loop`` (bool), ``topics`` (only these; empty = all),
 ``remap`` (``"from:=to"`` entries), ``clock`` (bool: publish rosgraph_msgs/Clock on /clock
-with each message's bag time, for nodes with use_sim_time), ``wait_for_subscribers`` (start
-once every topic has at least this many matched subscribers; 0 = at once),
-``wait_timeout`` (seconds, 10; then play anyway, with a warning), ``exit_when_done`` (bool,
+with each message's bag time, for nodes with use_sim_time), ``wait_for_subscribers`` (N, 1:
+start once every topic has at least N matched subscribers, or, after ``discovery_time``
+(seconds, 1.0: long enough for DDS discovery on one machine), once every subscriber the ROS
+graph shows on a topic is matched and at least one topic has one, so that topics nobody
+listens to do not hold up the start; 0 = at once, and messages published before a
+subscriber matched are lost), ``wait_timeout`` (seconds, 10; then play anyway, with a
+warning), ``exit_when_done`` (bool,
 true; false keeps the publishers, and so latched topics, alive until SIGINT), ``validate``
 (bool, true: a message whose bytes are not valid CDR of its type is dropped, logged once per
 topic and counted, instead of published: an undecodable sample was seen to stall a Fast DDS
@@ -18,6 +22,12 @@ importable here is skipped with a warning naming topic and type. Each message is
 ``start + (t - t_first) / rate`` on the monotonic clock. Publishers use the recorded offered
 QoS durability (transient local when the recording publisher offered it). A missing,
 truncated or corrupt bag: one error line, exit code 2.
+
+The achieved rate factor (bag time played / wall time) is logged at the end; when it falls
+short of ``rate`` by more than 5 % (the player cannot publish the bag's messages that fast:
+each costs a read, a CDR check with ``validate`` and a publish, ~0.1 ms, more for large
+messages) a warning says so, with the message rate reached. Messages are never skipped to
+keep up: a replay is complete, only slower.
 """
 
 from __future__ import annotations
@@ -89,8 +99,9 @@ class BagPlayer(Node):
         self.declare_parameter("topics", Parameter.Type.STRING_ARRAY)
         self.declare_parameter("remap", Parameter.Type.STRING_ARRAY)
         self.declare_parameter("clock", False)
-        self.declare_parameter("wait_for_subscribers", 0)
+        self.declare_parameter("wait_for_subscribers", 1)
         self.declare_parameter("wait_timeout", 10.0)
+        self.declare_parameter("discovery_time", 1.0)
         self.declare_parameter("exit_when_done", True)
         self.declare_parameter("validate", True)
         path = str(self.get_parameter("bag").value)
@@ -103,6 +114,10 @@ class BagPlayer(Node):
         self.exit_when_done = bool(self.get_parameter("exit_when_done").value)
         self.min_subs = int(self.get_parameter("wait_for_subscribers").value)
         self.wait_timeout = float(self.get_parameter("wait_timeout").value)
+        self.discovery_time = float(self.get_parameter("discovery_time").value)
+        if not (self.min_subs >= 0 and self.wait_timeout >= 0 and self.discovery_time >= 0):
+            raise HandgraspError("parameters wait_for_subscribers, wait_timeout and discovery_time must be >= 0, got "
+                                 f"{self.min_subs}, {self.wait_timeout}, {self.discovery_time}")
         wanted = set(_string_array(self, "topics"))
         remaps = parse_remaps(_string_array(self, "remap"))
         self.reader = BagReader(path)
@@ -135,12 +150,19 @@ class BagPlayer(Node):
             + ("full speed" if self.fastest else f"rate {self.rate:g}") + (", looping" if self.loop else ""))
 
     def wait_for_subscribers(self, stop) -> None:
-        if self.min_subs <= 0:
+        """Hold the start until the subscribers are matched (see ``wait_for_subscribers``)."""
+        if self.min_subs <= 0 or not self.pubs:
             return
-        deadline = time.monotonic() + self.wait_timeout
+        t0 = time.monotonic()
+        deadline = t0 + self.wait_timeout
         while not stop.is_set():
-            short = [t for t, p in self.pubs.items() if p.get_subscription_count() < self.min_subs]
+            matched = {t: p.get_subscription_count() for t, p in self.pubs.items()}
+            short = [t for t, n in matched.items() if n < self.min_subs]
             if not short:
+                return
+            if (time.monotonic() - t0 >= self.discovery_time and any(matched.values())
+                    and all(matched[t] >= self.count_subscribers(self.pubs[t].topic_name) for t in short)):
+                self.get_logger().info(f"playing: every subscriber on the graph is matched; none on {', '.join(short)}")
                 return
             if time.monotonic() > deadline:
                 self.get_logger().warning(
@@ -202,10 +224,16 @@ class BagPlayer(Node):
 
     def report(self, stats: PlayStats) -> None:
         per = ", ".join(f"{t} {n}" for t, n in sorted(stats.per_topic.items()))
+        asked = "full speed" if self.fastest else f"{self.rate:g}"
         self.get_logger().info(
             f"bag_player: published {stats.published} messages in {stats.wall_ns / 1e9:.3f} s wall time, "
-            f"achieved rate factor {stats.achieved_rate:.3g} ({per})"
+            f"achieved rate factor {stats.achieved_rate:.3g} (asked {asked}; {per})"
             + (f"; dropped {stats.dropped} undecodable" if stats.dropped else ""))
+        if not self.fastest and stats.bag_ns > 0 and stats.achieved_rate < 0.95 * self.rate:
+            per_s = stats.published / max(stats.wall_ns / 1e9, 1e-9)
+            self.get_logger().warning(
+                f"bag_player: cannot play this bag at rate {self.rate:g}: reached {stats.achieved_rate:.3g} "
+                f"({per_s:.0f} messages/s, {1e6 / max(per_s, 1e-9):.0f} us each; validate:=false skips the CDR check)")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -8,7 +8,12 @@ Parameters: ``output`` (bag folder, default ``bags/handgrasp_<date>``; never ove
 ``discovery_period`` (seconds between looks for topics whose type is not yet known).
 
 Messages are taken from raw subscriptions (the CDR bytes as sent, no re-serialisation); the
-log time is the middleware's receive time (ns since the epoch). Latched topics (topics.LATCHED,
+log time is the middleware's receive time (ns since the epoch). The subscription callbacks only
+queue each message; a writer thread serialises it into the bag (MCAP chunks, file flushes), so
+a slow disk or a chunk being written never holds up taking messages from DDS: a reliable
+publisher's history (KEEP_LAST 100 in the suite) would otherwise overwrite samples the
+recorder has not acknowledged yet, and the recorder would miss them while other subscribers
+of the same run receive them. Latched topics (topics.LATCHED,
 or any publisher offering transient local) are subscribed transient local. The offered QoS of
 the publishers seen at a topic's first message is stored with it. SIGINT or SIGTERM: take every
 message still queued, finalise the bag (summary, metadata.yaml), log one line per topic.
@@ -16,7 +21,9 @@ message still queued, finalise the bag (summary, metadata.yaml), log one line pe
 
 from __future__ import annotations
 
+import queue
 import sys
+import threading
 import time
 from datetime import datetime
 from pathlib import Path
@@ -35,6 +42,8 @@ from handgrasp_ros.nodes.node_main import run_node
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
 QUEUE_DEPTH = 10000
+#: Messages taken from one subscription per callback (the first by the executor, the rest here).
+BURST = 500
 
 
 def default_output() -> str:
@@ -72,6 +81,12 @@ class BagRecorder(Node):
         self.writer = BagWriter(self.output, storage=str(self.get_parameter("storage").value),
                                 chunk_bytes=chunk * 1024, flush_interval=flush)
         self.received = 0
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._registered: set[str] = set()
+        self._write_error: BaseException | None = None
+        self._flush_interval = flush
+        self._writer_thread = threading.Thread(target=self._write_loop, name="bag_writer", daemon=True)
+        self._writer_thread.start()
         self._subs: dict[str, object] = {}
         self._pending: dict[str, str] = {}  # topic -> explicit type or "" (discover)
         self._skipped: set[str] = set()
@@ -80,7 +95,6 @@ class BagRecorder(Node):
             self._pending[topic] = msgtype
         self._subscribe_pending()
         self.create_timer(float(self.get_parameter("discovery_period").value), self._subscribe_pending)
-        self.create_timer(flush, self.writer.flush)
         self.get_logger().info(f"bag_recorder: recording {len(wanted)} topics to {self.output}"
                                + (f" ({len(self._pending)} waiting for a publisher to tell their type)"
                                   if self._pending else ""))
@@ -118,16 +132,60 @@ class BagRecorder(Node):
 
         def on_message(data: bytes, info: dict, topic: str = topic, msgtype: str = msgtype) -> None:
             self._record(topic, msgtype, data, info)
+            self._take_burst(topic, msgtype)
 
         self._subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
 
+    def _take_burst(self, topic: str, msgtype: str) -> None:
+        """Take what else is waiting on this subscription now, up to :data:`BURST` messages.
+
+        rclpy's executor takes one message per wait: with ~30 subscriptions each wait rebuilds a
+        wait set of ~30 entities, which capped the recorder below the suite's message rate under
+        load, and a reliable KEEP_LAST 100 publisher then overwrote samples the recorder had not
+        taken (measured: 547 of 1,000 kept per topic at 3 x 1 kHz, 1,000 of 1,000 with bursts)."""
+        sub = self._subs.get(topic)
+        if sub is None:
+            return
+        with sub.handle:
+            for _ in range(BURST):
+                got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    return
+                self._record(topic, msgtype, got[0], got[1])
+
     def _record(self, topic: str, msgtype: str, data: bytes, info: dict) -> None:
-        if topic not in self.writer.counts:
+        """Subscription callback: queue the message for the writer thread (no file work here)."""
+        if topic not in self._registered:
+            self._registered.add(topic)
             offered = [make_qos(**qos_numbers(i.qos_profile)) for i in self.get_publishers_info_by_topic(topic)]
-            self.writer.add_topic(topic, msgtype, offered)
+            self._queue.put(("topic", topic, msgtype, offered))
         t = int(info.get("received_timestamp") or 0) or time.time_ns()
-        self.writer.write(topic, t, data)
+        self._queue.put(("msg", topic, t, data))
         self.received += 1
+
+    def _write_loop(self) -> None:
+        """The writer thread: add topics and write messages in arrival order; flush when idle.
+
+        A chunk is written when full or ``flush_interval`` old (on a write), and also when no
+        message came for ``flush_interval`` (so a quiet recording is on disk as well)."""
+        w = self.writer
+        while True:
+            try:
+                item = self._queue.get(timeout=self._flush_interval)
+            except queue.Empty:
+                w.flush()
+                continue
+            if item is None:
+                return
+            try:
+                if item[0] == "msg":
+                    w.write(item[1], item[2], item[3])
+                else:
+                    w.add_topic(item[1], item[2], item[3])
+            except Exception as e:  # noqa: BLE001 - a disk error must reach finish(), not kill the thread silently
+                if self._write_error is None:
+                    self._write_error = e
+                    self.get_logger().error(f"bag_recorder: writing {self.output} failed: {e}")
 
     def drain(self, executor: Executor, quiet: float = 0.3, limit: float = 10.0) -> None:
         """Take every message still queued: spin until nothing arrived for ``quiet`` seconds."""
@@ -141,7 +199,9 @@ class BagRecorder(Node):
                 break
 
     def finish(self) -> None:
-        """Finalise the bag and log the summary line."""
+        """Write what is queued, finalise the bag and log the summary line."""
+        self._queue.put(None)
+        self._writer_thread.join()
         self.writer.close()
         counts = self.writer.counts
         per_topic = ", ".join(f"{t} {n}" for t, n in sorted(counts.items())) or "no messages"

@@ -17,7 +17,7 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Header, String
 
 from handgrasp_ros import topics
 from handgrasp_ros.bags import BagReader, BagWriter, default_qos, salvage_mcap
@@ -270,3 +270,87 @@ def test_player_missing_and_corrupt_bags_fail_cleanly(tmp_path, start_node):
         log = player.log()
         lines = _error_lines(log)
         assert "Traceback" not in log and len(lines) == 1 and lines[0].startswith("bag_player: error:"), (name, log)
+
+
+def test_player_default_start_loses_nothing_and_does_not_wait_for_unheard_topics(tmp_path, start_node, listener):
+    """Default parameters: the first joint states reach a subscriber (the player waits for it to
+    match) and a topic nobody subscribes to (/hand/fold here) does not hold up the start."""
+    bag, _ = _interarrival_test_bag(tmp_path)
+    listener.subscribe(topics.JOINT_STATES, JointState)
+    t0 = time.monotonic()
+    player = start_node("bag_player", params_file=params_file(tmp_path, "bag_player", bag=str(bag)), wait=False)
+    js = listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 50, timeout=30, procs=[])
+    assert player.proc.wait(20) == 0, player.log()
+    assert [m.header.stamp.sec for m in listener.get(topics.JOINT_STATES)] == list(range(50))
+    assert len(js) == 50
+    assert time.monotonic() - t0 < 8.0, player.log()  # well before wait_timeout (10 s)
+    log = player.log()
+    assert "none on /hand/fold" in log, log
+    listener.unsubscribe(topics.JOINT_STATES)
+
+
+def test_player_says_when_it_cannot_reach_the_rate(tmp_path, start_node, listener):
+    """rate 5 on a 50 Hz bag is reached (within 5 %, no warning); a rate the player cannot reach
+    (200,000: 10 M messages/s) is logged with the rate it reached."""
+    bag, _ = _interarrival_test_bag(tmp_path)
+    subs = [(topics.JOINT_STATES, JointState, False), (topics.FOLD, Float64, False)]
+    player, arrivals = _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.JOINT_STATES, 50, rate=5.0)
+    log = player.log()
+    achieved = float(log.split("achieved rate factor ")[1].split()[0])
+    assert achieved == pytest.approx(5.0, rel=0.05) and "cannot play" not in log, log
+    assert "(asked 5;" in log
+    listener.clear()
+    player, _ = _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.JOINT_STATES, 50, rate=200000.0)
+    log = player.log()
+    achieved = float(log.split("achieved rate factor ")[1].split()[0])
+    assert achieved < 0.95 * 200000.0 and "cannot play this bag at rate 200000: reached" in log, log
+    assert len(listener.get(topics.JOINT_STATES)) == 50  # slower, never incomplete
+    for t, *_ in subs:
+        listener.unsubscribe(t)
+
+
+def test_recorder_keeps_what_a_subscriber_of_the_same_run_gets(tmp_path, start_node, listener):
+    """Three suite-like streams (reliable, KEEP_LAST 100 publishers, as the nodes') at 1 kHz each for
+    1 s: the bag holds every message this process's own subscriber received, in order."""
+    bag = tmp_path / "same_run"
+    names = [f"/test/stream{i}" for i in range(3)]
+    rec = start_node("bag_recorder", params_file=params_file(
+        tmp_path, "bag_recorder", output=str(bag), topics=names, types=["sensor_msgs/msg/JointState"] * 3))
+    for t in names:
+        listener.subscribe(t, JointState, depth=10000)
+    pubs = [listener.publisher(t, JointState, depth=100) for t in names]
+    for t in names:
+        listener.wait_for_subscribers(t, timeout=20)
+    deadline = time.monotonic() + 10
+    while any(p.get_subscription_count() < 2 for p in pubs):  # the recorder and this process
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    for _ in range(20):  # warm-up: both sides of every data path matched (a reader may lag its writer)
+        for p in pubs:
+            p.publish(JointState(name=JOINTS, position=[0.0] * 14, header=Header(frame_id="warm-up")))
+        time.sleep(0.05)
+    time.sleep(0.5)
+    for t in names:
+        listener.clear(t)
+    n = 1000
+    t0 = time.monotonic()
+    for i in range(n):
+        while time.monotonic() < t0 + i / 1000.0:
+            time.sleep(0.0002)
+        for p in pubs:
+            m = JointState(name=JOINTS, position=[float(i)] * 14)
+            m.header.stamp.sec = i
+            p.publish(m)
+    for t in names:
+        listener.wait_for(t, lambda m: len(m) >= n, timeout=30)
+    time.sleep(0.5)
+    assert signal_and_wait(rec, signal.SIGINT) == 0, rec.log()
+    store = typestore()
+    with BagReader(bag) as r:
+        got = {t: [h.stamp.sec for m in r.messages({t})
+                   if (h := store.deserialize_cdr(m.data, m.msgtype).header).frame_id != "warm-up"] for t in names}
+    for t in names:
+        received = [m.header.stamp.sec for m in listener.get(t)]
+        assert received == list(range(n))
+        assert got[t] == received, (t, len(got[t]), sorted(set(received) - set(got[t]))[:40])
+        listener.unsubscribe(t)
