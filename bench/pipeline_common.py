@@ -5,7 +5,7 @@ process from a colcon build, with the package's ``config/<node>.yaml`` (the defa
 cup-sized cylinder; gravity ``[0, -1, 0]``). A driver node in this process publishes
 ``/hand/wrist_angle`` at a paced rate with a distinct value per input, and records the receive
 time (``time.perf_counter_ns``, in its subscription callback) of ``/hand/joint_states``,
-``/grasp/joint_states``, ``/grasp/verdict`` and ``/hand/fingertips``.
+``/grasp/joint_states``, ``/grasp/verdict``, ``/hand/fingertips`` and ``/grasp/fingertips``.
 
 Matching: cable_node stamps each joint state (ROS time at publish) and every later stage copies
 that stamp. The driver knows the fold each input commands (the same :class:`CableModel`), so a
@@ -127,7 +127,7 @@ class RunResult:
 class Pipeline:
     """The four nodes as processes plus a driver node in this process."""
 
-    TOPICS = ("/hand/joint_states", "/grasp/joint_states", "/grasp/verdict", "/hand/fingertips")
+    TOPICS = ("/hand/joint_states", "/grasp/joint_states", "/grasp/verdict", "/hand/fingertips", "/grasp/fingertips")
 
     def __init__(self, install: Path, nodes: Sequence[str] = NODES) -> None:
         import rclpy
@@ -157,7 +157,7 @@ class Pipeline:
         self.hand_mcp: dict = {}  # joint-state stamp -> index_mcp angle
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
         types = {"/hand/joint_states": JointState, "/grasp/joint_states": JointState,
-                 "/grasp/verdict": DiagnosticArray, "/hand/fingertips": PoseArray}
+                 "/grasp/verdict": DiagnosticArray, "/hand/fingertips": PoseArray, "/grasp/fingertips": PoseArray}
         for topic, typ in types.items():
             self.node.create_subscription(typ, topic, self._cb(topic), qos)
         self.pub = self.node.create_publisher(Float64, "/hand/wrist_angle", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
@@ -258,11 +258,10 @@ class Pipeline:
                     if float(q) in expected and q not in first:
                         first[q] = k
                 keys = list(first.values())
-                c = len(keys) + sum(k in self.recv[t] for t in self.TOPICS[1:] for k in keys) \
-                    + sum(len(self.recv["/hand/fingertips"].get(k, ())) for k in keys)
+                c = len(keys) + sum(k in self.recv[t] for t in self.TOPICS[1:] for k in keys)
             if c != last:
                 last, quiet_since = c, time.monotonic()
-            if len(keys) == n and c == n * 5:
+            if len(keys) == n and c == n * len(self.TOPICS):
                 break
         after = {name: proc_sample(p.proc.pid) for name, p in self.procs.items()}
         after["driver (this process)"] = self_sample()
@@ -294,14 +293,14 @@ def stage_counts(r: RunResult) -> dict:
     keys = [k for k in r.stamp_of if k is not None]
     js = r.recv["/grasp/joint_states"]
     ver = r.recv["/grasp/verdict"]
-    tips = r.recv["/hand/fingertips"]
+    tips, gtips = r.recv["/hand/fingertips"], r.recv["/grasp/fingertips"]
     out = {}
     out["cable_node"] = {"in": r.n, "out": len(keys)}
     out["contact_node"] = {"in": len(keys), "out": sum(k in js for k in keys)}
     out["grasp_node"] = {"in": out["contact_node"]["out"], "out": sum(k in ver for k in keys if k in js)}
-    # kinematics_node: one PoseArray per joint state on either topic (same stamp for both)
+    # kinematics_node: one PoseArray per joint state, /hand/fingertips and /grasp/fingertips
     exp_k = sum(1 + (k in js) for k in keys)
-    got_k = sum(min(len(tips.get(k, [])), 1 + (k in js)) for k in keys)
+    got_k = sum((k in tips) + (k in js and k in gtips) for k in keys)
     out["kinematics_node"] = {"in": exp_k, "out": got_k}
     lat = {"cable_node": "/hand/joint_states", "contact_node": "/grasp/joint_states",
            "grasp_node": "/grasp/verdict", "kinematics_node": "/hand/fingertips"}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 height: 1
 width: 5

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 status:
 - level: 2
@@ -18,7 +18,7 @@ status:
   - {key: cable_tension_ratio, value: '2.84824363'}
   - {key: object, value: cylinder}
   - {key: mass_kg, value: '0.38422719'}
-  - {key: solve_time_ms, value: '3.210937'}
+  - {key: solve_time_ms, value: '3.170902'}
   - {key: normal_force_thumb_N, value: '10.2001257'}
   - {key: normal_force_index_N, value: '8.63208951'}
   - {key: normal_force_middle_N, value: '0.162573447'}
@@ -27,5 +27,5 @@ status:
   - {key: cable_tension_thumb_N, value: '74.0940113'}
   - {key: cable_tension_index_N, value: '34.5338611'}
   - {key: cable_tension_middle_N, value: '0'}
-  - {key: cable_tension_ring_N, value: '5.30187266'}
-  - {key: cable_tension_pinky_N, value: '0'}
+  - {key: cable_tension_ring_N, value: '5.30187265'}
+  - {key: cable_tension_pinky_N, value: '2.86514525e-09'}

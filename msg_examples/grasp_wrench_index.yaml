@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 wrench:
   force: {x: -6.760678277087516, y: 3.0519045143641135, z: -6.174165507733124}

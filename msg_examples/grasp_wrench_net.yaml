@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 wrench:
   force: {x: -1.6977517536069782e-15, y: 3.7679815737145113, z: -5.734342312799841e-15}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 wrench:
   force: {x: -1.6699961779913493e-15, y: 1.987067452263061e-15, z: 1.1807181476277632e-14}

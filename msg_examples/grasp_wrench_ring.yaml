@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 wrench:
   force: {x: -0.22429846388226493, y: 0.49690610525294127, z: -1.4737473650660367}

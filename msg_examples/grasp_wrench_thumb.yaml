@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797195163, nanosec: 993271236}
+  stamp: {sec: 1797404647, nanosec: 816661835}
   frame_id: palm
 wrench:
   force: {x: 7.061613332272088, y: 0.13788423083279375, z: 7.791289852785397}

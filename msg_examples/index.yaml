@@ -4,6 +4,9 @@ grasp_cable_tension.yaml:
 grasp_contacts.yaml:
   topic: /grasp/contacts
   type: sensor_msgs/msg/PointCloud2
+grasp_fingertips.yaml:
+  topic: /grasp/fingertips
+  type: geometry_msgs/msg/PoseArray
 grasp_force_closure.yaml:
   topic: /grasp/force_closure
   type: std_msgs/msg/Bool

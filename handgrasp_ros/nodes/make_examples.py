@@ -46,7 +46,8 @@ REPLAY_RATE_HZ = 0.01
 INPUT_TOPICS = (topics.WRIST_ANGLE,)
 #: The outputs stored in the expected bag (markers left out: large, and derived from these).
 EXPECTED_TOPICS = (
-    topics.FOLD, topics.JOINT_STATES, topics.FINGERTIPS, topics.GRASP_JOINT_STATES, topics.CONTACTS,
+    topics.FOLD, topics.JOINT_STATES, topics.FINGERTIPS, topics.GRASP_JOINT_STATES, topics.GRASP_FINGERTIPS,
+    topics.CONTACTS,
     *(topics.finger_wrench(f) for f in topics.FINGERS + ("palm",)), topics.WRENCH_NET,
     topics.CABLE_TENSION, topics.FORCE_CLOSURE, topics.VERDICT,
 )
@@ -117,6 +118,7 @@ DOWNSTREAM = {
 }
 #: The node publishing each expected output (/grasp/wrench/palm only appears when the palm touches).
 PUBLISHER = {topics.FOLD: "cable_node", topics.JOINT_STATES: "cable_node", topics.FINGERTIPS: "kinematics_node",
+             topics.GRASP_FINGERTIPS: "kinematics_node",
              topics.GRASP_JOINT_STATES: "contact_node", topics.CONTACTS: "contact_node"}
 
 
@@ -136,7 +138,7 @@ def graph_ready(node, recorded: Sequence[str], recorder: str = "bag_recorder") -
 
 
 def wait_ready(node, recorded: Sequence[str], procs: Mapping[str, object], timeout: float = 60.0,
-               recorder: str = "bag_recorder", settle: float = 0.5) -> None:
+               recorder: str = "bag_recorder", settle: float = 2.0) -> None:
     """Wait until every suite topic is connected (graph), then a little for the data paths to match.
 
     ``procs``: name -> process with ``alive()``, ``log()`` and ``proc`` (fail early when one died).
@@ -152,7 +154,7 @@ def wait_ready(node, recorded: Sequence[str], procs: Mapping[str, object], timeo
         if time.monotonic() > deadline:
             raise RuntimeError(f"suite not connected after {timeout:g} s: {'; '.join(missing)}")
         time.sleep(0.05)
-    time.sleep(settle)  # the graph is seen before the DDS data paths are matched
+    time.sleep(settle)  # the graph is seen before the DDS data paths are matched (0.5 s lost 18 messages at load 5)
 
 
 # ---------------------------------------------------------------------------- the run
@@ -246,10 +248,9 @@ def run(out: Path, logs: Path, force: bool = False) -> dict[str, object]:
         for m in reader.messages():
             last[m.topic] = (m.msgtype, m.data)
     n_in = counts.get(topics.WRIST_ANGLE, 0)
-    # one message per input on every output topic (fingertips: for /hand/joint_states and for
-    # /grasp/joint_states); a topic the run does not use (the palm's wrench without palm
-    # contacts) is absent. A short count is a message the recorder missed (discovery).
-    want = {topics.FINGERTIPS: 2 * RAMP_N}
+    # one message per input on every output topic; a topic the run does not use (the palm's
+    # wrench without palm contacts) is absent. A short count is a message the recorder missed.
+    want: dict[str, int] = {}
     short = {t: counts[t] for t in EXPECTED_TOPICS if t in counts and counts[t] != want.get(t, RAMP_N)}
     if n_in != RAMP_N or counts.get(topics.VERDICT, 0) != RAMP_N or short:
         raise RuntimeError(f"incomplete run: {n_in} wrist angles and {counts.get(topics.VERDICT, 0)} verdicts "

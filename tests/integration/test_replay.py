@@ -119,7 +119,8 @@ def _f64(v: float) -> bytes:
 def _assert_equal(report) -> None:
     assert report.equal, "\n".join(report.lines()[:40])
     assert report.counts[topics.JOINT_STATES] == (N_INPUTS, N_INPUTS)
-    assert report.counts[topics.FINGERTIPS] == (2 * N_INPUTS, 2 * N_INPUTS)
+    assert report.counts[topics.FINGERTIPS] == (N_INPUTS, N_INPUTS)
+    assert report.counts[topics.GRASP_FINGERTIPS] == (N_INPUTS, N_INPUTS)
 
 
 # ---------------------------------------------------------------------------- the examples
@@ -270,7 +271,8 @@ def test_another_robots_topics_are_dropped_and_nothing_else(colcon_install, ros_
     others = [t for t in EXPECTED_TOPICS if t != topics.JOINT_STATES]
     report = compare_bags(out, EXPECTED_BAG, topics=others, since_first=SINCE)
     assert report.equal, "\n".join(report.lines()[:40])
-    assert report.counts[topics.FINGERTIPS] == (2 * N_INPUTS, 2 * N_INPUTS)
+    assert report.counts[topics.FINGERTIPS] == (N_INPUTS, N_INPUTS)
+    assert report.counts[topics.GRASP_FINGERTIPS] == (N_INPUTS, N_INPUTS)
     # /hand/joint_states holds the foreign messages too (they were published there): without them it is as expected
     store = typestore()
     filtered = tmp_path / "foreign_suite_only"
