@@ -154,7 +154,8 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
             time.sleep(2.0)  # every topic matched (the recorder subscribes the suite's topics at start)
             r = pipe.drive(rate, seconds)
             time.sleep(1.0)
-            rec.stop()
+            if rec.stop(60) != 0 or not (bag / "metadata.yaml").exists():
+                raise RuntimeError(f"bag_recorder did not finalise {bag}:\n{rec.log()[-2000:]}")
             store = typestore()
             in_bag: dict[str, set] = {}
             with BagReader(bag) as rd:
@@ -164,6 +165,9 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
                     if h is not None:
                         in_bag.setdefault(m.topic, set()).add((h.stamp.sec, h.stamp.nanosec))
             lost = {t: len(set(r.recv[t]) - in_bag.get(t, set())) for t in pipe.TOPICS}
+            order = sorted(set().union(*(r.recv[t] for t in pipe.TOPICS)))
+            rank = {k: i / max(len(order) - 1, 1) for i, k in enumerate(order)}
+            where = sorted(rank[k] for t in pipe.TOPICS for k in set(r.recv[t]) - in_bag.get(t, set()))
             verdicts = set(r.recv[topics.VERDICT])
             for f in topics.FINGERS:
                 t = topics.finger_wrench(f)
@@ -171,6 +175,7 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
             rows.append({"rate_hz": rate, "inputs": r.n, "seconds": seconds,
                          "received_by_subscriber": sum(len(r.recv[t]) for t in pipe.TOPICS) + 5 * len(verdicts),
                          "lost": sum(lost.values()), "lost_per_topic": {t: n for t, n in lost.items() if n},
+                         "lost_at_fraction_of_run": [round(x, 3) for x in where],
                          "recorder_exit": rec.proc.returncode})
     finally:
         pipe.close()
@@ -203,7 +208,8 @@ if __name__ == "__main__":
             rows = bench_recorder_pipeline(Path(d), seconds=4.0 if a.quick else 10.0)
         for x in rows:
             print(f"recorder in the pipeline at {x['rate_hz']:.0f} Hz: {x['lost']} of {x['received_by_subscriber']} "
-                  f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}")
+                  f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}"
+              + (f" at {x['lost_at_fraction_of_run'][:10]} of the run" if x['lost'] else ""))
         sys.exit(0)
     res = run(quick=a.quick)
     print(f"{'recorder target':>16} {'sent':>7} {'recorded':>9} {'lost':>5} {'msg/s':>9}")
@@ -214,6 +220,7 @@ if __name__ == "__main__":
         print(f"{str(p['rate']):>16} {p['received']:>9} {p['lost']:>5} {p['achieved_factor']:>9.3g} {str(p['in_order']):>9}")
     for x in res["recorder_in_pipeline"]:
         print(f"recorder in the pipeline at {x['rate_hz']:.0f} Hz: {x['lost']} of {x['received_by_subscriber']} "
-              f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}")
+              f"messages a subscriber received are missing from the bag {x['lost_per_topic'] or ''}"
+              + (f" at {x['lost_at_fraction_of_run'][:10]} of the run" if x['lost'] else ""))
     print(f"recorder: {res['recorder_max_lossless_msgs_per_s']:.0f} msg/s lossless; "
           f"player: rate factor {res['player_max_lossless_rate_factor']:.3g} lossless on a 100 Hz joint-state bag")
