@@ -134,12 +134,15 @@ def main() -> None:
           f"{'2nd half MB':>12} {'kB/min 2nd half':>16}")
     for n, m in res["memory"].items():
         print(f"{n:>16} {m['rss_start_MB']:13.1f} {m['rss_end_MB']:11.1f} {m['growth_MB']:10.2f} "
-              f"{m['anon_growth_MB']:12.2f} {m['growth_second_half_MB']:12.2f} {m['slope_second_half_kB_per_min']:16.1f}")
+              f"{m['anon_growth_MB']:12.2f} {m['growth_second_half_MB']:12.2f} "
+              f"{m['slope_second_half_kB_per_min']:16.1f}")
     lag = res["verdict_lag_ms"]
     print(f"verdict lag ms: p50 {lag['p50']:.1f}, p90 {lag['p90']:.1f}, p99 {lag['p99']:.1f}, "
-          f"p99.9 {lag['p99.9']:.1f}, max {lag['max']:.1f}; inputs with a verdict {100 * res['fraction_with_verdict']:.2f} %")
-    print(f"stages (in/out): " + ", ".join(f"{k} {v['in']}/{v['out']}" for k, v in res["stages"].items()))
-    print(f"recording {res['recording_MB']:.1f} MB; alive at the end {res['alive_at_end']}; exit codes {res['exit_codes']}")
+          f"p99.9 {lag['p99.9']:.1f}, max {lag['max']:.1f}; "
+          f"inputs with a verdict {100 * res['fraction_with_verdict']:.2f} %")
+    print("stages (in/out): " + ", ".join(f"{k} {v['in']}/{v['out']}" for k, v in res["stages"].items()))
+    print(f"recording {res['recording_MB']:.1f} MB; alive at the end {res['alive_at_end']}; "
+          f"exit codes {res['exit_codes']}")
     if a.json:
         a.json.write_text(json.dumps(res, indent=1))
 
