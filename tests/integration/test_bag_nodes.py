@@ -66,7 +66,15 @@ def _record_session(tmp_path, start_node, listener, repo, n_value=200, n_js=100,
             m.header.stamp.sec, m.header.frame_id = i, "palm"
             pub_js.publish(m)
         time.sleep(0.001)
-    time.sleep(0.3)
+    # cable_node's latched /robot_description reaches the recorder once those two have matched:
+    # wait until the graph shows both ends, then a little (seen missing after 0.3 s at load 7-11)
+    deadline = time.monotonic() + 20
+    while not (listener.node.count_publishers(topics.ROBOT_DESCRIPTION)
+               and any(i.node_name == "bag_recorder"
+                       for i in listener.node.get_subscriptions_info_by_topic(topics.ROBOT_DESCRIPTION))):
+        assert time.monotonic() < deadline, rec.log()
+        time.sleep(0.05)
+    time.sleep(1.0)
     assert rec.alive(), rec.log()
     return rec, cable, bag, {"values": values, "positions": positions, "latched": latched}
 
