@@ -81,7 +81,8 @@ bag_player:
     rate: 1.0                # speed factor (<= 0 or >= 1000: as fast as possible)
     loop: false
     clock: false
-    wait_for_subscribers: 0
+    wait_for_subscribers: 1  # per played topic; after discovery_time only topics someone subscribes to
     wait_timeout: 10.0       # s
+    discovery_time: 1.0      # s
     exit_when_done: true
     validate: true
