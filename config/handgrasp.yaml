@@ -8,11 +8,14 @@
 /**:
   ros__parameters:
     hand_config: ""                      # empty: the package's config/raptor_hand.yaml
-    # Analysis (grasp_node; mu and cone_facets also draw rerun_node's cones).
+    # Analysis (grasp_node and grasp_planner_node; mu and cone_facets also draw rerun_node's cones).
     gravity_direction: [0.0, -1.0, 0.0]  # palm frame: the hand held thumb up, the cup's axis vertical
     mu: 0.5                              # Coulomb friction coefficient
     contact_model: hard_finger           # frictionless | hard_finger | soft_finger
     cone_facets: 8                       # facets of the inscribed friction pyramid
+    mode: any_link                       # contact_node, grasp_planner_node: any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
+    wearer_max_cable_force_N: 200.0      # N (grasp_node, grasp_planner_node)
+    fatigue_free_fraction: 0.2           # limit = 20% of the wearer's maximum
     # The object (flat spec of handgrasp_ros.objects.load_object). Default: the demo's cup, a
     # 0.2 kg cylinder, axis along the palm y axis, under the palm in front of it, so that the
     # thumb and the fingers close on opposite sides; it holds with 32.6 N of cable tension,
@@ -31,7 +34,7 @@
     position: [0.045, 0.0, -0.06]        # m, palm frame
     orientation_rpy: [1.5707963267948966, 0.0, 0.0]  # rad: object z (cylinder axis) -> palm y
     name: ""                             # empty: from the shape
-    object_source: /contact_node         # grasp_node, rerun_node: the node that owns the object
+    object_source: /contact_node         # grasp_node, rerun_node, grasp_planner_node: the node that owns the object
 
 cable_node:
   ros__parameters:
@@ -48,15 +51,27 @@ kinematics_node:
 
 contact_node:
   ros__parameters:
-    mode: any_link           # any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
     s_max: 1.0               # largest fold searched for a first contact, in (0, 1]
 
 grasp_node:
   ros__parameters:
     epsilon: auto                    # auto (when force closure) | always | never
-    wearer_max_cable_force_N: 200.0  # N
-    fatigue_free_fraction: 0.2       # limit = 20% of the wearer's maximum
     marker_force_scale: 0.01         # m of arrow per N in /grasp/markers
+
+grasp_planner_node:
+  ros__parameters:
+    # The object it plans is contact_node's (object_source); its pose is what is planned.
+    budget: 250                      # grasp evaluations of the search
+    top: 20                          # distinct candidates kept
+    robust_top: 5                    # best candidates given a hold probability
+    robust_samples: 25               # perturbed presentations per hold probability
+    sigma_position_m: 0.005          # m per axis, presentation noise
+    sigma_rotation_rad: 0.05         # rad, orientation noise
+    sigma_mu: 0.1                    # friction noise
+    rank: tension                    # tension | robust | epsilon
+    plan_seed: 0                     # seed of the search's random draws
+    apply_best: false                # publish the best pose of a plan that holds on /grasp/object_pose
+    plan_on_start: false             # read-only at run time: plan once at start-up (else on ~/plan)
 
 rerun_node:
   ros__parameters:

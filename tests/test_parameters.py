@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import dataclasses
 import importlib
 import math
 import re
@@ -24,9 +25,10 @@ from handgrasp_ros.nodes.parameters import (
 )
 from handgrasp_ros.resources import node_parameters
 
-NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node", "bag_player", "bag_recorder")
+NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node", "bag_player", "bag_recorder",
+         "grasp_planner_node")
 #: Nodes whose ObjectInput adds the object parameters (and, when following, object_source).
-OBJECT_OWNER, OBJECT_FOLLOWERS = ("contact_node",), ("grasp_node", "rerun_node")
+OBJECT_OWNER, OBJECT_FOLLOWERS = ("contact_node",), ("grasp_node", "rerun_node", "grasp_planner_node")
 
 
 def declared(node: str) -> dict[str, Param]:
@@ -69,8 +71,24 @@ def test_every_shared_key_is_declared_by_a_node(repo):
     every = set().union(*(declared(n) for n in NODES))
     assert set(shared) <= every, sorted(set(shared) - every)
     # What several nodes share is written once: in /**, not in a node's section.
-    for name in ("mu", "cone_facets", "gravity_direction", "contact_model", "hand_config", "shape", "mass", "position"):
+    for name in ("mu", "cone_facets", "gravity_direction", "contact_model", "hand_config", "shape", "mass", "position",
+                 "mode", "wearer_max_cable_force_N", "fatigue_free_fraction"):
         assert name in shared
+    for node in NODES:
+        own = (yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text()).get(node) or {}).get("ros__parameters", {})
+        twice = {name for name in own if sum(name in declared(n) for n in NODES) > 1}
+        assert not twice, f"{node}'s section repeats shared parameters {sorted(twice)}: they belong in /**"
+
+
+def test_shared_parameters_have_one_descriptor():
+    """A parameter several nodes declare is one Param (same range, choices, default) in each of them."""
+    by_name: dict[str, set] = {}
+    for node in NODES:
+        for name, p in declared(node).items():
+            by_name.setdefault(name, set()).add(repr(dataclasses.replace(p, read_only="")))
+    for name in ("mu", "cone_facets", "gravity_direction", "contact_model", "mode", "wearer_max_cable_force_N",
+                 "fatigue_free_fraction"):
+        assert len(by_name[name]) == 1, f"{name} is declared differently by different nodes: {by_name[name]}"
 
 
 @pytest.mark.parametrize("param, value, why", [
@@ -162,7 +180,8 @@ def test_launch_file_is_consistent_with_the_package(repo):
     scripts = _console_scripts(repo)
     used: set[str] = set()
     nodes = desc.nodes(used=used)
-    assert [n.exec for n in nodes] == ["cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node"]
+    assert [n.exec for n in nodes] == ["cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node",
+                                       "grasp_planner_node"]
     for n in nodes:
         assert n.pkg == "handgrasp_ros"
         assert scripts[n.exec] == f"{n.module}:main"
@@ -178,6 +197,7 @@ def test_launch_file_is_consistent_with_the_package(repo):
                     names[k].check(v)
     assert used == set(desc.arguments), f"arguments never used: {set(desc.arguments) - used}"
     assert "rerun_node" not in [n.exec for n in desc.nodes({"rerun": "false"})]
+    assert [n.exec for n in desc.nodes({"planner": "false"})] == [n.exec for n in nodes][:-1]
     rerun = [n for n in desc.nodes({"rerun_save": "/tmp/x.rrd"}) if n.exec == "rerun_node"][0]
     assert rerun.params == {"save": "/tmp/x.rrd"}
     assert rerun.params_files[-1] == desc.nodes()[0].params_files[0]  # default object = the shared file

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.first_contact import MODES, FirstContactSolver, HandClosure
+from handgrasp_ros.contacts.first_contact import FirstContactSolver, HandClosure
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -34,7 +34,7 @@ from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
+from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject
 
@@ -43,8 +43,7 @@ from handgrasp_ros.objects import GraspObject
 #: (:mod:`handgrasp_ros.nodes.object_params`) are added by :class:`ObjectInput`: contact_node owns them.
 PARAMETERS = (
     HAND_CONFIG,
-    Param("mode", "any_link", "first-contact rule: any link may touch first, or the fingertip link must (the "
-          "rule of Hwang 2025)", choices=MODES),
+    MODE,
     Param("s_max", 1.0, "largest fold searched for a first contact", low=0.0, high=1.0, low_open=True),
 )
 

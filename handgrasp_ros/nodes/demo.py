@@ -366,7 +366,9 @@ def main(argv: list[str] | None = None) -> int:
                     "fatigue_free_fraction": float(cfg["fatigue_free_fraction"])}
     first = parameter_values(runs[0].spec)
     procs = NodeProcesses(logs)
-    suite = read_launch_file().nodes({"rerun": "true", "rerun_save": str(rrd.resolve())})
+    # grasp_planner_node stays off: the demo's poses are planned above, in this process, before the
+    # suite starts (the first object's planned pose is a start-up parameter of the nodes).
+    suite = read_launch_file().nodes({"rerun": "true", "rerun_save": str(rrd.resolve()), "planner": "false"})
     print(f"starting {', '.join(n.name for n in suite)} (logs in {logs}/)")
     if skipped:
         print(f"skipping {', '.join(skipped)}: {ycb_root} is absent")

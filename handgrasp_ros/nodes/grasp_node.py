@@ -39,11 +39,13 @@ from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
     CONTACT_MODEL,
+    FATIGUE_FREE_FRACTION,
     GRAVITY_DIRECTION,
     HAND_CONFIG,
     MU,
     Param,
     ParameterSet,
+    WEARER_MAX_CABLE_FORCE,
 )
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
 
@@ -59,10 +61,8 @@ PARAMETERS = (
     CONE_FACETS,
     GRAVITY_DIRECTION,
     Param("epsilon", "auto", "epsilon quality: when force closure, always or never", choices=tuple(EPSILON_CHOICES)),
-    Param("wearer_max_cable_force_N", 200.0, "the wearer's maximum cable force, N", low=0.0, high=5000.0,
-          low_open=True),
-    Param("fatigue_free_fraction", 0.2, "fraction of the maximum the wearer sustains without fatigue "
-          "(limit = fraction x maximum)", low=0.0, high=1.0, low_open=True),
+    WEARER_MAX_CABLE_FORCE,
+    FATIGUE_FREE_FRACTION,
     Param("marker_force_scale", 0.01, "m of arrow per N in /grasp/markers", low=0.0, high=1.0, low_open=True),
 )
 SETTINGS_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)

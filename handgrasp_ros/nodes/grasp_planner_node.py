@@ -15,11 +15,21 @@ ratio, hold probability, epsilon; NaN where not computed), ``/grasp/plan/verdict
 candidate's stopped hand). With ``apply_best`` the best pose is also published on
 ``/grasp/object_pose`` so contact_node and grasp_node switch to it.
 
-Parameters: ``hand_config``, ``mu``, ``contact_model``, ``cone_facets``, ``gravity_direction``,
-``wearer_max_cable_force_N``, ``fatigue_free_fraction``, ``mode``, ``budget`` (evaluations),
-``top``, ``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
-``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws), ``apply_best``, ``plan_on_start``,
-and the object parameters. They are read when a plan starts, so a change applies to the next plan.
+Parameters (declared through :mod:`handgrasp_ros.nodes.parameters`, code defaults =
+``config/handgrasp.yaml``): the shared ``hand_config`` (read-only), ``mu``, ``contact_model``,
+``cone_facets``, ``gravity_direction``, ``mode``, ``wearer_max_cable_force_N``,
+``fatigue_free_fraction`` (the values contact_node and grasp_node use, so a planned grasp is
+judged as grasp_node will judge it), and its own ``budget`` (evaluations), ``top``,
+``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
+``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws),
+``apply_best`` and ``plan_on_start`` (read-only). Every value is checked (range, choices,
+finite) at start-up (a bad one stops the node with one line, exit 2) and at run time (refused
+with the reason); an accepted change applies to the next plan (a plan reads them when it starts).
+
+The object follows contact_node (``object_source``, like grasp_node): the planner plans the
+object the hand closes on, so ``apply_best``'s pose applies to that same object. With
+``object_source:=''`` the planner's own object parameters are writable (a planner without the
+pipeline).
 """
 
 from __future__ import annotations
@@ -46,39 +56,79 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.parameters import (
+    CONE_FACETS,
+    CONTACT_MODEL,
+    FATIGUE_FREE_FRACTION,
+    GRAVITY_DIRECTION,
+    HAND_CONFIG,
+    MODE,
+    MU,
+    WEARER_MAX_CABLE_FORCE,
+    Param,
+    ParameterSet,
+)
 from handgrasp_ros.nodes.plan_msgs import pose_stamped_msg, poses_msg, scores_msg, summary, verdicts_msg
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.planning import PlanOptions
+from handgrasp_ros.planning.planner import RANKS
 
-PARAMETERS = {
-    "hand_config": "",
-    "mu": 0.5,
-    "contact_model": "hard_finger",
-    "cone_facets": 8,
-    "gravity_direction": [0.0, 0.0, -1.0],
-    "wearer_max_cable_force_N": 200.0,
-    "fatigue_free_fraction": 0.2,
-    "mode": "any_link",
-    "budget": 250,
-    "top": 20,
-    "robust_top": 5,
-    "robust_samples": 25,
-    "sigma_position_m": 0.005,
-    "sigma_rotation_rad": 0.05,
-    "sigma_mu": 0.1,
-    "rank": "tension",
-    "plan_seed": 0,
-    "apply_best": False,
-    "plan_on_start": False,
-}
+#: grasp_planner_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
+#: and ``object_source`` are added by :class:`ObjectInput` (the planner follows contact_node).
+PARAMETERS = (
+    HAND_CONFIG,
+    MU,
+    CONTACT_MODEL,
+    CONE_FACETS,
+    GRAVITY_DIRECTION,
+    MODE,
+    WEARER_MAX_CABLE_FORCE,
+    FATIGUE_FREE_FRACTION,
+    Param("budget", 250, "grasp evaluations of the search", low=1, high=100000),
+    Param("top", 20, "distinct candidates kept", low=1, high=1000),
+    Param("robust_top", 5, "best candidates given a hold probability (at most top)", low=0, high=1000),
+    Param("robust_samples", 25, "perturbed presentations per hold probability", low=1, high=10000),
+    Param("sigma_position_m", 0.005, "presentation noise of the hold probability, m per axis", low=0.0, high=0.1),
+    Param("sigma_rotation_rad", 0.05, "orientation noise of the hold probability, rad", low=0.0, high=math.pi),
+    Param("sigma_mu", 0.1, "friction noise of the hold probability (dimensionless)", low=0.0, high=10.0),
+    Param("rank", "tension", "ranking key: least tension, hold probability or epsilon", choices=RANKS),
+    Param("plan_seed", 0, "seed of the search's random draws (plans are reproducible)", low=0, high=2**31 - 1),
+    Param("apply_best", False, "publish the best pose of a plan that holds on /grasp/object_pose"),
+    Param("plan_on_start", False, "plan once at start-up (else on ~/plan)",
+          read_only="it is read at start-up only: call ~/plan to plan now"),
+)
+#: Read when a plan starts (a change applies to the next plan).
+PLAN_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
+
+
+def request_from_values(values) -> tuple[GraspSettings, int, PlanOptions]:
+    """(settings, budget, options) of the planner's (already range-checked) parameter values.
+
+    Raises :class:`~handgrasp_ros.exceptions.HandgraspError` for a combination the planner refuses."""
+    settings = GraspSettings(mu=float(values["mu"]), model=str(values["contact_model"]),
+                             cone_facets=int(values["cone_facets"]),
+                             gravity_direction=tuple(float(x) for x in values["gravity_direction"]),
+                             mode=str(values["mode"]),
+                             wearer_max_cable_force_N=float(values["wearer_max_cable_force_N"]),
+                             fatigue_free_fraction=float(values["fatigue_free_fraction"]))
+    top = int(values["top"])
+    options = PlanOptions(top=top, robust_top=min(int(values["robust_top"]), top),
+                          robust_samples=int(values["robust_samples"]),
+                          sigma_position_m=float(values["sigma_position_m"]),
+                          sigma_rotation_rad=float(values["sigma_rotation_rad"]), sigma_mu=float(values["sigma_mu"]),
+                          rank=str(values["rank"]), seed=int(values["plan_seed"]))
+    options.check()
+    return settings, int(values["budget"]), options
 
 
 class GraspPlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("grasp_planner_node")
-        for name, default in PARAMETERS.items():
-            self.declare_parameter(name, default)
-        self.object_input = ObjectInput(self)
-        self.kin = HandKinematics(load_hand_config(self.get_parameter("hand_config").value or None))
+        self.params = ParameterSet(self, PARAMETERS)
+        self.object_input = ObjectInput(self, self.params, owner=False)
+        request_from_values(self.params.values())  # a refused combination stops the node at start-up
+        self.params.on_change(PLAN_PARAMETERS, self._prepare_plan_parameters)
+        self.kin = HandKinematics(load_hand_config(self.params["hand_config"] or None))
         self.bad = BadInputLog(self.get_logger())
         self._lock = threading.Lock()
         self._running = False
@@ -93,40 +143,16 @@ class GraspPlannerNode(Node):
         # group, which serves the parameters, the object topics and a second ~/plan request
         self.create_service(Trigger, "~/plan", self.on_plan, callback_group=ReentrantCallbackGroup())
         self.get_logger().info(f"grasp_planner_node: object {self.object_input.obj!r}; call ~/plan")
-        if self.get_parameter("plan_on_start").value:
+        if self.params["plan_on_start"]:
             self._start(Future())
 
     # ------------------------------------------------------------------ settings
-    def _p(self, name: str):
-        return self.get_parameter(name).value
-
-    def _request(self):
-        """(settings, budget, options) from the parameters; raises HandgraspError naming the bad one."""
-        from handgrasp_ros.planning import PlanOptions
-
-        g = [float(x) for x in self._p("gravity_direction")]
-        if len(g) != 3 or not all(math.isfinite(x) for x in g) or math.hypot(*g) < 1e-9:
-            raise HandgraspError(f"parameter gravity_direction must be a finite non-zero 3-vector, got {g}")
-        model = str(self._p("contact_model"))
-        if model not in ("frictionless", "hard_finger", "soft_finger"):
-            raise HandgraspError(f"parameter contact_model must be frictionless, hard_finger or soft_finger, got {model!r}")
-        mu, wmax, frac = float(self._p("mu")), float(self._p("wearer_max_cable_force_N")), float(self._p("fatigue_free_fraction"))
-        if not (math.isfinite(mu) and mu >= 0):
-            raise HandgraspError(f"parameter mu must be >= 0, got {mu}")
-        if not (math.isfinite(wmax) and wmax > 0 and 0 < frac <= 1):
-            raise HandgraspError("parameters wearer_max_cable_force_N must be > 0 and fatigue_free_fraction in (0, 1]")
-        if int(self._p("cone_facets")) < 3:
-            raise HandgraspError(f"parameter cone_facets must be >= 3, got {self._p('cone_facets')}")
-        settings = GraspSettings(mu=mu, model=model, cone_facets=int(self._p("cone_facets")), gravity_direction=tuple(g),
-                                 mode=str(self._p("mode")), wearer_max_cable_force_N=wmax, fatigue_free_fraction=frac)
-        top = int(self._p("top"))
-        options = PlanOptions(top=top, robust_top=min(int(self._p("robust_top")), max(top, 0)),
-                              robust_samples=int(self._p("robust_samples")),
-                              sigma_position_m=float(self._p("sigma_position_m")),
-                              sigma_rotation_rad=float(self._p("sigma_rotation_rad")), sigma_mu=float(self._p("sigma_mu")),
-                              rank=str(self._p("rank")), seed=int(self._p("plan_seed")))
-        options.check()
-        return settings, int(self._p("budget")), options
+    @staticmethod
+    def _prepare_plan_parameters(values, changed):
+        """A run-time change: refused (HandgraspError) when the planner would refuse it; nothing to
+        apply now, the next plan reads the parameters."""
+        request_from_values(values)
+        return None
 
     # ------------------------------------------------------------------ service
     async def on_plan(self, request, response):
@@ -148,7 +174,7 @@ class GraspPlannerNode(Node):
             if obj is None:
                 return "no object known yet (set the object parameters or publish /grasp/object)"
             try:
-                request = self._request()
+                request = request_from_values(self.params.values())
             except HandgraspError as e:
                 self.bad.drop("plan parameters", str(e))
                 return f"bad parameters: {e}"
@@ -188,7 +214,7 @@ class GraspPlannerNode(Node):
         if best is not None and best.evaluation is not None:
             self.pub_joints.publish(make_joint_state(self.kin.joint_names, best.evaluation.angles, header.stamp,
                                                      topics.PALM_FRAME))
-            if self._p("apply_best") and plan.holds:
+            if self.params["apply_best"] and plan.holds:
                 self.pub_object_pose.publish(pose_stamped_msg(best.pose, header))
 
 

@@ -6,6 +6,8 @@ import json
 import os
 import subprocess
 import sys
+import time
+import uuid
 from pathlib import Path
 
 import pytest
@@ -34,15 +36,26 @@ def _evaluate_args(spec: dict, settings: dict) -> list[str]:
     return args
 
 
+#: Set in the demo's environment, inherited by every process it starts: the process check looks
+#: only at processes this test started (the demo puts each node in its own session, so neither
+#: the parent pid nor the process group leads back to it; other programs on the machine may run
+#: the same node modules).
+RUN_TOKEN = f"HANDGRASP_DEMO_TEST_{os.getpid()}_{uuid.uuid4().hex}"
+
+
 def _our_processes() -> list[str]:
+    """Command lines of the live processes that carry this test's RUN_TOKEN in their environment."""
     out = []
+    needle = f"HANDGRASP_DEMO_TEST_RUN={RUN_TOKEN}".encode()
     for pid in os.listdir("/proc"):
         if pid.isdigit():
             try:
+                if needle not in Path(f"/proc/{pid}/environ").read_bytes().split(b"\0"):
+                    continue
                 cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
             except OSError:
                 continue
-            if "handgrasp_ros.nodes." in cmd and "handgrasp_ros.nodes.demo" not in cmd:
+            if cmd and Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z":
                 out.append(cmd)
     return out
 
@@ -50,7 +63,7 @@ def _our_processes() -> list[str]:
 @pytest.fixture(scope="module")
 def demo_run(tmp_path_factory):
     cwd = tmp_path_factory.mktemp("demo")
-    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env = dict(os.environ, PYTHONPATH=str(REPO), HANDGRASP_DEMO_TEST_RUN=RUN_TOKEN)
     proc = subprocess.run([sys.executable, "-m", "handgrasp_ros.nodes.demo"], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=420)
     return cwd, proc
@@ -70,6 +83,18 @@ def test_demo_succeeds_and_writes_its_outputs(demo_run):
 
 def test_demo_leaves_no_process_behind(demo_run):
     assert demo_run[1].returncode == 0
+    assert _our_processes() == []
+    # The scan finds a process of this run in a session of its own (as the demo's nodes are).
+    probe = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True,
+                             env=dict(os.environ, HANDGRASP_DEMO_TEST_RUN=RUN_TOKEN))
+    try:
+        deadline = time.monotonic() + 10
+        while not _our_processes() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(_our_processes()) == 1
+    finally:
+        probe.kill()
+        probe.wait()
     assert _our_processes() == []
 
 

@@ -109,19 +109,46 @@ def test_second_request_refused_while_planning_and_other_callbacks_served(start_
     listener.node.destroy_client(client)
 
 
-def test_bad_plan_parameters_are_refused_and_the_node_keeps_running(start_node, listener):
-    node = start_node("grasp_planner_node", *BOX, "budget:=0")
-    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=60.0)
-    assert not res.success and "budget" in res.message
-    assert node.alive()
-    # a parameter set at run time applies to the next plan: a NaN sigma is refused with its name
-    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+def _set(listener, name: str, value):
+    from rclpy.parameter import Parameter
     from rcl_interfaces.srv import SetParameters
 
-    req = SetParameters.Request(parameters=[
-        Parameter(name="sigma_mu", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=math.nan)),
-        Parameter(name="budget", value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=20))])
-    assert all(r.successful for r in _call(listener, "/grasp_planner_node/set_parameters", SetParameters, req).results)
-    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=60.0)
-    assert not res.success and "sigma_mu" in res.message
+    req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    return _call(listener, "/grasp_planner_node/set_parameters", SetParameters, req, timeout=30.0).results[0]
+
+
+def test_a_bad_start_up_parameter_stops_the_node_with_one_line(start_node):
+    node = start_node("grasp_planner_node", "budget:=0")
+    assert node.proc.wait(60) == 2, node.log()[-2000:]
+    assert "grasp_planner_node: error: parameter budget must be >= 1, got 0" in node.log()
+    assert "Traceback" not in node.log()
+
+
+def test_bad_run_time_parameters_are_refused_with_the_reason_and_good_ones_apply(start_node, listener):
+    node = start_node("grasp_planner_node", *BOX, "budget:=20", "top:=3", "robust_top:=1", "robust_samples:=3")
+    for name, value, why in (("sigma_mu", math.nan, "finite"), ("budget", 0, ">= 1"), ("rank", "bogus", "one of"),
+                             ("mu", -0.1, ">= 0"), ("gravity_direction", [0.0, 0.0, 0.0], "non-zero"),
+                             ("mode", "bogus", "one of"), ("fatigue_free_fraction", 1.5, "<= 1"),
+                             ("plan_on_start", True, "read-only"), ("hand_config", "/tmp/x.yaml", "read-only"),
+                             ("shape", "sphere", "owned by /contact_node")):
+        r = _set(listener, name, value)
+        assert not r.successful and name in r.reason + name and why in r.reason, (name, r.reason)
     assert node.alive()
+    # a good value applies to the next plan: its evaluations follow the budget
+    assert _set(listener, "budget", 30).successful
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=120.0)
+    assert res.message.startswith("box: 30 poses + "), res.message
+    assert node.alive()
+
+
+def test_the_planner_follows_contact_nodes_object(start_node, listener):
+    """The object is set once, on contact_node; the planner (started with the default cup) plans it."""
+    start_node("contact_node", "shape:=box", "size:=[0.05,0.09,0.05]")
+    planner = start_node("grasp_planner_node", "budget:=40", "top:=3", "robust_top:=1", "robust_samples:=3")
+    deadline = time.monotonic() + 30
+    while "object from /contact_node" not in planner.log():
+        assert time.monotonic() < deadline and planner.alive(), planner.log()[-2000:]
+        time.sleep(0.05)
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=120.0)
+    assert res.message.startswith("box: 40 poses"), res.message
+    assert res.success, res.message
