@@ -80,6 +80,13 @@ def test_every_shared_key_is_declared_by_a_node(repo):
         assert not twice, f"{node}'s section repeats shared parameters {sorted(twice)}: they belong in /**"
 
 
+def test_mode_choices_are_the_first_contact_modes():
+    from handgrasp_ros.contacts.first_contact import MODES
+    from handgrasp_ros.nodes.parameters import MODE
+
+    assert MODE.choices == MODES
+
+
 def test_shared_parameters_have_one_descriptor():
     """A parameter several nodes declare is one Param (same range, choices, default) in each of them."""
     by_name: dict[str, set] = {}
