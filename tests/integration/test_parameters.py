@@ -187,7 +187,8 @@ def test_object_set_on_contact_node_reaches_every_node(start_node, listener, kin
     contact = start_node("contact_node", params_file=shared)
     grasp = start_node("grasp_node", params_file=shared)
     rerun = start_node("rerun_node", f"save:={tmp_path / 'o.rrd'}", params_file=shared)
-    procs = [contact, grasp, rerun]
+    planner = start_node("grasp_planner_node", params_file=shared)
+    procs = [contact, grasp, rerun, planner]
     _subscribe_results(listener)
     listener.subscribe(topics.CONTACTS, PointCloud2)
     listener.wait_for_publishers(topics.VERDICT)
@@ -200,8 +201,9 @@ def test_object_set_on_contact_node_reaches_every_node(start_node, listener, kin
     # The one place: contact_node's parameters. grasp_node and rerun_node follow.
     assert set_param(listener, "contact_node", "mass", 0.5).successful
     deadline = time.monotonic() + 20
-    while not all(get_params(listener, n, "mass")["mass"] == 0.5 for n in ("grasp_node", "rerun_node")):
-        assert time.monotonic() < deadline, (grasp.log()[-2000:], rerun.log()[-2000:])
+    while not all(get_params(listener, n, "mass")["mass"] == 0.5
+                  for n in ("grasp_node", "rerun_node", "grasp_planner_node")):
+        assert time.monotonic() < deadline, (grasp.log()[-2000:], rerun.log()[-2000:], planner.log()[-2000:])
         time.sleep(0.1)
     v = drive.verdict_after_now()
     kv = _values(v)
@@ -291,13 +293,16 @@ def test_cable_contact_kinematics_rerun_parameters(start_node, listener, kin, sh
 
 
 def test_every_node_starts_with_the_shared_params_file(start_node, listener, kin, shared, tmp_path):
-    """The one params file covers all seven nodes (the bag nodes take their bag / output on the command line)."""
+    """The one params file covers all eight nodes (the bag nodes take their bag / output on the command line)."""
     values = {n: node_parameters(n, shared) for n in ("cable_node", "kinematics_node", "contact_node", "grasp_node",
-                                                       "rerun_node", "bag_recorder", "bag_player")}
+                                                       "rerun_node", "bag_recorder", "bag_player",
+                                                       "grasp_planner_node")}
     bag = tmp_path / "shared_bag"
     names = {"cable_node": "rate_hz", "kinematics_node": "fabrik_max_iterations", "contact_node": "mode",
-             "grasp_node": "epsilon", "rerun_node": "grpc_port", "bag_recorder": "chunk_kib"}
-    procs = {n: start_node(n, params_file=shared) for n in ("cable_node", "kinematics_node", "contact_node", "grasp_node")}
+             "grasp_node": "epsilon", "rerun_node": "grpc_port", "bag_recorder": "chunk_kib",
+             "grasp_planner_node": "budget"}
+    procs = {n: start_node(n, params_file=shared) for n in ("cable_node", "kinematics_node", "contact_node", "grasp_node",
+                                                            "grasp_planner_node")}
     procs["rerun_node"] = start_node("rerun_node", f"save:={tmp_path / 's.rrd'}", params_file=shared)
     procs["bag_recorder"] = start_node("bag_recorder", f"output:={bag}", params_file=shared)
     assert f"writing {tmp_path / 's.rrd'}" in procs["rerun_node"].log()  # -p after the file wins
