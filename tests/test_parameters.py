@@ -74,8 +74,9 @@ def test_every_shared_key_is_declared_by_a_node(repo):
     for name in ("mu", "cone_facets", "gravity_direction", "contact_model", "hand_config", "shape", "mass", "position",
                  "mode", "wearer_max_cable_force_N", "fatigue_free_fraction"):
         assert name in shared
+    doc = yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text())
     for node in NODES:
-        own = (yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text()).get(node) or {}).get("ros__parameters", {})
+        own = (doc.get(node) or {}).get("ros__parameters", {})
         twice = {name for name in own if sum(name in declared(n) for n in NODES) > 1}
         assert not twice, f"{node}'s section repeats shared parameters {sorted(twice)}: they belong in /**"
 
