@@ -14,8 +14,15 @@
  *   closest-point routines), skipping leaves (runs of nearby triangles) and triangles whose
  *   bounding sphere is no nearer than the best so far; like a BVH, it measures to the surface.
  *
+ * - analytic primitives (prims row kind > 0; their vertices are not used): a sphere's distance is
+ *   the segment-point distance minus the radii, a capsule's the segment-segment distance minus
+ *   the radii (both exact), a cylinder's GJK on its support function (centre - h sign(a . v) a
+ *   - r v_perp / |v_perp|), so no tessellation stands between the search and the solid.
+ *
  * The capsule's distance is the segment's minus its radius. The second-order (slab) step uses
- * the exact support of the object's vertices along the witness direction.
+ * the exact support of the object (its vertices, or a primitive's closed form) along the
+ * witness direction. At the stop every near pair carries the capsule's surface normal, from the
+ * axis point nearest the part's witness to it: the contact normal at an edge or a vertex.
  *
  * nearest_on_mesh(): the candidate search of surface.nearest_surface_point_planes (see there).
  *
@@ -167,40 +174,63 @@ static v3 part_witness(const simplex *s, v3 v) {
     return vadd(s->a[0], vadd(vscale(vsub(s->a[1], s->a[0]), u), vscale(vsub(s->a[2], s->a[0]), t)));
 }
 
-/* Lower bound of the distance between segment (e0, e1) and the hull of P[0..np-1] (>= 0;
- * 0 when they intersect), the unit direction segment -> part in *dir (zero when unknown). */
-static double gjk_segment(const double *P, int np, v3 e0, v3 e1, v3 *dir, v3 *wa) {
+/* A convex part for GJK: its vertices (prim NULL) or an analytic solid (prim: see the object). */
+typedef struct {
+    const double *P;    /* np x 3 vertices */
+    int np;
+    const double *prim; /* kind, centre (3), unit axis (3), radius, half length; NULL: vertices */
+} convex_part;
+
+enum { PRIM_MESH = 0, PRIM_SPHERE = 1, PRIM_CAPSULE = 2, PRIM_CYLINDER = 3 };
+
+/* the point of the part minimising v . a (its support along -v) */
+static v3 part_support(const convex_part *c, v3 v) {
+    if (c->prim) { /* a cylinder (spheres and capsules have closed forms, see part_distance) */
+        const double *q = c->prim;
+        v3 ctr = V3(q[1], q[2], q[3]), ax = V3(q[4], q[5], q[6]);
+        double va = vdot(v, ax);
+        v3 perp = vsub(v, vscale(ax, va));
+        double pn = sqrt(vdot(perp, perp));
+        v3 a = vsub(ctr, vscale(ax, va > 0.0 ? q[8] : (va < 0.0 ? -q[8] : 0.0)));
+        if (pn > 1e-300) a = vsub(a, vscale(perp, q[7] / pn));
+        return a;
+    }
+    const double *P = c->P;
+    double best = INFINITY;
+    int bi = 0;
+    for (int i = 0; i < c->np; ++i) {
+        double t = P[3 * i] * v.x + P[3 * i + 1] * v.y + P[3 * i + 2] * v.z;
+        if (t < best) { best = t; bi = i; }
+    }
+    return V3(P[3 * bi], P[3 * bi + 1], P[3 * bi + 2]);
+}
+
+/* Lower bound of the distance between segment (e0, e1) and a convex part (>= 0; 0 when they
+ * intersect), the unit direction segment -> part in *dir (zero when unknown). On vertices GJK
+ * ends on the exact nearest feature; on a cylinder (smooth) it converges to the 1e-12 criterion
+ * below or its iteration cap, the bound staying a bound either way. */
+static double gjk_segment(const convex_part *cp, v3 e0, v3 e1, v3 *dir, v3 *wa) {
     simplex s;
-    /* start from the part vertex nearest the segment's middle direction */
     v3 mid = vscale(vadd(e0, e1), 0.5);
     s.n = 1;
     {
-        /* support of C along -(P_0 - mid): a better first point than an arbitrary vertex */
-        v3 d = vsub(V3(P[0], P[1], P[2]), mid);
-        double best = INFINITY;
-        int bi = 0;
-        for (int i = 0; i < np; ++i) {
-            double t = P[3 * i] * d.x + P[3 * i + 1] * d.y + P[3 * i + 2] * d.z;
-            if (t < best) { best = t; bi = i; }
-        }
-        s.a[0] = V3(P[3 * bi], P[3 * bi + 1], P[3 * bi + 2]);
+        /* support of C along -(c0 - mid), c0 a point of the part: a good first point */
+        v3 c0 = cp->prim ? V3(cp->prim[1], cp->prim[2], cp->prim[3]) : V3(cp->P[0], cp->P[1], cp->P[2]);
+        v3 d = vsub(c0, mid);
+        if (cp->prim && vdot(d, d) == 0.0) d = V3(1.0, 0.0, 0.0);
+        s.a[0] = part_support(cp, d);
         s.b[0] = vdot(e0, d) >= vdot(e1, d) ? e0 : e1;
     }
     s.w[0] = vsub(s.a[0], s.b[0]);
     v3 v = s.w[0];
     double lb = 0.0;
     *dir = V3(0, 0, 0);
-    for (int it = 0; it < 64; ++it) {
+    int iters = cp->prim ? 256 : 64;
+    for (int it = 0; it < iters; ++it) {
         double vv = vdot(v, v);
         if (vv <= 1e-30) { lb = 0.0; *dir = V3(0, 0, 0); break; }
-        /* support of C = P - S along -v: part vertex minimising v . a, segment end maximising v . b */
-        double best = INFINITY;
-        int bi = 0;
-        for (int i = 0; i < np; ++i) {
-            double t = P[3 * i] * v.x + P[3 * i + 1] * v.y + P[3 * i + 2] * v.z;
-            if (t < best) { best = t; bi = i; }
-        }
-        v3 a = V3(P[3 * bi], P[3 * bi + 1], P[3 * bi + 2]);
+        /* support of C = P - S along -v: part point minimising v . a, segment end maximising v . b */
+        v3 a = part_support(cp, v);
         v3 b = vdot(e0, v) >= vdot(e1, v) ? e0 : e1;
         v3 w = vsub(a, b);
         double vw = vdot(v, w);
@@ -300,6 +330,7 @@ typedef struct {
     const double *leaf_spheres; /* L x 4: leaf bounding spheres */
     const int *leaf_start;     /* L + 1: leaf l's triangles */
     const int *part_leaves;    /* P + 1: part p's leaves (none: a convex part, GJK on its vertices) */
+    const double *prims;       /* P x 9: kind (PRIM_*), centre, unit axis, radius, half length */
     int nparts, nverts, ntris, nleaves;
     double *lb;                /* scratch, L */
 } object;
@@ -339,10 +370,30 @@ static double mesh_distance(const object *o, int p, v3 e0, v3 e1, double upper, 
     return best;
 }
 
-/* segment to part p (GJK or triangles; see above); *wa: the part's nearest point when wa */
+/* segment to part p (GJK or triangles; see above); *wa: the part's nearest point when wa.
+ * Analytic parts: a sphere is its centre point and a capsule its axis segment grown by the
+ * radius, so their distance is the segment's point or segment distance minus the radius
+ * (exact, negative when overlapping); a cylinder runs GJK on its support function. */
 static double part_distance(const object *o, int p, v3 e0, v3 e1, double upper, v3 *dir, v3 *wa) {
+    const double *q = o->prims + 9 * p;
+    int kind = (int)q[0];
+    if (kind == PRIM_SPHERE || kind == PRIM_CAPSULE) {
+        v3 c = V3(q[1], q[2], q[3]), ax = V3(q[4], q[5], q[6]);
+        v3 ps, pt;
+        closest_segments(e0, e1, vsub(c, vscale(ax, q[8])), vadd(c, vscale(ax, q[8])), &ps, &pt);
+        v3 d = vsub(pt, ps);
+        double dd = sqrt(vdot(d, d));
+        *dir = dd > 0.0 ? vscale(d, 1.0 / dd) : V3(0, 0, 0);
+        if (wa) *wa = vsub(pt, vscale(*dir, q[7]));
+        return dd - q[7];
+    }
+    if (kind == PRIM_CYLINDER) {
+        convex_part cp = {NULL, 0, q};
+        return gjk_segment(&cp, e0, e1, dir, wa);
+    }
     if (o->part_leaves[p + 1] > o->part_leaves[p]) return mesh_distance(o, p, e0, e1, upper, dir, wa);
-    return gjk_segment(o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], e0, e1, dir, wa);
+    convex_part cp = {o->verts + 3 * o->offsets[p], o->offsets[p + 1] - o->offsets[p], NULL};
+    return gjk_segment(&cp, e0, e1, dir, wa);
 }
 
 /* capsule (segment e0 e1, radius r) to object: lower bound of the distance (<= 0: overlap) and
@@ -366,12 +417,26 @@ static double capsule_distance(const object *o, v3 e0, v3 e1, double r, v3 *dir)
     return best - r;
 }
 
+/* min n . x over the object (unit n): its vertices', or a primitive's closed form
+ * (c . n - h |a . n| - r for a sphere or capsule, - r sqrt(1 - (a . n)^2) for a cylinder) */
 static double support_min(const object *o, v3 n) {
     double m = INFINITY;
-    const double *P = o->verts;
-    for (int i = 0; i < o->nverts; ++i) {
-        double t = P[3 * i] * n.x + P[3 * i + 1] * n.y + P[3 * i + 2] * n.z;
-        if (t < m) m = t;
+    for (int p = 0; p < o->nparts; ++p) {
+        const double *q = o->prims + 9 * p;
+        int kind = (int)q[0];
+        double t;
+        if (kind != PRIM_MESH) {
+            double an = n.x * q[4] + n.y * q[5] + n.z * q[6];
+            t = n.x * q[1] + n.y * q[2] + n.z * q[3] - q[8] * fabs(an);
+            t -= kind == PRIM_CYLINDER ? q[7] * sqrt(fmax(0.0, 1.0 - an * an)) : q[7];
+            if (t < m) m = t;
+            continue;
+        }
+        const double *P = o->verts;
+        for (int i = o->offsets[p]; i < o->offsets[p + 1]; ++i) {
+            t = P[3 * i] * n.x + P[3 * i + 1] * n.y + P[3 * i + 2] * n.z;
+            if (t < m) m = t;
+        }
     }
     return m;
 }
@@ -488,7 +553,7 @@ static int buffer_of(PyObject *obj, Py_buffer *b, Py_ssize_t itemsize, const cha
 }
 
 typedef struct {
-    Py_buffer b[8];
+    Py_buffer b[9];
     int n; /* buffers held */
 } held;
 
@@ -498,15 +563,15 @@ static void release(held *h) {
 }
 
 /* the object tuple (verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start,
- * part_leaves) -> o; 0 on success */
+ * part_leaves, prims) -> o; 0 on success */
 static int parse_object(PyObject *tup, object *o, held *h) {
-    enum { NB = 8 };
-    static const Py_ssize_t size[NB] = {24, 4, 32, 72, 32, 32, 4, 4};
+    enum { NB = 9 };
+    static const Py_ssize_t size[NB] = {24, 4, 32, 72, 32, 32, 4, 4, 72};
     static const char *name[NB] = {"verts", "offsets", "spheres", "tris", "tri_spheres", "leaf_spheres",
-                                   "leaf_start", "part_leaves"};
+                                   "leaf_start", "part_leaves", "prims"};
     h->n = 0;
     if (!PyTuple_Check(tup) || PyTuple_GET_SIZE(tup) != NB) {
-        PyErr_SetString(PyExc_TypeError, "object: a tuple of 8 arrays");
+        PyErr_SetString(PyExc_TypeError, "object: a tuple of 9 arrays");
         return -1;
     }
     for (int i = 0; i < NB; ++i) {
@@ -525,10 +590,13 @@ static int parse_object(PyObject *tup, object *o, held *h) {
     o->nleaves = (int)(h->b[5].len / 32);
     o->leaf_start = (const int *)h->b[6].buf;
     o->part_leaves = (const int *)h->b[7].buf;
+    o->prims = (const double *)h->b[8].buf;
     o->lb = NULL;
     const char *err = NULL;
     if (o->nparts < 1 || h->b[1].len / 4 != o->nparts + 1 || h->b[7].len / 4 != o->nparts + 1)
         err = "object: offsets do not match the part spheres";
+    else if (h->b[8].len / 72 != o->nparts)
+        err = "object: one primitive row per part";
     else if (h->b[4].len / 32 != o->ntris || h->b[6].len / 4 != o->nleaves + 1)
         err = "object: triangle or leaf arrays do not match";
     else if (o->offsets[0] != 0 || o->offsets[o->nparts] != o->nverts || o->part_leaves[0] != 0 ||
@@ -540,6 +608,16 @@ static int parse_object(PyObject *tup, object *o, held *h) {
                 err = "object: a part has no vertices";
         for (int l = 0; l < o->nleaves && !err; ++l)
             if (o->leaf_start[l + 1] <= o->leaf_start[l]) err = "object: a leaf has no triangles";
+        for (int p = 0; p < o->nparts && !err; ++p) {
+            const double *q = o->prims + 9 * p;
+            if (!(q[0] == PRIM_MESH || q[0] == PRIM_SPHERE || q[0] == PRIM_CAPSULE || q[0] == PRIM_CYLINDER))
+                err = "object: unknown primitive kind";
+            else if (q[0] != PRIM_MESH && (!(q[7] > 0.0) || !(q[8] >= 0.0) ||
+                                           fabs(q[4] * q[4] + q[5] * q[5] + q[6] * q[6] - 1.0) > 1e-9))
+                err = "object: a primitive needs radius > 0, half length >= 0 and a unit axis";
+            else if (q[0] != PRIM_MESH && o->part_leaves[p + 1] > o->part_leaves[p])
+                err = "object: a primitive part has no triangles";
+        }
     }
     if (!err && o->nleaves > 0) {
         o->lb = (double *)PyMem_Malloc(sizeof(double) * (size_t)o->nleaves);
@@ -556,10 +634,12 @@ static int parse_object(PyObject *tup, object *o, held *h) {
 PyDoc_STRVAR(search_doc,
 "search(finger, object, s_max, tol, slab, slab_below, broad_phase, margin) -> (code, s, j, d, evals, near)\n\n"
 "Conservative advancement of one planar finger (see the C source for the layouts; object:\n"
-"(verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start, part_leaves)).\n"
+"(verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start, part_leaves, prims)).\n"
 "code 0: link j is within tol (m) of the object at fold s (d: its distance lower bound, m);\n"
 "code 1: no contact up to s_max. evals: distance evaluations. near (code 0): at s, every\n"
-"(link, part, distance, part point) within margin (m) of touching, link by link.");
+"(link, part, distance, part point, capsule normal) within margin (m) of touching, link by\n"
+"link; the capsule normal (unit, towards the part; zeros when undefined) points from the\n"
+"capsule's axis to the part point.");
 
 static PyObject *search(PyObject *self, PyObject *args) {
     (void)self;
@@ -571,6 +651,7 @@ static PyObject *search(PyObject *self, PyObject *args) {
     Py_buffer fb;
     if (buffer_of(fo, &fb, 8, "finger") < 0) return NULL;
     object o;
+    memset(&o, 0, sizeof o);
     held h;
     if (parse_object(obj, &o, &h) < 0) { PyBuffer_Release(&fb); return NULL; }
     PyObject *ret = NULL;
@@ -639,7 +720,15 @@ static PyObject *search(PyObject *self, PyObject *args) {
                 v3 wa = V3(0, 0, 0);
                 double d = part_distance(&o, p, e0, e1, INFINITY, &dir, &wa) - L[1];
                 if (d > margin) continue;
-                PyObject *item = Py_BuildValue("(iid(ddd))", j, p, d, wa.x, wa.y, wa.z);
+                /* the capsule's outward normal at the contact: from the axis point nearest wa to
+                 * wa (well defined while wa is outside the axis: the radius is > 0) */
+                v3 ax = vsub(e1, e0);
+                double aa = vdot(ax, ax);
+                v3 pa = vadd(e0, vscale(ax, aa > 0.0 ? clamp01(vdot(vsub(wa, e0), ax) / aa) : 0.0));
+                v3 nl = vsub(wa, pa);
+                double nn = sqrt(vdot(nl, nl));
+                nl = nn > 1e-3 * L[1] ? vscale(nl, 1.0 / nn) : V3(0, 0, 0);
+                PyObject *item = Py_BuildValue("(iid(ddd)(ddd))", j, p, d, wa.x, wa.y, wa.z, nl.x, nl.y, nl.z);
                 if (!item || PyList_Append(near, item) < 0) { Py_XDECREF(item); Py_DECREF(near); goto done; }
                 Py_DECREF(item);
             }
@@ -666,6 +755,7 @@ static PyObject *py_capsule_distance(PyObject *self, PyObject *args) {
     double a[3], b[3], r;
     if (!PyArg_ParseTuple(args, "O(ddd)(ddd)d", &obj, &a[0], &a[1], &a[2], &b[0], &b[1], &b[2], &r)) return NULL;
     object o;
+    memset(&o, 0, sizeof o);
     held h;
     if (parse_object(obj, &o, &h) < 0) return NULL;
     v3 dir;

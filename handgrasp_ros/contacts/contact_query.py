@@ -56,8 +56,10 @@ import numpy as np
 import trimesh
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.hand_geometry import HandGeometry, LinkShape, Quat, Vec, quat_from_matrix, quat_mul, quat_rotate
-from handgrasp_ros.contacts.surface import MeshPlanes, mesh_planes, nearest_surface_point_planes, triangle_bounds
+from handgrasp_ros.contacts.hand_geometry import (HandGeometry, LinkShape, Quat, Vec, quat_from_matrix, quat_mul,
+                                                  quat_rotate, shape_normal)
+from handgrasp_ros.contacts.surface import (ON_SURFACE_TOL, MeshPlanes, mesh_planes, nearest_surface_point_planes,
+                                            triangle_bounds)
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
 
@@ -82,6 +84,7 @@ class _Part:
     bounds: tuple | None = None  # per triangle bounding spheres (surface.triangle_bounds)
     vertices: np.ndarray | None = None  # (V, 3) palm frame
     planes: MeshPlanes | None = None  # the triangles prepared for nearest_surface_point_planes
+    prim: tuple | None = None  # an analytic solid (kind, centre (3,), unit axis (3,), radius, half length), palm frame
 
 
 @dataclass
@@ -150,6 +153,81 @@ def coal_bvh(mesh: trimesh.Trimesh):
     return m
 
 
+#: object kinds kept analytic in the contact queries, with the compiled kernel's codes; a box
+#: stays its 12-triangle mesh: a convex polyhedron, so GJK on its 8 vertices and the face
+#: planes are already its exact geometry
+ANALYTIC_KINDS = {"sphere": 1, "capsule": 2, "cylinder": 3}
+
+
+def analytic_shape(obj: GraspObject) -> tuple[str, float, float] | None:
+    """``(kind, radius, half_length)`` (m, object frame: centred on the origin, axis z) when
+    ``obj`` is one sphere, capsule or cylinder with its dimensions in ``params``, else None.
+    A capsule's half length is half its cylindrical part, a cylinder's half its length."""
+    if obj.kind not in ANALYTIC_KINDS or len(obj.collision_parts) != 1:
+        return None
+    try:
+        r = float(obj.params["radius"])
+        h = 0.0 if obj.kind == "sphere" else 0.5 * float(obj.params["length"])
+    except (KeyError, TypeError, ValueError):
+        return None
+    if not (math.isfinite(r) and r > 0.0 and math.isfinite(h) and h >= 0.0):
+        return None
+    return obj.kind, r, h
+
+
+def coal_primitive(kind: str, radius: float, half_length: float):
+    """The coal shape of an analytic part (object frame, axis z, full length 2 half_length)."""
+    if kind == "sphere":
+        return coal.Sphere(radius)
+    if kind == "capsule":
+        return coal.Capsule(radius, 2.0 * half_length)
+    return coal.Cylinder(radius, 2.0 * half_length)
+
+
+def primitive_surface(prim: tuple, x: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, str]:
+    """The nearest point of an analytic solid's surface to ``x`` (palm frame, m), its inward unit
+    normal and feature: a sphere's or capsule's surface is smooth (``face``); a cylinder has its
+    side and caps (``face``) and their rims (``edge``, within ``tol`` of both; the normal there
+    is the mean of the two, which :meth:`ContactScene.surface_contact` replaces by the link's)."""
+    kind, c, a, r, h = prim
+    d = x - c
+    z = float(d @ a)
+    if kind != "cylinder":  # sphere (h = 0) or capsule: the axis segment grown by r
+        q = c + max(-h, min(h, z)) * a
+        u = x - q
+        nu = float(np.linalg.norm(u))
+        u = u / nu if nu > 0.0 else _any_perpendicular(a)
+        return q + r * u, -u, "face"
+    rho_v = d - z * a
+    rho = float(np.linalg.norm(rho_v))
+    u = rho_v / rho if rho > 0.0 else _any_perpendicular(a)
+    sz = 1.0 if z >= 0.0 else -1.0
+    inside = abs(z) <= h and rho <= r
+    if inside:  # nearest of the side and the nearer cap
+        if r - rho <= h - abs(z):
+            y = c + z * a + r * u
+        else:
+            y = c + sz * h * a + rho_v
+    else:
+        y = c + max(-h, min(h, z)) * a + min(rho, r) * u
+    zy = float((y - c) @ a)
+    ry = float(np.linalg.norm(y - c - zy * a))
+    on_side = abs(ry - r) <= tol
+    on_cap = abs(abs(zy) - h) <= tol
+    if on_side and on_cap:
+        n = u + sz * a
+        return y, -n / np.linalg.norm(n), "edge"
+    if on_cap:
+        return y, -sz * a, "face"
+    return y, -u, "face"
+
+
+def _any_perpendicular(a: np.ndarray) -> np.ndarray:
+    t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    v = t - (t @ a) * a
+    return v / np.linalg.norm(v)
+
+
 def _bounding_sphere(shapes: Sequence[LinkShape]) -> tuple[Vec, float]:
     if len(shapes) == 1 and shapes[0].kind in ("capsule", "sphere", "cylinder"):
         s = shapes[0]
@@ -198,7 +276,9 @@ def kernel_object(parts: Sequence[_Part], leaves: Sequence[tuple | None]) -> tup
     part bounding spheres (P, 4); then the triangles of the non-convex parts (M, 9), leaf by
     leaf (``leaves``: :func:`leaf_order` per part, None for a convex one), their bounding
     spheres (M, 4), the leaves' bounding spheres (L, 4), each leaf's first triangle (int32,
-    L + 1) and each part's first leaf (int32, P + 1; a convex part has none)."""
+    L + 1) and each part's first leaf (int32, P + 1; a convex part has none); last, per part a
+    primitive row (P, 9): kind (0: vertices or triangles, else :data:`ANALYTIC_KINDS`), centre,
+    unit axis, radius, half length."""
     tris, tri_s, leaf_s, leaf_start, part_leaves = [], [], [], [np.zeros(1, dtype=np.int64)], [0]
     m = 0  # triangles so far
     for p, lv in zip(parts, leaves):
@@ -226,6 +306,9 @@ def kernel_object(parts: Sequence[_Part], leaves: Sequence[tuple | None]) -> tup
         np.ascontiguousarray(np.vstack(leaf_s) if leaf_s else np.zeros((0, 4)), dtype=float),
         np.concatenate(leaf_start).astype(np.int32),
         np.array(part_leaves, dtype=np.int32),
+        np.array([[0.0] * 9 if p.prim is None else
+                   [float(ANALYTIC_KINDS[p.prim[0]]), *p.prim[1], *p.prim[2], p.prim[3], p.prim[4]] for p in parts],
+                 dtype=float),
     )
 
 
@@ -245,9 +328,16 @@ class ContactScene:
         self.hand = hand
         self.obj = obj
         self.use_coal = bool(use_coal)
+        #: a sphere, capsule or cylinder queried as the solid itself (:func:`analytic_shape`; with
+        #: coal only: use_coal=False measures the tessellation with python-fcl)
+        self.analytic = analytic_shape(obj) if self.use_coal else None
         self._geoms = [part_geometry(p) for p in obj.collision_parts]
+        if self.analytic is not None:
+            self._geoms = [(g, True) for g, _c in self._geoms]
         self._coal_geoms = [(coal_convex(p) if convex else coal_bvh(p)) if self.use_coal else None
                             for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
+        if self.analytic is not None:
+            self._coal_geoms = [coal_primitive(*self.analytic)]
         # a non-convex part's convex hull: its distance is a cheap lower bound of the part's
         self._hull_geoms = [coal_convex(p) if (self.use_coal and not convex) else None
                             for p, (_g, convex) in zip(obj.collision_parts, self._geoms)]
@@ -296,9 +386,15 @@ class ContactScene:
             radius = float(np.linalg.norm(v - centre, axis=1).max())
             ctf = coal.Transform3s(np.ascontiguousarray(R), np.ascontiguousarray(t)) if cg is not None else None
             bounds = triangle_bounds(tri)
+            prim = None
+            if self.analytic is not None:  # the solid's own centre, axis and bounding sphere
+                kind, r, h = self.analytic
+                centre = t.copy()
+                radius = r + h if kind != "cylinder" else math.hypot(r, h)
+                prim = (kind, centre, np.ascontiguousarray(R[:, 2]), r, h)
             parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, tri, normals, cg, ctf,
                                float(centre[0]), float(centre[1]), float(centre[2]), bounds, v,
-                               mesh_planes(tri, normals, bounds)))
+                               mesh_planes(tri, normals, bounds), prim))
         self.parts = parts
         #: the object for the compiled first-contact search (see :func:`kernel_object`); None
         #: when a part is not queried with coal
@@ -306,7 +402,8 @@ class ContactScene:
             else None
         #: exactly one convex part, queried with coal: link_distance_witness's object point is
         #: exact and the part's support plane passes through it
-        self.single_convex = len(parts) == 1 and parts[0].convex and parts[0].coal_geometry is not None
+        self.single_convex = len(parts) == 1 and parts[0].convex and parts[0].coal_geometry is not None \
+            and parts[0].prim is None
 
     @property
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
@@ -315,9 +412,20 @@ class ContactScene:
         return c, max(float(np.linalg.norm(p.centre - c)) + p.radius for p in self.parts)
 
     def support_min(self, n: Sequence[float]) -> float:
-        """``min n . x`` over the object (its vertices): the object lies in ``n . x >= it``."""
+        """``min n . x`` over the object (unit ``n``; its vertices, or an analytic part's closed
+        form ``c . n - h |a . n| - r`` (sphere, capsule), ``c . n - h |a . n| - r sqrt(1 - (a . n)^2)``
+        (cylinder)): the object lies in ``n . x >= it``."""
         nn = np.asarray(n, dtype=float)
-        return min(float((p.vertices @ nn).min()) for p in self.parts)
+        out = math.inf
+        for p in self.parts:
+            if p.prim is None:
+                out = min(out, float((p.vertices @ nn).min()))
+                continue
+            kind, c, a, r, h = p.prim
+            an = float(a @ nn)
+            lat = r * math.sqrt(max(0.0, 1.0 - an * an)) if kind == "cylinder" else r
+            out = min(out, float(c @ nn) - h * abs(an) - lat)
+        return out
 
     # ---------------------------------------------------------------- links
     def place_link(self, link: str, p: Vec, q: Quat) -> None:
@@ -493,7 +601,7 @@ class ContactScene:
             lb = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
             if lb > margin:  # a lower bound of the distance: no contact with this part
                 continue
-            best: tuple[float, np.ndarray] | None = None  # (signed distance, object point)
+            best: tuple | None = None  # (signed distance, object point, shape index, link point or None)
             for k, o in enumerate(lo.objects):
                 cq = lo.coal_queries[k][part.index]
                 if cq is not None:
@@ -504,7 +612,7 @@ class ContactScene:
                         continue
                     point = np.array(res.getNearestPoint2(), dtype=float)
                     if best is None or sd < best[0]:
-                        best = (sd, point)
+                        best = (sd, point, k, np.array(res.getNearestPoint1(), dtype=float))
                     continue
                 self._sync_fcl(lo)
                 req = fcl.DistanceRequest(enable_nearest_points=True)
@@ -512,8 +620,9 @@ class ContactScene:
                 d = fcl.distance(o, part.fcl_object, req, res)
                 if d > margin:
                     continue
+                wl = None
                 if d > 0.0:
-                    _wl, point = self._fcl_witness(lo.shapes[k], lo.poses[k], res)
+                    wl, point = self._fcl_witness(lo.shapes[k], lo.poses[k], res)
                     if point is None:
                         cand = [np.asarray(x, dtype=float) for x in res.nearest_points]
                         on = [nearest_surface_point_planes(x, part.planes).distance for x in cand]
@@ -531,19 +640,38 @@ class ContactScene:
                         point = np.asarray(deepest.pos, dtype=float)
                         sd = -float(deepest.penetration_depth)
                 if best is None or sd < best[0]:
-                    best = (sd, point)
+                    best = (sd, point, k, wl)
             if best is None:
                 continue
-            out.append(self.surface_contact(link, part.index, best[1], best[0]))
+            sd, point, k, wl = best
+            nl = shape_normal(lo.shapes[k], lo.poses[k], point, wl, sd)
+            out.append(self.surface_contact(link, part.index, point, sd, nl))
         return out
 
-    def surface_contact(self, link: str, part: int, point, sd: float = 0.0) -> Contact:
+    def surface_contact(self, link: str, part: int, point, sd: float = 0.0, link_normal=None) -> Contact:
         """The contact of ``link`` with object part ``part`` at its nearest ``point`` there (palm
-        frame; ``sd``: their signed distance, m): face, feature and inward normal from the part's
-        triangles (:func:`nearest_surface_point_planes`), depth ``max(0, -sd)``."""
-        sp = nearest_surface_point_planes(point, self.parts[part].planes)
-        return Contact(point=sp.point, normal=sp.inward_normal, finger=self.finger_of_link.get(link, "palm"),
-                       link=link, face=sp.face, depth=max(0.0, -sd), part=part, feature=sp.feature)
+        frame; ``sd``: their signed distance, m), depth ``max(0, -sd)``.
+
+        Face and feature come from the part's triangles (:func:`nearest_surface_point_planes`),
+        or from an analytic part's own surface (:func:`primitive_surface`, face -1). The normal
+        is the face's at a face; at an edge or a vertex, where the object has no one normal, it
+        is ``link_normal`` (the link's outward surface normal at its nearest point, towards the
+        object: the direction between the two nearest points, see :func:`shape_normal`) when
+        given, else the mean of the faces meeting there."""
+        p = self.parts[part]
+        if p.prim is not None:
+            x, n, feature = primitive_surface(p.prim, np.asarray(point, dtype=float), ON_SURFACE_TOL)
+            face = -1
+        else:
+            sp = nearest_surface_point_planes(point, p.planes)
+            x, n, feature, face = sp.point, sp.inward_normal, sp.feature, sp.face
+        if feature != "face" and link_normal is not None:
+            ln = np.asarray(link_normal, dtype=float)
+            nn = float(np.linalg.norm(ln))
+            if nn > 0.0:
+                n = ln / nn
+        return Contact(point=x, normal=n, finger=self.finger_of_link.get(link, "palm"),
+                       link=link, face=face, depth=max(0.0, -sd), part=part, feature=feature)
 
     def contacts(self, links: Iterable[str] | None = None, margin: float = DEFAULT_MARGIN) -> list[Contact]:
         """Contacts of the placed links (all by default, palm included) with the object."""

@@ -42,9 +42,12 @@ plate or a corner:
   (the suite's hands, every object but ``use_coal=False``) run this search in C
   (``contacts/_geometry.c``, built by setup.py; :attr:`FirstContactSolver.compiled`), with
   GJK lower bounds on convex parts' vertices and exact triangle distances on non-convex parts
-  in place of coal's; the kernel also returns, at the stop, each (link, part) pair within
-  the contact margin with the part's nearest point, so the contacts need only the face and
-  normal lookup (coal still measures overlaps at the open hand). The Python search stays for the other cases, for an
+  in place of coal's, and closed forms on analytic spheres, capsules and cylinders (segment-point
+  and segment-segment distances, GJK on the cylinder's support function); the kernel also
+  returns, at the stop, each (link, part) pair within the contact margin with the part's
+  nearest point and the capsule's surface normal there (the contact normal at an edge or a
+  vertex), so the contacts need only the face and feature lookup (coal still measures
+  overlaps at the open hand). The Python search stays for the other cases, for an
   install without a C compiler, and as the reference the tests check the kernel against.
 
 Every step is a proof that the interval is clear, so no thin plate or corner can be skipped;
@@ -637,8 +640,9 @@ class FirstContactSolver:
         """:meth:`_search_planar` in compiled code (``_geometry.search``: the same certified steps,
         with GJK lower bounds on convex parts' vertices and exact segment-triangle distances on
         non-convex parts instead of coal's). At the stop the kernel also returns every
-        (link, part) pair within the contact margin with the part's nearest point; the face,
-        feature and normal there come from :meth:`ContactScene.surface_contact`, as in
+        (link, part) pair within the contact margin with the part's nearest point and the
+        capsule's normal there; the face, feature and normal come from
+        :meth:`ContactScene.surface_contact` (the capsule's normal at edges and vertices), as in
         :meth:`ContactScene.link_contacts` (which still serves overlaps at the open hand)."""
         code, s, j, d, evals, near = _geometry.search(f.packed, scene.kernel_object, s_max, self.gap_tol,
                                                      int(self.newton), self.slab_below, int(self.broad_phase),
@@ -646,11 +650,11 @@ class FirstContactSolver:
         if code == 1:
             return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                        f"{f.name}: no contact up to s = {s_max:g}")
-        if any(dn <= 0.0 for _j, _p, dn, _x in near):  # only at the open hand: overlap depths are coal's
+        if any(dn <= 0.0 for _j, _p, dn, _x, _n in near):  # only at the open hand: overlap depths are coal's
             self._place_finger_planar(scene, f, s)
             overlap = self._open_overlap(scene, f, j, d, evals) if s == 0.0 else None
             return overlap or self._result(scene, f, s, j, mode, evals)
-        contacts = [scene.surface_contact(f.links[jn], pn, x) for jn, pn, _dn, x in near]
+        contacts = [scene.surface_contact(f.links[jn], pn, x, 0.0, n if any(n) else None) for jn, pn, _dn, x, n in near]
         return self._finish(f, s, j, mode, evals, contacts)
 
     def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:

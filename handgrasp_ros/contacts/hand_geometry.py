@@ -15,6 +15,9 @@ small quaternion forward kinematics (:meth:`HandGeometry.link_poses`) that agree
 Pinocchio's; a pose is ``(p, q)``: position (m, palm frame) and unit quaternion ``(w, x, y, z)``
 of palm <- link.
 
+:func:`shape_normal` gives a link shape's outward surface normal at a contact (the contact normal
+at an object's edges and vertices, see :meth:`~handgrasp_ros.contacts.contact_query.ContactScene.surface_contact`).
+
 Primitive shapes (capsule, cylinder, sphere, box) also carry the same shape as a ``coal``
 geometry (:attr:`LinkShape.coal_geometry`): :mod:`~handgrasp_ros.contacts.contact_query` uses
 coal's exact GJK/EPA against convex object parts (see there why both libraries are used).
@@ -352,3 +355,48 @@ def _link_shapes(link: str, collisions: list[ET.Element], base: Path) -> list[Li
         else:
             raise UrdfError(f"URDF link {link!r}: unsupported collision geometry <{kind}>")
     return out
+
+
+# ------------------------------------------------------------------------ contact normals
+def shape_normal(shape: LinkShape, pose: tuple[Vec, Quat], point: Sequence[float], link_point=None,
+                 sd: float = 0.0) -> np.ndarray | None:
+    """The link shape's outward unit surface normal at its point nearest ``point`` (palm frame,
+    m; the object's nearest point): the contact normal where the object offers none (an edge, a
+    vertex), pointing from the link into the object. ``pose``: palm <- shape (p, q).
+
+    * capsule (axis ``p +- h``, ``h = R(q) (0, 0, half_length)``): ``(x - a) / |x - a|``, ``a``
+      the axis point nearest ``x = point``; a sphere likewise with ``a = p``. At a stop
+      ``|x - a|`` is the radius (> 0) within the stopping window, so this is well defined where
+      the direction between the two nearest points (~1e-5 m apart) is not;
+    * box: from the nearest box point to ``x`` when ``x`` lies more than 1e-7 m outside, else the
+      normal of the box face ``x`` lies on;
+    * otherwise the direction from ``link_point`` to ``point`` when they are more than 1e-7 m
+      apart (``sd``: their signed distance); None when there is nothing well defined."""
+    (px, py, pz), q = pose
+    x = np.asarray(point, dtype=float)
+    c = np.array((px, py, pz))
+    if shape.kind in ("capsule", "sphere"):
+        u = x - c
+        if shape.kind == "capsule" and shape.half_length > 0.0:
+            h = np.array(quat_rotate(q, (0.0, 0.0, shape.half_length)))
+            t = max(-1.0, min(1.0, float(u @ h) / float(h @ h)))
+            u = u - t * h
+        nu = float(np.linalg.norm(u))
+        return u / nu if nu > 1e-3 * shape.radius else None
+    if shape.kind == "box" and shape.coal_geometry is not None:
+        R = quat_to_matrix(q)
+        loc = R.T @ (x - c)
+        half = np.asarray(shape.coal_geometry.halfSide, dtype=float)
+        out = loc - np.clip(loc, -half, half)
+        no = float(np.linalg.norm(out))
+        if no > 1e-7:
+            return R @ (out / no)
+        i = int(np.argmax(np.abs(loc) - half))
+        e = np.zeros(3)
+        e[i] = 1.0 if loc[i] >= 0.0 else -1.0
+        return R @ e
+    if link_point is not None and sd > 1e-7:
+        u = x - np.asarray(link_point, dtype=float)
+        nu = float(np.linalg.norm(u))
+        return u / nu if nu > 0.0 else None
+    return None

@@ -16,6 +16,9 @@ Mass properties (one rule for every constructor, see :meth:`GraspObject.from_par
 * Some part open (a scan, a surface): an explicit mass is required; the centre of mass is the
   centroid of the convex hull of all collision vertices and :attr:`GraspObject.volume` is that
   hull's volume (an estimate, never used for the mass).
+* Analytic primitives (``kind`` box, sphere, cylinder or capsule with their ``params``, see
+  :func:`primitive_volume`): the closed-form volume (centre of mass at the object origin),
+  not the tessellation's (an icosphere's is 0.22 % short).
 
 Characteristic length (used to scale torques in the grasp quality)
 -----------------------------------------------------------------
@@ -89,6 +92,48 @@ def _is_flat(points: np.ndarray) -> bool:
     centred = points - points.mean(axis=0)
     s = np.linalg.svd(centred, compute_uv=False)
     return bool(s[0] <= 0.0 or s[-1] <= 1e-9 * s[0])
+
+
+#: Object kinds whose ``params`` define the exact solid (the mesh only approximates it).
+PRIMITIVE_KINDS = ("box", "sphere", "cylinder", "capsule")
+
+
+def primitive_volume(kind: str, params: dict) -> float | None:
+    """The closed-form volume (m^3) of a primitive ``kind`` with dimensions ``params`` (m):
+    box ``x y z``, sphere ``4/3 pi r^3``, cylinder ``pi r^2 l``, capsule ``pi r^2 l + 4/3 pi r^3``
+    (``l``: the cylindrical part); None for any other kind or incomplete ``params``."""
+    try:
+        if kind == "box":
+            x, y, z = (float(v) for v in params["size"])
+            return x * y * z
+        r = float(params["radius"])
+        if kind == "sphere":
+            return 4.0 / 3.0 * math.pi * r**3
+        if kind == "cylinder":
+            return math.pi * r * r * float(params["length"])
+        if kind == "capsule":
+            return math.pi * r * r * float(params["length"]) + 4.0 / 3.0 * math.pi * r**3
+    except (KeyError, TypeError, ValueError):
+        return None
+    return None
+
+
+def primitive_radius(kind: str, params: dict) -> float | None:
+    """The bounding-sphere radius (m) about the centre of a primitive (see
+    :func:`primitive_volume`): half the box diagonal, ``r``, ``hypot(r, l / 2)``, ``l / 2 + r``."""
+    try:
+        if kind == "box":
+            return 0.5 * math.sqrt(sum(float(v) ** 2 for v in params["size"]))
+        r = float(params["radius"])
+        if kind == "sphere":
+            return r
+        if kind == "cylinder":
+            return math.hypot(r, 0.5 * float(params["length"]))
+        if kind == "capsule":
+            return 0.5 * float(params["length"]) + r
+    except (KeyError, TypeError, ValueError):
+        return None
+    return None
 
 
 def mass_given(mass: object) -> bool:
@@ -183,7 +228,11 @@ class GraspObject:
             raise ObjectError(f"{where}: zero volume (all vertices lie in a plane, line or point)")
 
         watertight = [bool(p.is_watertight) for p in parts]
-        if all(watertight):
+        exact = primitive_volume(kind, params or {}) if len(parts) == 1 else None
+        if exact is not None:  # a primitive: closed-form volume, centred on the object origin
+            centroid = np.zeros(3)
+            total_volume = exact
+        elif all(watertight):
             volumes = []
             for i, p in enumerate(parts):
                 v = float(p.volume)
@@ -247,8 +296,12 @@ class GraspObject:
 
     @cached_property
     def volume(self) -> float:
-        """Volume, m^3: the sum of the part volumes when every part is watertight, otherwise
-        the volume of the convex hull of all collision vertices (an estimate)."""
+        """Volume, m^3: the closed form of a primitive (:func:`primitive_volume`), else the sum
+        of the part volumes when every part is watertight, otherwise the volume of the convex
+        hull of all collision vertices (an estimate)."""
+        exact = primitive_volume(self.kind, self.params) if len(self.collision_parts) == 1 else None
+        if exact is not None:
+            return exact
         if self.all_watertight:
             return float(sum(abs(float(p.volume)) for p in self.collision_parts))
         hull = trimesh.convex.convex_hull(_stacked_vertices(self.collision_parts))
@@ -258,7 +311,11 @@ class GraspObject:
     def characteristic_length(self) -> float:
         """Bounding-sphere radius about the centre of mass, m: the largest distance from
         ``centroid`` to any collision vertex (GraspIt's ``maxRadius``). Use it to turn torques
-        into forces in grasp quality (``tau / characteristic_length``)."""
+        into forces in grasp quality (``tau / characteristic_length``). For a primitive (see
+        :func:`primitive_volume`) the closed form of the same radius."""
+        exact = primitive_radius(self.kind, self.params) if len(self.collision_parts) == 1 else None
+        if exact is not None:
+            return exact
         d = np.linalg.norm(_stacked_vertices(self.collision_parts) - self.centroid, axis=1)
         return float(d.max())
 
