@@ -13,7 +13,7 @@ from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
 from handgrasp_ros.contacts.surface import nearest_surface_point
 from handgrasp_ros.objects import box, load_ycb, random_polyhedron
-from geometry_helpers import inside_convex
+from geometry_helpers import inside_convex, normal_in_cone
 
 
 @pytest.fixture(scope="module")
@@ -102,9 +102,12 @@ def test_normals_point_into_convex_parts(kin, hand):
         for c in contacts_at(scene, angles, margin=0.05):
             assert abs(np.linalg.norm(c.normal) - 1) < 1e-9
             assert c.feature in ("face", "edge", "vertex")
-            inside = c.point + 1e-4 * c.normal
-            outside = c.point - 1e-4 * c.normal
-            assert inside_convex(part, inside) and not inside_convex(part, outside)
+            # at a face the normal enters the solid; at an edge or a vertex (the link's normal
+            # there) it need not, but it lies in the solid's normal cone
+            assert normal_in_cone(part, c.point, c.normal)
+            assert not inside_convex(part, c.point - 1e-4 * c.normal)
+            if c.feature == "face":
+                assert inside_convex(part, c.point + 1e-4 * c.normal)
 
 
 def test_edge_and_vertex_features(hand):
@@ -220,7 +223,8 @@ def test_coal_and_fcl_scenes_give_the_same_contacts(kin, hand):
         tri, nrm = np.asarray(part.triangles), np.asarray(part.face_normals)
         for c in a:  # (nearest points need not agree: a face parallel to a capsule has many)
             assert nearest_surface_point(c.point, tri, nrm).distance < 1e-9
-            assert inside_convex(part, c.point + 1e-4 * c.normal) and not inside_convex(part, c.point - 1e-4 * c.normal)
+            assert normal_in_cone(part, c.point, c.normal) and not inside_convex(part, c.point - 1e-4 * c.normal)
+            assert c.feature != "face" or inside_convex(part, c.point + 1e-4 * c.normal)
 
 
 def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):

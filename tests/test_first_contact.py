@@ -17,7 +17,7 @@ from handgrasp_ros.contacts.first_contact import (
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
-from geometry_helpers import inside_convex, l_shape
+from geometry_helpers import inside_convex, l_shape, normal_in_cone
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):
@@ -116,7 +116,8 @@ def test_random_polyhedra_touch_without_penetration(solver):
             _assert_touch_not_penetrate(solver, scene, r)
             assert any(c.link == r.first_link for c in r.contacts)
             for c in r.contacts:
-                assert inside_convex(part, c.point + 1e-4 * c.normal)
+                assert normal_in_cone(part, c.point, c.normal)
+                assert c.feature != "face" or inside_convex(part, c.point + 1e-4 * c.normal)
     assert n_touch > 40
 
 

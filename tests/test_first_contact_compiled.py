@@ -252,5 +252,5 @@ def test_bad_object_arrays_raise_value_errors(kin):
         _geometry.search(f[:-1], ko, *args)
     with pytest.raises(ValueError, match="multiple"):
         _geometry.search(f, (ko[0].ravel()[:-1].copy(), *ko[1:]), *args)
-    with pytest.raises(TypeError, match="tuple of 8"):
+    with pytest.raises(TypeError, match="tuple of 9"):
         _geometry.search(f, ko[:7], *args)

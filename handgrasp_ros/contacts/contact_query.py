@@ -153,6 +153,10 @@ def coal_bvh(mesh: trimesh.Trimesh):
     return m
 
 
+#: A contact overlapping deeper than this (m) keeps the object's normal at edges and vertices
+#: (see :meth:`ContactScene.surface_contact`).
+LINK_NORMAL_DEPTH = 1e-6
+
 #: object kinds kept analytic in the contact queries, with the compiled kernel's codes; a box
 #: stays its 12-triangle mesh: a convex polyhedron, so GJK on its 8 vertices and the face
 #: planes are already its exact geometry
@@ -657,7 +661,9 @@ class ContactScene:
         is the face's at a face; at an edge or a vertex, where the object has no one normal, it
         is ``link_normal`` (the link's outward surface normal at its nearest point, towards the
         object: the direction between the two nearest points, see :func:`shape_normal`) when
-        given, else the mean of the faces meeting there."""
+        given and the two are not overlapping deeper than :data:`LINK_NORMAL_DEPTH` (a deep
+        overlap has no nearest points: its coal witness is a penetration point), else the mean
+        of the faces meeting there."""
         p = self.parts[part]
         if p.prim is not None:
             x, n, feature = primitive_surface(p.prim, np.asarray(point, dtype=float), ON_SURFACE_TOL)
@@ -665,7 +671,7 @@ class ContactScene:
         else:
             sp = nearest_surface_point_planes(point, p.planes)
             x, n, feature, face = sp.point, sp.inward_normal, sp.feature, sp.face
-        if feature != "face" and link_normal is not None:
+        if feature != "face" and link_normal is not None and sd >= -LINK_NORMAL_DEPTH:
             ln = np.asarray(link_normal, dtype=float)
             nn = float(np.linalg.norm(ln))
             if nn > 0.0:
