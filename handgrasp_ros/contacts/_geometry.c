@@ -190,6 +190,8 @@ static v3 part_support(const convex_part *c, v3 v) {
         v3 ctr = V3(q[1], q[2], q[3]), ax = V3(q[4], q[5], q[6]);
         double va = vdot(v, ax);
         v3 perp = vsub(v, vscale(ax, va));
+        perp = vsub(perp, vscale(ax, vdot(perp, ax))); /* again: a round-off residual of a v along
+                                                        * the axis must stay off the axis */
         double pn = sqrt(vdot(perp, perp));
         v3 a = vsub(ctr, vscale(ax, va > 0.0 ? q[8] : (va < 0.0 ? -q[8] : 0.0)));
         if (pn > 1e-300) a = vsub(a, vscale(perp, q[7] / pn));
@@ -247,6 +249,13 @@ static double gjk_segment(const convex_part *cp, v3 e0, v3 e1, v3 *dir, v3 *wa) 
         else {
             int inside = 0;
             v = closest_tetrahedron(&s, &inside);
+            if (inside && cp->prim && lb > 0.0) {
+                /* a smooth part's simplex can flatten until round-off puts the origin "inside";
+                 * lb > 0 proves it is not: restart from the latest support point */
+                s.w[0] = w; s.a[0] = a; s.b[0] = b; s.n = 1;
+                v = w;
+                continue;
+            }
             if (inside) { lb = 0.0; *dir = V3(0, 0, 0); break; }
         }
     }
