@@ -18,12 +18,16 @@ class Contact:
         finger: finger name (``thumb``, ``index``, ``middle``, ``ring``, ``pinky``)
             or ``palm``.
         link: URDF link name that touches (e.g. ``index_distal``, ``palm``).
-        face: index of the object face touched (-1 when not a mesh face); at an edge or a
-            vertex, the lowest-numbered of the faces meeting there.
+        face: index of the object face touched (-1 when not a mesh face, e.g. on an analytic
+            sphere, capsule or cylinder); at an edge or a vertex, the lowest-numbered of the
+            faces meeting there.
         depth: penetration depth, m (>= 0; 0 for a touching contact).
         part: index of the object's collision part touched.
-        feature: what was touched: ``face``, ``edge`` or ``vertex`` (normals at
-            edges and vertices are averaged over the adjacent faces).
+        feature: what was touched: ``face``, ``edge`` or ``vertex``. At a face the normal is
+            the face's; at an edge or a vertex it is the link's surface normal there (the
+            direction between the link's and the object's nearest points, e.g. a capsule's
+            ``(p_object - p_axis) / |p_object - p_axis|``), except for a link overlapping the
+            object (then the mean of the adjacent faces' normals).
     """
 
     point: np.ndarray

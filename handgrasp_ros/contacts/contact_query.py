@@ -38,8 +38,15 @@ Per (link, part) pair within ``margin`` of touching, :meth:`ContactScene.contact
   object surface, and its penetration depth (fcl's per-triangle estimate for a BVH: an
   upper-bound-like figure, not the exact depth; first contacts are found touching, with depth 0).
 
-The face, the feature (face/edge/vertex) and the inward normal come from the part's triangles
-at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`, through its
+Spheres, capsules and cylinders (:func:`analytic_shape`) are queried as the solids themselves:
+coal's ``Sphere`` / ``Capsule`` / ``Cylinder`` (and closed forms in the compiled search), their
+surface point, feature and normal from :func:`primitive_surface`; their tessellation is kept
+for display and for ``use_coal=False``. A box stays its 12-triangle mesh, which is exact.
+
+At an edge or a vertex the inward normal is the link's surface normal at the contact
+(:func:`~handgrasp_ros.contacts.hand_geometry.shape_normal`), the direction between the two
+nearest points. The face, the feature (face/edge/vertex) and the face normal come from the
+part's triangles at that point (:func:`~handgrasp_ros.contacts.surface.nearest_surface_point`, through its
 plane-pruned plain-float form :func:`~handgrasp_ros.contacts.surface.nearest_surface_point_planes`
 on the part's precomputed :class:`~handgrasp_ros.contacts.surface.MeshPlanes`).
 """

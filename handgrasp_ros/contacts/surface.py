@@ -5,7 +5,9 @@ contact is minus the mean outward normal of the distinct face planes meeting at 
 one plane -> ``face``, two -> ``edge``, three or more -> ``vertex``. At a sharp vertex the plain
 mean can lean outside one of the faces; then the min-norm point of the convex hull of the face
 normals is used instead (the "most central" average: every face normal has a positive dot
-product with it, so a small step along the inward normal enters a convex solid).
+product with it, so a small step along the inward normal enters a convex solid). That mean is
+the object's side only: a contact's normal at an edge or a vertex is the touching link's
+surface normal (:meth:`~handgrasp_ros.contacts.contact_query.ContactScene.surface_contact`).
 """
 
 from __future__ import annotations

@@ -162,8 +162,9 @@ class GraspObject:
     kind: "box", "sphere", "cylinder", "capsule", "polyhedron", "mesh" or "ycb".
     params: the defining dimensions of a primitive, m, object frame (e.g. ``{"radius": 0.03}``
         for a sphere, ``{"radius": r, "length": l}`` for a cylinder or capsule along z,
-        ``{"size": [x, y, z]}`` for a box), so a consumer may use an exact primitive (fcl)
-        instead of the tessellated parts; empty for meshes.
+        ``{"size": [x, y, z]}`` for a box): the contact queries use the exact solid (coal's
+        primitives) instead of the tessellated parts, and mass, volume, centroid and
+        characteristic length are the closed forms; empty for meshes.
 
     Build objects with the constructors of :mod:`handgrasp_ros.objects` (or
     :meth:`from_parts`), which compute mass and centroid; the bare constructor only checks

@@ -1,13 +1,16 @@
 """Primitive objects: box, sphere, cylinder, capsule.
 
-Each is a single watertight triangle mesh in its own object frame, centred on the origin
-(the centre of mass), built with :mod:`trimesh.creation`. Dimensions are metres; cylinders and
-capsules have their axis along the object's z. Tessellations are fine enough that the mesh
-volume is within 0.5% of the closed form (box exact; cylinder 64 sections: -0.16%; sphere
-icosphere subdivisions 4: -0.22%; capsule 64 x 64: -0.2%).
+Each keeps its defining dimensions in ``params`` and carries a watertight triangle mesh in its
+own object frame, centred on the origin (the centre of mass), built with
+:mod:`trimesh.creation`, for display. Dimensions are metres; cylinders and capsules have their
+axis along the object's z. The contact queries use the analytic solid (sphere, capsule,
+cylinder; see :func:`handgrasp_ros.contacts.contact_query.analytic_shape`; a box's mesh is its
+exact polyhedron), not the tessellation (cylinder 64 sections: volume -0.16%; sphere icosphere
+subdivisions 4: -0.22%, faces up to 4.5e-5 m inside at r = 0.03 m; capsule 64 x 64: -0.2%).
 
 Mass is ``mass`` (kg) when given (not ``None`` and not 0), else ``density`` (kg/m^3) times the
-**mesh** volume, so mass and collision geometry agree. ``pose`` is ``T_palm_object`` (4x4),
+closed-form volume (:func:`handgrasp_ros.objects.body.primitive_volume`), so mass and the
+solid the contacts see agree. ``pose`` is ``T_palm_object`` (4x4),
 identity when ``None``.
 """
 
