@@ -83,8 +83,16 @@ def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
     settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"])
     box = load_object(dict(next(s for s in demo["objects"] if s["name"] == "box")))
     ev = evaluate_grasp(kin, box, settings)
+    from handgrasp_ros.contacts.surface import nearest_surface_point
+
+    part = box.parts_in_palm()[0]
+    # the contacts as they were when this was found: at the box's edges the mean of the faces'
+    # normals (with the capsule normals of issue 13 this box is a grasp that does not hold)
+    c64 = [c if c.feature == "face" else dataclasses.replace(c, normal=nearest_surface_point(
+        c.point, np.asarray(part.triangles), np.asarray(part.face_normals)).inward_normal) for c in ev.result.contacts]
+    exact = analyse_contacts(kin, box, c64, ev.angles, settings)
     c32 = []
-    for c in ev.result.contacts:
+    for c in c64:
         n = c.normal.astype(np.float32).astype(float)
         c32.append(dataclasses.replace(c, point=c.point.astype(np.float32).astype(float), normal=n / np.linalg.norm(n)))
     fallbacks = []
@@ -95,4 +103,4 @@ def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
     finally:
         ct._osqp_tension = orig
     assert not fallbacks and r.holds and r.tension.feasible
-    assert r.tension.total_N == pytest.approx(ev.result.tension.total_N, rel=1e-4)
+    assert exact.holds and r.tension.total_N == pytest.approx(exact.tension.total_N, rel=1e-4)
