@@ -15,6 +15,9 @@ distances, and the compiled nearest-surface lookup); ``python_*`` is the same se
 (``FirstContactSolver.compiled = False``, the surface lookup in Python too), timed side by side on
 the same objects.
 
+Then a sphere, a capsule and a cylinder (``sphere_*``, ``capsule_*``, ``cylinder_*``), searched on
+the analytic solids (closed-form distances; GJK on the cylinder's support function).
+
 ``python -m bench.bench_first_contact`` prints the figures; :func:`run` returns them.
 """
 
@@ -60,6 +63,16 @@ class _PythonSearch:
             self.solver.compiled = True
 
 
+def _primitives() -> dict:
+    """A sphere, a capsule and a cylinder (axis along the palm's y) in front of and under the
+    fingers, where every finger but the thumb closes on them."""
+    from handgrasp_ros.objects import capsule, cylinder, sphere
+
+    across = pose_from_position_rpy([0.08, 0.0, -0.05], [1.5708, 0.0, 0.0])
+    return {"sphere": sphere(0.03, pose=pose_from_position_rpy([0.08, 0.0, -0.05])),
+            "capsule": capsule(0.02, 0.06, pose=across), "cylinder": cylinder(0.025, 0.08, pose=across)}
+
+
 def run(n_objects: int = 100) -> dict:
     kin = HandKinematics()
     solver = FirstContactSolver(kin)
@@ -87,6 +100,13 @@ def run(n_objects: int = 100) -> dict:
         "grid_median_ms": 1e3 * float(np.median(grid)),
         "grid_over_ours": float(np.median(grid) / np.median(ours)),
     }
+    # analytic primitives (issue 13: the solid, not its tessellation), under the open hand
+    for name, obj in _primitives().items():
+        solver.scene(obj)
+        hc = solver.close_hand(obj)
+        out[f"{name}_fingers_touching"] = sum(r.s_contact is not None for r in hc.results.values())
+        out[f"{name}_ours_median_ms"] = 1e3 * _median_time(lambda: solver.close_hand(obj), repeat=21)
+        out[f"{name}_python_median_ms"] = 1e3 * _median_time(lambda: python.close_hand(obj), repeat=11)
     ycb = DATA / "ycb" / "YcbPear"
     if ycb.is_dir():
         pear = load_ycb(ycb, pose=pose_from_position_rpy([0.08, 0.0, -0.10]))
