@@ -6,7 +6,9 @@
 
 Why two collision libraries:
 
-* **convex object parts** (convex polyhedra, primitives, the parts of a convex decomposition)
+* **analytic object parts** (one sphere, capsule or cylinder, :func:`analytic_shape`) are coal's
+  ``Sphere`` / ``Capsule`` / ``Cylinder``, queried as the solids themselves;
+* **convex object parts** (convex polyhedra, boxes, the parts of a convex decomposition)
   are ``coal.Convex`` hulls, queried against the primitive link shapes with coal's GJK/EPA
   (``coal.ComputeDistance``): exact (it agrees with an independent separating-axis /
   point-triangle reference to ~1e-16 m on thousands of random capsule poses, penetrating ones
