@@ -211,3 +211,52 @@ def test_primitive_mass_properties_are_closed_forms():
     assert sphere(r).characteristic_length == r
     assert cylinder(r, l).characteristic_length == pytest.approx(math.hypot(r, l / 2), rel=1e-15)
     assert capsule(r, l).characteristic_length == pytest.approx(l / 2 + r, rel=1e-15)
+
+
+def _rim_reference(e0, e1, cc, a, R):
+    """The exact nearest points of a segment and a circle (centre cc, unit normal a, radius R):
+    the point-to-circle distance ``hypot(rho - R, z)`` minimised along the segment (dense
+    sampling, then a bounded scalar minimisation), its circle point radially."""
+    from scipy.optimize import minimize_scalar
+
+    def dist(t):
+        p = e0 + t * (e1 - e0)
+        z = float((p - cc) @ a)
+        return math.hypot(float(np.linalg.norm(p - cc - z * a)) - R, z)
+
+    ts = np.linspace(0.0, 1.0, 4001)
+    k = int(np.argmin([dist(t) for t in ts]))
+    t = minimize_scalar(dist, bounds=(ts[max(k - 1, 0)], ts[min(k + 1, 4000)]), method="bounded",
+                        options={"xatol": 1e-14}).x
+    p = e0 + t * (e1 - e0)
+    radial = p - cc - float((p - cc) @ a) * a
+    return p, cc + R * radial / np.linalg.norm(radial)
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
+def test_cylinder_rim_normals_are_the_capsule_normal(kin, compiled):
+    """At a cylinder's rim (an edge) the normal is the capsule's, within 1e-6 rad of the exact
+    segment-circle nearest points (GJK's witness on the curved rim alone is ~1e-2 rad off)."""
+    solver = FirstContactSolver(kin)
+    rng = np.random.default_rng(91)
+    rims, worst = 0, 0.0
+    for _ in range(40):
+        obj = _random_object(rng, "cylinder")
+        c, a = obj.pose[:3, 3], obj.pose[:3, 2]
+        L, R = obj.params["length"], obj.params["radius"]
+        for name, r in _search(solver, obj, compiled).results.items():
+            if r.status != CONTACT:
+                continue
+            f = solver.fingers[name]
+            angles = {j.name: float(x) for j, x in zip(f.joints, r.angles)}
+            for ct in r.contacts:
+                if ct.feature != "edge":
+                    continue
+                e0, e1, _rad = capsule_axis(solver.hand, ct.link, angles)
+                cc = c + math.copysign(0.5 * L, float((ct.point - c) @ a)) * a
+                p, q = _rim_reference(e0, e1, cc, a, R)
+                worst = max(worst, _angle(ct.normal, q - p))
+                assert np.linalg.norm(ct.point - q) < 1e-8
+                rims += 1
+    assert rims >= 10
+    assert worst < 1e-6, worst

@@ -184,7 +184,7 @@ typedef struct {
 enum { PRIM_MESH = 0, PRIM_SPHERE = 1, PRIM_CAPSULE = 2, PRIM_CYLINDER = 3 };
 
 /* the point of the part minimising v . a (its support along -v) */
-static v3 part_support(const convex_part *c, v3 v) {
+static inline v3 part_support(const convex_part *c, v3 v) {
     if (c->prim) { /* a cylinder (spheres and capsules have closed forms, see part_distance) */
         const double *q = c->prim;
         v3 ctr = V3(q[1], q[2], q[3]), ax = V3(q[4], q[5], q[6]);
@@ -211,7 +211,7 @@ static v3 part_support(const convex_part *c, v3 v) {
  * intersect), the unit direction segment -> part in *dir (zero when unknown). On vertices GJK
  * ends on the exact nearest feature; on a cylinder (smooth) it converges to the 1e-12 criterion
  * below or its iteration cap, the bound staying a bound either way. */
-static double gjk_segment(const convex_part *cp, v3 e0, v3 e1, v3 *dir, v3 *wa) {
+static inline double gjk_segment(const convex_part *cp, v3 e0, v3 e1, v3 *dir, v3 *wa) {
     simplex s;
     v3 mid = vscale(vadd(e0, e1), 0.5);
     s.n = 1;
@@ -646,9 +646,9 @@ PyDoc_STRVAR(search_doc,
 "(verts, offsets, spheres, tris, tri_spheres, leaf_spheres, leaf_start, part_leaves, prims)).\n"
 "code 0: link j is within tol (m) of the object at fold s (d: its distance lower bound, m);\n"
 "code 1: no contact up to s_max. evals: distance evaluations. near (code 0): at s, every\n"
-"(link, part, distance, part point, capsule normal) within margin (m) of touching, link by\n"
-"link; the capsule normal (unit, towards the part; zeros when undefined) points from the\n"
-"capsule's axis to the part point.");
+"(link, part, distance, part point, capsule normal, axis ends e0 + e1 as 6 floats) within\n"
+"margin (m) of touching, link by link; the capsule normal (unit, towards the part; zeros when\n"
+"undefined) points from the capsule's axis to the part point.");
 
 static PyObject *search(PyObject *self, PyObject *args) {
     (void)self;
@@ -737,7 +737,8 @@ static PyObject *search(PyObject *self, PyObject *args) {
                 v3 nl = vsub(wa, pa);
                 double nn = sqrt(vdot(nl, nl));
                 nl = nn > 1e-3 * L[1] ? vscale(nl, 1.0 / nn) : V3(0, 0, 0);
-                PyObject *item = Py_BuildValue("(iid(ddd)(ddd))", j, p, d, wa.x, wa.y, wa.z, nl.x, nl.y, nl.z);
+                PyObject *item = Py_BuildValue("(iid(ddd)(ddd)(dddddd))", j, p, d, wa.x, wa.y, wa.z, nl.x, nl.y,
+                                               nl.z, e0.x, e0.y, e0.z, e1.x, e1.y, e1.z);
                 if (!item || PyList_Append(near, item) < 0) { Py_XDECREF(item); Py_DECREF(near); goto done; }
                 Py_DECREF(item);
             }

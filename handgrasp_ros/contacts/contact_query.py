@@ -235,6 +235,38 @@ def primitive_surface(prim: tuple, x: np.ndarray, tol: float) -> tuple[np.ndarra
     return y, -u, "face"
 
 
+def rim_nearest(prim: tuple, x: np.ndarray, e0, e1) -> tuple[np.ndarray, np.ndarray]:
+    """A cylinder's rim point nearest the segment ``e0 e1`` (palm frame, m), starting from its
+    rim point ``x``, and the unit direction from the segment's nearest point to it (the
+    capsule's normal there): the squared distance from the rim point at angle ``phi`` to the
+    segment, minimised over ``phi`` within 0.05 rad of ``x`` (a GJK witness is far closer)."""
+    from scipy.optimize import minimize_scalar
+
+    _kind, c, a, r, h = prim
+    e0, e1 = np.asarray(e0, dtype=float), np.asarray(e1, dtype=float)
+    cc = c + (h if float((x - c) @ a) >= 0.0 else -h) * a
+    u = x - cc - float((x - cc) @ a) * a
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    d = e1 - e0
+    dd = float(d @ d)
+
+    def pair(phi: float) -> tuple[np.ndarray, np.ndarray]:
+        q = cc + r * (math.cos(phi) * u + math.sin(phi) * v)
+        t = 0.0 if dd <= 0.0 else min(1.0, max(0.0, float((q - e0) @ d) / dd))
+        return q, e0 + t * d
+
+    def f(phi: float) -> float:
+        q, s = pair(phi)
+        return float((q - s) @ (q - s))
+
+    res = minimize_scalar(f, bounds=(-0.05, 0.05), method="bounded", options={"xatol": 1e-13})
+    phi = float(res.x) if res.fun <= f(0.0) else 0.0
+    q, s = pair(phi)
+    n = q - s
+    return q, n / np.linalg.norm(n)
+
+
 def _any_perpendicular(a: np.ndarray) -> np.ndarray:
     t = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     v = t - (t @ a) * a
@@ -376,6 +408,8 @@ class ContactScene:
             l: (l.split("_")[0] if l.split("_")[0] in FINGER_NAMES else "palm") for l in hand.shapes
         }
         self._dreq = coal.DistanceRequest()
+        if self.analytic is not None:  # a curved solid: GJK converges only asymptotically, so
+            self._dreq.gjk_tolerance = 1e-10  # tighten its stop (1e-6 by default) for exact witnesses
         self._dres = coal.DistanceResult()
         self._fcl_req = fcl.DistanceRequest()
         self.parts: list[_Part] = []
@@ -658,10 +692,17 @@ class ContactScene:
                 continue
             sd, point, k, wl = best
             nl = shape_normal(lo.shapes[k], lo.poses[k], point, wl, sd)
-            out.append(self.surface_contact(link, part.index, point, sd, nl))
+            axis = None
+            sh = lo.shapes[k]
+            if sh.kind == "capsule" and part.prim is not None:
+                (cx, cy, cz), qs = lo.poses[k]
+                hx, hy, hz = quat_rotate(qs, (0.0, 0.0, sh.half_length))
+                axis = ((cx - hx, cy - hy, cz - hz), (cx + hx, cy + hy, cz + hz))
+            out.append(self.surface_contact(link, part.index, point, sd, nl, axis))
         return out
 
-    def surface_contact(self, link: str, part: int, point, sd: float = 0.0, link_normal=None) -> Contact:
+    def surface_contact(self, link: str, part: int, point, sd: float = 0.0, link_normal=None,
+                        link_axis=None) -> Contact:
         """The contact of ``link`` with object part ``part`` at its nearest ``point`` there (palm
         frame; ``sd``: their signed distance, m), depth ``max(0, -sd)``.
 
@@ -672,19 +713,23 @@ class ContactScene:
         object: the direction between the two nearest points, see :func:`shape_normal`) when
         given and the two are not overlapping deeper than :data:`LINK_NORMAL_DEPTH` (a deep
         overlap has no nearest points: its coal witness is a penetration point), else the mean
-        of the faces meeting there."""
+        of the faces meeting there. ``link_axis``: a capsule link's axis ends (palm frame, m);
+        at a cylinder's rim the nearest points are then polished (:func:`rim_nearest`), as a
+        GJK witness on a curved edge is only converged to its tolerance."""
         p = self.parts[part]
         if p.prim is not None:
             x, n, feature = primitive_surface(p.prim, np.asarray(point, dtype=float), ON_SURFACE_TOL)
             face = -1
+            if feature == "edge" and link_axis is not None and sd >= -LINK_NORMAL_DEPTH:
+                x, link_normal = rim_nearest(p.prim, x, *link_axis)
         else:
             sp = nearest_surface_point_planes(point, p.planes)
             x, n, feature, face = sp.point, sp.inward_normal, sp.feature, sp.face
         if feature != "face" and link_normal is not None and sd >= -LINK_NORMAL_DEPTH:
-            ln = np.asarray(link_normal, dtype=float)
-            nn = float(np.linalg.norm(ln))
+            lx, ly, lz = (float(v) for v in link_normal)
+            nn = math.sqrt(lx * lx + ly * ly + lz * lz)
             if nn > 0.0:
-                n = ln / nn
+                n = np.array((lx / nn, ly / nn, lz / nn))
         return Contact(point=x, normal=n, finger=self.finger_of_link.get(link, "palm"),
                        link=link, face=face, depth=max(0.0, -sd), part=part, feature=feature)
 

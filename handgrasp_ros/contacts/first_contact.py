@@ -650,11 +650,12 @@ class FirstContactSolver:
         if code == 1:
             return FingerContactResult(f.name, NO_CONTACT, None, f.ratios * s_max, (), None, evals,
                                        f"{f.name}: no contact up to s = {s_max:g}")
-        if any(dn <= 0.0 for _j, _p, dn, _x, _n in near):  # only at the open hand: overlap depths are coal's
+        if any(item[2] <= 0.0 for item in near):  # only at the open hand: overlap depths are coal's
             self._place_finger_planar(scene, f, s)
             overlap = self._open_overlap(scene, f, j, d, evals) if s == 0.0 else None
             return overlap or self._result(scene, f, s, j, mode, evals)
-        contacts = [scene.surface_contact(f.links[jn], pn, x, 0.0, n if any(n) else None) for jn, pn, _dn, x, n in near]
+        contacts = [scene.surface_contact(f.links[jn], pn, x, 0.0, n if any(n) else None, (e[:3], e[3:]))
+                    for jn, pn, _dn, x, n, e in near]
         return self._finish(f, s, j, mode, evals, contacts)
 
     def _search_planar(self, scene: ContactScene, f: _Finger, s_max: float, mode: str) -> FingerContactResult:
