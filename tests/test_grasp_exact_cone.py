@@ -128,11 +128,14 @@ def _evaluate(shape: str, mu: float, facets: int, gravity, cone: str, **kw):
 
 
 def test_issue_sphere_least_tension_pyramid_over_limit_exact_holds():
-    # the issue's figures (an independent SOCP): pyramid 58.99 N, exact cone 32.35 N at 4 facets, mu 0.3
+    # issue 13's case, 4 facets, mu 0.3. Its figures (an independent SOCP: pyramid 58.99 N, exact
+    # cone 32.35 N) were taken on the icosphere the sphere used to be; on the analytic sphere the
+    # contacts move and the figures are 60.70 / 31.56 N. The exact value is checked independently
+    # below: the 1024-facet pyramid's least tension converges to it from above.
     pyr = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "pyramid", wearer_max_cable_force_N=1e4)
-    assert pyr.cone_decided == "pyramid" and pyr.tension.total_N == pytest.approx(58.99, abs=0.01)
+    assert pyr.cone_decided == "pyramid" and pyr.tension.total_N == pytest.approx(60.70, abs=0.01)
     ex = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "exact")
-    assert ex.cone_decided == "exact" and ex.tension.total_N == pytest.approx(32.35, abs=0.01)
+    assert ex.cone_decided == "exact" and ex.tension.total_N == pytest.approx(31.56, abs=0.01)
     # with the default 40 N limit the pyramid says "over the limit"; the exact cone overturns it
     r = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "pyramid")
     assert r.pyramid_reason_code.value == "tension_over_limit"
@@ -188,7 +191,7 @@ def test_bad_cone_is_refused_and_cli_option():
     import json
 
     d = json.loads(out.stdout)
-    assert d["cone"] == "exact" and d["cone_decided"] == "exact" and d["tension"]["total_N"] == pytest.approx(32.35, abs=0.01)
+    assert d["cone"] == "exact" and d["cone_decided"] == "exact" and d["tension"]["total_N"] == pytest.approx(31.56, abs=0.01)
 
 
 def test_cone_rows_are_block_sparse_and_linear_in_k():

@@ -89,9 +89,10 @@ def test_soft_finger_tension_is_the_virtual_work_of_force_and_torsion(kin):
 
 
 def test_issue_example_pinky_tension_drops_with_torsion(kin):
-    # the issue: soft-finger sphere at (0.065, 0, -0.055), gravity (0, -1, 0): pinky 7.10 -> 6.42 N
+    # issue 13: soft-finger sphere at (0.065, 0, -0.055), gravity (0, -1, 0): pinky 7.10 -> 6.42 N on
+    # the icosphere the sphere used to be; on the analytic sphere 7.05 -> 6.35 N (the same ~10 %)
     r = _sphere(kin).result
-    assert r.tension.tensions_N["pinky"] == pytest.approx(6.42, abs=0.01)
+    assert r.tension.tensions_N["pinky"] == pytest.approx(6.35, abs=0.01)
     # without the torsion term (omega_s left out) the balance gives the old 7.10 N
     from handgrasp_ros.evaluation import cable_excursion_per_fold as cx, fold_jacobians
     from handgrasp_ros.grasp import analyse_grasp
@@ -101,4 +102,4 @@ def test_issue_example_pinky_tension_drops_with_torsion(kin):
     r0 = analyse_grasp(ev.result.contacts, obj.centroid_palm, obj.mass, j_s=fold_jacobians(kin, ev.result.contacts, ev.angles),
                        dx_ds=cx(kin), gravity_direction=(0, -1, 0), mu=0.5, model="soft_finger",
                        characteristic_length=obj.characteristic_length)
-    assert r0.tension.tensions_N["pinky"] == pytest.approx(7.10, abs=0.01)
+    assert r0.tension.tensions_N["pinky"] == pytest.approx(7.05, abs=0.01)
