@@ -40,7 +40,10 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
         ("share/" + package_name + "/msg_examples", glob("msg_examples/*.yaml")),
-    ],
+        # YCB collision meshes and masses (CC BY 4.0): ycb: objects resolve against share/.../data/ycb
+        ("share/" + package_name + "/data/ycb", glob("data/ycb/LICENSE*") + glob("data/ycb/README*")),
+    ]
+    + [("share/" + package_name + "/" + d, sorted(glob(d + "/*"))) for d in sorted(glob("data/ycb/Ycb*"))],
     install_requires=["setuptools"],
     ext_modules=[ADVANCE, NNLS],
     zip_safe=False,

@@ -1,7 +1,7 @@
 # The demo (make demo): objects closed in turn, under one gravity direction.
 # Every object is a flat spec of handgrasp_ros.objects.load_object (SI units, palm frame);
-# entries with `ycb: true` need ../shared/data/ycb and are skipped when it is absent
-# (their mesh_path is relative to that folder).
+# entries with `ycb: true` are YCB objects shipped in data/ycb/ (CC BY 4.0, see its LICENSE);
+# their mesh_path is relative to that folder (skipped, with the reason, if it is absent).
 gravity_direction: [0.0, -1.0, 0.0]   # the hand held thumb up (a cup's axis vertical)
 mu: 0.5
 wearer_max_cable_force_N: 200.0

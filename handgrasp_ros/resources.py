@@ -8,7 +8,7 @@ _SRC_ROOT = Path(__file__).resolve().parents[1]
 
 
 def share_dir() -> Path:
-    """The folder holding ``config/``, ``urdf/`` and ``msg_examples/``.
+    """The folder holding ``config/``, ``urdf/``, ``msg_examples/`` and ``data/``.
 
     In a source checkout that is the repository root; in a colcon install it is
     ``<prefix>/share/handgrasp_ros`` (found through the ament index when present).
@@ -27,3 +27,8 @@ def share_dir() -> Path:
 
 def default_hand_config() -> Path:
     return share_dir() / "config" / "raptor_hand.yaml"
+
+
+def ycb_dir() -> Path:
+    """The YCB objects the package ships (collision meshes and masses, CC BY 4.0: see data/ycb/LICENSE)."""
+    return share_dir() / "data" / "ycb"

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED_DATA = REPO.parent / "shared" / "data"
+YCB_ROOT = REPO / "data" / "ycb"
 
 
 @pytest.fixture(scope="session")
@@ -16,11 +16,10 @@ def repo() -> Path:
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    """../shared/data (real meshes); tests using it skip when it is absent (a user's clone)."""
-    if not SHARED_DATA.is_dir():
-        pytest.skip(f"test data folder {SHARED_DATA} is absent")
-    return SHARED_DATA
+def ycb_root() -> Path:
+    """The YCB collision meshes and masses shipped in data/ycb/ (CC BY 4.0)."""
+    assert (YCB_ROOT / "YcbTennisBall" / "collision_vhacd.obj").is_file(), f"{YCB_ROOT} is incomplete"
+    return YCB_ROOT
 
 
 @pytest.fixture(scope="session")

@@ -129,8 +129,8 @@ def test_penetrating_contact_has_depth(kin, hand):
     np.testing.assert_allclose(c.normal, [0, 0, -1], atol=1e-9)
 
 
-def test_ycb_parts_give_contacts_on_the_right_part(kin, hand, shared_data):
-    obj = load_ycb(shared_data / "ycb" / "YcbMustardBottle", pose=_translation([0.09, 0.0, -0.04]))
+def test_ycb_parts_give_contacts_on_the_right_part(kin, hand, ycb_root):
+    obj = load_ycb(ycb_root / "YcbMustardBottle", pose=_translation([0.09, 0.0, -0.04]))
     assert len(obj.collision_parts) > 1
     scene = ContactScene(hand, obj)
     angles = dict(zip(kin.joint_names, kin.angles_from_folds(0.25)))
@@ -223,10 +223,10 @@ def test_coal_and_fcl_scenes_give_the_same_contacts(kin, hand):
             assert inside_convex(part, c.point + 1e-4 * c.normal) and not inside_convex(part, c.point - 1e-4 * c.normal)
 
 
-def test_nearest_surface_point_bounds_give_the_same_answer(shared_data):
+def test_nearest_surface_point_bounds_give_the_same_answer(ycb_root):
     from handgrasp_ros.contacts.surface import triangle_bounds
 
-    mesh = load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0]
+    mesh = load_ycb(ycb_root / "YcbPear").collision_parts[0]
     tri, nrm = np.asarray(mesh.triangles), np.asarray(mesh.face_normals)
     bounds = triangle_bounds(tri)
     rng = np.random.default_rng(3)
@@ -276,9 +276,9 @@ def test_plane_pruned_nearest_surface_point_agrees(compiled):
 
 
 @pytest.mark.parametrize("compiled", [True, False])
-def test_plane_pruned_nearest_surface_point_agrees_on_ycb(shared_data, compiled):
+def test_plane_pruned_nearest_surface_point_agrees_on_ycb(ycb_root, compiled):
     """The same on the 1006-face YCB pear."""
-    _check_nearest_surface_point([load_ycb(shared_data / "ycb" / "YcbPear").collision_parts[0]], compiled,
+    _check_nearest_surface_point([load_ycb(ycb_root / "YcbPear").collision_parts[0]], compiled,
                                  np.random.default_rng(12))
 
 

@@ -101,8 +101,8 @@ def test_cli_table_on_a_seeded_polyhedron():
         assert finger in proc.stdout
 
 
-def test_cli_json_on_a_ycb_object(shared_data):
-    proc = _cli("ycb:YcbTennisBall", "--ycb-root", str(shared_data / "ycb"), "--position", "0.06", "0", "-0.05", "--json")
+def test_cli_json_on_a_ycb_object(ycb_root):
+    proc = _cli("ycb:YcbTennisBall", "--ycb-root", str(ycb_root), "--position", "0.06", "0", "-0.05", "--json")
     assert proc.returncode == 0, proc.stderr
     d = json.loads(proc.stdout)
     assert d["object"]["mass_kg"] == pytest.approx(0.058)

@@ -362,11 +362,11 @@ def test_non_convex_parts_coal_bvh_with_hull_bound(kin, x, z):
     assert touched >= 2
 
 
-def test_ycb_pear_closes_every_finger_certified(kin, solver, shared_data):
+def test_ycb_pear_closes_every_finger_certified(kin, solver, ycb_root):
     """The non-convex ~1000-face YCB pear placed under the open hand: all five fingers touch."""
     from handgrasp_ros.objects import load_ycb
 
-    pear = load_ycb(shared_data / "ycb" / "YcbPear", pose=_at([0.08, 0.0, -0.10]))
+    pear = load_ycb(ycb_root / "YcbPear", pose=_at([0.08, 0.0, -0.10]))
     hc = solver.close_hand(pear)
     scene = solver.scene(pear)
     assert all(r.status == CONTACT for r in hc.results.values())

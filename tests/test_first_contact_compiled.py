@@ -234,8 +234,8 @@ def test_compiled_search_agrees_with_python_on_a_non_convex_part(kin, x, z):
 
 @pytest.mark.parametrize("name,position", [("YcbBanana", [0.09, 0.0, -0.06]), ("YcbPear", [0.08, 0.0, -0.10]),
                                            ("YcbHammer", [0.09, 0.0, -0.06])])
-def test_compiled_search_agrees_with_python_on_ycb(kin, shared_data, name, position):
-    obj = load_ycb(shared_data / "ycb" / name, pose=_at(position), with_visual=False)
+def test_compiled_search_agrees_with_python_on_ycb(kin, ycb_root, name, position):
+    obj = load_ycb(ycb_root / name, pose=_at(position), with_visual=False)
     assert _compare(kin, [obj], 2e-3) >= 1
 
 

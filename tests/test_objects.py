@@ -25,15 +25,13 @@ from handgrasp_ros.objects import (
     sphere,
 )
 
-DATA = (Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
-RAPTOR = DATA / "raptor_hand"
-YCB = DATA / "ycb"
+# The Raptor STLs are CC BY-NC: never shipped; the tests on them run only beside that data folder.
+RAPTOR = (Path(__file__).resolve().parents[2] / "shared" / "data" / "raptor_hand").resolve()
+YCB = Path(__file__).resolve().parents[1] / "data" / "ycb"  # shipped (CC BY 4.0)
 
 needs_raptor = pytest.mark.skipif(
-    not RAPTOR.is_dir(), reason=f"test data absent: {RAPTOR} (the shared data folder beside the repo)"
-)
-needs_ycb = pytest.mark.skipif(
-    not YCB.is_dir(), reason=f"test data absent: {YCB} (the shared data folder beside the repo)"
+    not RAPTOR.is_dir(),
+    reason=f"Raptor STLs absent: {RAPTOR} (CC BY-NC, not redistributed with the repo)",
 )
 
 
@@ -253,7 +251,6 @@ YCB_TABLE = {
 }
 
 
-@needs_ycb
 @pytest.mark.parametrize("folder", sorted(YCB_TABLE))
 def test_ycb_parts_and_masses(folder):
     n_parts, mass = YCB_TABLE[folder]
@@ -264,9 +261,14 @@ def test_ycb_parts_and_masses(folder):
     assert obj.name == folder and obj.kind == "ycb"
 
 
-@needs_ycb
-def test_ycb_visual_separate_from_collision():
-    obj = load_ycb(YCB / "YcbBanana")
+def test_ycb_visual_separate_from_collision(tmp_path):
+    # The scanned visual meshes are not shipped: a YCB folder with a 20480-face stand-in
+    import shutil
+
+    banana = tmp_path / "YcbBanana"
+    shutil.copytree(YCB / "YcbBanana", banana)
+    trimesh.creation.icosphere(subdivisions=5, radius=0.05).export(banana / "textured_simple_reoriented.obj")
+    obj = load_ycb(banana)
     assert obj.visual is not None
     assert len(obj.visual.faces) > 10000
     assert sum(len(p.faces) for p in obj.collision_parts) == 160
@@ -275,7 +277,8 @@ def test_ycb_visual_separate_from_collision():
     hi = np.max([p.bounds[1] for p in obj.collision_parts], axis=0)
     assert np.all(obj.centroid > lo) and np.all(obj.centroid < hi)
     assert load_ycb(YCB / "YcbHammer").visual is None  # no visual file in that folder
-    assert load_ycb(YCB / "YcbBanana", mass=0.5, with_visual=False).mass == 0.5
+    assert load_ycb(banana, mass=0.5, with_visual=False).mass == 0.5
+    assert load_ycb(banana, with_visual=False).visual is None
 
 
 # ---------------------------------------------------------------------- mesh errors
@@ -425,11 +428,21 @@ def test_load_object_mesh_relative_to_base_dir(tmp_path):
     assert obj.mass == pytest.approx(1000 * 2 * 0.02**3)
 
 
-@needs_ycb
+def test_ycb_bare_folder_name_resolves_to_the_shipped_objects(tmp_path, monkeypatch):
+    """mesh_path: YcbTennisBall from any working directory: the copy in data/ycb (its urdf mass)."""
+    monkeypatch.chdir(tmp_path)
+    obj = load_object({"shape": "ycb", "mesh_path": "YcbTennisBall"})
+    assert obj.mass == pytest.approx(0.058)
+    assert sum(len(p.faces) for p in obj.collision_parts) == 624
+    (tmp_path / "YcbTennisBall").mkdir()  # a folder where given wins (then it lacks the mesh)
+    with pytest.raises(ObjectError, match="missing collision_vhacd.obj"):
+        load_object({"shape": "ycb", "mesh_path": "YcbTennisBall"})
+
+
 def test_load_object_ycb_via_string():
     obj = load_object(parse_object_string("ycb:YcbMustardBottle", ycb_root=YCB))
     assert len(obj.collision_parts) == 4 and obj.mass == pytest.approx(0.603)
-    assert obj.visual is not None
+    assert obj.visual is None  # the shipped folders hold the collision meshes only
 
 
 def test_load_object_ignores_irrelevant_declared_fields():

@@ -4,7 +4,7 @@ Examples::
 
     handgrasp evaluate cylinder:radius=0.035,length=0.1 --position 0.065 0 -0.052 --rpy 1.5708 0 0
     handgrasp evaluate polyhedron:seed=7 --position 0.07 0 -0.045 --json
-    handgrasp evaluate ycb:YcbTennisBall --ycb-root ../shared/data/ycb --gravity 0 -1 0
+    handgrasp evaluate ycb:YcbTennisBall --gravity 0 -1 0
 
 Exit code 0 for every analysed grasp (even one that does not hold); 2 with one line on
 stderr for bad input (a bad object, file or parameter).
@@ -20,8 +20,9 @@ from pathlib import Path
 from typing import Sequence
 
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.resources import ycb_dir
 
-DEFAULT_YCB_ROOT = Path("../shared/data/ycb")
+DEFAULT_YCB_ROOT = ycb_dir()  # the objects shipped in data/ycb/
 
 
 def build_parser() -> argparse.ArgumentParser:

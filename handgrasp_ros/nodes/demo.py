@@ -24,7 +24,7 @@ from typing import Any
 import yaml
 
 from handgrasp_ros.nodes.process import NodeProcess
-from handgrasp_ros.resources import share_dir
+from handgrasp_ros.resources import share_dir, ycb_dir
 
 NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node")
 #: Nodes whose object is swapped for each demo object.
@@ -263,7 +263,7 @@ def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     t_start = time.monotonic()
     root = share_dir()
-    ycb_root = (root.parent / "shared" / "data" / "ycb")
+    ycb_root = ycb_dir()
     cfg, runs, skipped = load_demo_config(root / "config" / "demo.yaml", ycb_root)
     OUT.mkdir(exist_ok=True)
     logs = OUT / "logs"

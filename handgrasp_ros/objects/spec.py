@@ -215,7 +215,18 @@ def load_object(spec: Mapping[str, Any], base_dir: Path | None = None) -> GraspO
             name=name, **common,
         )
     # ycb
-    return load_ycb(_path(spec, "mesh_path", base_dir), mass=mass_arg, pose=pose, name=name)
+    return load_ycb(_ycb_folder(_path(spec, "mesh_path", base_dir)), mass=mass_arg, pose=pose, name=name)
+
+
+def _ycb_folder(p: Path) -> Path:
+    """A relative YCB folder that does not exist where given is looked up among the objects the
+    package ships (``data/ycb/`` of the source tree or of ``share/handgrasp_ros``)."""
+    if p.is_absolute() or p.is_dir():
+        return p
+    from handgrasp_ros.resources import ycb_dir
+
+    shipped = ycb_dir() / p
+    return shipped if shipped.is_dir() else p
 
 
 # ---------------------------------------------------------------------- CLI strings
