@@ -61,13 +61,3 @@ def _fresh_listener_messages(request):
         lst.clear()
         lst.drop_publishers()  # fresh publishers match only the nodes of this test
     yield
-
-
-def pytest_collection_modifyitems(config, items):
-    """Integration tests run real processes over DDS: a test that lost a race with discovery
-    (a first message published before a data path matched) is run once more, the replay tests
-    twice more. Reruns are reported by pytest-rerunfailures in the summary line."""
-    for item in items:
-        if "tests/integration/" in str(item.fspath) and not item.get_closest_marker("flaky"):
-            reruns = 2 if item.fspath.basename == "test_replay.py" else 1
-            item.add_marker(pytest.mark.flaky(reruns=reruns, reruns_delay=1))
