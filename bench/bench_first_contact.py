@@ -1,9 +1,9 @@
-"""Benchmark: first contact of all 5 fingers, ours (certified conservative advancement) vs the study's grid.
+"""Benchmark: first contact of all 5 fingers, ours (certified conservative advancement) vs Hwang 2025's grid.
 
 Same 100 random polyhedra (seeds 0..99, 16 points, half-extents 30 x 25 x 20 mm, centre at
 [0.08, 0, -0.045] m in the palm frame, in front of and under the fingers). Ours: any_link mode,
 capsule links, collision scene built once per object (not timed), exact to 1e-5 m. ``*_evals`` count distance evaluations per hand
-(5 fingers): unlike the times, they do not depend on the machine's load. Grid: the study's
+(5 fingers): unlike the times, they do not depend on the machine's load. Grid: Hwang 2025's
 test along the cam path at theta_1 step 0.02 rad (vectorised numpy, line fingertip). Plus ours on
 a ~1000-face YCB collision mesh when ../shared/data is present: the pear (one non-convex part of
 1006 faces), its model origin at [0.08, 0, -0.10] m, under the open hand, so that all five fingers
@@ -73,9 +73,9 @@ def run(n_objects: int = 100) -> dict:
         hc = solver.close_hand(obj)
         touching += sum(r.s_contact is not None for r in hc.results.values())
         evals.append(sum(r.evaluations for r in hc.results.values()))
-        ours.append(_median_time(lambda: solver.close_hand(obj)))
-        py.append(_median_time(lambda: python.close_hand(obj)))
-        grid.append(_median_time(lambda: [grid_first_contact(kin, obj, f, 0.02) for f in fingers], repeat=3))
+        ours.append(_median_time(lambda obj=obj: solver.close_hand(obj)))
+        py.append(_median_time(lambda obj=obj: python.close_hand(obj)))
+        grid.append(_median_time(lambda obj=obj: [grid_first_contact(kin, obj, f, 0.02) for f in fingers], repeat=3))
     out = {
         "objects": n_objects,
         "faces_median": float(np.median(faces)),

@@ -50,16 +50,16 @@ def _first_contact(ctx) -> dict:
 def _first_contact_figs(r) -> tuple[list[Fig], list[Ratio]]:
     f = [(f"first contact, 5 fingers, ours compiled (median over {r['objects']} polyhedra)", "ms", r["ours_median_ms"]),
          ("first contact, 5 fingers, the same search in Python", "ms", r["python_median_ms"]),
-         ("first contact, 5 fingers, study's grid 0.02 rad", "ms", r["grid_median_ms"])]
-    q = [("study grid / ours (polyhedra)", r["grid_over_ours"], "study's grid search, same objects"),
+         ("first contact, 5 fingers, Hwang 2025 grid 0.02 rad", "ms", r["grid_median_ms"])]
+    q = [("Hwang 2025 grid / ours (polyhedra)", r["grid_over_ours"], "Hwang 2025 grid search, same objects"),
          ("Python search / compiled (polyhedra)", r["python_over_ours"], "the same search in Python, same objects")]
     if "ours_evals_per_hand" in r:
         f.append(("first contact, distance evaluations per hand", "count", r["ours_evals_per_hand"]))
     if "ycb_ours_median_ms" in r:
         f += [(f"first contact on {r['ycb']} ({r['ycb_faces']} faces), ours compiled", "ms", r["ycb_ours_median_ms"]),
               (f"first contact on {r['ycb']}, the same search in Python", "ms", r["ycb_python_median_ms"]),
-              (f"first contact on {r['ycb']}, study's grid", "ms", r["ycb_grid_median_ms"])]
-        q += [(f"study grid / ours ({r['ycb']})", r["ycb_grid_median_ms"] / r["ycb_ours_median_ms"], "study's grid search"),
+              (f"first contact on {r['ycb']}, Hwang 2025 grid", "ms", r["ycb_grid_median_ms"])]
+        q += [(f"Hwang 2025 grid / ours ({r['ycb']})", r["ycb_grid_median_ms"] / r["ycb_ours_median_ms"], "Hwang 2025 grid search"),
               (f"Python search / compiled ({r['ycb']})", r["ycb_python_median_ms"] / r["ycb_ours_median_ms"],
                "the same search in Python")]
     return f, q
@@ -243,7 +243,7 @@ def _nodes_figs(r):
 
 #: (key, title, run, figures, repeats quick, repeats full)
 BENCHES: list[tuple[str, str, Callable, Callable, int, int]] = [
-    ("first_contact", "First contact vs the study's grid", _first_contact, _first_contact_figs, 1, 2),
+    ("first_contact", "First contact vs Hwang 2025's grid", _first_contact, _first_contact_figs, 1, 2),
     ("evaluate", "Full grasp evaluation", _evaluate, _evaluate_figs, 2, 3),
     ("ik", "FABRIK vs damped least squares", _ik, _ik_figs, 2, 3),
     ("grasp_qp", "Force QP vs exact cone vs SLSQP", _qp, _qp_figs, 2, 3),

@@ -1,6 +1,6 @@
-"""The study's grid method for first contact (benchmark baseline only; the core never imports it).
+"""Hwang 2025's grid method for first contact (benchmark baseline only; the core never imports it).
 
-The study's ``fingers[]`` / ``angleCombinationPossibilities[]`` (Wolfram notebook, "WCK
+Hwang 2025's ``fingers[]`` / ``angleCombinationPossibilities[]`` (Wolfram notebook, "WCK
 algorithm"): step the joint angles on a grid and accept the first pose at which
 
 (i)  the fingertip segment (a line from the last joint to the tip, no thickness) crosses a
@@ -17,7 +17,7 @@ Two sweeps, both on the same finger chains as the core (``seg_end = base + L (co
   ``theta_1`` on the grid), i.e. the problem the core's first contact solves, for comparison.
 
 Faces are tested in numpy (Moller-Trumbore, vectorised over grid poses x triangles); the
-inside test uses the face planes, so the solid must be convex (the study's polyhedra are).
+inside test uses the face planes, so the solid must be convex (Hwang 2025's polyhedra are).
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def _accept(finger, thetas: np.ndarray, tri, normals, offsets) -> np.ndarray:
 
 def grid_first_contact(kin, obj: GraspObject, finger: str, step: float = 0.02,
                        theta1_max: float = math.pi / 2) -> float | None:
-    """First fold s on the grid ``theta_1 = 0, step, ...`` (cam-coupled) accepted by the study's
+    """First fold s on the grid ``theta_1 = 0, step, ...`` (cam-coupled) accepted by Hwang 2025's
     test, or None. One vectorised pass over the whole grid."""
     fc = kin.config.finger(finger)
     ratios = fc.joint_per_fold

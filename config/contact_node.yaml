@@ -1,7 +1,7 @@
 contact_node:
   ros__parameters:
     hand_config: ""          # empty: the package's config/raptor_hand.yaml
-    mode: any_link           # any_link | tip_first (the study's rule: the fingertip link must touch first)
+    mode: any_link           # any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
     s_max: 1.0               # largest fold searched for a first contact
     # The object (flat spec of handgrasp_ros.objects.load_object; SI units, palm frame).
     # Default: a cup-sized cylinder, axis along the palm y axis, under the palm in front of it,

@@ -2,7 +2,7 @@
 # Palm frame (REP 103): x toward the fingertips, y toward the thumb side, z out of
 # the back of the hand; the palmar side faces -z, so fingers flex toward -z.
 # Each finger is a planar serial chain flexing about its own local +y axis,
-# starting straight along its local +x axis (the study's chain:
+# starting straight along its local +x axis (Hwang 2025's chain:
 # seg_end = base + L (cos th, 0, -sin th) with cumulative angles).
 name: raptor_hand
 
@@ -10,7 +10,7 @@ palm:
   size: [0.090, 0.080, 0.020]      # box x y z, m, centred on the palm frame origin
   mass: 0.120                      # kg
 
-# Tendon cam of the study: theta_mcp = fold_to_mcp * s, then each further joint
+# Tendon cam of Hwang 2025: theta_mcp = fold_to_mcp * s, then each further joint
 # turns cam_multipliers[k] times the joint before it (pip = 0.75 mcp, dip = 0.70 pip).
 cable:
   wrist_lever_arm: 0.019           # m of cable excursion per rad of wrist flexion

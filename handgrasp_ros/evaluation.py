@@ -29,7 +29,7 @@ class GraspSettings:
 
     Attributes:
         fold: the commanded fold s in [0, 1] (each finger stops at its first contact).
-        mode: first-contact rule, ``any_link`` or ``tip_first`` (the study's).
+        mode: first-contact rule, ``any_link`` or ``tip_first`` (Hwang 2025's).
         mu: Coulomb friction coefficient.
         model: contact model: ``frictionless``, ``hard_finger`` or ``soft_finger``.
         cone_facets: facets of the inscribed friction pyramid.

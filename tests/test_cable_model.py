@@ -1,4 +1,4 @@
-"""Cable model: body input -> fold -> joint angles, against the study's closed form."""
+"""Cable model: body input -> fold -> joint angles, against Hwang 2025's closed form."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""First contacts: closed-form cases, thin plates, random polyhedra, the study's grid, the cup."""
+"""First contacts: closed-form cases, thin plates, random polyhedra, Hwang 2025's grid, the cup."""
 
 from __future__ import annotations
 
@@ -143,8 +143,8 @@ def test_no_contact_and_bad_arguments(solver):
         solver.first_contact(far, "wrist")
 
 
-def test_agrees_with_the_study_grid(hand_config):
-    """Thin links (the study's fingertip is a line): our first contact vs the grid (step 0.02)."""
+def test_agrees_with_the_hwang_2025_grid(hand_config):
+    """Thin links (Hwang 2025's fingertip is a line): our first contact vs the grid (step 0.02)."""
     thin = dataclasses.replace(hand_config, fingers=tuple(
         dataclasses.replace(f, link_radii=tuple(1e-6 for _ in f.link_radii)) for f in hand_config.fingers))
     kin = HandKinematics(thin)
@@ -219,7 +219,7 @@ def test_capsule_end_acceleration_bound_holds(solver):
             _r, ends, accel = cap
             for s in np.linspace(h, 1.2, 121):
                 for e_local, A in zip(ends, accel):
-                    def e(x):
+                    def e(x, f=f, j=j, e_local=e_local):
                         p, q = solver._chain(f, x, j)[j]
                         return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
                     acc = (e(s + h) - 2.0 * e(s) + e(s - h)) / h**2
@@ -306,7 +306,7 @@ def test_planar_acceleration_bound_holds_along_directions(solver):
         w = np.asarray(f.planar.w)
         for j, cap in enumerate(f.capsules):
             for e_local, Ap in zip(cap[1], f.planar.accel[j]):
-                def e(x):
+                def e(x, f=f, j=j, e_local=e_local):
                     p, q = solver._chain(f, x, j)[j]
                     return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
                 for s in np.linspace(h, 1.2, 25):

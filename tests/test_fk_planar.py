@@ -1,4 +1,4 @@
-"""Pinocchio fingertips against the study's planar chain equations (1e-9 m)."""
+"""Pinocchio fingertips against Hwang 2025's planar chain equations (1e-9 m)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def test_fingertips_match_planar_chain_random_joints(kin, hand_config):
 
 
 def test_study_index_finger_at_fold(kin, hand_config):
-    """The study's own numbers: L = 35, 25, 30 mm, th1 = (pi/2) s, th2 = 0.75 th1, th3 = 0.7 th2."""
+    """Hwang 2025's own numbers: L = 35, 25, 30 mm, th1 = (pi/2) s, th2 = 0.75 th1, th3 = 0.7 th2."""
     s = 0.6
     th1 = math.pi / 2 * s
     th2 = 0.75 * th1

@@ -1,6 +1,6 @@
 """Jacobians of HandKinematics against central finite differences (1e-6 relative).
 
-FK against the study's planar equations is tested in tests/test_fk_planar.py.
+FK against Hwang 2025's planar equations is tested in tests/test_fk_planar.py.
 """
 
 from __future__ import annotations

@@ -51,7 +51,7 @@ Every step is a proof that the interval is clear, so no thin plate or corner can
 the search never evaluates a configuration past the contact, so no bracketing or bisection is
 needed for correctness.
 
-Modes: ``any_link`` accepts whichever link touches first; ``tip_first`` (the study's rule)
+Modes: ``any_link`` accepts whichever link touches first; ``tip_first`` (Hwang 2025's rule)
 accepts only the distal link touching first, and reports ``proximal_first`` (with the link)
 otherwise. A finger already overlapping the object at ``s = 0`` deeper than ``gap_tol`` is
 ``in_collision_at_open`` for that finger only.

@@ -3,7 +3,7 @@
 Local coordinates of one contact's force ``f_i`` (d components):
 
 * ``frictionless`` (d = 1): ``f_n``; wrench basis ``[n; r x n]``; cone ``f_n >= 0``.
-* ``hard_finger`` (d = 3, the study's, default): ``(f_n, f_t1, f_t2)``; wrench basis
+* ``hard_finger`` (d = 3, Hwang 2025's, default): ``(f_n, f_t1, f_t2)``; wrench basis
   ``[B; r x B]``; cone: the inscribed m-facet pyramid of ``|f_t| <= mu f_n``.
 * ``soft_finger`` (d = 4): ``(f_n, f_t1, f_t2, m_n)`` with ``m_n`` the torsional
   moment about n (N m); wrench basis ``[B 0; r x B n]``; cone: the hard-finger

@@ -1,4 +1,4 @@
-"""Smallest contact forces that hold the object (the study's equilibrium QP).
+"""Smallest contact forces that hold the object (Hwang 2025's equilibrium QP).
 
     min_f ||f||^2   s.t.   G f = -w_ext,   A_i f_i <= 0  (linearised cone, incl. f_n >= 0)
 

@@ -1,6 +1,6 @@
 """The cable (body power): wrist flexion or cable excursion -> fold s -> joint angles.
 
-Study defaults: ``theta_mcp = (pi/2) s``, ``theta_pip = 0.75 theta_mcp``,
+Defaults of Hwang 2025: ``theta_mcp = (pi/2) s``, ``theta_pip = 0.75 theta_mcp``,
 ``theta_dip = 0.70 theta_pip``. Wrist flexion pulls the cable by
 ``x = wrist_lever_arm * angle``; ``s = x / full_fold_excursion``, clamped to
 [0, 1] — and the clamping is reported in the returned :class:`FoldCommand`.

@@ -3,7 +3,7 @@
 Every length is in metres, every angle in radians, masses in kilograms. A finger
 is a planar serial chain in its own frame (``base_xyz``/``base_rpy`` in the palm
 frame): it starts straight along local +x and flexes about local +y, so that
-``seg_end = base + L (cos th, 0, -sin th)`` with cumulative angles (the study).
+``seg_end = base + L (cos th, 0, -sin th)`` with cumulative angles (Hwang 2025).
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@ A finger is a planar serial chain in its finger frame (``base_xyz``/``base_rpy``
 config): straight along local +x, flexing about local +y toward local -z. The solver works
 in the finger plane with coordinates ``u = x_f`` and ``w = -z_f`` (m), where a link at
 cumulative angle ``phi`` points along ``(cos phi, sin phi)`` and a positive joint angle
-bends toward the palmar side (the study's ``seg_end = base + L (cos th, 0, -sin th)``).
+bends toward the palmar side (Hwang 2025's ``seg_end = base + L (cos th, 0, -sin th)``).
 
-Algorithm (FABRIK with joint limits, Aristidou & Lasenby 2011; the study's
+Algorithm (FABRIK with joint limits, Aristidou & Lasenby 2011; Hwang 2025's
 ``forwardReach``/``backwardReach``/``fabrikStep`` with ``findAngle`` clamping):
 
 1. **Seed** — the configuration on the finger's own cam line (``theta = (dtheta/ds) s``)
@@ -101,7 +101,7 @@ class FingerChain:
         self.lo: tuple[float, ...] = tuple(float(a) for a, _ in finger.joint_limits)
         self.hi: tuple[float, ...] = tuple(float(b) for _, b in finger.joint_limits)
         # Each relative angle is wrapped to [mid - pi, mid + pi) before clamping, so an
-        # out-of-range angle snaps to the bound nearest on the circle (the study's findAngle).
+        # out-of-range angle snaps to the bound nearest on the circle (Hwang 2025's findAngle).
         self.mid: tuple[float, ...] = tuple(0.5 * (a + b) for a, b in zip(self.lo, self.hi))
         self.b = tuple(float(x) for x in finger.base_xyz)
         R = finger.base_rotation()

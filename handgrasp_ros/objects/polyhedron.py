@@ -1,12 +1,12 @@
-"""Seeded random convex polyhedra, like the study's objects.
+"""Seeded random convex polyhedra, like Hwang 2025's objects.
 
-The study drew Wolfram ``RandomPolyhedron[]`` shapes, then scaled and translated them. Here:
+Hwang 2025 drew Wolfram ``RandomPolyhedron[]`` shapes, then scaled and translated them. Here:
 ``n_points`` points are drawn from ``numpy.random.default_rng(seed)`` uniformly in
 ``[-1, 1]^3``, multiplied per axis by ``scale`` (m), and their convex hull (qhull) is the
 object. The **object frame is centred on the hull's centre of mass** (vertices are shifted by
 it), and ``offset`` (m, palm frame) **goes into the pose**: the returned pose is ``pose`` with
 ``offset`` added to its translation, so with the default identity pose the centre of mass sits
-at ``offset`` in the palm frame. (The study translated the vertices instead; its centre of
+at ``offset`` in the palm frame. (Hwang 2025 translated the vertices instead; its centre of
 mass was therefore at ``offset`` + the hull centroid of the raw points.)
 
 The same seed and arguments give identical vertices on every machine (numpy's PCG64 stream).
