@@ -8,9 +8,17 @@
     3D-printed prosthetic hand (e-NABLE Raptor style), as ROS 2 nodes.
   </description>
   <maintainer email="handgrasp@example.org">handgrasp_ros developers</maintainer>
-  <license>Apache-2.0</license>
+  <!-- the code; the YCB meshes in data/ycb are CC BY 4.0 (data/ycb/LICENSE) -->
+  <license file="LICENSE">Apache-2.0</license>
+  <license file="data/ycb/LICENSE">CC-BY-4.0</license>
 
+  <buildtool_depend>ament_python</buildtool_depend>
+
+  <!-- ROS client library and every interface package the nodes import -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -18,9 +26,23 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
+
+  <!-- Python dependencies with rosdep keys (Debian/Ubuntu packages) -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-lxml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <!--
+    pip-only dependencies (no rosdep key, or none at the version the code needs):
+    install them with `pip install -r requirements-ros.txt` (see README, "Real ROS 2 Jazzy"):
+      pin (Pinocchio 4), coal, python-fcl, trimesh, osqp, clarabel, rerun-sdk,
+      rosbags, mcap, mcap-ros2-support; tests also yourdfpy (no deps).
+  -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>ament_index_python</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
