@@ -74,7 +74,7 @@ def run(n: int = 200) -> dict:
     for _, G, _, w, exact, _ in probs[:50]:
         t0 = time.perf_counter()
         s = minimize(lambda f: f @ f, np.tile([1.0, 0, 0], 5), jac=lambda f: 2 * f, method="SLSQP",
-                     constraints=[{"type": "eq", "fun": lambda f: G @ f + w, "jac": lambda f: G},
+                     constraints=[{"type": "eq", "fun": lambda f, G=G, w=w: G @ f + w, "jac": lambda f, G=G: G},
                                   {"type": "ineq", "fun": lambda f: -Ab @ f, "jac": lambda f: -Ab}],
                      options={"ftol": 1e-12, "maxiter": 500})
         st.append(time.perf_counter() - t0)

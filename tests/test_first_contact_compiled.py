@@ -109,8 +109,9 @@ def _reference_distance(e0, e1, tri, n=4001):
             best, arg = float(d[i]), (k, i)
     k, i = arg
     lo, hi = t[max(0, i - 1)], t[min(n - 1, i + 1)]
-    f = lambda u: float(np.linalg.norm(closest_points_on_triangles((e0 + u * (e1 - e0))[None], tri[k][None])[0]
-                                       - (e0 + u * (e1 - e0))))
+    def f(u):
+        return float(np.linalg.norm(closest_points_on_triangles((e0 + u * (e1 - e0))[None], tri[k][None])[0]
+                                    - (e0 + u * (e1 - e0))))
     g = (math.sqrt(5) - 1) / 2
     for _ in range(80):
         a, b = hi - g * (hi - lo), lo + g * (hi - lo)
@@ -207,7 +208,8 @@ def _compare(kin, objects, ds_tol):
             python._place_finger(scene, fi, ra.s_contact)
             assert 0.0 <= scene.link_distance(ra.first_link) <= 1e-5 + 1e-7
             # the contacts at the stop: the same links, points and normals
-            key = lambda c: (c.link, c.part)
+            def key(c):
+                return (c.link, c.part)
             ca, cb = sorted(ra.contacts, key=key), sorted(rb.contacts, key=key)
             assert [key(c) for c in ca] == [key(c) for c in cb]
             for x, y in zip(ca, cb):

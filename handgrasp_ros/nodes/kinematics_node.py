@@ -101,7 +101,7 @@ class KinematicsNode(Node):
         self.declare_parameter("fabrik_max_iterations", 30)
         config = load_hand_config(self.get_parameter("hand_config").value or None)
         self.kin = HandKinematics(config)
-        self.kin.model  # load Pinocchio now (HandKinematics defers it), not in the first callback
+        _ = self.kin.model  # load Pinocchio now (HandKinematics defers it), not in the first callback
         self.ik = FabrikSolver(
             config,
             tolerance=float(self.get_parameter("fabrik_tolerance").value),

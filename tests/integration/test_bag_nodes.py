@@ -22,6 +22,7 @@ from std_msgs.msg import Float64, String
 from handgrasp_ros import topics
 from handgrasp_ros.bags import BagReader, BagWriter, default_qos, salvage_mcap
 from handgrasp_ros.bags.typedefs import typestore
+from handgrasp_ros.exceptions import BagError
 from tests.test_bags import JOINTS, write_sample_bag
 
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -133,7 +134,7 @@ def test_recorder_sigkill_leaves_a_readable_mcap(tmp_path, start_node, listener,
     time.sleep(0.1)  # shorter than the flush interval: the tail chunk is likely still in memory
     assert signal_and_wait(rec, signal.SIGKILL) == -signal.SIGKILL
     assert not (bag / "metadata.yaml").exists()
-    with pytest.raises(Exception):
+    with pytest.raises(BagError):
         BagReader(bag)  # not finalised: indexed readers refuse it
     msgs, complete = salvage_mcap(bag)
     store = typestore()
