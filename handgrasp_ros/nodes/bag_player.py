@@ -46,6 +46,8 @@ from handgrasp_ros.nodes.stop_signal import stop_on_signals
 #: A rate factor at or above this (or <= 0) means "as fast as possible".
 AS_FAST_AS_POSSIBLE = 1e6
 _ONE_S = 1_000_000_000
+#: Seconds to wait after the subscribers are seen, for them to match our writers too.
+MATCH_SETTLE_S = 0.5
 
 
 def parse_remaps(entries: list[str]) -> dict[str, str]:
@@ -135,12 +137,17 @@ class BagPlayer(Node):
             + ("full speed" if self.fastest else f"rate {self.rate:g}") + (", looping" if self.loop else ""))
 
     def wait_for_subscribers(self, stop) -> None:
+        """Wait for ``wait_for_subscribers`` subscribers per topic, then :data:`MATCH_SETTLE_S`:
+        our writer seeing a reader does not mean that reader has matched our writer yet (DDS
+        discovers the two directions independently), and a reliable volatile reader drops the
+        samples of a writer it has not matched (the first message of a replay was lost so)."""
         if self.min_subs <= 0:
             return
         deadline = time.monotonic() + self.wait_timeout
         while not stop.is_set():
             short = [t for t, p in self.pubs.items() if p.get_subscription_count() < self.min_subs]
             if not short:
+                stop.wait(MATCH_SETTLE_S)
                 return
             if time.monotonic() > deadline:
                 self.get_logger().warning(

@@ -19,6 +19,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from handgrasp_ros.nodes.process import NodeProcess as _Process
 
 PY_VER = f"python{sys.version_info.major}.{sys.version_info.minor}"
+#: Seconds to wait after an endpoint match is seen, for the remote side to match too (as
+#: handgrasp_ros.nodes.make_examples.wait_ready does).
+MATCH_SETTLE_S = 0.5
 
 
 def colcon_build(repo: Path, ws: Path) -> Path:
@@ -123,16 +126,27 @@ class Listener:
             self.node.destroy_publisher(pub)
         self._pubs.clear()
 
-    def wait_for_subscribers(self, topic: str, timeout: float = 30.0) -> None:
-        pub = self._pubs[topic]
-        deadline = time.monotonic() + timeout
-        while pub.get_subscription_count() == 0:
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"no subscriber appeared on {topic} within {timeout} s")
-            time.sleep(0.02)
+    def wait_for_subscribers(self, *topics: str, timeout: float = 30.0, settle: float | None = None) -> None:
+        """Wait until each of our publishers on ``topics`` is matched with a subscriber, then
+        ``settle`` s (default :data:`MATCH_SETTLE_S`) once for all of them.
 
-    def wait_for_publishers(self, *topics: str, timeout: float = 30.0) -> None:
-        """Wait until each subscribed ``topic`` is matched with a publisher (so its first message is not lost)."""
+        A match seen by our writer does not mean the remote reader has matched our writer yet
+        (DDS discovers the two directions independently); a reliable volatile reader drops data
+        from a writer it has not matched, so a message published in between is lost. The settle
+        covers that window: under load it was up to a few hundred ms here.
+        """
+        deadline = time.monotonic() + timeout
+        for topic in topics:
+            pub = self._pubs[topic]
+            while pub.get_subscription_count() == 0:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"no subscriber appeared on {topic} within {timeout} s")
+                time.sleep(0.02)
+        time.sleep(MATCH_SETTLE_S if settle is None else settle)
+
+    def wait_for_publishers(self, *topics: str, timeout: float = 30.0, settle: float | None = None) -> None:
+        """Wait until each subscribed ``topic`` is matched with a publisher (so its first message
+        is not lost), then ``settle`` s once (the other direction, see :meth:`wait_for_subscribers`)."""
         deadline = time.monotonic() + timeout
         for topic in topics:
             sub = self._subs[topic]
@@ -140,6 +154,7 @@ class Listener:
                 if time.monotonic() > deadline:
                     raise TimeoutError(f"no publisher matched on {topic} within {timeout} s")
                 time.sleep(0.02)
+        time.sleep(MATCH_SETTLE_S if settle is None else settle)
 
     def get(self, topic: str) -> list[Any]:
         with self.lock:

@@ -52,8 +52,7 @@ def _record_session(tmp_path, start_node, listener, repo, n_value=200, n_js=100,
     latched.publish(String(data="latched before the recorder saw it"))
     pub_v = listener.publisher(T_VALUE, Float64)
     pub_js = listener.publisher(T_JS, JointState)
-    listener.wait_for_subscribers(T_VALUE, timeout=20)
-    listener.wait_for_subscribers(T_JS, timeout=20)  # discovered type: subscribed after our publisher appeared
+    listener.wait_for_subscribers(T_VALUE, T_JS, timeout=20)  # discovered type: subscribed after our publisher appeared
     deadline = time.monotonic() + 10
     while latched.get_subscription_count() == 0 and time.monotonic() < deadline:
         time.sleep(0.02)

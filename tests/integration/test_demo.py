@@ -34,15 +34,18 @@ def _evaluate_args(spec: dict, settings: dict) -> list[str]:
     return args
 
 
-def _our_processes() -> list[str]:
+def _our_processes(cwd: Path) -> list[str]:
+    """Node processes the demo started (they inherit its working directory ``cwd``); other
+    programs on the machine running the suite's nodes elsewhere are not the demo's."""
     out = []
     for pid in os.listdir("/proc"):
         if pid.isdigit():
             try:
                 cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                where = Path(os.readlink(f"/proc/{pid}/cwd"))
             except OSError:
                 continue
-            if "handgrasp_ros.nodes." in cmd and "handgrasp_ros.nodes.demo" not in cmd:
+            if "handgrasp_ros.nodes." in cmd and "handgrasp_ros.nodes.demo" not in cmd and where == cwd:
                 out.append(cmd)
     return out
 
@@ -70,7 +73,7 @@ def test_demo_succeeds_and_writes_its_outputs(demo_run):
 
 def test_demo_leaves_no_process_behind(demo_run):
     assert demo_run[1].returncode == 0
-    assert _our_processes() == []
+    assert _our_processes(demo_run[0].resolve()) == []
 
 
 def test_demo_table_matches_handgrasp_evaluate(demo_run):
@@ -78,7 +81,9 @@ def test_demo_table_matches_handgrasp_evaluate(demo_run):
     assert proc.returncode == 0
     data = json.loads((cwd / "out" / "handgrasp_demo.json").read_text())
     rows = {r["object"]: r for r in data["rows"]}
-    assert {"cup", "box", "polyhedron_7"} <= set(rows)
+    # every object of config/demo.yaml, the YCB ones from data/ycb/ (no skip in a clone)
+    assert {"cup", "box", "polyhedron_7", "tennis_ball", "soup_can"} <= set(rows)
+    assert "skipping" not in proc.stdout
     for name, spec in data["objects"].items():
         ev = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "evaluate", *_evaluate_args(spec, data["settings"])],
                             capture_output=True, text=True, timeout=120, env=dict(os.environ, PYTHONPATH=str(REPO)))

@@ -10,10 +10,12 @@ import urllib.request
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 
 pytest.importorskip("datafusion")
 
 from handgrasp_ros import topics  # noqa: E402
+from handgrasp_ros.hand.cable import CableModel  # noqa: E402
 from handgrasp_ros.viz import entity_paths, read_rrd, rows  # noqa: E402
 
 
@@ -32,9 +34,21 @@ def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
         assert rerun.alive(), rerun.log()[-3000:]
         assert time.monotonic() < deadline, "rerun_node did not start"
         time.sleep(0.05)
-    # A 4 s ramp: DDS discovery between rerun_node (~20 subscriptions) and cable_node took up to
-    # ~2 s here, the recorder must still see a good part of it. Stop once the hand is closed.
-    cable = start_node("cable_node", "profile:=ramp", "profile_period:=4.0", "rate_hz:=100.0")
+    # cable_node holds the hand open until rerun_node has matched it (its latched
+    # /robot_description arrived: discovery between two fresh processes took up to ~5 s under
+    # load here, longer than a built-in ramp), then the test closes the hand over 2 s.
+    cable = start_node("cable_node", "rate_hz:=100.0")
+    deadline = time.monotonic() + 30
+    while "/robot_description received" not in rerun.log():
+        assert rerun.alive() and cable.alive(), rerun.log()[-3000:] + cable.log()[-3000:]
+        assert time.monotonic() < deadline, "rerun_node did not match cable_node"
+        time.sleep(0.05)
+    pub = listener.publisher(topics.WRIST_ANGLE, Float64)
+    listener.wait_for_subscribers(topics.WRIST_ANGLE)  # also lets rerun_node match the joint states
+    wrist_full = CableModel(kin.config).wrist_angle_for_fold(1.0)
+    for i in range(201):
+        pub.publish(Float64(data=wrist_full * i / 200))
+        time.sleep(0.01)
     closed = kin.angles_from_folds(1.0)
     listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 150 and np.allclose(m[-1].position, closed),
                       timeout=30, procs=[cable, rerun])
@@ -54,9 +68,10 @@ def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
     assert len(common) >= 100, (len(tips), len(sent), len(common))
     for t in common:
         np.testing.assert_allclose(tips[t], kin.fingertip_positions(sent[t]), atol=1e-6)
-    # The ramp closes the hand: the recorded index fold goes from (nearly) open to closed.
+    # The ramp closes the hand: the recorded index fold goes from open, through the ramp, to closed.
     folds = [v[0] for _, v in rows(df, "plots/fold/index", "Scalars", "scalars")]
-    assert min(folds) < 0.75 and max(folds) == pytest.approx(1.0), diag
+    assert min(folds) == pytest.approx(0.0) and max(folds) == pytest.approx(1.0), diag
+    assert len({round(f, 6) for f in folds if 0.05 < f < 0.95}) >= 20, diag
     assert "/robot_description received" in rerun.log()
     assert len(rows(df, "plots/fold", "Scalars", "scalars")) >= 100
     verts = rows(df, "object", "Mesh3D", "vertex_positions")[0][1]
@@ -104,8 +119,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     pubs = {t: listener.publisher(t, ty) for t, ty in (
         (topics.CONTACTS, PointCloud2), (topics.finger_wrench("index"), WrenchStamped),
         (topics.WRENCH_NET, WrenchStamped), (topics.CABLE_TENSION, Float64), (topics.VERDICT, DiagnosticArray))}
-    for t in pubs:
-        listener.wait_for_subscribers(t, timeout=20)
+    listener.wait_for_subscribers(*pubs, timeout=20)
     stamp = listener.node.get_clock().now().to_msg()
     t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
     pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
@@ -132,6 +146,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     df = read_rrd(rrd)
     P = np.array([c.point for c in cs])
     got = dict(rows(df, "grasp/contacts", "Points3D", "positions"))
+    assert t_ns in got, (t_ns, sorted(got), node.log()[-3000:])
     np.testing.assert_allclose(got[t_ns], P, atol=1e-6)
     vec = dict(rows(df, "grasp/forces", "Arrows3D", "vectors"))[t_ns]
     org = dict(rows(df, "grasp/forces", "Arrows3D", "origins"))[t_ns]
