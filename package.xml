@@ -39,6 +39,8 @@
     install them with `pip install -r requirements-ros.txt` (see README, "Real ROS 2 Jazzy"):
       pin (Pinocchio 4), coal, python-fcl, trimesh, osqp, clarabel, rerun-sdk,
       rosbags, mcap, mcap-ros2-support; tests also yourdfpy (no deps).
+    rerun-sdk needs numpy >= 2, so that file also puts numpy, scipy and matplotlib (pip builds)
+    into the venv, over the system's numpy 1 builds there only.
   -->
 
   <test_depend>python3-pytest</test_depend>
