@@ -50,3 +50,9 @@ def test_requirements_ros_leaves_the_ros_wheels_to_the_system():
     assert pins and not any(p.startswith("ros-") or p.startswith("rclpy") for p in pins)
     full = (REPO / "requirements.txt").read_text()
     assert re.search(r"^ruff==\d", full, re.M) and "rerunfailures" not in full
+
+
+def test_no_test_is_ever_rerun(request):
+    """colcon-core pulls pytest-rerunfailures in; pytest.ini switches it off for every session."""
+    assert not request.config.pluginmanager.hasplugin("rerunfailures")
+    assert not request.config.pluginmanager.hasplugin("pytest_rerunfailures")
