@@ -79,10 +79,11 @@ def bench_recorder(tmp: Path, rate: float, seconds: float = 3.0) -> dict:
 
 def bench_player(tmp: Path, rate: float, n: int = 1000) -> dict:
     """Play a 100 Hz joint-state bag of ``n`` messages at ``rate`` while a subscriber counts."""
-    import numpy as np
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
+
+    import numpy as np
 
     from handgrasp_ros.bags import BagWriter, default_qos
     from handgrasp_ros.bags.typedefs import typestore

@@ -8,9 +8,8 @@ states over ROS, uses :func:`analyse_contacts` on them. Palm frame, SI units.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -53,7 +52,7 @@ class GraspSettings:
     wearer_max_cable_force_N: float = 200.0
     fatigue_free_fraction: float = 0.2
 
-    def with_(self, **changes) -> GraspSettings:
+    def with_(self, **changes) -> "GraspSettings":
         return replace(self, **changes)
 
 

@@ -47,8 +47,8 @@ on the part's precomputed :class:`~handgrasp_ros.contacts.surface.MeshPlanes`).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Iterable, Mapping, Sequence
 
 import coal
 import fcl

@@ -26,8 +26,8 @@ NNLS), verified in numpy, with the cached OSQP problem as a fallback.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
+import math
 from dataclasses import dataclass
 
 import numpy as np

@@ -44,7 +44,7 @@ OSQP_FALLBACKS: tuple[dict, ...] = (
 _CLEAN = ("solved", "primal infeasible")
 
 _CACHE_SIZE = 64
-_cache: OrderedDict[Hashable, FixedPatternQP] = OrderedDict()
+_cache: OrderedDict[Hashable, "FixedPatternQP"] = OrderedDict()
 _cache_lock = threading.Lock()
 
 

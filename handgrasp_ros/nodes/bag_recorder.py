@@ -21,8 +21,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import Executor
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

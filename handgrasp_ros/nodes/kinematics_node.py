@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Sequence
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -41,8 +41,8 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.qos import STREAM
 
 

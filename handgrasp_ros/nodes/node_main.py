@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable
+from typing import Callable
 
 import rclpy
 from rclpy.executors import Executor, SingleThreadedExecutor

@@ -5,14 +5,15 @@ Shared by contact_node and grasp_node so both see the same object the same way.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import Callable
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import SetParametersResult
 from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
+from rcl_interfaces.msg import SetParametersResult
+
 from handgrasp_ros.exceptions import HandgraspError, ObjectError
 from handgrasp_ros.nodes.object_params import (
     OBJECT_PARAMETERS,

@@ -13,7 +13,7 @@ identity when ``None``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Sequence
 
 import numpy as np
 import trimesh

@@ -35,9 +35,8 @@ into such a mapping, without pose keys (the CLI passes position/rpy separately).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
