@@ -1,7 +1,7 @@
 """Full grasp evaluation (``evaluate_grasp``: close 5 fingers, contacts, G, QP, epsilon, tension),
 and the same without epsilon (the issue's figure: close + contacts + G + QP + closure + tension).
 
-The objects of config/demo.yaml (the YCB ones when ../shared/data/ycb is present), its gravity
+The objects of config/demo.yaml (the YCB ones from data/ycb), its gravity
 [0, -1, 0] and mu; each evaluated ``repeat`` times with epsilon (when force closure), then
 ``repeat`` times without, after one warm-up of each (the first call builds the object's
 collision scene). Until 2026-12-13 the two settings alternated call by call, which charged each
@@ -26,7 +26,7 @@ from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp  # noqa: E402
 from handgrasp_ros.kinematics import HandKinematics  # noqa: E402
 from handgrasp_ros.objects.spec import load_object  # noqa: E402
 
-YCB = REPO.parent / "shared" / "data" / "ycb"
+YCB = REPO / "data" / "ycb"  # shipped, CC BY 4.0
 
 
 def run(repeat: int = 20) -> dict:

@@ -4,7 +4,7 @@ Side by side on the same objects, the same evaluation budget and the same settin
 hand thumb up, gravity ``[0, -1, 0]`` in the palm frame, mu 0.5, fatigue-free limit 40 N):
 
 * objects: the 100 seeded polyhedra of the first-contact benchmark (seeds 0-99, 16 points,
-  half-extents 30 x 25 x 20 mm, density 1000 kg/m^3) and every YCB object in ../shared/data/ycb;
+  half-extents 30 x 25 x 20 mm, density 1000 kg/m^3) and every YCB object in data/ycb;
 * strategies (:func:`handgrasp_ros.planning.plan_grasps`, ``strategy=``): ``ours`` (geometric
   seeds from the principal axes + cross-entropy refinement), ``random`` (uniform centre of mass
   in the grasp region, uniform rotation), ``anneal`` (GraspIt!-style simulated annealing over
@@ -37,7 +37,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-YCB = REPO.parent / "shared" / "data" / "ycb"
+YCB = REPO / "data" / "ycb"  # shipped, CC BY 4.0
 STRATEGIES = ("ours", "random", "anneal")
 
 

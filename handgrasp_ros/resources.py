@@ -8,7 +8,7 @@ _SRC_ROOT = Path(__file__).resolve().parents[1]
 
 
 def share_dir() -> Path:
-    """The folder holding ``config/``, ``urdf/`` and ``msg_examples/``.
+    """The folder holding ``config/``, ``urdf/``, ``msg_examples/`` and ``data/``.
 
     In a source checkout that is the repository root; in a colcon install it is
     ``<prefix>/share/handgrasp_ros`` (found through the ament index when present).
@@ -45,3 +45,8 @@ def node_parameters(node: str, path: Path | str | None = None) -> dict:
     for key in ("/**", node, "/" + node):
         values.update((doc.get(key) or {}).get("ros__parameters") or {})
     return values
+
+
+def ycb_dir() -> Path:
+    """The YCB objects the package ships (collision meshes and masses, CC BY 4.0: see data/ycb/LICENSE)."""
+    return share_dir() / "data" / "ycb"

@@ -50,8 +50,8 @@ def test_plans_a_holding_in_limit_grasp_without_a_pose(kin, spec):
     assert plan.first_hold_evaluation is not None and plan.first_hold_evaluation <= plan.evaluations
 
 
-def test_plans_the_tennis_ball(kin, shared_data):
-    obj = load_object({"shape": "ycb", "mesh_path": str(shared_data / "ycb" / "YcbTennisBall")})
+def test_plans_the_tennis_ball(kin, ycb_root):
+    obj = load_object({"shape": "ycb", "mesh_path": str(ycb_root / "YcbTennisBall")})
     plan = plan_grasps(kin, obj, THUMB_UP, 150, FAST)
     _check_holds(kin, plan, THUMB_UP)
 

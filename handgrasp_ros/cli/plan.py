@@ -3,7 +3,7 @@
 Examples::
 
     handgrasp plan cylinder:radius=0.035,length=0.1 --mass 0.2 --gravity 0 -1 0
-    handgrasp plan ycb:YcbTennisBall --ycb-root ../shared/data/ycb --top 5 --rank robust --json
+    handgrasp plan ycb:YcbTennisBall --top 5 --rank robust --json
 
 The object and settings options are those of ``handgrasp evaluate`` (its ``--position`` /
 ``--rpy`` are not taken: the pose is what is planned). Exit 0 when the plan ran, even if nothing

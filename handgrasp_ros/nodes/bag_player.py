@@ -57,6 +57,8 @@ from handgrasp_ros.nodes.stop_signal import stop_on_signals
 #: A rate factor at or above this (or <= 0) means "as fast as possible".
 AS_FAST_AS_POSSIBLE = 1e6
 _ONE_S = 1_000_000_000
+#: Seconds to wait after the subscribers are seen, for them to match our writers too.
+MATCH_SETTLE_S = 0.5
 
 
 def parse_remaps(entries: list[str]) -> dict[str, str]:
@@ -162,7 +164,10 @@ class BagPlayer(Node):
             + ("full speed" if self.fastest else f"rate {self.rate:g}") + (", looping" if self.loop else ""))
 
     def wait_for_subscribers(self, stop) -> None:
-        """Hold the start until the subscribers are matched (see ``wait_for_subscribers``)."""
+        """Wait for ``wait_for_subscribers`` subscribers per topic, then :data:`MATCH_SETTLE_S`:
+        our writer seeing a reader does not mean that reader has matched our writer yet (DDS
+        discovers the two directions independently), and a reliable volatile reader drops the
+        samples of a writer it has not matched (the first message of a replay was lost so)."""
         if self.min_subs <= 0 or not self.pubs:
             return
         t0 = time.monotonic()
@@ -171,6 +176,7 @@ class BagPlayer(Node):
             matched = {t: p.get_subscription_count() for t, p in self.pubs.items()}
             short = [t for t, n in matched.items() if n < self.min_subs]
             if not short:
+                stop.wait(MATCH_SETTLE_S)
                 return
             if (time.monotonic() - t0 >= self.discovery_time and any(matched.values())
                     and all(matched[t] >= self.count_subscribers(self.pubs[t].topic_name) for t in short)):

@@ -26,7 +26,7 @@ import yaml
 
 from handgrasp_ros.nodes.launch_file import LaunchNode, read_launch_file
 from handgrasp_ros.nodes.process import NodeProcess
-from handgrasp_ros.resources import share_dir
+from handgrasp_ros.resources import share_dir, ycb_dir
 
 #: The node that owns the object: it is swapped there for each demo object; grasp_node and
 #: rerun_node follow it (``object_source``).
@@ -348,7 +348,7 @@ def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     t_start = time.monotonic()
     root = share_dir()
-    ycb_root = (root.parent / "shared" / "data" / "ycb")
+    ycb_root = ycb_dir()
     cfg, runs, skipped = load_demo_config(root / "config" / "demo.yaml", ycb_root)
     OUT.mkdir(exist_ok=True)
     try:

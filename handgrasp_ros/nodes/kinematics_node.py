@@ -118,7 +118,7 @@ class KinematicsNode(Node):
         self.params = ParameterSet(self, PARAMETERS)
         config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
-        self.kin.model  # load Pinocchio now (HandKinematics defers it), not in the first callback
+        _ = self.kin.model  # load Pinocchio now (HandKinematics defers it), not in the first callback
         self.ik = FabrikSolver(
             config,
             tolerance=float(self.params["fabrik_tolerance"]),

@@ -103,7 +103,9 @@ def test_demo_table_matches_handgrasp_evaluate(demo_run):
     assert proc.returncode == 0
     data = json.loads((cwd / "out" / "handgrasp_demo.json").read_text())
     rows = {r["object"]: r for r in data["rows"]}
-    assert {"cup", "box", "polyhedron_7"} <= set(rows)
+    # every object of config/demo.yaml, the YCB ones from data/ycb/ (no skip in a clone)
+    assert {"cup", "box", "polyhedron_7", "tennis_ball", "soup_can"} <= set(rows)
+    assert "skipping" not in proc.stdout
     for name, spec in data["objects"].items():
         ev = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "evaluate", *_evaluate_args(spec, data["settings"])],
                             capture_output=True, text=True, timeout=120, env=dict(os.environ, PYTHONPATH=str(REPO)))
