@@ -87,11 +87,10 @@ def bench_recorder(tmp: Path, rate: float, seconds: float = 3.0) -> dict:
 
 def bench_player(tmp: Path, rate: float, n: int = 1000) -> dict:
     """Play a 100 Hz joint-state bag of ``n`` messages at ``rate`` while a subscriber counts."""
+    import numpy as np
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-
-    import numpy as np
 
     from handgrasp_ros.bags import BagWriter, default_qos
     from handgrasp_ros.bags.typedefs import typestore
@@ -135,11 +134,10 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
     """The recorder inside the pipeline at each of ``rates``: messages missing from the bag that a
     subscriber of the same run received (see the module docstring)."""
     from bench.pipeline_common import Pipeline, build
-    from tests.integration.ros_harness import NodeProcess, install_env
-
     from handgrasp_ros import topics
     from handgrasp_ros.bags import BagReader
     from handgrasp_ros.bags.typedefs import typestore
+    from tests.integration.ros_harness import NodeProcess, install_env
 
     install = install or build(tmp / "ws")
     rows = []

@@ -105,8 +105,8 @@ def run(n_objects: int = 100) -> dict:
         solver.scene(obj)
         hc = solver.close_hand(obj)
         out[f"{name}_fingers_touching"] = sum(r.s_contact is not None for r in hc.results.values())
-        out[f"{name}_ours_median_ms"] = 1e3 * _median_time(lambda: solver.close_hand(obj), repeat=21)
-        out[f"{name}_python_median_ms"] = 1e3 * _median_time(lambda: python.close_hand(obj), repeat=11)
+        out[f"{name}_ours_median_ms"] = 1e3 * _median_time(lambda obj=obj: solver.close_hand(obj), repeat=21)
+        out[f"{name}_python_median_ms"] = 1e3 * _median_time(lambda obj=obj: python.close_hand(obj), repeat=11)
     ycb = DATA / "ycb" / "YcbPear"
     if ycb.is_dir():
         pear = load_ycb(ycb, pose=pose_from_position_rpy([0.08, 0.0, -0.10]))

@@ -16,16 +16,16 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+from grasp_helpers import random_contacts  # noqa: E402
 from scipy.optimize import minimize  # noqa: E402
+from test_grasp_equilibrium import socp_min_norm  # noqa: E402
 
-from handgrasp_ros.grasp import analyse_grasp, gravity_wrench, grasp_map  # noqa: E402
+from handgrasp_ros.grasp import analyse_grasp, grasp_map, gravity_wrench  # noqa: E402
 from handgrasp_ros.grasp.contact_frame import contact_bases  # noqa: E402
 from handgrasp_ros.grasp.contact_model import HARD_FINGER  # noqa: E402
 from handgrasp_ros.grasp.equilibrium import min_norm_forces  # noqa: E402
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches  # noqa: E402
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, wrench_hull_volume  # noqa: E402
-from grasp_helpers import random_contacts  # noqa: E402
-from test_grasp_equilibrium import socp_min_norm  # noqa: E402
 
 MU = 0.5
 

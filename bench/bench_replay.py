@@ -25,7 +25,14 @@ from handgrasp_ros import topics  # noqa: E402
 from handgrasp_ros.bags import BagReader  # noqa: E402
 from handgrasp_ros.bags.compare import compare_bags  # noqa: E402
 from handgrasp_ros.nodes.make_examples import (  # noqa: E402
-    EXPECTED_TOPICS, Proc, params_file, source_command, source_env, start_recorder, start_suite, wait_ready,
+    EXPECTED_TOPICS,
+    Proc,
+    params_file,
+    source_command,
+    source_env,
+    start_recorder,
+    start_suite,
+    wait_ready,
 )
 
 RATES = (1, 2, 5, 10, 20, 50)

@@ -19,8 +19,9 @@ import multiprocessing as mp
 import os
 import threading
 import time
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError

@@ -8,8 +8,9 @@ states over ROS, uses :func:`analyse_contacts` on them. Palm frame, SI units.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class GraspSettings:
     fatigue_free_fraction: float = 0.2
     cone: str = "pyramid"
 
-    def with_(self, **changes) -> "GraspSettings":
+    def with_(self, **changes) -> GraspSettings:
         return replace(self, **changes)
 
 

@@ -201,7 +201,7 @@ def test_salvage_cli_rewrites_a_cut_recording_as_a_finalised_bag(tmp_path, capsy
     cut_dir.mkdir()
     data = next((tmp_path / "bag").glob("*.mcap")).read_bytes()
     (cut_dir / "killed_0.mcap").write_bytes(data[: int(len(data) * 0.6)])
-    with pytest.raises(Exception):
+    with pytest.raises(BagError):  # no metadata.yaml: indexed readers refuse it
         BagReader(cut_dir)
     part, _ = salvage_mcap(cut_dir)
     assert salvage_main([str(cut_dir)]) == 0

@@ -9,12 +9,12 @@ import math
 
 import numpy as np
 import pytest
+from geometry_helpers import capsule_axis, normal_in_cone, segment_mesh_nearest
 
 from handgrasp_ros.cli.main import main as cli_main
 from handgrasp_ros.contacts import surface
 from handgrasp_ros.contacts.first_contact import CONTACT, FirstContactSolver
 from handgrasp_ros.objects import random_polyhedron
-from geometry_helpers import capsule_axis, normal_in_cone, segment_mesh_nearest
 
 #: held-out objects: seeds and placements not used by the other first-contact tests
 CASES = [(seed, 12 + seed % 7, (0.025 + 0.01 * (seed % 3), 0.02 + 0.01 * (seed % 4), 0.02),
@@ -54,7 +54,7 @@ def test_edge_and_vertex_normals_are_the_capsule_normal(kin, compiled):
     solver = FirstContactSolver(kin)
     counts = {"face": 0, "edge": 0, "vertex": 0}
     worst = 0.0
-    for obj, r, angles in _stopped_contacts(solver, compiled):
+    for obj, r, _angles in _stopped_contacts(solver, compiled):
         part = obj.parts_in_palm()[0]
         for c in r.contacts:
             counts[c.feature] += 1

@@ -8,12 +8,12 @@ import fcl
 import numpy as np
 import pytest
 import trimesh
+from geometry_helpers import inside_convex, normal_in_cone
 
 from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
 from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
 from handgrasp_ros.contacts.surface import nearest_surface_point
 from handgrasp_ros.objects import box, load_ycb, random_polyhedron
-from geometry_helpers import inside_convex, normal_in_cone
 
 
 @pytest.fixture(scope="module")

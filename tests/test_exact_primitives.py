@@ -8,14 +8,19 @@ import math
 
 import numpy as np
 import pytest
+from geometry_helpers import (
+    capsule_axis,
+    point_segment_nearest,
+    segment_box_distance,
+    segment_cylinder_distance,
+    segment_segment_nearest,
+)
 
 from handgrasp_ros.contacts import first_contact, surface
 from handgrasp_ros.contacts.contact_query import ContactScene
 from handgrasp_ros.contacts.first_contact import CONTACT, GAP_TOL, FirstContactSolver
 from handgrasp_ros.contacts.hand_geometry import HandGeometry
 from handgrasp_ros.objects import box, capsule, cylinder, pose_from_position_rpy, sphere
-from geometry_helpers import (capsule_axis, point_segment_nearest, segment_box_distance, segment_cylinder_distance,
-                              segment_segment_nearest)
 
 _geometry = first_contact._geometry
 

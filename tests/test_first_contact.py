@@ -7,17 +7,22 @@ import math
 
 import numpy as np
 import pytest
+from geometry_helpers import inside_convex, l_shape, normal_in_cone
 from scipy.optimize import brentq
 
 from bench.study_grid_contact import chain_points, grid_first_contact
 from handgrasp_ros.contacts.first_contact import (
-    CONTACT, IN_COLLISION_AT_OPEN, NO_CONTACT, PROXIMAL_FIRST, FirstContactSolver, close_hand,
+    CONTACT,
+    IN_COLLISION_AT_OPEN,
+    NO_CONTACT,
+    PROXIMAL_FIRST,
+    FirstContactSolver,
+    close_hand,
 )
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.kinematics import HandKinematics
-from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.objects import box, load_object, pose_from_position_rpy, random_polyhedron, sphere
-from geometry_helpers import inside_convex, l_shape, normal_in_cone
+from handgrasp_ros.resources import node_parameters
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):

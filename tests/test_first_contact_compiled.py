@@ -8,14 +8,14 @@ import math
 import coal
 import numpy as np
 import pytest
+from geometry_helpers import l_shape
 
 from handgrasp_ros.contacts import first_contact
 from handgrasp_ros.contacts.contact_query import LEAF_SIZE, coal_bvh, coal_convex
-from handgrasp_ros.contacts.first_contact import CONTACT, FirstContactSolver
+from handgrasp_ros.contacts.first_contact import FirstContactSolver
 from handgrasp_ros.contacts.surface import closest_points_on_triangles
 from handgrasp_ros.objects import from_arrays, load_ycb, pose_from_position_rpy, random_polyhedron
 from handgrasp_ros.objects.polyhedron import random_hull
-from geometry_helpers import l_shape
 
 _geometry = first_contact._geometry
 

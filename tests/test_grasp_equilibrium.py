@@ -12,12 +12,12 @@ import clarabel
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from grasp_helpers import random_contacts
 
-from handgrasp_ros.grasp import gravity_wrench, grasp_map
+from handgrasp_ros.grasp import grasp_map, gravity_wrench
 from handgrasp_ros.grasp.contact_frame import contact_bases
 from handgrasp_ros.grasp.contact_model import HARD_FINGER
 from handgrasp_ros.grasp.equilibrium import min_norm_forces
-from grasp_helpers import random_contacts
 
 
 def socp_min_norm(G, w, mu):

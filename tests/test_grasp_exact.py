@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from grasp_helpers import FINGERS, random_contacts
 
-from handgrasp_ros.grasp import grasp_map, gravity_wrench
 from handgrasp_ros.grasp import force_closure as fcm
+from handgrasp_ros.grasp import grasp_map, gravity_wrench
 from handgrasp_ros.grasp.cable_tension import _osqp_tension, tension_rows
 from handgrasp_ros.grasp.contact_frame import contact_bases
 from handgrasp_ros.grasp.contact_model import HARD_FINGER, SOFT_FINGER
 from handgrasp_ros.grasp.equilibrium import _osqp_min_norm, cone_rows, min_norm_forces
 from handgrasp_ros.grasp.ldp import polish, solve_qp
-from grasp_helpers import FINGERS, random_contacts
 
 
 def _problem(seed, k=5, model=HARD_FINGER):

@@ -17,10 +17,10 @@ import sys
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from grasp_helpers import FINGERS, random_contacts
-from handgrasp_ros.exceptions import GraspInputError
+
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp import analyse_grasp, grasp_map, gravity_wrench
 from handgrasp_ros.grasp.cable_tension import min_tension_forces, tension_rows
 from handgrasp_ros.grasp.contact_frame import contact_bases
@@ -166,7 +166,7 @@ def test_pyramid_holds_needs_no_confirmation_and_soft_finger_exact():
         assert r.cone_decided == "pyramid" and r.timings_s["exact_confirmation"] == 0.0
     # soft finger on the exact cone: |m_n| <= gamma f_n holds, and it is never worse than the pyramid
     rng = np.random.default_rng(9)
-    for seed in range(10):
+    for _ in range(10):
         cs = random_contacts(3, rng)
         pr = analyse_grasp(cs, np.zeros(3), 0.05, mu=0.5, model="soft_finger", cone="pyramid")
         ex = analyse_grasp(cs, np.zeros(3), 0.05, mu=0.5, model="soft_finger", cone="exact")

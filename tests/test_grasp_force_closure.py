@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
+from grasp_helpers import contact, equator_contacts
 
 from handgrasp_ros.grasp import analyse_grasp, grasp_map
 from handgrasp_ros.grasp.contact_model import FRICTIONLESS, HARD_FINGER, SOFT_FINGER
 from handgrasp_ros.grasp.force_closure import force_closure, primitive_wrenches, wrench_rank
-from grasp_helpers import contact, equator_contacts
 
 
 def _rot_normal(alpha, azimuth):

@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
+from grasp_helpers import equator_contacts, random_contacts
 from scipy.spatial import ConvexHull
 
 from handgrasp_ros.grasp import analyse_grasp, grasp_map
 from handgrasp_ros.grasp.contact_model import HARD_FINGER
 from handgrasp_ros.grasp.force_closure import primitive_wrenches
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
-from grasp_helpers import equator_contacts, random_contacts
 
 
 def _full_hull_reference(W, L):

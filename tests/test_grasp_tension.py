@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
+from grasp_helpers import equator_contacts
 
 from handgrasp_ros.grasp import analyse_grasp
 from handgrasp_ros.grasp.cable_tension import finger_tensions
-from grasp_helpers import equator_contacts
 
 DX = {"thumb": 0.02, "index": 0.02, "middle": 0.025}
 

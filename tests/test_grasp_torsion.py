@@ -94,7 +94,8 @@ def test_issue_example_pinky_tension_drops_with_torsion(kin):
     r = _sphere(kin).result
     assert r.tension.tensions_N["pinky"] == pytest.approx(6.35, abs=0.01)
     # without the torsion term (omega_s left out) the balance gives the old 7.10 N
-    from handgrasp_ros.evaluation import cable_excursion_per_fold as cx, fold_jacobians
+    from handgrasp_ros.evaluation import cable_excursion_per_fold as cx
+    from handgrasp_ros.evaluation import fold_jacobians
     from handgrasp_ros.grasp import analyse_grasp
 
     ev = _sphere(kin)

@@ -2,10 +2,10 @@ import json
 
 import numpy as np
 import pytest
+from grasp_helpers import contact, equator_contacts, random_contacts
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp import ReasonCode, analyse_grasp
-from grasp_helpers import contact, equator_contacts, random_contacts
 
 
 def test_no_contacts():

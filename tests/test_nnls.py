@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grasp_helpers import random_contacts
 
 import handgrasp_ros.grasp.nnls as nnls_module
 from handgrasp_ros.grasp import analyse_grasp
 from handgrasp_ros.grasp.nnls import nnls
-from grasp_helpers import random_contacts
 
 
 def test_the_compiled_nnls_is_built():

@@ -78,10 +78,10 @@ def test_candidates_are_ranked_and_distinct(kin):
     assert all(c.tension_N >= plan.best.tension_N - 0.01 * plan.limit_N for c in holding)
 
 
-def _sphere(rot=np.eye(3)):
+def _sphere(rot=None):
     m = trimesh.creation.icosphere(subdivisions=2, radius=0.03)
     T = np.eye(4)
-    T[:3, :3] = rot
+    T[:3, :3] = np.eye(3) if rot is None else rot
     m.apply_transform(T)
     return GraspObject.from_parts("sphere", [m])
 

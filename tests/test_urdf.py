@@ -12,7 +12,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from handgrasp_ros.hand.urdf import generate_urdf, main as urdf_main
+from handgrasp_ros.hand.urdf import generate_urdf
+from handgrasp_ros.hand.urdf import main as urdf_main
 
 URDF_PATH = Path(__file__).resolve().parents[1] / "urdf" / "raptor_hand.urdf"
 

@@ -31,13 +31,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from collections import defaultdict
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
-import re
 from functools import lru_cache
 from pathlib import Path
-from collections.abc import Collection, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -80,7 +80,7 @@ class Tolerances:
         return any(fnmatchcase(topic, t) and fnmatchcase(path, p) for t, p in self.ignore)
 
     def with_rules(self, rules: Iterable[tuple[str, str, float]] = (),
-                   ignore: Iterable[tuple[str, str]] = ()) -> "Tolerances":
+                   ignore: Iterable[tuple[str, str]] = ()) -> Tolerances:
         """These tolerances with ``rules`` taking precedence and ``ignore`` added."""
         return Tolerances(tuple(rules) + self.rules, self.ignore + tuple(ignore), self.default_atol)
 

@@ -16,8 +16,8 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.resources import ycb_dir

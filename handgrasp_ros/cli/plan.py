@@ -18,8 +18,8 @@ import json
 import math
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from handgrasp_ros.cli.evaluate import DEFAULT_YCB_ROOT, _check
 from handgrasp_ros.exceptions import HandgraspError

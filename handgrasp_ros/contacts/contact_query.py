@@ -56,8 +56,8 @@ on the part's precomputed :class:`~handgrasp_ros.contacts.surface.MeshPlanes`).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Mapping, Sequence
 
 import coal
 import fcl
@@ -65,10 +65,17 @@ import numpy as np
 import trimesh
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.hand_geometry import (HandGeometry, LinkShape, Quat, Vec, quat_from_matrix, quat_mul,
-                                                  quat_rotate, shape_normal)
-from handgrasp_ros.contacts.surface import (ON_SURFACE_TOL, MeshPlanes, mesh_planes, nearest_surface_point_planes,
-                                            triangle_bounds)
+from handgrasp_ros.contacts.hand_geometry import (
+    HandGeometry,
+    LinkShape,
+    Quat,
+    Vec,
+    quat_from_matrix,
+    quat_mul,
+    quat_rotate,
+    shape_normal,
+)
+from handgrasp_ros.contacts.surface import ON_SURFACE_TOL, MeshPlanes, mesh_planes, nearest_surface_point_planes, triangle_bounds
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
 

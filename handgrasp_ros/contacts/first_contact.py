@@ -63,8 +63,8 @@ otherwise. A finger already overlapping the object at ``s = 0`` deeper than ``ga
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 import numpy as np
 

@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import coal
 import fcl
@@ -177,7 +177,7 @@ class HandGeometry:
 
     # ---------------------------------------------------------------- construction
     @classmethod
-    def from_urdf(cls, urdf: str, base_dir: Path | str | None = None) -> "HandGeometry":
+    def from_urdf(cls, urdf: str, base_dir: Path | str | None = None) -> HandGeometry:
         """Parse a URDF text; mesh paths that are relative resolve against ``base_dir``."""
         try:
             robot = ET.fromstring(urdf)
@@ -213,7 +213,7 @@ class HandGeometry:
         return cls(root=roots[0], shapes=shapes, joints=joints)
 
     @classmethod
-    def from_kinematics(cls, kin) -> "HandGeometry":
+    def from_kinematics(cls, kin) -> HandGeometry:
         """The geometry of the URDF a :class:`~handgrasp_ros.kinematics.HandKinematics` was built from."""
         base = kin.config.source.parent if kin.config.source is not None else None
         return cls.from_urdf(kin.urdf, base)

@@ -32,16 +32,15 @@ the same problem is solved on the exact Coulomb cone (SOCP, ``exact_cone``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
-import scipy.sparse as sp
-
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, cone_rows, constraint_rows, forces_from_local
 from handgrasp_ros.grasp.exact_cone import solve_conic
 from handgrasp_ros.grasp.ldp import polish, solve_qp

@@ -241,7 +241,6 @@ def min_norm_forces_exact(G: np.ndarray, bases: np.ndarray, model: ContactModel,
 
     Args: as :func:`min_norm_forces`, with ``mu`` the friction coefficient instead of a pyramid.
     """
-    k = bases.shape[0]
     d = model.dim
     w = np.asarray(w_ext, dtype=float).reshape(6)
     sol = solve_conic(G, w, d, mu, model.gamma)

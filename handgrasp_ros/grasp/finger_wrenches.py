@@ -6,7 +6,7 @@ over the fingers and the palm balances the external wrench: ``sum_i w_i = -w_ext
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -45,9 +45,9 @@ import math
 
 import numpy as np
 from scipy.optimize import linprog
-from handgrasp_ros.grasp.nnls import nnls
 
 from handgrasp_ros.grasp.contact_model import LinearCone
+from handgrasp_ros.grasp.nnls import nnls
 
 #: t* above this (per primitive wrench, after row normalisation) counts as strictly positive.
 MARGIN_TOL: float = 1e-9

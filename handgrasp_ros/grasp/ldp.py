@@ -33,6 +33,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
 from handgrasp_ros.grasp.nnls import nnls
 
 #: Relative singular-value threshold for rank(G).

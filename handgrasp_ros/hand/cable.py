@@ -9,8 +9,8 @@ Defaults of Hwang 2025: ``theta_mcp = (pi/2) s``, ``theta_pip = 0.75 theta_mcp``
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import FingerConfig, HandConfig, LinkMesh, load_hand_config

@@ -12,7 +12,7 @@ the 3-D distance, whose minimiser for a planar finger is the same point).
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin

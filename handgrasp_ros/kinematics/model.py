@@ -8,8 +8,8 @@ Every vector is in the palm frame (the URDF root), metres.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -84,7 +84,7 @@ class HandKinematics:
         return self._data
 
     @classmethod
-    def from_urdf_file(cls, path: str | Path, config: HandConfig | None = None) -> "HandKinematics":
+    def from_urdf_file(cls, path: str | Path, config: HandConfig | None = None) -> HandKinematics:
         return cls(config=config, urdf=Path(path).read_text())
 
     # -- joint vectors ------------------------------------------------------------------

@@ -28,8 +28,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rclpy.executors import Executor
 from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -38,8 +38,8 @@ from handgrasp_ros import topics as suite
 from handgrasp_ros.bags import BagWriter, make_qos, message_definition
 from handgrasp_ros.exceptions import BagError, HandgraspError
 from handgrasp_ros.nodes.msg_types import message_class, qos_numbers
-from handgrasp_ros.nodes.parameters import Param, ParameterSet
 from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.parameters import Param, ParameterSet
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
 QUEUE_DEPTH = 10000

@@ -11,8 +11,8 @@ from __future__ import annotations
 import sys
 
 from rclpy.node import Node
-from std_msgs.msg import Float64, String
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
 
 from handgrasp_ros import topics
 from handgrasp_ros.exceptions import HandgraspError
@@ -21,11 +21,10 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.profiles import PROFILES, fold_profile
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
-
 
 #: cable_node's parameters (code defaults = config/handgrasp.yaml).
 PARAMETERS = (

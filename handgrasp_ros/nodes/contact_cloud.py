@@ -21,7 +21,7 @@ depth      36      float32  penetration depth, m (0 when touching)
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField

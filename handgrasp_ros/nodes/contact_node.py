@@ -30,14 +30,13 @@ from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 from handgrasp_ros.objects import GraspObject
-
 
 #: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
 #: (:mod:`handgrasp_ros.nodes.object_params`) are added by :class:`ObjectInput`: contact_node owns them.

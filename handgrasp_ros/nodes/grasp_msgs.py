@@ -6,8 +6,8 @@ Conversions only: the numbers come from :func:`handgrasp_ros.grasp.analyse_grasp
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

@@ -32,10 +32,10 @@ from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.grasp_msgs import ResultOutputs, markers_msg, result_outputs, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.joint_state_msg import JointLimits
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
@@ -44,9 +44,9 @@ from handgrasp_ros.nodes.parameters import (
     GRAVITY_DIRECTION,
     HAND_CONFIG,
     MU,
+    WEARER_MAX_CABLE_FORCE,
     Param,
     ParameterSet,
-    WEARER_MAX_CABLE_FORCE,
 )
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -50,4 +50,4 @@ class JointLimits:
                 out.append(f"{n} = {p:.6g} rad not in [{lo:.6g}, {hi:.6g}]")
         if not out:
             return None
-        return "outside the URDF joint limits (tolerance %g rad): %s" % (tol, "; ".join(out))
+        return f"outside the URDF joint limits (tolerance {tol:g} rad): {'; '.join(out)}"

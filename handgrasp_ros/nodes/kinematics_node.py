@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
@@ -43,8 +43,8 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM
 

@@ -8,10 +8,10 @@ the wheels; this is the same mapping in a few lines, driven by each message clas
 from __future__ import annotations
 
 import array
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
-
 
 _BYTE_TYPES = ("octet", "byte")
 

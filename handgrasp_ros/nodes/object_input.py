@@ -12,18 +12,18 @@ then computed by the same loader from the same values in every node.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from shape_msgs.msg import Mesh
-
-from handgrasp_ros import topics
 from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
+from shape_msgs.msg import Mesh
 
+from handgrasp_ros import topics
 from handgrasp_ros.exceptions import HandgraspError, ObjectError
 from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS, OBJECT_PARAMS, object_from_parameters, spec_from_values
 from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, ParameterSet

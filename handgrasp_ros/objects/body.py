@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Sequence
 
 import numpy as np
 import trimesh
@@ -206,7 +206,7 @@ class GraspObject:
         kind: str = "mesh",
         source: str | None = None,
         params: dict | None = None,
-    ) -> "GraspObject":
+    ) -> GraspObject:
         """Build an object from collision parts (object frame, m), computing mass and centroid.
 
         ``mass`` (kg) wins when given; ``None`` or 0 means density (kg/m^3) x volume, which is
@@ -278,7 +278,7 @@ class GraspObject:
             params=dict(params or {}),
         )
 
-    def with_pose(self, pose: np.ndarray) -> "GraspObject":
+    def with_pose(self, pose: np.ndarray) -> GraspObject:
         """A new object with the same geometry and mass at ``pose`` (T_palm_object, 4x4).
 
         Meshes are shared with ``self`` (read-only by convention), not copied.

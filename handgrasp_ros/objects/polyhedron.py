@@ -16,7 +16,7 @@ same generator, so the result stays deterministic.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import trimesh

@@ -35,8 +35,9 @@ into such a mapping, without pose keys (the CLI passes position/rpy separately).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -73,8 +73,9 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -563,7 +564,7 @@ class GraspRecorder:
                     self._server.kill()
                 self._server = None
 
-    def __enter__(self) -> "GraspRecorder":
+    def __enter__(self) -> GraspRecorder:
         return self
 
     def __exit__(self, *exc) -> None:

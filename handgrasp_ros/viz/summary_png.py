@@ -8,8 +8,9 @@ wearer must pull against the fold, as the suite's grasp_node reported it while c
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

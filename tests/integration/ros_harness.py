@@ -8,8 +8,9 @@ import sys
 import threading
 import time
 from collections import defaultdict
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -59,7 +60,7 @@ class NodeProcess(_Process):
 
     @classmethod
     def start(cls, install: Path, name: str, env: dict[str, str], ros_args: Sequence[str] = (),
-              params_file: Path | None = None) -> "NodeProcess":
+              params_file: Path | None = None) -> NodeProcess:
         args = [str(install / "handgrasp_ros" / "lib" / "handgrasp_ros" / name)]
         if ros_args or params_file:
             args.append("--ros-args")
@@ -69,7 +70,7 @@ class NodeProcess(_Process):
                 args += ["-p", f"{name}:{a}"]
         return cls(name, args, env, install.parent / f"{name}-{time.monotonic_ns()}.log")
 
-    def wait_started(self, timeout: float = 60.0) -> "NodeProcess":
+    def wait_started(self, timeout: float = 60.0) -> NodeProcess:
         """Wait until the node has logged its first line (every node does at the end of its
         set-up, after creating its topics) or has exited. Until then a SIGINT could land in
         an import, and a topic match could be a previous test's node still leaving."""
@@ -167,7 +168,7 @@ class Listener:
                 self.messages[topic] = []
 
     def wait_for(self, topic: str, predicate: Callable[[list[Any]], bool] = bool, timeout: float = 30.0,
-                 procs: Sequence["NodeProcess"] = ()) -> list[Any]:
+                 procs: Sequence[NodeProcess] = ()) -> list[Any]:
         """Wait until ``predicate(messages on topic)`` holds; fail early if a node process died."""
         deadline = time.monotonic() + timeout
         while True:

@@ -111,8 +111,8 @@ def test_second_request_refused_while_planning_and_other_callbacks_served(start_
 
 
 def _set(listener, name: str, value):
-    from rclpy.parameter import Parameter
     from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
 
     req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
     return _call(listener, "/grasp_planner_node/set_parameters", SetParameters, req, timeout=30.0).results[0]
