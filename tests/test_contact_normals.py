@@ -54,7 +54,7 @@ def test_edge_and_vertex_normals_are_the_capsule_normal(kin, compiled):
     solver = FirstContactSolver(kin)
     counts = {"face": 0, "edge": 0, "vertex": 0}
     worst = 0.0
-    for obj, r, _angles in _stopped_contacts(solver, compiled):
+    for obj, r, angles in _stopped_contacts(solver, compiled):
         part = obj.parts_in_palm()[0]
         for c in r.contacts:
             counts[c.feature] += 1
@@ -80,7 +80,7 @@ def test_edge_normal_differs_from_the_face_average(kin):
 
     solver = FirstContactSolver(kin)
     off = []
-    for obj, r, angles in _stopped_contacts(solver, True):
+    for obj, r, _angles in _stopped_contacts(solver, True):
         part = obj.parts_in_palm()[0]
         for c in r.contacts:
             if c.feature != "face":
