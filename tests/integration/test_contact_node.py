@@ -71,7 +71,7 @@ def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
 
 def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, kin, hand_config, repo):
     """-1, 10 and 1e308 rad: no stopped joint state, no contacts, one log line; round-off at a limit passes."""
-    node = start_node("contact_node", params_file=repo / "config" / "contact_node.yaml")
+    node = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
     listener.subscribe(topics.CONTACTS, PointCloud2)
     pub = listener.publisher(topics.JOINT_STATES, JointState)

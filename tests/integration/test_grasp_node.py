@@ -142,14 +142,14 @@ def test_joint_states_outside_the_urdf_limits_are_not_used(start_node, listener,
     from handgrasp_ros.contacts.first_contact import close_hand
     from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 
-    grasp = start_node("grasp_node", params_file=repo / "config" / "grasp_node.yaml")
+    grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.VERDICT, DiagnosticArray)
     js_pub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
     cloud_pub = listener.publisher(topics.CONTACTS, PointCloud2)
     listener.wait_for_subscribers(topics.GRASP_JOINT_STATES)
     listener.wait_for_subscribers(topics.CONTACTS)
     listener.wait_for_publishers(topics.VERDICT)
-    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "density", "position", "orientation_rpy")})
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
     closure = close_hand(kin, obj)
     good = closure.joint_angles(1.0)
     contacts = closure.contacts_at(1.0)
