@@ -166,7 +166,11 @@ def test_grasp_parameters_apply_at_run_time_and_cannot_hold_has_one_meaning(star
     kv = _values(v)
     assert (kv["holds"], kv["reason_code"]) == ("false", "tension_over_limit"), kv
     assert math.isnan(float(kv["cable_tension_N"]))
-    assert float(kv["required_cable_tension_N"]) == pytest.approx(core.tension.total_N, rel=1e-3)
+    # the pyramid's "over the limit" is confirmed on the exact cone (issue 13), which needs less
+    over = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=tuple(cfg["gravity_direction"]), mu=cfg["mu"],
+                                                  wearer_max_cable_force_N=100.0)).result
+    assert over.cone_decided == "exact" and kv["cone_decided"] == "exact"
+    assert float(kv["required_cable_tension_N"]) == pytest.approx(over.tension.total_N, rel=1e-3)
     assert np.all(_wrench(drive.at_stamp(topics.WRENCH_NET, v.header.stamp)) == 0.0)
     assert math.isnan(listener.get(topics.CABLE_TENSION)[-1].data)
 

@@ -18,7 +18,8 @@ TENNIS_BALL_AT = [0.025, -0.0068, -0.072]  # config/demo.yaml's pose
 def test_contact_node_closes_on_the_installed_tennis_ball(start_node, listener, kin, colcon_install, repo):
     shipped = colcon_install / "handgrasp_ros" / "share" / "handgrasp_ros" / "data" / "ycb" / "YcbTennisBall"
     assert (shipped / "collision_vhacd.obj").is_file() and (shipped / "model.urdf").is_file()
-    node = start_node("contact_node", "shape:=ycb", "mesh_path:=YcbTennisBall", f"position:={TENNIS_BALL_AT}")
+    node = start_node("contact_node", "shape:=ycb", "mesh_path:=YcbTennisBall", f"position:={TENNIS_BALL_AT}",
+                      "orientation_rpy:=[0.0, 0.0, 0.0]", "mass:=0.0")  # not the default cup's
     listener.subscribe(topics.CONTACTS, PointCloud2)
     pub = listener.publisher(topics.JOINT_STATES, JointState)
     listener.wait_for_subscribers(topics.JOINT_STATES)
