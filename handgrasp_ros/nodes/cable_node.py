@@ -54,8 +54,8 @@ class CableNode(Node):
         self.pub_fold = self.create_publisher(Float64, topics.FOLD, STREAM)
         self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED)
         self.pub_urdf.publish(String(data=generate_urdf(config)))
-        self.create_subscription(Float64, topics.WRIST_ANGLE, self.on_wrist_angle, STREAM)
-        self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, STREAM)
+        self.create_subscription(Float64, topics.WRIST_ANGLE, self.on_wrist_angle, input_qos("cable_node", topics.WRIST_ANGLE))
+        self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, input_qos("cable_node", topics.CABLE_EXCURSION))
         self._t0 = self.get_clock().now()
         self._published_since_tick = False
         self.published = 0

@@ -16,6 +16,14 @@ face       32      int32    object face (triangle) index, -1 when unknown
 depth      36      float32  penetration depth, m (0 when touching)
 =========  ======  =======  ==========================================================
 
+A received cloud is checked before anything is built from it (:func:`cloud_to_array`,
+:func:`cloud_to_contacts`; bounds in :mod:`~handgrasp_ros.nodes.input_limits`): at most
+:data:`MAX_CONTACTS` points, every field above present with its datatype (no unknown
+datatype), ``data`` as long as ``width * height * point_step``; per point: finite
+coordinates within the workspace, a unit normal, ``finger`` in -1..4, ``link`` an index of
+the URDF's links, a finite depth in [0, :data:`MAX_CONTACT_DEPTH_M`]. Anything else raises
+:class:`~handgrasp_ros.exceptions.GraspInputError` naming the field and the point.
+
 (``sensor_msgs_py`` is not available as a wheel, hence this module.)
 """
 
@@ -27,7 +35,9 @@ import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.hand.config import FINGER_NAMES
+from handgrasp_ros.nodes.input_limits import MAX_CONTACT_DEPTH_M, MAX_CONTACTS, WORKSPACE_RADIUS_M
 
 #: The ``finger`` value of a palm contact.
 PALM_FINGER_INDEX = -1
@@ -86,33 +96,102 @@ def contacts_to_cloud(contacts: Sequence[Contact], link_names: Sequence[str], st
     return array_to_cloud(contacts_to_array(contacts, link_names), stamp, frame_id)
 
 
-def cloud_to_array(msg: PointCloud2) -> np.ndarray:
-    """The points of a PointCloud2 as a structured array with the message's own fields."""
+def cloud_to_array(msg: PointCloud2, max_points: int = MAX_CONTACTS) -> np.ndarray:
+    """The points of a PointCloud2 as a structured array with the message's own fields.
+
+    Raises :class:`GraspInputError` for more than ``max_points`` points (checked before the
+    data is read), an unknown field datatype, a field that does not fit ``point_step``, or
+    ``data`` shorter than the points it declares.
+    """
+    n = int(msg.width) * int(msg.height)
+    if n > max_points:
+        raise GraspInputError(f"contact cloud of {n} points: more than the {max_points} a hand can have "
+                              f"(bound MAX_CONTACTS)")
+    step = int(msg.point_step)
     endian = ">" if msg.is_bigendian else "<"
-    dtype = np.dtype({
-        "names": [f.name for f in msg.fields],
-        "formats": [endian + _NUMPY[f.datatype].lstrip("<") for f in msg.fields],
-        "offsets": [f.offset for f in msg.fields],
-        "itemsize": msg.point_step,
-    })
-    n = msg.width * msg.height
-    return np.frombuffer(bytes(msg.data), dtype=dtype, count=n)
+    names, formats, offsets = [], [], []
+    for f in msg.fields:
+        if f.datatype not in _NUMPY:
+            raise GraspInputError(f"contact cloud field {f.name!r}: unknown PointField datatype {f.datatype}")
+        if f.count != 1:
+            raise GraspInputError(f"contact cloud field {f.name!r}: count {f.count}, expected 1")
+        fmt = np.dtype(endian + _NUMPY[f.datatype].lstrip("<"))
+        if f.offset + fmt.itemsize > step:
+            raise GraspInputError(f"contact cloud field {f.name!r} at offset {f.offset} does not fit "
+                                  f"point_step {step}")
+        if f.name in names:
+            raise GraspInputError(f"contact cloud field {f.name!r} given twice")
+        names.append(f.name)
+        formats.append(fmt)
+        offsets.append(f.offset)
+    if n and len(msg.data) < n * step:
+        raise GraspInputError(f"contact cloud data holds {len(msg.data)} bytes, {n} points of "
+                              f"{step} bytes need {n * step}")
+    try:
+        dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": step})
+    except (ValueError, TypeError) as e:
+        raise GraspInputError(f"contact cloud fields overlap: {e}") from None
+    if n == 0:
+        return np.zeros(0, dtype=dtype)
+    return np.frombuffer(bytes(msg.data[:n * step]), dtype=dtype, count=n)
+
+
+def check_contact_array(a: np.ndarray, n_links: int) -> None:
+    """Raise :class:`GraspInputError` unless every point of ``a`` is a contact the hand can have.
+
+    ``a`` has the fields of :data:`CONTACT_DTYPE` (by name, any datatype); ``n_links`` is the
+    number of URDF links (``link`` indexes ``HandKinematics.link_names``).
+    """
+    for name in CONTACT_DTYPE.names:
+        if name not in (a.dtype.names or ()):
+            raise GraspInputError(f"contact cloud has no field {name!r}")
+        if name in ("finger", "link", "face"):
+            if a.dtype[name].kind not in "iu":
+                raise GraspInputError(f"contact cloud field {name!r} must be an integer type, got {a.dtype[name]}")
+        elif a.dtype[name].kind != "f":
+            raise GraspInputError(f"contact cloud field {name!r} must be a float type, got {a.dtype[name]}")
+    if len(a) == 0:
+        return
+
+    def bad(mask: np.ndarray, what: str) -> None:
+        if np.any(mask):
+            i = int(np.flatnonzero(mask)[0])
+            raise GraspInputError(f"contact cloud point {i}: {what} ({int(mask.sum())} of {len(a)} points)")
+
+    P = np.stack([a["x"], a["y"], a["z"]], axis=1).astype(float)
+    N = np.stack([a["normal_x"], a["normal_y"], a["normal_z"]], axis=1).astype(float)
+    bad(~np.all(np.isfinite(P), axis=1), "point not finite")
+    bad(np.linalg.norm(P, axis=1) > WORKSPACE_RADIUS_M,
+        f"point farther than {WORKSPACE_RADIUS_M} m from the palm (bound WORKSPACE_RADIUS_M)")
+    bad(~np.all(np.isfinite(N), axis=1), "normal not finite")
+    bad(np.abs(np.linalg.norm(N, axis=1) - 1.0) > 1e-3, "normal is not a unit vector")
+    finger = a["finger"].astype(np.int64)
+    wrong = (finger < PALM_FINGER_INDEX) | (finger >= len(FINGER_NAMES))
+    if np.any(wrong):
+        bad(wrong, f"finger {int(finger[wrong][0])} not in {PALM_FINGER_INDEX}..{len(FINGER_NAMES) - 1}")
+    link = a["link"].astype(np.int64)
+    wrong = (link < 0) | (link >= n_links)
+    if np.any(wrong):
+        bad(wrong, f"link {int(link[wrong][0])} not a URDF link index (0..{n_links - 1})")
+    depth = a["depth"].astype(float)
+    bad(~np.isfinite(depth) | (depth < 0.0) | (depth > MAX_CONTACT_DEPTH_M),
+        f"depth not finite or outside [0, {MAX_CONTACT_DEPTH_M}] m (bound MAX_CONTACT_DEPTH_M)")
 
 
 def cloud_to_contacts(msg: PointCloud2, link_names: Sequence[str]) -> list[Contact]:
-    """Contacts back from a ``/grasp/contacts`` message (part is not transmitted: 0)."""
+    """Contacts back from a ``/grasp/contacts`` message (part is not transmitted: 0).
+
+    Raises :class:`GraspInputError` for a cloud that is not one (see the module doc)."""
     a = cloud_to_array(msg)
+    check_contact_array(a, len(link_names))
     out = []
     for r in a:
         fi = int(r["finger"])
-        li = int(r["link"])
         out.append(Contact(
             point=np.array([r["x"], r["y"], r["z"]], dtype=float),
             normal=np.array([r["normal_x"], r["normal_y"], r["normal_z"]], dtype=float),
-            finger=FINGER_NAMES[fi] if 0 <= fi < len(FINGER_NAMES) else "palm",
-            link=link_names[li] if 0 <= li < len(link_names) else "",
+            finger=FINGER_NAMES[fi] if fi != PALM_FINGER_INDEX else "palm",
+            link=link_names[int(r["link"])],
             face=int(r["face"]), depth=float(r["depth"]),
         ))
     return out
-
-

@@ -13,8 +13,14 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
 
 First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
-``hand_config``. Bad input (NaN joint states, an empty or malformed mesh, an unknown frame) is
-logged once, counted and dropped.
+``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
+and the old object keeps serving: the first-contact search is linear in the triangles and runs
+on the callback thread). Bad input (NaN joint states, an empty or malformed mesh, an unknown
+frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.nodes.input_limits`) is
+logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
+overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are taken
+newest first (``KEEP_LAST`` 5, :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
+Nothing non-finite is published (:mod:`~handgrasp_ros.nodes.output_check`).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.first_contact import MODES, FirstContactSolver, HandClosure
+from handgrasp_ros.contacts.first_contact import IN_COLLISION_AT_OPEN, MODES, FirstContactSolver, HandClosure
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -35,7 +41,8 @@ from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.qos import STREAM
+from handgrasp_ros.nodes.output_check import refuse_reason
+from handgrasp_ros.nodes.qos import STREAM, SkipCounter, input_qos
 from handgrasp_ros.objects import GraspObject
 
 
@@ -57,11 +64,13 @@ class ContactNode(Node):
         if not (math.isfinite(self.s_max) and self.s_max > 0):
             raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
         self.bad = BadInputLog(self.get_logger())
+        self.skips = SkipCounter(self.bad)
         self.closure: HandClosure | None = None
         self._closure_version = -1
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
-        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state, STREAM)
+        self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state,
+                                 input_qos("contact_node", topics.JOINT_STATES))
         self.object_input.subscribe(self.bad)
         self.get_logger().info(
             f"contact_node: mode {self.mode}, object {self.obj!r}" if self.obj is not None
@@ -74,7 +83,8 @@ class ContactNode(Node):
         return self.object_input.obj
 
     # ------------------------------------------------------------------ joint states
-    def on_joint_state(self, msg: JointState) -> None:
+    def on_joint_state(self, msg: JointState, info=None) -> None:
+        self.skips.seen(topics.JOINT_STATES, info)
         try:
             angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
             folds = {f.name: self.cable.fold_from_joint_angles(f.name, angles[self.cable.finger_slice(f.name)])[0]
@@ -101,9 +111,25 @@ class ContactNode(Node):
             if stop is not None and s > stop:
                 stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, stop)
         stamp = msg.header.stamp
-        self.pub_js.publish(make_joint_state(self.kin.joint_names, stopped, stamp, frame_id=msg.header.frame_id))
-        self.pub_contacts.publish(contacts_to_cloud(self.closure.contacts_at(folds), self.kin.link_names, stamp,
-                                                    topics.PALM_FRAME))
+        contacts = list(self.closure.contacts_at(folds))
+        # A finger overlapping the object at the open hand has no accepted contact; its
+        # overlapping contacts (depth > 0) go out so that grasp_node can say so.
+        contacts += [c for r in self.closure.results.values() if r.status == IN_COLLISION_AT_OPEN for c in r.contacts]
+        out = [(topics.GRASP_JOINT_STATES, self.pub_js,
+                make_joint_state(self.kin.joint_names, stopped, stamp, frame_id=msg.header.frame_id)),
+               (topics.CONTACTS, self.pub_contacts,
+                contacts_to_cloud(contacts, self.kin.link_names, stamp, topics.PALM_FRAME))]
+        for topic, _, m in out:
+            reason = refuse_reason(topic, m)
+            if reason is not None:
+                self.bad.drop("non-finite output", f"not published: {reason}")
+                return
+        for _, pub, m in out:
+            pub.publish(m)
+
+    def finish(self) -> None:
+        """Summary at exit: dropped inputs by kind, stale joint states skipped."""
+        self.get_logger().info(f"dropped {dict(self.bad.counts)}; skipped stale {dict(self.skips.skipped)}")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,6 +10,16 @@ For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/force_closure`` (Bool, transient local), ``/grasp/verdict`` (DiagnosticArray) and
 ``/grasp/markers`` (MarkerArray). An unchanged contact set (same cloud bytes, same joint
 state of the touching fingers, same object) is not analysed again: the last results are republished with the new stamp.
+
+Hostile input (issue 18): a cloud outside the bounds of :mod:`~handgrasp_ros.nodes.contact_cloud`
+(more than 64 points, unknown datatypes, finger / link / depth out of range) is refused with the
+reason. A cloud with a contact deeper than :data:`OVERLAP_DEPTH_M` means the object overlaps the
+open hand (contact_node sends the overlapping links' contacts): the verdict says so (ERROR,
+``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
+``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
+except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an analysis that would is
+dropped with the reason. Clouds are taken newest first (``KEEP_LAST`` 5, see
+:mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
 
 from __future__ import annotations
@@ -19,7 +29,7 @@ import sys
 from collections import OrderedDict, deque
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
@@ -35,13 +45,19 @@ from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.grasp_msgs import markers_msg, verdict_msg, wrench_msg
+from handgrasp_ros.nodes.grasp_msgs import STATUS_NAME, _kv, markers_msg, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM
+from handgrasp_ros.nodes.output_check import refuse_reason
+from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM, SkipCounter, input_qos
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
 JOINT_STATE_HISTORY = 200
+#: A contact this deep (m) means the object overlaps the hand (a touching contact has depth ~0:
+#: first contacts stop within 1e-5 m).
+OVERLAP_DEPTH_M = 1e-4
+#: ``reason_code`` of the verdict for an object overlapping the open hand.
+OVERLAP_REASON_CODE = "object_overlaps_hand"
 
 
 class GraspNode(Node):
@@ -61,6 +77,7 @@ class GraspNode(Node):
         self.settings = self._settings()
         self.force_scale = float(self.get_parameter("marker_force_scale").value)
         self.bad = BadInputLog(self.get_logger())
+        self.skips = SkipCounter(self.bad)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
         self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
@@ -76,8 +93,9 @@ class GraspNode(Node):
         self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED_STREAM)
         self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
-        self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
-        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
+        self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state,
+                                 input_qos("grasp_node", topics.GRASP_JOINT_STATES))
+        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, input_qos("grasp_node", topics.CONTACTS))
         self.object_input.subscribe(self.bad)
         obj = self.object_input.obj
         self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
@@ -115,7 +133,8 @@ class GraspNode(Node):
             _, cloud, contacts = self.pending.popleft()
             self._analyse(cloud, contacts)
 
-    def on_contacts(self, msg: PointCloud2) -> None:
+    def on_contacts(self, msg: PointCloud2, info=None) -> None:
+        self.skips.seen(topics.CONTACTS, info)
         obj = self.object_input.obj
         if obj is None:
             self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
@@ -158,6 +177,12 @@ class GraspNode(Node):
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
             return
+        deep = [c for c in contacts if c.depth > OVERLAP_DEPTH_M]
+        if deep:
+            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass)
+            self._last_key, self._last_out = key, out
+            self._send(out, msg.header.stamp)
+            return
         try:
             result = analyse_contacts(self.kin, obj, contacts, angles, self.settings)
         except HandgraspError as e:
@@ -168,6 +193,11 @@ class GraspNode(Node):
         torsions = [cf.torsion_Nm for cf in result.forces]
         wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces else {}
         out = self._messages(msg.header, result, wrenches, forces, obj.name, obj.mass)
+        for pub, m in out:
+            reason = refuse_reason(pub.topic_name, m)
+            if reason is not None:
+                self.bad.drop("non-finite output", f"analysis not published: {reason}")
+                return
         self._last_key, self._last_out = key, out
         self._send(out, msg.header.stamp)
 
@@ -196,6 +226,24 @@ class GraspNode(Node):
         out.append((self.pub_markers, markers_msg(result.contacts, forces, self.settings.mu, header, self.force_scale)))
         return out
 
+    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float) -> list[tuple]:
+        """The outputs for an object that overlaps the hand: a verdict saying so, the
+        documented "cannot hold" tension (NaN), no force closure, no wrench."""
+        header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        links = sorted({c.link for c in deep})
+        depth = max(c.depth for c in deep)
+        reason = (f"the object overlaps the open hand ({', '.join(links)}, up to {depth:.3g} m deep): "
+                  f"move the object out of the hand; no forces are computed")
+        self.bad.warn_once("object overlaps the hand", reason)
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason, hardware_id=name)
+        st.values = [_kv(k, v) for k, v in (
+            ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
+            ("force_closure", False), ("contacts", len(deep)), ("overlap_depth_m", float(depth)),
+            ("object", name), ("mass_kg", float(mass)))]
+        return [(self.pub_tension, Float64(data=float("nan"))),
+                (self.pub_closure, Bool(data=False)),
+                (self.pub_verdict, DiagnosticArray(header=header, status=[st]))]
+
     @staticmethod
     def _send(out: list[tuple], stamp) -> None:
         """Publish the messages of :meth:`_messages` with every header stamped ``stamp``.
@@ -212,6 +260,11 @@ class GraspNode(Node):
             elif hasattr(m, "header"):
                 m.header.stamp = stamp
             pub.publish(m)
+
+    def finish(self) -> None:
+        """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
+        self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
+                               f"skipped stale {dict(self.skips.skipped)}")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -43,7 +43,7 @@ from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
-from handgrasp_ros.nodes.qos import STREAM
+from handgrasp_ros.nodes.qos import STREAM, input_qos
 
 
 class JointStateRejected(ValueError):
@@ -112,7 +112,7 @@ class KinematicsNode(Node):
         self.pub_tips = self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM)
         self.pub_ik = self.create_publisher(JointState, topics.IK_JOINT_STATES, STREAM)
         for t in self.states:
-            self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), STREAM)
+            self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), input_qos("kinematics_node", t))
         for f in config.finger_names:
             self.create_subscription(PointStamped, topics.ik_target(f), lambda m, f=f: self.on_target(f, m), STREAM)
         self.get_logger().info(

@@ -15,13 +15,14 @@ from handgrasp_ros import topics
 from rcl_interfaces.msg import SetParametersResult
 
 from handgrasp_ros.exceptions import HandgraspError, ObjectError
+from handgrasp_ros.nodes.input_limits import MAX_MESH_TRIANGLES, MAX_OBJECT_EXTENT_M, WORKSPACE_RADIUS_M
 from handgrasp_ros.nodes.object_params import (
     OBJECT_PARAMETERS,
     declare_object_parameters,
     object_from_parameters,
     spec_from_values,
 )
-from handgrasp_ros.nodes.qos import STREAM
+from handgrasp_ros.nodes.qos import input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
 
 
@@ -34,6 +35,9 @@ def pose_from_msg(msg: PoseStamped) -> np.ndarray:
     q = np.array([o.w, o.x, o.y, o.z], dtype=float)
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
         raise ObjectError("object pose contains NaN or inf")
+    if np.any(np.abs(t) > WORKSPACE_RADIUS_M) or float(np.linalg.norm(t)) > WORKSPACE_RADIUS_M:
+        raise ObjectError(f"object pose position {t.tolist()} m is farther than {WORKSPACE_RADIUS_M} m from the palm "
+                          f"(bound WORKSPACE_RADIUS_M: the hand reaches ~0.2 m)")
     n = float(np.linalg.norm(q))
     if n < 1e-9:
         raise ObjectError("object pose orientation is a zero quaternion")
@@ -48,18 +52,36 @@ def pose_from_msg(msg: PoseStamped) -> np.ndarray:
     return T
 
 
-def mesh_arrays(msg: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n, 3) m, triangles (m, 3) indices) of a shape_msgs/Mesh."""
+def mesh_arrays(msg: Mesh, max_triangles: int = MAX_MESH_TRIANGLES) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) m, triangles (m, 3) indices) of a shape_msgs/Mesh.
+
+    Raises ObjectError for more than ``max_triangles`` triangles (or more than 3 vertices per
+    allowed triangle; checked before anything is converted), or vertex coordinates that are
+    not finite or larger than :data:`MAX_OBJECT_EXTENT_M`.
+    """
+    nt, nv = len(msg.triangles), len(msg.vertices)
+    if nt > max_triangles:
+        raise ObjectError(f"object mesh of {nt} triangles: more than max_mesh_triangles = {max_triangles} "
+                          f"(decimate it, or raise the parameter)")
+    if nv > 3 * max_triangles:
+        raise ObjectError(f"object mesh of {nv} vertices: more than 3 x max_mesh_triangles = {3 * max_triangles}")
     v = np.array([[p.x, p.y, p.z] for p in msg.vertices], dtype=float).reshape(-1, 3)
     t = np.array([list(tr.vertex_indices) for tr in msg.triangles], dtype=np.int64).reshape(-1, 3)
+    if not np.all(np.isfinite(v)):
+        raise ObjectError("object mesh vertices contain NaN or inf")
+    if v.size and float(np.max(np.abs(v))) > MAX_OBJECT_EXTENT_M:
+        raise ObjectError(f"object mesh vertex coordinate {float(np.max(np.abs(v))):.3g} m is larger than "
+                          f"{MAX_OBJECT_EXTENT_M} m (bound MAX_OBJECT_EXTENT_M)")
     return v, t
 
 
 class ObjectInput:
     """The current object of a node and a version number that changes with it.
 
-    Declares the shared object parameters on ``node``; :meth:`on_mesh` and :meth:`on_pose`
-    raise :class:`ObjectError` for bad messages (the node drops them with the reason).
+    Declares the shared object parameters on ``node`` and ``max_mesh_triangles`` (a received
+    mesh with more triangles is refused with the reason; the old object keeps serving);
+    :meth:`on_mesh` and :meth:`on_pose` raise :class:`ObjectError` for bad messages (the node
+    drops them with the reason).
     Setting the object parameters at run time (``ros2 param set``, or the
     SetParametersAtomically service for several at once) loads the new object; a spec that
     does not load is refused with the reason, and the old object stays.
@@ -69,6 +91,8 @@ class ObjectInput:
         self._node = node
         self._on_change = on_change
         declare_object_parameters(node)
+        if not node.has_parameter("max_mesh_triangles"):
+            node.declare_parameter("max_mesh_triangles", MAX_MESH_TRIANGLES)
         self.obj: GraspObject | None = object_from_parameters(node)
         self.version = 0
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -86,8 +110,11 @@ class ObjectInput:
 
             return callback
 
-        self._node.create_subscription(Mesh, topics.OBJECT_MESH, guarded("object mesh", self.on_mesh), STREAM)
-        self._node.create_subscription(PoseStamped, topics.OBJECT_POSE, guarded("object pose", self.on_pose), STREAM)
+        name = self._node.get_name()
+        self._node.create_subscription(Mesh, topics.OBJECT_MESH, guarded("object mesh", self.on_mesh),
+                                       input_qos(name, topics.OBJECT_MESH))
+        self._node.create_subscription(PoseStamped, topics.OBJECT_POSE, guarded("object pose", self.on_pose),
+                                       input_qos(name, topics.OBJECT_POSE))
 
     def _changed(self, obj: GraspObject | None) -> GraspObject | None:
         self.obj = obj
@@ -111,7 +138,7 @@ class ObjectInput:
         return SetParametersResult(successful=True)
 
     def on_mesh(self, msg: Mesh) -> GraspObject:
-        v, t = mesh_arrays(msg)
+        v, t = mesh_arrays(msg, int(self._node.get_parameter("max_mesh_triangles").value))
         mass = float(self._node.get_parameter("mass").value) or None
         pose = self.obj.pose if self.obj is not None else np.eye(4)
         return self._changed(from_arrays(v, t, mass=mass, density=float(self._node.get_parameter("density").value),

@@ -18,6 +18,15 @@ running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 12
 (friction cones drawn at contacts, as the grasp node's); the shared object parameters of
 :mod:`handgrasp_ros.nodes.object_params` (``shape`` empty: no object until ``/grasp/object``
 and ``/grasp/object_pose`` arrive).
+``log_rate_hz`` (default 30): each stream is logged at most this often (by arrival time); the
+messages in between are skipped and counted (``thinned`` in the summary at exit).
+
+Off the callback path (issue 18): a subscription callback only thins and queues the message
+(a bounded queue, :data:`QUEUE_LIMIT`; overflow drops the oldest, counted); one writer thread
+takes the queue every :data:`WRITE_PERIOD_S`, decodes, checks and logs it to Rerun in one batch
+(hand frames as columns). So the recording never holds up the executor, and its CPU use is
+bounded by ``log_rate_hz`` rather than by the input rate. The object's mesh is logged again
+only when its geometry changes (a pose change logs the transform only).
 SIGINT/SIGTERM: the queued messages are taken, then the recording is flushed and closed.
 """
 
@@ -25,7 +34,9 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
+from collections import Counter, deque
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -42,15 +53,20 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.qos import LATCHED, input_qos
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+#: Messages waiting for the writer thread at most (the oldest are dropped beyond, counted).
+QUEUE_LIMIT = 2000
+#: The writer thread logs what is queued every this many seconds, s.
+WRITE_PERIOD_S = 0.1
 
 
-def _stamp_or_now(node: Node, header) -> Nanos:
+def _stamp_or_now(node: "RerunNode", header) -> Nanos:
+    """The message stamp, or (unstamped) the time the message arrived."""
     ns = time_ns(header.stamp)
-    return Nanos(ns if ns > 0 else node.get_clock().now().nanoseconds)
+    return Nanos(ns if ns > 0 else node._arrival_ns or node.get_clock().now().nanoseconds)
 
 
 class RerunNode(Node):
@@ -63,6 +79,7 @@ class RerunNode(Node):
         self.declare_parameter("hand_config", "")
         self.declare_parameter("mu", 0.5)
         self.declare_parameter("cone_facets", 8)
+        self.declare_parameter("log_rate_hz", 30.0)
         self.bad = BadInputLog(self.get_logger())
         config = load_hand_config(self.get_parameter("hand_config").value or None)
         self.kin = HandKinematics(config)
@@ -72,7 +89,16 @@ class RerunNode(Node):
             raise HandgraspError(f"parameter mu must be >= 0, got {self.mu}")
         if self.cone_facets < 3:
             raise HandgraspError(f"parameter cone_facets must be >= 3, got {self.cone_facets}")
-        self.object_input = ObjectInput(self, on_change=self._log_object)
+        rate = float(self.get_parameter("log_rate_hz").value)
+        if not (math.isfinite(rate) and 0.0 < rate <= 10_000.0):
+            raise HandgraspError(f"parameter log_rate_hz must be in (0, 10000] Hz, got {rate}")
+        self.log_period_ns = int(1e9 / rate)
+        self._queue: deque[tuple[str, object]] = deque()
+        self._lock = threading.Lock()
+        self._last_taken: dict[str, int] = {}
+        self.thinned: Counter[str] = Counter()
+        self.overflow = 0
+        self.object_input = ObjectInput(self, on_change=self._on_object)
         obj = self.object_input.obj
 
         save = str(self.get_parameter("save").value or "")
@@ -91,8 +117,6 @@ class RerunNode(Node):
             except RuntimeError as e:
                 raise HandgraspError(f"cannot serve a Rerun viewer: {e} (give save:=<file.rrd> instead)") from None
             where = f"web viewer at {self.recorder.web_url}"
-        # Hand frames are sent in batches (see GraspRecorder.batch_frames); at most 0.2 s late.
-        self.create_timer(0.2, self.recorder.flush_hand)
         if obj is not None:
             self.recorder.log_object(Nanos(self.get_clock().now().nanoseconds), obj)
 
@@ -101,28 +125,82 @@ class RerunNode(Node):
         self._callbacks = 0
         self._contacts: tuple[np.ndarray, np.ndarray, list[str], list[str]] | None = None
         self._finger_forces: dict[str, tuple[int, np.ndarray]] = {}
-        self._object_mesh_pending = False
+        self._arrival_ns = 0
+        self._stop = threading.Event()
+        self._writer = threading.Thread(target=self._write_loop, name="rerun_writer", daemon=True)
+        self._writer.start()
 
-        sub = self.create_subscription
-        sub(JointState, topics.JOINT_STATES, self.on_hand_joint_states, STREAM)
+        def sub(typ, topic, kind, qos=None):
+            self.create_subscription(typ, topic, lambda m, k=kind: self._take(k, m),
+                                     qos or input_qos("rerun_node", topic))
+
+        sub(JointState, topics.JOINT_STATES, "hand joint state")
         self.object_input.subscribe(self.bad)
-        sub(JointState, topics.GRASP_JOINT_STATES, self.on_grasp_joint_states, STREAM)
-        sub(Float64, topics.FOLD, self.on_fold, STREAM)
-        sub(PoseArray, topics.FINGERTIPS, self.on_fingertips, STREAM)
-        sub(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
+        sub(JointState, topics.GRASP_JOINT_STATES, "grasp joint state")
+        sub(Float64, topics.FOLD, "fold")
+        sub(PoseArray, topics.FINGERTIPS, "fingertips")
+        sub(PointCloud2, topics.CONTACTS, "contacts")
         for f in config.finger_names:
-            sub(WrenchStamped, topics.finger_wrench(f), lambda m, f=f: self.on_finger_wrench(f, m), STREAM)
-        sub(WrenchStamped, topics.WRENCH_NET, self.on_net_wrench, STREAM)
-        sub(Float64, topics.CABLE_TENSION, self.on_tension, STREAM)
-        sub(DiagnosticArray, topics.VERDICT, self.on_verdict, STREAM)
-        sub(String, topics.ROBOT_DESCRIPTION, self.on_robot_description, LATCHED)
-        self.get_logger().info(f"rerun_node: {where}" + (f", object {obj.name}" if obj is not None else ""))
+            sub(WrenchStamped, topics.finger_wrench(f), f"wrench {f}")
+        sub(WrenchStamped, topics.WRENCH_NET, "net wrench")
+        sub(Float64, topics.CABLE_TENSION, "cable tension")
+        sub(DiagnosticArray, topics.VERDICT, "verdict")
+        sub(String, topics.ROBOT_DESCRIPTION, "robot description", LATCHED)
+        self.get_logger().info(f"rerun_node: {where}, at most {rate:g} messages/s per stream"
+                               + (f", object {obj.name}" if obj is not None else ""))
 
-    # ------------------------------------------------------------------ object
-    def _log_object(self, obj) -> None:
+    # ------------------------------------------------------------------ callback path
+    def _take(self, kind: str, msg) -> None:
+        """Subscription callback: thin to ``log_rate_hz`` per stream, queue for the writer thread."""
+        now = time.monotonic_ns()
+        self._callbacks += 1
+        if kind in ("hand joint state", "grasp joint state"):
+            self._last_stamp_ns = max(self._last_stamp_ns, time_ns(msg.header.stamp))
+        last = self._last_taken.get(kind)
+        if last is not None and now - last < self.log_period_ns and kind != "robot description":
+            self.thinned[kind] += 1
+            return
+        self._last_taken[kind] = now
+        self._put(kind, (self.get_clock().now().nanoseconds, msg))
+
+    def _put(self, kind: str, item) -> None:
+        with self._lock:
+            if len(self._queue) >= QUEUE_LIMIT:
+                self._queue.popleft()
+                self.overflow += 1
+            self._queue.append((kind, item))
+
+    def _on_object(self, obj) -> None:
         """A new object (parameters set at run time, /grasp/object or /grasp/object_pose)."""
-        if obj is not None and hasattr(self, "recorder"):
-            self.recorder.log_object(Nanos(self.get_clock().now().nanoseconds), obj)
+        if obj is not None:
+            self._put("object", (self.get_clock().now().nanoseconds, obj))
+
+    # ------------------------------------------------------------------ writer thread
+    def _write_loop(self) -> None:
+        while not self._stop.wait(WRITE_PERIOD_S):
+            self._write_queued()
+
+    def _write_queued(self) -> None:
+        with self._lock:
+            items, self._queue = list(self._queue), deque()
+        handlers = {"hand joint state": self.on_hand_joint_states, "grasp joint state": self.on_grasp_joint_states,
+                    "fold": self.on_fold, "fingertips": self.on_fingertips, "contacts": self.on_contacts,
+                    "net wrench": self.on_net_wrench, "cable tension": self.on_tension, "verdict": self.on_verdict,
+                    "robot description": self.on_robot_description, "object": self._log_object}
+        for kind, (arrival_ns, item) in items:
+            self._arrival_ns = arrival_ns
+            try:
+                if kind.startswith("wrench "):
+                    self.on_finger_wrench(kind[len("wrench "):], item)
+                else:
+                    handlers[kind](item)
+            except (HandgraspError, ValueError, TypeError, KeyError) as e:
+                self.bad.drop(kind, f"cannot log: {e}")
+        if items:
+            self.recorder.flush_hand()
+
+    def _log_object(self, obj) -> None:
+        self.recorder.log_object(Nanos(self._arrival_ns), obj)
 
     # ------------------------------------------------------------------ hand
     def _angles(self, msg: JointState, kind: str):
@@ -149,16 +227,13 @@ class RerunNode(Node):
         self._log_hand(msg, a)
 
     def _log_hand(self, msg: JointState, angles: np.ndarray) -> None:
-        t = _stamp_or_now(self, msg.header)
-        self._callbacks += 1
-        self._last_stamp_ns = max(self._last_stamp_ns, int(t))
-        self.recorder.log_hand(t, angles)
+        self.recorder.log_hand(_stamp_or_now(self, msg.header), angles)
 
     def on_fold(self, msg: Float64) -> None:
         if not math.isfinite(msg.data):
             self.bad.drop("fold", f"not finite: {msg.data}")
             return
-        self.recorder.log_scalars(Nanos(self.get_clock().now().nanoseconds), fold=msg.data)
+        self.recorder.log_scalars(Nanos(self._arrival_ns), fold=msg.data)
 
     def on_fingertips(self, msg: PoseArray) -> None:
         p = np.array([[q.position.x, q.position.y, q.position.z] for q in msg.poses], dtype=float).reshape(-1, 3)
@@ -233,7 +308,7 @@ class RerunNode(Node):
         if not math.isfinite(msg.data):
             self.bad.drop("cable tension", f"not finite: {msg.data}")
             return
-        self.recorder.log_scalars(Nanos(self.get_clock().now().nanoseconds), cable_tension=msg.data)
+        self.recorder.log_scalars(Nanos(self._arrival_ns), cable_tension=msg.data)
 
     def on_verdict(self, msg: DiagnosticArray) -> None:
         if not msg.status:
@@ -265,9 +340,13 @@ class RerunNode(Node):
         self.get_logger().info(f"stopping: joint states were {lag:.3f} s behind; drained for {time.monotonic() - start:.3f} s")
 
     def finish(self) -> None:
+        self._stop.set()
+        self._writer.join(timeout=10.0)
+        self._write_queued()
         self.recorder.close()
         self.get_logger().info(f"recorded {self.recorder.frames} hand frames"
-                               + (f" to {self.recorder.save_path}" if self.recorder.save_path else ""))
+                               + (f" to {self.recorder.save_path}" if self.recorder.save_path else "")
+                               + f"; thinned to log_rate_hz {dict(self.thinned)}; queue overflow {self.overflow}")
         if self.bad.total:
             self.get_logger().info(f"dropped messages: {dict(self.bad.counts)}")
 

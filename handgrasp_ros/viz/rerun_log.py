@@ -67,6 +67,7 @@ a web viewer at ``http://127.0.0.1:<web_port>``) and streams to it. The SDK's ow
 
 from __future__ import annotations
 
+import hashlib
 import math
 import shutil
 import socket
@@ -280,6 +281,9 @@ class GraspRecorder:
         self._object_pose: np.ndarray | None = None
         self._object_centroid_palm: np.ndarray | None = None
         self._cone_cache: dict[tuple[float, int], np.ndarray] = {}
+        self._object_digest: bytes | None = None
+        #: Object meshes sent (each distinct geometry once).
+        self.objects_logged = 0
         self.frames = 0
         self._closed = False
         self.batch_frames = max(1, int(batch_frames))
@@ -378,8 +382,20 @@ class GraspRecorder:
 
     # ------------------------------------------------------------------ object
     def log_object(self, t: Any, obj) -> None:
-        """Log a :class:`GraspObject`: its display mesh and centroid (static, object frame) and its pose."""
+        """Log a :class:`GraspObject`: its display mesh and centroid (static, object frame) and its pose.
+
+        The mesh is sent only when the geometry differs from the last one logged (a digest of
+        its vertices and faces): a stream of pose changes logs transforms only, so the
+        recording does not grow by a mesh per pose."""
         mesh = obj.display_mesh
+        digest = hashlib.blake2b(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes()
+                                 + np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes()
+                                 + np.asarray(obj.centroid, dtype=np.float64).tobytes(), digest_size=16).digest()
+        if digest == self._object_digest:
+            self.log_object_pose(t, obj.pose, centroid=obj.centroid)
+            return
+        self._object_digest = digest
+        self.objects_logged += 1
         self.rec.log(
             "object",
             rr.Mesh3D(vertex_positions=np.asarray(mesh.vertices, dtype=np.float32),

@@ -1,0 +1,161 @@
+"""Input bounds and output checks of the nodes (issue 18, issue 20 item 6), without ROS processes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from sensor_msgs.msg import JointState, PointField
+from shape_msgs.msg import Mesh, MeshTriangle
+from std_msgs.msg import Float64
+
+from handgrasp_ros import topics
+from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.exceptions import GraspInputError, ObjectError
+from handgrasp_ros.nodes.contact_cloud import (
+    CONTACT_DTYPE,
+    array_to_cloud,
+    cloud_to_contacts,
+    contacts_to_array,
+)
+from handgrasp_ros.nodes.input_limits import MAX_CONTACTS
+from handgrasp_ros.nodes.object_input import mesh_arrays, pose_from_msg
+from handgrasp_ros.nodes.output_check import non_finite_fields, refuse_reason
+
+
+def _array(kin, n: int = 2) -> np.ndarray:
+    cs = [Contact(point=np.array([0.1, 0.01 * i, -0.03]), normal=np.array([0.0, 0.0, 1.0]), finger="index",
+                  link="index_distal") for i in range(n)]
+    return contacts_to_array(cs, kin.link_names)
+
+
+def test_valid_cloud_round_trips(kin):
+    got = cloud_to_contacts(array_to_cloud(_array(kin)), kin.link_names)
+    assert [c.link for c in got] == ["index_distal", "index_distal"]
+    np.testing.assert_allclose(got[1].point, [0.1, 0.01, -0.03], atol=1e-7)
+
+
+def test_unknown_datatype_is_refused(kin):
+    msg = array_to_cloud(_array(kin))
+    msg.fields[6] = PointField(name="finger", offset=24, datatype=99, count=1)
+    with pytest.raises(GraspInputError, match="finger.*unknown PointField datatype 99"):
+        cloud_to_contacts(msg, kin.link_names)
+
+
+def test_wrong_datatype_kind_is_refused(kin):
+    msg = array_to_cloud(_array(kin))
+    msg.fields[0] = PointField(name="x", offset=0, datatype=PointField.INT32, count=1)
+    with pytest.raises(GraspInputError, match="'x' must be a float type"):
+        cloud_to_contacts(msg, kin.link_names)
+
+
+def test_oversized_cloud_is_refused_before_reading(kin):
+    msg = array_to_cloud(_array(kin, MAX_CONTACTS))
+    assert len(cloud_to_contacts(msg, kin.link_names)) == MAX_CONTACTS
+    big = array_to_cloud(_array(kin, 1))
+    big.width = 100_000  # data is one point long: the bound must fire before the length check
+    with pytest.raises(GraspInputError, match=f"100000 points: more than the {MAX_CONTACTS}"):
+        cloud_to_contacts(big, kin.link_names)
+
+
+def test_short_data_is_refused(kin):
+    msg = array_to_cloud(_array(kin, 3))
+    msg.width = 4
+    with pytest.raises(GraspInputError, match="need 160"):
+        cloud_to_contacts(msg, kin.link_names)
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("finger", 99, "finger 99 not in -1..4"),
+    ("finger", -2, "finger -2 not in -1..4"),
+    ("link", 999, "link 999 not a URDF link index"),
+    ("link", -1, "link -1 not a URDF link index"),
+    ("depth", 1e30, "depth not finite or outside"),
+    ("depth", np.nan, "depth not finite or outside"),
+    ("depth", -0.01, "depth not finite or outside"),
+    ("x", np.nan, "point not finite"),
+    ("x", 1e30, "point farther than 1.0 m"),
+    ("normal_z", 0.0, "normal is not a unit vector"),
+])
+def test_point_out_of_range_is_refused(kin, field, value, match):
+    a = _array(kin, 3)
+    a[1][field] = value
+    with pytest.raises(GraspInputError, match="point 1: " + match):
+        cloud_to_contacts(array_to_cloud(a), kin.link_names)
+
+
+def test_missing_field_is_refused(kin):
+    msg = array_to_cloud(_array(kin))
+    msg.fields = [f for f in msg.fields if f.name != "depth"]
+    with pytest.raises(GraspInputError, match="no field 'depth'"):
+        cloud_to_contacts(msg, kin.link_names)
+
+
+def _pose(x: float) -> PoseStamped:
+    m = PoseStamped()
+    m.header.frame_id = topics.PALM_FRAME
+    m.pose.position.x = x
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def test_pose_outside_workspace_is_refused():
+    assert pose_from_msg(_pose(0.99))[0, 3] == pytest.approx(0.99)
+    for x in (1.01, 1e308):
+        with pytest.raises(ObjectError, match="farther than 1.0 m"):
+            pose_from_msg(_pose(x))
+
+
+def _mesh(n_tri: int, scale: float = 0.01) -> Mesh:
+    m = Mesh()
+    m.vertices = [Point(x=scale * i, y=scale * (i % 2), z=0.0) for i in range(n_tri + 2)]
+    m.triangles = [MeshTriangle(vertex_indices=[i, i + 1, i + 2]) for i in range(n_tri)]
+    return m
+
+
+def test_mesh_bound():
+    v, t = mesh_arrays(_mesh(10), max_triangles=10)
+    assert v.shape == (12, 3) and t.shape == (10, 3)
+    with pytest.raises(ObjectError, match="11 triangles: more than max_mesh_triangles = 10"):
+        mesh_arrays(_mesh(11), max_triangles=10)
+    with pytest.raises(ObjectError, match="larger than 10.0 m"):
+        mesh_arrays(_mesh(3, scale=1e30))
+
+
+def test_non_finite_outputs_are_named(kin):
+    w = WrenchStamped()
+    assert non_finite_fields(w) == []
+    w.wrench.torque.y = float("inf")
+    assert non_finite_fields(w) == ["wrench.torque.y"]
+    assert "wrench.torque.y" in refuse_reason(topics.WRENCH_NET, w)
+    js = JointState(name=["a", "b"], position=[0.0, float("nan")])
+    assert non_finite_fields(js) == ["position"]
+    a = _array(kin)
+    assert refuse_reason(topics.CONTACTS, array_to_cloud(a)) is None
+    a[0]["y"] = np.nan
+    assert non_finite_fields(array_to_cloud(a)) == ["data[y]"]
+    # The one documented exception: /grasp/cable_tension NaN = cannot hold.
+    assert refuse_reason(topics.CABLE_TENSION, Float64(data=float("nan"))) is None
+    assert refuse_reason(topics.FOLD, Float64(data=float("nan"))) is not None
+    assert CONTACT_DTYPE.itemsize == 40
+
+
+def test_object_mesh_logged_once_per_geometry(kin):
+    from handgrasp_ros.objects import load_object
+    from handgrasp_ros.viz.rerun_log import GraspRecorder
+
+    rec = GraspRecorder(kinematics=kin, memory=True)
+    obj = load_object({"shape": "cylinder", "radius": 0.03, "length": 0.1, "position": [0.08, 0.0, -0.05]})
+    rec.log_object(0.0, obj)
+    size1 = len(rec.memory_bytes())
+    T = obj.pose.copy()
+    for k in range(50):  # a stream of pose changes: transforms only
+        T[0, 3] = 0.08 + 1e-4 * k
+        rec.log_object(0.01 * (k + 1), obj.with_pose(T))
+    size2 = len(rec.memory_bytes())
+    assert rec.objects_logged == 1
+    mesh_bytes = len(obj.display_mesh.vertices) * 24
+    assert size2 < 0.5 * 50 * mesh_bytes, (size1, size2)
+    rec.log_object(1.0, load_object({"shape": "sphere", "radius": 0.03, "position": [0.08, 0.0, -0.05]}))
+    assert rec.objects_logged == 2
+    rec.close()
