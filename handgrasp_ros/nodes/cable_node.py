@@ -24,7 +24,7 @@ from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
-from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.qos import LATCHED, STREAM, input_qos
 
 
 class CableNode(Node):

@@ -96,6 +96,7 @@ class RerunNode(Node):
         self._queue: deque[tuple[str, object]] = deque()
         self._lock = threading.Lock()
         self._last_taken: dict[str, int] = {}
+        self._pending: dict[str, tuple[int, object]] = {}
         self.thinned: Counter[str] = Counter()
         self.overflow = 0
         self.object_input = ObjectInput(self, on_change=self._on_object)
@@ -151,17 +152,26 @@ class RerunNode(Node):
 
     # ------------------------------------------------------------------ callback path
     def _take(self, kind: str, msg) -> None:
-        """Subscription callback: thin to ``log_rate_hz`` per stream, queue for the writer thread."""
+        """Subscription callback: thin to ``log_rate_hz`` per stream, queue for the writer thread.
+
+        A message within ``1 / log_rate_hz`` of the last one taken of its stream replaces that
+        stream's pending message (the one before is counted as thinned); the writer takes the
+        pending one once the period has passed, so the newest message of a burst is logged."""
         now = time.monotonic_ns()
         self._callbacks += 1
         if kind in ("hand joint state", "grasp joint state"):
             self._last_stamp_ns = max(self._last_stamp_ns, time_ns(msg.header.stamp))
-        last = self._last_taken.get(kind)
-        if last is not None and now - last < self.log_period_ns and kind != "robot description":
-            self.thinned[kind] += 1
-            return
-        self._last_taken[kind] = now
-        self._put(kind, (self.get_clock().now().nanoseconds, msg))
+        item = (self.get_clock().now().nanoseconds, msg)
+        with self._lock:
+            last = self._last_taken.get(kind)
+            if last is not None and now - last < self.log_period_ns and kind != "robot description":
+                if kind in self._pending:
+                    self.thinned[kind] += 1
+                self._pending[kind] = item
+                return
+            self._last_taken[kind] = now
+            self._pending.pop(kind, None)
+        self._put(kind, item)
 
     def _put(self, kind: str, item) -> None:
         with self._lock:
@@ -180,8 +190,12 @@ class RerunNode(Node):
         while not self._stop.wait(WRITE_PERIOD_S):
             self._write_queued()
 
-    def _write_queued(self) -> None:
+    def _write_queued(self, everything: bool = False) -> None:
+        now = time.monotonic_ns()
         with self._lock:
+            for kind in [k for k in self._pending if everything or now - self._last_taken[k] >= self.log_period_ns]:
+                self._queue.append((kind, self._pending.pop(kind)))
+                self._last_taken[kind] = now
             items, self._queue = list(self._queue), deque()
         handlers = {"hand joint state": self.on_hand_joint_states, "grasp joint state": self.on_grasp_joint_states,
                     "fold": self.on_fold, "fingertips": self.on_fingertips, "contacts": self.on_contacts,
@@ -342,7 +356,7 @@ class RerunNode(Node):
     def finish(self) -> None:
         self._stop.set()
         self._writer.join(timeout=10.0)
-        self._write_queued()
+        self._write_queued(everything=True)
         self.recorder.close()
         self.get_logger().info(f"recorded {self.recorder.frames} hand frames"
                                + (f" to {self.recorder.save_path}" if self.recorder.save_path else "")

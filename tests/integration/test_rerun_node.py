@@ -24,7 +24,8 @@ def _stamp_ns(msg) -> int:
 def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
     rrd = tmp_path / "live.rrd"
     listener.subscribe(topics.JOINT_STATES, JointState)
-    rerun = start_node("rerun_node", f"save:={rrd}", "shape:=cylinder", "radius:=0.03", "length:=0.1",
+    # log_rate_hz above the 100 Hz input: this test checks every recorded frame against its input.
+    rerun = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=1000.0", "shape:=cylinder", "radius:=0.03", "length:=0.1",
                        "position:=[0.09, 0.0, -0.06]")
     # Let the recorder come up before the ramp starts, so it sees the hand move.
     deadline = time.monotonic() + 20
