@@ -19,7 +19,8 @@ on the callback thread). Bad input (NaN joint states, an empty or malformed mesh
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.nodes.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are taken
-newest first (``KEEP_LAST`` 5, :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
+newest first (``KEEP_LAST`` 5 and a worker thread, :mod:`~handgrasp_ros.nodes.qos`); skipped stale
+ones are counted.
 Nothing non-finite is published (:mod:`~handgrasp_ros.nodes.output_check`).
 """
 
@@ -42,7 +43,8 @@ from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.output_check import refuse_reason
-from handgrasp_ros.nodes.qos import STREAM, SkipCounter, input_qos
+from handgrasp_ros.nodes.input_queue import InputQueue
+from handgrasp_ros.nodes.qos import INPUT_DEPTH, STREAM, input_qos
 from handgrasp_ros.objects import GraspObject
 
 
@@ -64,7 +66,8 @@ class ContactNode(Node):
         if not (math.isfinite(self.s_max) and self.s_max > 0):
             raise HandgraspError(f"parameter s_max must be > 0, got {self.s_max}")
         self.bad = BadInputLog(self.get_logger())
-        self.skips = SkipCounter(self.bad)
+        self.queue = InputQueue("joint state", self._process_joint_state,
+                                INPUT_DEPTH[("contact_node", topics.JOINT_STATES)], self.bad)
         self.closure: HandClosure | None = None
         self._closure_version = -1
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
@@ -83,8 +86,11 @@ class ContactNode(Node):
         return self.object_input.obj
 
     # ------------------------------------------------------------------ joint states
-    def on_joint_state(self, msg: JointState, info=None) -> None:
-        self.skips.seen(topics.JOINT_STATES, info)
+    def on_joint_state(self, msg: JointState) -> None:
+        """Subscription callback: queue for the worker thread (newest kept, see InputQueue)."""
+        self.queue.put(msg)
+
+    def _process_joint_state(self, msg: JointState) -> None:
         try:
             angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
             folds = {f.name: self.cable.fold_from_joint_angles(f.name, angles[self.cable.finger_slice(f.name)])[0]
@@ -129,7 +135,9 @@ class ContactNode(Node):
 
     def finish(self) -> None:
         """Summary at exit: dropped inputs by kind, stale joint states skipped."""
-        self.get_logger().info(f"dropped {dict(self.bad.counts)}; skipped stale {dict(self.skips.skipped)}")
+        self.queue.close()
+        self.get_logger().info(f"processed {self.queue.processed} joint states; dropped {dict(self.bad.counts)}; "
+                               f"skipped stale joint states {self.queue.skipped}")
 
 
 def main(args: list[str] | None = None) -> int:

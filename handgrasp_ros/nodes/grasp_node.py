@@ -18,8 +18,8 @@ open hand (contact_node sends the overlapping links' contacts): the verdict says
 ``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
 except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an analysis that would is
-dropped with the reason. Clouds are taken newest first (``KEEP_LAST`` 5, see
-:mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
+dropped with the reason. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 5,
+see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
 
 from __future__ import annotations
@@ -48,7 +48,8 @@ from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.grasp_msgs import STATUS_NAME, _kv, markers_msg, verdict_msg, wrench_msg
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.output_check import refuse_reason
-from handgrasp_ros.nodes.qos import LATCHED_STREAM, STREAM, SkipCounter, input_qos
+from handgrasp_ros.nodes.input_queue import InputQueue
+from handgrasp_ros.nodes.qos import INPUT_DEPTH, LATCHED_STREAM, STREAM, input_qos
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
@@ -77,7 +78,8 @@ class GraspNode(Node):
         self.settings = self._settings()
         self.force_scale = float(self.get_parameter("marker_force_scale").value)
         self.bad = BadInputLog(self.get_logger())
-        self.skips = SkipCounter(self.bad)
+        self.queue = InputQueue("contact cloud", lambda item: self._analyse(*item),
+                                INPUT_DEPTH[("grasp_node", topics.CONTACTS)], self.bad)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
         self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
@@ -131,10 +133,9 @@ class GraspNode(Node):
         # Clouds that came before their joint state (or whose joint state was lost) go now, in order.
         while self.pending and self.pending[0][0] <= stamp:
             _, cloud, contacts = self.pending.popleft()
-            self._analyse(cloud, contacts)
+            self.queue.put((cloud, contacts))
 
-    def on_contacts(self, msg: PointCloud2, info=None) -> None:
-        self.skips.seen(topics.CONTACTS, info)
+    def on_contacts(self, msg: PointCloud2) -> None:
         obj = self.object_input.obj
         if obj is None:
             self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
@@ -156,9 +157,9 @@ class GraspNode(Node):
             self.pending.append((stamp, msg, contacts))
             while len(self.pending) > JOINT_STATE_HISTORY:
                 _, cloud, cs = self.pending.popleft()
-                self._analyse(cloud, cs)
+                self.queue.put((cloud, cs))
             return
-        self._analyse(msg, contacts)
+        self.queue.put((msg, contacts))
 
     @property
     def latest_stamp(self) -> tuple[int, int] | None:
@@ -263,8 +264,9 @@ class GraspNode(Node):
 
     def finish(self) -> None:
         """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
+        self.queue.close()
         self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale {dict(self.skips.skipped)}")
+                               f"skipped stale contact clouds {self.queue.skipped}")
 
 
 def main(args: list[str] | None = None) -> int:

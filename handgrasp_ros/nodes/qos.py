@@ -2,10 +2,12 @@
 
 Publishers keep a reliable history of 100 (:data:`STREAM`), so a recorder or a test client
 with a deep queue of its own receives every message. What a *node* takes is bounded by its
-subscription: ``KEEP_LAST`` with the depth in :data:`INPUT_DEPTH`. A stage that cannot keep
-up therefore processes the newest inputs and the reader's queue overwrites the stale ones
-(counted by :class:`SkipCounter`, logged once, in the node's summary at exit); no backlog
-grows, so the lag stays bounded by ``depth x`` the stage's time per message.
+subscription: ``KEEP_LAST`` with the depth in :data:`INPUT_DEPTH`. contact_node and
+grasp_node also work off their stream on a thread with a queue of the same depth
+(:class:`~handgrasp_ros.nodes.input_queue.InputQueue`): a stage that cannot keep up
+processes the newest inputs and drops the stale ones (counted, logged once, in the node's
+summary at exit); no backlog grows, so the lag stays bounded by ``depth x`` the stage's
+time per message.
 
 ==============================  =====================  =====  =============================================
 topic                           subscriber             depth  why
@@ -30,8 +32,6 @@ every topic                     rerun_node             10     callbacks only kee
 """
 
 from __future__ import annotations
-
-from collections import Counter
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -83,46 +83,3 @@ def input_qos(node: str, topic: str) -> QoSProfile:
     else:
         depth = INPUT_DEPTH.get((node, topic), 10)
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-
-
-class SkipCounter:
-    """Counts the inputs a KEEP_LAST queue overwrote before the node took them.
-
-    Call :meth:`seen` with each message's info (the second argument rclpy passes to a
-    subscription callback taking two): a jump in the publication sequence number of more
-    than one is that many skipped messages. A sequence number that goes back means another
-    publisher (or a restarted one): the count restarts from it, so with several publishers
-    on one topic the count is a lower bound.
-    """
-
-    #: ``rmw``'s value for an unsupported sequence number.
-    UNSUPPORTED = 2**64 - 1
-
-    def __init__(self, bad=None) -> None:
-        self.skipped: Counter[str] = Counter()
-        self._last: dict[str, int] = {}
-        self._bad = bad
-
-    def seen(self, topic: str, info) -> int:
-        """Record one taken message of ``topic``; returns how many were skipped before it."""
-        try:
-            seq = int(info["publication_sequence_number"])
-        except (TypeError, KeyError, ValueError):
-            return 0
-        if seq in (0, self.UNSUPPORTED):
-            return 0
-        last = self._last.get(topic)
-        self._last[topic] = seq
-        if last is None or seq <= last:
-            return 0
-        n = seq - last - 1
-        if n > 0:
-            self.skipped[topic] += n
-            if self._bad is not None:
-                self._bad.warn_once(f"skipped stale {topic}",
-                                    f"this node fell behind and skipped {n} stale {topic} message(s) to take the newest")
-        return n
-
-    @property
-    def total(self) -> int:
-        return sum(self.skipped.values())

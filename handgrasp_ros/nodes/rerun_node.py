@@ -360,6 +360,7 @@ class RerunNode(Node):
         self.recorder.close()
         self.get_logger().info(f"recorded {self.recorder.frames} hand frames"
                                + (f" to {self.recorder.save_path}" if self.recorder.save_path else "")
+                               + f"; object meshes logged {self.recorder.objects_logged}"
                                + f"; thinned to log_rate_hz {dict(self.thinned)}; queue overflow {self.overflow}")
         if self.bad.total:
             self.get_logger().info(f"dropped messages: {dict(self.bad.counts)}")
