@@ -19,7 +19,7 @@ on the callback thread). Bad input (NaN joint states, an empty or malformed mesh
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.nodes.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are taken
-newest first (``KEEP_LAST`` 5 and a worker thread, :mod:`~handgrasp_ros.nodes.qos`); skipped stale
+newest first (``KEEP_LAST`` 20 and a worker thread, :mod:`~handgrasp_ros.nodes.qos`); skipped stale
 ones are counted.
 Nothing non-finite is published (:mod:`~handgrasp_ros.nodes.output_check`).
 """

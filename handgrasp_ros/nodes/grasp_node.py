@@ -18,7 +18,7 @@ open hand (contact_node sends the overlapping links' contacts): the verdict says
 ``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
 except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an analysis that would is
-dropped with the reason. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 5,
+dropped with the reason. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
 see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
 

@@ -14,11 +14,13 @@ topic                           subscriber             depth  why
 ==============================  =====================  =====  =============================================
 ``/hand/wrist_angle``,          cable_node             10     ~0.1 ms per message: 10 absorbs a burst
 ``/hand/cable_excursion``
-``/hand/joint_states``          contact_node           5      ~1 ms per message, each yields a verdict:
-                                                              at most 5 stale inputs ahead of the newest
+``/hand/joint_states``          contact_node           20     ~1 ms per message, each yields a verdict:
+                                                              0.2 s of a 100 Hz stream rides out a load
+                                                              spike on a shared machine (a replayed bag
+                                                              keeps every verdict); lag bounded ~20 ms
 ``/hand/joint_states``,         kinematics_node        10     FK ~0.2 ms per message
 ``/grasp/joint_states``
-``/grasp/contacts``             grasp_node             5      ~1-4 ms analysis per cloud; newest wins
+``/grasp/contacts``             grasp_node             20     ~1-4 ms analysis per cloud; as above
 ``/grasp/joint_states``         grasp_node             50     cheap (kept to pair a cloud with the joint
                                                               state of its stamp), so pairing survives
                                                               a burst
@@ -62,10 +64,10 @@ LATCHED_STREAM = QoSProfile(
 INPUT_DEPTH: dict[tuple[str, str], int] = {
     ("cable_node", topics.WRIST_ANGLE): 10,
     ("cable_node", topics.CABLE_EXCURSION): 10,
-    ("contact_node", topics.JOINT_STATES): 5,
+    ("contact_node", topics.JOINT_STATES): 20,
     ("kinematics_node", topics.JOINT_STATES): 10,
     ("kinematics_node", topics.GRASP_JOINT_STATES): 10,
-    ("grasp_node", topics.CONTACTS): 5,
+    ("grasp_node", topics.CONTACTS): 20,
     ("grasp_node", topics.GRASP_JOINT_STATES): 50,
 }
 #: Depth of the object topics for every node (a state: the latest wins).

@@ -41,6 +41,7 @@ from collections import Counter, deque
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, WrenchStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64, String
@@ -79,7 +80,8 @@ class RerunNode(Node):
         self.declare_parameter("hand_config", "")
         self.declare_parameter("mu", 0.5)
         self.declare_parameter("cone_facets", 8)
-        self.declare_parameter("log_rate_hz", 30.0)
+        # dynamic typing: log_rate_hz:=30 (an integer) is accepted as well as 30.0
+        self.declare_parameter("log_rate_hz", 30.0, ParameterDescriptor(dynamic_typing=True))
         self.bad = BadInputLog(self.get_logger())
         config = load_hand_config(self.get_parameter("hand_config").value or None)
         self.kin = HandKinematics(config)
@@ -89,7 +91,10 @@ class RerunNode(Node):
             raise HandgraspError(f"parameter mu must be >= 0, got {self.mu}")
         if self.cone_facets < 3:
             raise HandgraspError(f"parameter cone_facets must be >= 3, got {self.cone_facets}")
-        rate = float(self.get_parameter("log_rate_hz").value)
+        try:
+            rate = float(self.get_parameter("log_rate_hz").value)
+        except (TypeError, ValueError):
+            raise HandgraspError(f"parameter log_rate_hz must be a number, got {self.get_parameter('log_rate_hz').value!r}") from None
         if not (math.isfinite(rate) and 0.0 < rate <= 10_000.0):
             raise HandgraspError(f"parameter log_rate_hz must be in (0, 10000] Hz, got {rate}")
         self.log_period_ns = int(1e9 / rate)
