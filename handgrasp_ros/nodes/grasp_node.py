@@ -17,8 +17,8 @@ reason. A cloud with a contact deeper than :data:`OVERLAP_DEPTH_M` means the obj
 open hand (contact_node sends the overlapping links' contacts): the verdict says so (ERROR,
 ``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
-except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an analysis that would is
-dropped with the reason. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
+except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an output message that would
+is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
 see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
 
@@ -194,11 +194,14 @@ class GraspNode(Node):
         torsions = [cf.torsion_Nm for cf in result.forces]
         wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces else {}
         out = self._messages(msg.header, result, wrenches, forces, obj.name, obj.mass)
+        kept = []
         for pub, m in out:
             reason = refuse_reason(pub.topic_name, m)
-            if reason is not None:
-                self.bad.drop("non-finite output", f"analysis not published: {reason}")
-                return
+            if reason is None:
+                kept.append((pub, m))
+            else:  # e.g. NaN wrenches of a grasp that cannot hold: the verdict still goes out
+                self.bad.drop("non-finite output", f"not published: {reason}")
+        out = kept
         self._last_key, self._last_out = key, out
         self._send(out, msg.header.stamp)
 
