@@ -34,6 +34,7 @@
     position: [0.045, 0.0, -0.06]        # m, palm frame
     orientation_rpy: [1.5707963267948966, 0.0, 0.0]  # rad: object z (cylinder axis) -> palm y
     name: ""                             # empty: from the shape
+    max_mesh_triangles: 20000            # largest /grasp/object mesh accepted (a larger one is refused, the old object stays)
     object_source: /contact_node         # grasp_node, rerun_node, grasp_planner_node: the node that owns the object
 
 cable_node:
@@ -80,6 +81,7 @@ rerun_node:
     connect: ""              # URL of a running Rerun viewer / proxy
     grpc_port: 9876          # served viewer (0: a free port)
     web_port: 9090
+    log_rate_hz: 30.0        # messages logged per second and stream at most (the newest of a burst kept)
 
 bag_recorder:
   ros__parameters:

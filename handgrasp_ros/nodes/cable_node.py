@@ -24,7 +24,7 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
-from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.qos import LATCHED, STREAM, input_qos
 
 #: cable_node's parameters (code defaults = config/handgrasp.yaml).
 PARAMETERS = (
@@ -58,8 +58,8 @@ class CableNode(Node):
         self.pub_fold = self.create_publisher(Float64, topics.FOLD, STREAM)
         self.pub_urdf = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED)
         self.pub_urdf.publish(String(data=generate_urdf(config)))
-        self.create_subscription(Float64, topics.WRIST_ANGLE, self.on_wrist_angle, STREAM)
-        self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, STREAM)
+        self.create_subscription(Float64, topics.WRIST_ANGLE, self.on_wrist_angle, input_qos("cable_node", topics.WRIST_ANGLE))
+        self.create_subscription(Float64, topics.CABLE_EXCURSION, self.on_excursion, input_qos("cable_node", topics.CABLE_EXCURSION))
         self._t0 = self.get_clock().now()
         self._published_since_tick = False
         self.published = 0

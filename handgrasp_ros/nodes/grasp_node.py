@@ -10,6 +10,16 @@ For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/force_closure`` (Bool, transient local), ``/grasp/verdict`` (DiagnosticArray) and
 ``/grasp/markers`` (MarkerArray). An unchanged contact set (same cloud bytes, same joint
 state of the touching fingers, same object) is not analysed again: the last results are republished with the new stamp.
+
+Hostile input (issue 18): a cloud outside the bounds of :mod:`~handgrasp_ros.nodes.contact_cloud`
+(more than 64 points, unknown datatypes, finger / link / depth out of range) is refused with the
+reason. A cloud with a contact deeper than :data:`OVERLAP_DEPTH_M` means the object overlaps the
+open hand (contact_node sends the overlapping links' contacts): the verdict says so (ERROR,
+``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
+``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
+except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an output message that would
+is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
+see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
 
 from __future__ import annotations
@@ -18,7 +28,7 @@ import sys
 from collections import OrderedDict, deque
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
@@ -33,10 +43,20 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.grasp_msgs import ResultOutputs, markers_msg, result_outputs, verdict_msg, wrench_msg
+from handgrasp_ros.nodes.grasp_msgs import (
+    STATUS_NAME,
+    ResultOutputs,
+    _kv,
+    markers_msg,
+    result_outputs,
+    verdict_msg,
+    wrench_msg,
+)
+from handgrasp_ros.nodes.input_queue import InputQueue
 from handgrasp_ros.nodes.joint_state_msg import JointLimits
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.output_check import refuse_reason
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
     CONTACT_MODEL,
@@ -48,7 +68,7 @@ from handgrasp_ros.nodes.parameters import (
     Param,
     ParameterSet,
 )
-from handgrasp_ros.nodes.qos import LATCHED, STREAM
+from handgrasp_ros.nodes.qos import INPUT_DEPTH, LATCHED, STREAM, input_qos
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 
@@ -81,6 +101,11 @@ def settings_from_values(values) -> GraspSettings:
                          fatigue_free_fraction=float(values["fatigue_free_fraction"]))
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
 JOINT_STATE_HISTORY = 200
+#: A contact this deep (m) means the object overlaps the hand (a touching contact has depth ~0:
+#: first contacts stop within 1e-5 m).
+OVERLAP_DEPTH_M = 1e-4
+#: ``reason_code`` of the verdict for an object overlapping the open hand.
+OVERLAP_REASON_CODE = "object_overlaps_hand"
 
 
 class GraspNode(Node):
@@ -95,6 +120,8 @@ class GraspNode(Node):
         self.params.on_change(SETTINGS_PARAMETERS, self._prepare_settings)
         self.bad = BadInputLog(self.get_logger())
         self.limits = JointLimits(self.kin.config)
+        self.queue = InputQueue("contact cloud", lambda item: self._analyse(*item),
+                                INPUT_DEPTH[("grasp_node", topics.CONTACTS)], self.bad)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
         self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
@@ -110,8 +137,9 @@ class GraspNode(Node):
         self.pub_closure = self.create_publisher(Bool, topics.FORCE_CLOSURE, LATCHED)
         self.pub_verdict = self.create_publisher(DiagnosticArray, topics.VERDICT, STREAM)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, STREAM)
-        self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state, STREAM)
-        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, STREAM)
+        self.create_subscription(JointState, topics.GRASP_JOINT_STATES, self.on_joint_state,
+                                 input_qos("grasp_node", topics.GRASP_JOINT_STATES))
+        self.create_subscription(PointCloud2, topics.CONTACTS, self.on_contacts, input_qos("grasp_node", topics.CONTACTS))
         self.object_input.subscribe(self.bad)
         obj = self.object_input.obj
         self.get_logger().info(f"grasp_node: {self.settings}, object {obj!r}")
@@ -145,7 +173,7 @@ class GraspNode(Node):
         # Clouds that came before their joint state (or whose joint state was lost) go now, in order.
         while self.pending and self.pending[0][0] <= stamp:
             _, cloud, contacts = self.pending.popleft()
-            self._analyse(cloud, contacts)
+            self.queue.put((cloud, contacts))
 
     def on_contacts(self, msg: PointCloud2) -> None:
         obj = self.object_input.obj
@@ -169,9 +197,9 @@ class GraspNode(Node):
             self.pending.append((stamp, msg, contacts))
             while len(self.pending) > JOINT_STATE_HISTORY:
                 _, cloud, cs = self.pending.popleft()
-                self._analyse(cloud, cs)
+                self.queue.put((cloud, cs))
             return
-        self._analyse(msg, contacts)
+        self.queue.put((msg, contacts))
 
     @property
     def latest_stamp(self) -> tuple[int, int] | None:
@@ -190,6 +218,12 @@ class GraspNode(Node):
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
             return
+        deep = [c for c in contacts if c.depth > OVERLAP_DEPTH_M]
+        if deep:
+            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass)
+            self._last_key, self._last_out = key, out
+            self._send(out, msg.header.stamp)
+            return
         try:
             result = analyse_contacts(self.kin, obj, contacts, angles, self.settings)
         except HandgraspError as e:
@@ -203,6 +237,14 @@ class GraspNode(Node):
             wrenches.setdefault("palm", np.zeros(6))
         outputs = result_outputs(result, wrenches, self.fingers)
         out = self._messages(msg.header, result, outputs, obj.name, obj.mass)
+        kept = []
+        for pub, m in out:
+            reason = refuse_reason(pub.topic_name, m)
+            if reason is None:
+                kept.append((pub, m))
+            else:  # the one output check (nodes/output_check.py): only the documented NaN tension passes
+                self.bad.drop("non-finite output", f"not published: {reason}")
+        out = kept
         self._last_key, self._last_out = key, out
         self._send(out, msg.header.stamp)
 
@@ -226,6 +268,24 @@ class GraspNode(Node):
                                                   self.force_scale)))
         return out
 
+    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float) -> list[tuple]:
+        """The outputs for an object that overlaps the hand: a verdict saying so, the
+        documented "cannot hold" tension (NaN), no force closure, no wrench."""
+        header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        links = sorted({c.link for c in deep})
+        depth = max(c.depth for c in deep)
+        reason = (f"the object overlaps the open hand ({', '.join(links)}, up to {depth:.3g} m deep): "
+                  f"move the object out of the hand; no forces are computed")
+        self.bad.warn_once("object overlaps the hand", reason)
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason, hardware_id=name)
+        st.values = [_kv(k, v) for k, v in (
+            ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
+            ("force_closure", False), ("contacts", len(deep)), ("overlap_depth_m", float(depth)),
+            ("object", name), ("mass_kg", float(mass)))]
+        return [(self.pub_tension, Float64(data=float("nan"))),
+                (self.pub_closure, Bool(data=False)),
+                (self.pub_verdict, DiagnosticArray(header=header, status=[st]))]
+
     @staticmethod
     def _send(out: list[tuple], stamp) -> None:
         """Publish the messages of :meth:`_messages` with every header stamped ``stamp``.
@@ -242,6 +302,12 @@ class GraspNode(Node):
             elif hasattr(m, "header"):
                 m.header.stamp = stamp
             pub.publish(m)
+
+    def finish(self) -> None:
+        """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
+        self.queue.close()
+        self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
+                               f"skipped stale contact clouds {self.queue.skipped}")
 
 
 def main(args: list[str] | None = None) -> int:

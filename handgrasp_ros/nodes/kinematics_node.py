@@ -46,7 +46,7 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
-from handgrasp_ros.nodes.qos import STREAM
+from handgrasp_ros.nodes.qos import STREAM, input_qos
 
 
 class JointStateRejected(ValueError):
@@ -134,7 +134,7 @@ class KinematicsNode(Node):
                          topics.GRASP_JOINT_STATES: self.create_publisher(PoseArray, topics.GRASP_FINGERTIPS, STREAM)}
         self.pub_ik = self.create_publisher(JointState, topics.IK_JOINT_STATES, STREAM)
         for t in self.states:
-            self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), STREAM)
+            self.create_subscription(JointState, t, lambda m, t=t: self.on_joint_state(t, m), input_qos("kinematics_node", t))
         for f in config.finger_names:
             self.create_subscription(PointStamped, topics.ik_target(f), lambda m, f=f: self.on_target(f, m), STREAM)
         self.get_logger().info(
