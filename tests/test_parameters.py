@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from handgrasp_ros.nodes.launch_file import LaunchFileError, read_launch_file
+from handgrasp_ros.nodes.object_input import MAX_MESH_TRIANGLES_PARAM
 from handgrasp_ros.nodes.object_params import OBJECT_PARAMS
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
@@ -32,10 +33,12 @@ OBJECT_OWNER, OBJECT_FOLLOWERS = ("contact_node",), ("grasp_node", "rerun_node",
 
 
 def declared(node: str) -> dict[str, Param]:
-    """Every parameter the node declares: its PARAMETERS plus the object parameters."""
+    """Every parameter the node declares: its PARAMETERS plus the object parameters (and the
+    bound on received meshes) of ObjectInput."""
     params = {p.name: p for p in importlib.import_module(f"handgrasp_ros.nodes.{node}").PARAMETERS}
     if node in OBJECT_OWNER + OBJECT_FOLLOWERS:
         params.update({p.name: p for p in OBJECT_PARAMS})
+        params[MAX_MESH_TRIANGLES_PARAM.name] = MAX_MESH_TRIANGLES_PARAM
     if node in OBJECT_FOLLOWERS:
         params[OBJECT_SOURCE.name] = OBJECT_SOURCE
     return params
