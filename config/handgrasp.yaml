@@ -4,7 +4,7 @@
 # declare. The code defaults equal these values, so `ros2 run handgrasp_ros <node>` without a
 # params file behaves as documented. SI units, palm frame (REP 103). Write vectors as floats.
 # Changing the object at run time: set it on contact_node (`ros2 param set /contact_node ...`);
-# grasp_node and rerun_node follow it (object_source) and refuse a direct change.
+# grasp_node, rerun_node and grasp_planner_node follow it (object_source) and refuse a direct change.
 /**:
   ros__parameters:
     hand_config: ""                      # empty: the package's config/raptor_hand.yaml
@@ -18,7 +18,7 @@
     fatigue_free_fraction: 0.2           # limit = 20% of the wearer's maximum
     # The object (flat spec of handgrasp_ros.objects.load_object). Default: the demo's cup, a
     # 0.2 kg cylinder, axis along the palm y axis, under the palm in front of it, so that the
-    # thumb and the fingers close on opposite sides; it holds with 32.6 N of cable tension,
+    # thumb and the fingers close on opposite sides; it holds with 32.0 N of cable tension,
     # under the 40 N fatigue-free limit (20 % of 200 N).
     shape: cylinder                      # box | sphere | cylinder | capsule | polyhedron | mesh | ycb | "" (none)
     size: [0.0, 0.0, 0.0]                # m, box (zeros: not given)

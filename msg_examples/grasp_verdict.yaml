@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797406103, nanosec: 648866560}
+  stamp: {sec: 1797409487, nanosec: 849783615}
   frame_id: palm
 status:
 - level: 0
@@ -9,24 +9,27 @@ status:
   values:
   - {key: holds, value: 'true'}
   - {key: reason_code, value: ok}
+  - {key: cone_decided, value: pyramid}
+  - {key: solver, value: nnls}
+  - {key: pyramid_reason_code, value: ok}
   - {key: equilibrium, value: 'true'}
   - {key: force_closure, value: 'true'}
-  - {key: force_closure_margin, value: '0.200764092'}
-  - {key: epsilon, value: '0.0416047635'}
+  - {key: force_closure_margin, value: '0.190005885'}
+  - {key: epsilon, value: '0.0384811568'}
   - {key: contacts, value: '5'}
-  - {key: cable_tension_N, value: '32.6452494'}
-  - {key: required_cable_tension_N, value: '32.6452494'}
-  - {key: cable_tension_ratio, value: '0.816131235'}
+  - {key: cable_tension_N, value: '32.0051728'}
+  - {key: required_cable_tension_N, value: '32.0051728'}
+  - {key: cable_tension_ratio, value: '0.800129321'}
   - {key: object, value: cylinder}
   - {key: mass_kg, value: '0.2'}
-  - {key: solve_time_ms, value: '3.738068'}
-  - {key: normal_force_thumb_N, value: '2.77035136'}
-  - {key: normal_force_index_N, value: '2.69059847'}
-  - {key: normal_force_middle_N, value: '1.70798733e-15'}
-  - {key: normal_force_ring_N, value: '-1.90532451e-15'}
-  - {key: normal_force_pinky_N, value: '0.0948539882'}
-  - {key: cable_tension_thumb_N, value: '13.4797728'}
-  - {key: cable_tension_index_N, value: '18.4480621'}
+  - {key: solve_time_ms, value: '4.821049'}
+  - {key: normal_force_thumb_N, value: '2.71654124'}
+  - {key: normal_force_index_N, value: '2.6502061'}
+  - {key: normal_force_middle_N, value: '3.57248345e-16'}
+  - {key: normal_force_ring_N, value: '8.57396029e-16'}
+  - {key: normal_force_pinky_N, value: '0.0815459156'}
+  - {key: cable_tension_thumb_N, value: '12.6616704'}
+  - {key: cable_tension_index_N, value: '18.7232954'}
   - {key: cable_tension_middle_N, value: '0'}
-  - {key: cable_tension_ring_N, value: '0'}
-  - {key: cable_tension_pinky_N, value: '0.717414505'}
+  - {key: cable_tension_ring_N, value: '5.5419784e-09'}
+  - {key: cable_tension_pinky_N, value: '0.62020705'}

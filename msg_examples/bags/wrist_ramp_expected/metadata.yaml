@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1999673522
+    nanoseconds: 2002772262
   files:
   - duration:
-      nanoseconds: 1999673522
+      nanoseconds: 2002772262
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797406101653618119
+      nanoseconds_since_epoch: 1797409485850353551
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797406101653618119
+    nanoseconds_since_epoch: 1797409485850353551
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 402
+  - message_count: 201
     topic_metadata:
       name: /hand/fingertips
       offered_qos_profiles:
@@ -111,6 +111,29 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 201
+    topic_metadata:
+      name: /grasp/fingertips
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/PoseArray
+      type_description_hash: 
+        RIHS01_af0cc36d190e104d546d168d6b39df04fa4b4ccecf59cb4c9ed328d3d5004aa0
   - message_count: 201
     topic_metadata:
       name: /grasp/contacts
