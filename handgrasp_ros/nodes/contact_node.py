@@ -44,7 +44,7 @@ from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.output_check import refuse_reason
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSet
-from handgrasp_ros.nodes.qos import INPUT_DEPTH, STREAM, input_qos
+from handgrasp_ros.nodes.qos import STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
 from handgrasp_ros.objects import GraspObject
 
 #: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
@@ -72,7 +72,7 @@ class ContactNode(Node):
         self.bad = BadInputLog(self.get_logger())
         self.limits = JointLimits(config)
         self.queue = InputQueue("joint state", self._process_joint_state,
-                                INPUT_DEPTH[("contact_node", topics.JOINT_STATES)], self.bad)
+                                STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
         self._closure_version = -1
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)

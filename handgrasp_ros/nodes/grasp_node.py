@@ -68,7 +68,7 @@ from handgrasp_ros.nodes.parameters import (
     Param,
     ParameterSet,
 )
-from handgrasp_ros.nodes.qos import INPUT_DEPTH, LATCHED, STREAM, input_qos
+from handgrasp_ros.nodes.qos import LATCHED, STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 
@@ -121,7 +121,7 @@ class GraspNode(Node):
         self.bad = BadInputLog(self.get_logger())
         self.limits = JointLimits(self.kin.config)
         self.queue = InputQueue("contact cloud", lambda item: self._analyse(*item),
-                                INPUT_DEPTH[("grasp_node", topics.CONTACTS)], self.bad)
+                                STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
         self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()

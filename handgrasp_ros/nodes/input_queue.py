@@ -2,9 +2,11 @@
 
 A subscription callback only :meth:`InputQueue.put` s the message (microseconds), so the
 executor keeps taking messages, parameter requests and object updates while the stage
-computes. When the stage cannot keep up, the queue keeps the newest ``depth`` inputs: the
-oldest is dropped and counted (:attr:`InputQueue.skipped`, logged once), so the lag stays
-bounded by ``depth x`` the time per input and no backlog grows. (rclpy's events executor
+computes. When the stage cannot keep up, inputs that waited longer than ``max_age_s`` are
+skipped when their turn comes, and beyond ``depth`` waiting the oldest is dropped; both are
+counted (:attr:`InputQueue.skipped`, logged once). So the lag stays bounded by ``max_age_s``
+plus one input's time and no backlog grows, while a short burst of fresh inputs (a bag
+player catching up, a burst on the network) is worked off whole instead of cut to its tail. (rclpy's events executor
 cannot hand a callback the message info with its sequence numbers, so the count is kept
 here rather than read from DDS.)
 """
@@ -12,6 +14,7 @@ here rather than read from DDS.)
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any
@@ -24,11 +27,15 @@ class InputQueue:
     and the first unexpected error are logged there; ``process`` handles its own bad input.
     """
 
-    def __init__(self, name: str, process: Callable[[Any], None], depth: int, bad) -> None:
+    def __init__(self, name: str, process: Callable[[Any], None], depth: int, bad,
+                 max_age_s: float | None = None) -> None:
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
+        if max_age_s is not None and not max_age_s > 0:
+            raise ValueError(f"max_age_s must be > 0, got {max_age_s}")
         self.name = name
         self.depth = int(depth)
+        self.max_age_ns = None if max_age_s is None else int(max_age_s * 1e9)
         self.skipped = 0
         self.processed = 0
         self._process = process
@@ -44,12 +51,16 @@ class InputQueue:
         with self._cond:
             if len(self._items) >= self.depth:
                 self._items.popleft()
-                self.skipped += 1
-                self._bad.warn_once(f"skipped stale {self.name}",
-                                    f"the stage fell behind: it skips the oldest waiting {self.name} "
-                                    f"(queue depth {self.depth}) to take the newest")
-            self._items.append(item)
+                self._skip()
+            self._items.append((time.monotonic_ns(), item))
             self._cond.notify()
+
+    def _skip(self) -> None:
+        self.skipped += 1
+        age = "" if self.max_age_ns is None else f", or waiting longer than {self.max_age_ns / 1e9:g} s"
+        self._bad.warn_once(f"skipped stale {self.name}",
+                            f"the stage fell behind: it skips the oldest waiting {self.name} "
+                            f"(beyond {self.depth} waiting{age}) to take the newest")
 
     def idle(self) -> bool:
         """True when nothing waits and nothing is being processed."""
@@ -63,7 +74,10 @@ class InputQueue:
                     self._cond.wait()
                 if not self._items:
                     return
-                item = self._items.popleft()
+                arrived, item = self._items.popleft()
+                if self.max_age_ns is not None and time.monotonic_ns() - arrived > self.max_age_ns:
+                    self._skip()
+                    continue
                 self._busy = True
             try:
                 self._process(item)

@@ -3,27 +3,27 @@
 Publishers keep a reliable history of 100 (:data:`STREAM`), so a recorder or a test client
 with a deep queue of its own receives every message. What a *node* takes is bounded by its
 subscription: ``KEEP_LAST`` with the depth in :data:`INPUT_DEPTH`. contact_node and
-grasp_node also work off their stream on a thread with a queue of the same depth
-(:class:`~handgrasp_ros.nodes.input_queue.InputQueue`): a stage that cannot keep up
-processes the newest inputs and drops the stale ones (counted, logged once, in the node's
-summary at exit); no backlog grows, so the lag stays bounded by ``depth x`` the stage's
-time per message.
+grasp_node also work off their stream on a thread
+(:class:`~handgrasp_ros.nodes.input_queue.InputQueue`, :data:`STAGE_MAX_AGE_S`,
+:data:`STAGE_QUEUE_DEPTH`): their callbacks only queue (microseconds, so the subscription
+never overflows), and a stage that cannot keep up skips the inputs that waited longer than
+:data:`STAGE_MAX_AGE_S` (counted, logged once, in the node's summary at exit): no backlog
+grows, the lag stays bounded by that age plus one input's time, and a short burst of fresh
+inputs (a bag player catching up) is worked off whole. A queue depth of 20 cut such bursts
+to their tail: 23 of a replay's 201 verdicts were lost on this 2-core machine.
 
 ==============================  =====================  =====  =============================================
 topic                           subscriber             depth  why
 ==============================  =====================  =====  =============================================
 ``/hand/wrist_angle``,          cable_node             10     ~0.1 ms per message: 10 absorbs a burst
 ``/hand/cable_excursion``
-``/hand/joint_states``          contact_node           20     ~1 ms per message, each yields a verdict:
-                                                              0.2 s of a 100 Hz stream rides out a load
-                                                              spike on a shared machine (a replayed bag
-                                                              keeps every verdict); lag bounded ~20 ms
-``/hand/joint_states``,         kinematics_node        10     FK ~0.2 ms per message
-``/grasp/joint_states``
-``/grasp/contacts``             grasp_node             20     ~1-4 ms analysis per cloud; as above
-``/grasp/joint_states``         grasp_node             50     cheap (kept to pair a cloud with the joint
-                                                              state of its stamp), so pairing survives
-                                                              a burst
+``/hand/joint_states``          contact_node           100    the callback only queues; the stage skips
+                                                              inputs older than STAGE_MAX_AGE_S (0.5 s)
+``/hand/joint_states``,         kinematics_node        100    FK ~0.2 ms per message: a burst after an
+``/grasp/joint_states``                                       upstream stall (0.25 s seen) is taken whole
+``/grasp/contacts``             grasp_node             100    ~1-5 ms analysis per cloud; as contact_node
+``/grasp/joint_states``         grasp_node             100    cheap (kept to pair a cloud with the joint
+                                                              state of its stamp)
 ``/grasp/object``,              contact_node,          1      a state, not a stream: only the latest
 ``/grasp/object_pose``          grasp_node, rerun_node        object / pose matters
 every topic                     rerun_node             10     callbacks only keep the latest message; the
@@ -56,12 +56,16 @@ LATCHED = QoSProfile(
 INPUT_DEPTH: dict[tuple[str, str], int] = {
     ("cable_node", topics.WRIST_ANGLE): 10,
     ("cable_node", topics.CABLE_EXCURSION): 10,
-    ("contact_node", topics.JOINT_STATES): 20,
-    ("kinematics_node", topics.JOINT_STATES): 10,
-    ("kinematics_node", topics.GRASP_JOINT_STATES): 10,
-    ("grasp_node", topics.CONTACTS): 20,
-    ("grasp_node", topics.GRASP_JOINT_STATES): 50,
+    ("contact_node", topics.JOINT_STATES): 100,
+    ("kinematics_node", topics.JOINT_STATES): 100,
+    ("kinematics_node", topics.GRASP_JOINT_STATES): 100,
+    ("grasp_node", topics.CONTACTS): 100,
+    ("grasp_node", topics.GRASP_JOINT_STATES): 100,
 }
+#: contact_node's and grasp_node's work queues: inputs older than this are skipped, s.
+STAGE_MAX_AGE_S = 0.5
+#: ... and at most this many wait (a memory bound: 5 s at 200 Hz).
+STAGE_QUEUE_DEPTH = 1000
 #: Depth of the object topics for every node (a state: the latest wins).
 OBJECT_DEPTH = 1
 #: Depth of every rerun_node subscription.

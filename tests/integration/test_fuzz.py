@@ -27,11 +27,12 @@ from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.nodes.contact_cloud import array_to_cloud, cloud_to_array, contacts_to_array
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
+from handgrasp_ros.resources import node_parameters
 
 SEED = 20251216
 FUZZ_SECONDS = 6.0
 NODES = ("cable_node", "contact_node", "grasp_node", "kinematics_node")
-HOME = (0.065, 0.0, -0.052)
+HOME = tuple(node_parameters("contact_node")["position"])  # the default object of config/handgrasp.yaml
 Q_HOME = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # w x y z: rpy (pi/2, 0, 0)
 BAD_FLOATS = (float("nan"), float("inf"), -float("inf"), 1e308, -1e308)
 
@@ -212,9 +213,9 @@ def _assert_same_values(a: dict[str, str], b: dict[str, str]) -> None:
 
 
 def test_fuzz_every_input_topic(start_node, listener, kin, repo, tmp_path):
-    procs = [start_node(n, params_file=repo / "config" / f"{n}.yaml") for n in NODES]
-    procs.append(start_node("rerun_node", f"save:={tmp_path / 'fuzz.rrd'}", "shape:=cylinder", "radius:=0.035",
-                            "length:=0.1", f"position:=[{HOME[0]}, {HOME[1]}, {HOME[2]}]"))
+    shared = repo / "config" / "handgrasp.yaml"
+    procs = [start_node(n, params_file=shared) for n in NODES]
+    procs.append(start_node("rerun_node", f"save:={tmp_path / 'fuzz.rrd'}", params_file=shared))  # follows contact_node's object
     for t, ty in ((topics.JOINT_STATES, JointState), (topics.VERDICT, DiagnosticArray), (topics.FINGERTIPS, PoseArray)):
         listener.subscribe(t, ty)
     wrist = listener.publisher(topics.WRIST_ANGLE, Float64)

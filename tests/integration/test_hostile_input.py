@@ -23,10 +23,11 @@ from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.nodes.contact_cloud import CONTACT_DTYPE, array_to_cloud, cloud_to_array, contacts_to_array
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.output_check import non_finite_fields
+from handgrasp_ros.resources import node_parameters
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
-#: The default object's pose in config/*.yaml: position, and rpy (pi/2, 0, 0) as a quaternion.
-HOME = (0.065, 0.0, -0.052)
+#: The default object's pose in config/handgrasp.yaml: position, and rpy (pi/2, 0, 0) as a quaternion.
+HOME = tuple(node_parameters("contact_node")["position"])
 Q_HOME = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # w x y z
 
 
@@ -44,8 +45,8 @@ class Pipeline:
 
     def __init__(self, start_node, listener, kin, repo, extra: tuple[str, ...] = ()) -> None:
         self.listener, self.kin = listener, kin
-        self.procs = [start_node("contact_node", *extra, params_file=repo / "config" / "contact_node.yaml"),
-                      start_node("grasp_node", *extra, params_file=repo / "config" / "grasp_node.yaml")]
+        self.procs = [start_node("contact_node", *extra, params_file=repo / "config" / "handgrasp.yaml"),
+                      start_node("grasp_node", *extra, params_file=repo / "config" / "handgrasp.yaml")]
         for t, ty in ((topics.VERDICT, DiagnosticArray), (topics.WRENCH_NET, WrenchStamped),
                       (topics.CONTACTS, PointCloud2), (topics.CABLE_TENSION, Float64),
                       (topics.GRASP_JOINT_STATES, JointState)):

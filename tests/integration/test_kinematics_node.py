@@ -78,9 +78,10 @@ def test_free_and_stopped_hand_have_one_topic_each(kin_node, listener, kin, hand
     n = 20
     free = [kin.angles_from_folds(0.9 * i / n) for i in range(n)]
     stopped = [kin.angles_from_folds(min(0.9 * i / n, 0.4)) for i in range(n)]  # "stopped" at s = 0.4
-    for i in range(n):
+    for i in range(n):  # at 100 Hz: a burst beyond the subscription depth (10) would keep only the newest
         pub.publish(_joint_state(hand_config.joint_names, free[i], sec=500 + i))
         gpub.publish(_joint_state(hand_config.joint_names, stopped[i], sec=500 + i))
+        time.sleep(0.01)
     hand = listener.wait_for(topics.FINGERTIPS, lambda m: len(m) >= n, procs=[kin_node])
     grasp = listener.wait_for(topics.GRASP_FINGERTIPS, lambda m: len(m) >= n, procs=[kin_node])
     time.sleep(0.3)

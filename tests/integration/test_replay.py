@@ -134,7 +134,9 @@ def test_examples_are_complete_and_parse(repo):
     files = {p.name for p in EXAMPLES.glob("*.yaml")} - {"index.yaml"}
     assert set(index) == files
     covered = {e["topic"] for e in index.values()}
-    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION}
+    # the planner's results are not part of the pipeline run the examples come from
+    planner = {topics.PLAN_POSES, topics.PLAN_SCORES, topics.PLAN_VERDICTS, topics.PLAN_JOINT_STATES}
+    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION} - planner
               - {topics.ik_target(f) for f in topics.FINGERS if f != "index"})
     assert covered == wanted, covered ^ wanted
     for name, entry in index.items():
