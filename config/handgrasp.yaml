@@ -100,6 +100,6 @@ bag_player:
     clock: false
     wait_for_subscribers: 1  # per played topic; after discovery_time only topics someone subscribes to
     wait_timeout: 10.0       # s
-    discovery_time: 1.0      # s
+    discovery_time: 3.0      # s: under load a fresh process may not see a subscriber within 1 s
     exit_when_done: true
     validate: true

@@ -107,7 +107,7 @@ PARAMETERS = (
     Param("wait_for_subscribers", 1, "subscribers to wait for on every played topic before playing (after "
           "discovery_time: only on the topics someone subscribes to)", low=0, high=1000, read_only=_PLAYBACK),
     Param("wait_timeout", 10.0, "longest wait for them, s", low=0.0, high=3600.0, read_only=_PLAYBACK),
-    Param("discovery_time", 1.0, "time given to discovery before topics nobody subscribes to stop holding the "
+    Param("discovery_time", 3.0, "time given to discovery before topics nobody subscribes to stop holding the "
           "start, s", low=0.0, high=3600.0, read_only=_PLAYBACK),
     Param("exit_when_done", True, "exit once the bag is played", read_only=_PLAYBACK),
     Param("validate", True, "check messages against the suite's rules before publishing", read_only=_PLAYBACK),

@@ -406,14 +406,15 @@ def main(argv: list[str] | None = None) -> int:
     rows = table_rows(runs, limit)
     print(format_rows(rows, limit))
     plans_rrd = write_plan_recording(OUT / "handgrasp_plans.rrd", runs, limit)
-    (OUT / "handgrasp_demo.json").write_text(json.dumps({"rows": rows, "curves": {r.name: r.curve for r in runs},
-                                                         "objects": {r.name: r.spec for r in runs},
-                                                         "plans": {r.name: r.plan for r in runs if r.plan},
-                                                         "settings": grasp_params}, indent=1))
     png = OUT / "handgrasp_demo.png"
     from handgrasp_ros.viz.summary_png import write_summary
 
-    write_summary(png, runs, cfg)
+    png_candidates = write_summary(png, runs, cfg)
+    (OUT / "handgrasp_demo.json").write_text(json.dumps({"rows": rows, "curves": {r.name: r.curve for r in runs},
+                                                         "objects": {r.name: r.spec for r in runs},
+                                                         "plans": {r.name: r.plan for r in runs if r.plan},
+                                                         "png_candidates": png_candidates,
+                                                         "settings": grasp_params}, indent=1))
     print(f"Rerun recording: {rrd.resolve()}  (rerun {rrd})")
     if plans_rrd is not None:
         print(f"planned poses:   {plans_rrd.resolve()}  (every candidate, coloured by tension)")

@@ -15,7 +15,7 @@ to their tail: 23 of a replay's 201 verdicts were lost on this 2-core machine.
 ==============================  =====================  =====  =============================================
 topic                           subscriber             depth  why
 ==============================  =====================  =====  =============================================
-``/hand/wrist_angle``,          cable_node             10     ~0.1 ms per message: 10 absorbs a burst
+``/hand/wrist_angle``,          cable_node             100    ~0.1 ms per message: absorbs a stall
 ``/hand/cable_excursion``
 ``/hand/joint_states``          contact_node           100    the callback only queues; the stage skips
                                                               inputs older than STAGE_MAX_AGE_S (0.5 s)
@@ -54,8 +54,8 @@ LATCHED = QoSProfile(
 
 #: (node, topic) -> KEEP_LAST depth of that node's subscription (table in the module doc).
 INPUT_DEPTH: dict[tuple[str, str], int] = {
-    ("cable_node", topics.WRIST_ANGLE): 10,
-    ("cable_node", topics.CABLE_EXCURSION): 10,
+    ("cable_node", topics.WRIST_ANGLE): 100,
+    ("cable_node", topics.CABLE_EXCURSION): 100,
     ("contact_node", topics.JOINT_STATES): 100,
     ("kinematics_node", topics.JOINT_STATES): 100,
     ("kinematics_node", topics.GRASP_JOINT_STATES): 100,

@@ -1,7 +1,8 @@
 """A one-picture summary of a demo run (matplotlib, no viewer needed).
 
 Top: each object with the hand stopped on it, the contacts and the contact forces
-(arrows, from the core analysis of the same grasp). Bottom: the cable tension the
+(arrows, from the core analysis of the same grasp); for a planned object also the centre of
+every candidate pose the planner kept, coloured by its cable tension (the best one ringed). Bottom: the cable tension the
 wearer must pull against the fold, as the suite's grasp_node reported it while closing.
 """
 
@@ -17,8 +18,9 @@ import numpy as np
 FORCE_SCALE_M_PER_N = 0.004
 
 
-def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> None:
-    """Write the PNG for demo ``runs`` (objects with their specs and tension curves)."""
+def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> dict[str, int]:
+    """Write the PNG for demo ``runs`` (objects with their specs, tension curves and, for planned
+    objects, ``run.plan["candidates"]``); returns the candidates drawn per object name."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -33,6 +35,7 @@ def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> None:
     settings = GraspSettings(gravity_direction=tuple(cfg["gravity_direction"]), mu=float(cfg["mu"]),
                              wearer_max_cable_force_N=float(cfg["wearer_max_cable_force_N"]),
                              fatigue_free_fraction=float(cfg["fatigue_free_fraction"]))
+    drawn: dict[str, int] = {}
     n = len(runs)
     cols = min(n, 4)
     rows = math.ceil(n / cols)
@@ -56,6 +59,15 @@ def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> None:
             f = np.asarray(cf.force_N) * FORCE_SCALE_M_PER_N
             ax.scatter(*p, color="gold", s=18, depthshade=False)
             ax.quiver(*(p - f), *f, color="tab:red", linewidth=1.5, arrow_length_ratio=0.25)
+        candidates = (getattr(run, "plan", None) or {}).get("candidates") or []
+        if candidates:
+            # each candidate's object origin (its pose's translation), coloured by tension, N
+            c_pts = np.array([np.asarray(c["pose"], dtype=float)[:3, 3] for c in candidates])
+            c_t = np.array([float(c["tension_N"]) if c["tension_N"] is not None else np.nan for c in candidates])
+            ax.scatter(*c_pts.T, c=np.nan_to_num(c_t, nan=np.nanmax(c_t) if np.isfinite(c_t).any() else 0.0),
+                       cmap="viridis", s=10, depthshade=False)
+            ax.scatter(*c_pts[0], s=60, facecolors="none", edgecolors="k", depthshade=False)
+            drawn[run.name] = len(candidates)
         _equal_axes(ax, np.vstack([mesh.vertices, np.array([T[:3, 3] for T in poses.values()])]))
         r = ev.result
         t = r.tension.total_N if r.tension is not None and r.tension.feasible else float("nan")
@@ -83,6 +95,7 @@ def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+    return drawn
 
 
 def _equal_axes(ax, pts: np.ndarray) -> None:

@@ -76,6 +76,11 @@ def test_demo_succeeds_and_writes_its_outputs(demo_run):
     assert (out / "handgrasp_demo.rrd").stat().st_size > 10_000
     png = (out / "handgrasp_demo.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+    # every planned object's candidates are drawn in the PNG (and logged to the plans recording)
+    data = json.loads((out / "handgrasp_demo.json").read_text())
+    planned = {name: len(p["candidates"]) for name, p in data["plans"].items()}
+    assert planned and data["png_candidates"] == planned
+    assert (out / "handgrasp_plans.rrd").stat().st_size > 10_000
     for name in ("object", "holds", "closure", "epsilon", "tension N", "% limit"):
         assert name in proc.stdout
     assert "handgrasp_demo.rrd" in proc.stdout

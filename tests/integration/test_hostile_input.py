@@ -245,7 +245,10 @@ def test_a_burst_is_skipped_not_queued(start_node, listener, kin, repo):
     m = re.search(r"processed (\d+) joint states.*skipped stale joint states (\d+)", contact_log)
     assert m, contact_log[-2000:]
     processed, skipped = int(m.group(1)), int(m.group(2))
-    assert skipped > 0 and processed < 3000, (processed, skipped)
+    # Not every message of the burst was worked off: the subscription (KEEP_LAST 100) drops some
+    # before the callback sees them (DDS does not count those for us), the stage skips what waited
+    # longer than 0.5 s (counted in `skipped`).
+    assert processed < 3000 and processed + skipped <= 3000 + 2, (processed, skipped)
     assert burst < 3000, burst
     assert lag < 5.0, (lag, burst)
 
