@@ -114,7 +114,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     from handgrasp_ros.viz.rrd_reader import text_rows
 
     rrd = tmp_path / "grasp.rrd"
-    node = start_node("rerun_node", f"save:={rrd}")
+    node = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=1000.0")  # no thinning of this test's messages
     cs = [Contact(point=np.array([0.1, 0.0, -0.03]), normal=np.array([0.0, 0.0, 1.0]), finger="index", link="index_distal"),
           Contact(point=np.array([0.07, 0.03, -0.07]), normal=np.array([0.6, 0.0, 0.8]), finger="thumb", link="thumb_distal")]
     pubs = {t: listener.publisher(t, ty) for t, ty in (
@@ -132,7 +132,13 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     bad = WrenchStamped()
     bad.header.stamp = stamp
     bad.wrench.force.x = float("nan")
-    pubs[topics.WRENCH_NET].publish(bad)  # dropped, logged once
+    # dropped, logged once: published until the node says so (a first message can precede the
+    # reader's match of this writer), then the good one
+    deadline = time.monotonic() + 15
+    while "dropped net wrench" not in node.log():
+        assert time.monotonic() < deadline, node.log()[-3000:]
+        pubs[topics.WRENCH_NET].publish(bad)
+        time.sleep(0.2)
     pubs[topics.WRENCH_NET].publish(w)
     pubs[topics.CABLE_TENSION].publish(Float64(data=12.5))
     d = DiagnosticArray()
