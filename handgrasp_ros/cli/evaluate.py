@@ -25,14 +25,8 @@ from handgrasp_ros.resources import ycb_dir
 DEFAULT_YCB_ROOT = ycb_dir()  # the objects shipped in data/ycb/
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="handgrasp evaluate", description="Close the hand on an object and analyse the grasp.")
-    p.add_argument("object", help="cylinder:radius=R,length=L | box:size=XxYxZ | sphere:radius=R | capsule:... | "
-                                  "polyhedron:seed=N[,n_points=K] | ycb:<Folder> | a mesh file (STL/OBJ/PLY)")
-    p.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"), default=(0.065, 0.0, -0.052),
-                   help="object position in the palm frame, m (default: under the palm, in front)")
-    p.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"), default=(0.0, 0.0, 0.0),
-                   help="object orientation in the palm frame, rad (URDF roll-pitch-yaw)")
+def add_grasp_options(p: argparse.ArgumentParser) -> None:
+    """The object and analysis options every grasp command takes (``evaluate``, ``plan``)."""
     p.add_argument("--mass", type=float, help="object mass, kg (default: density x volume; YCB: its model.urdf)")
     p.add_argument("--density", type=float, help="object density, kg/m^3 (default 1000)")
     p.add_argument("--mesh-scale", type=float, help="mesh file units -> m (0.001 for a millimetre STL)")
@@ -51,9 +45,20 @@ def build_parser() -> argparse.ArgumentParser:
     eps = p.add_mutually_exclusive_group()
     eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
     eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
-    p.add_argument("--volume", action="store_true", help="also the wrench-hull volume (the whole 6-D hull; slower)")
     p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
     p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="handgrasp evaluate", description="Close the hand on an object and analyse the grasp.")
+    p.add_argument("object", help="cylinder:radius=R,length=L | box:size=XxYxZ | sphere:radius=R | capsule:... | "
+                                  "polyhedron:seed=N[,n_points=K] | ycb:<Folder> | a mesh file (STL/OBJ/PLY)")
+    p.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"), default=(0.065, 0.0, -0.052),
+                   help="object position in the palm frame, m (default: under the palm, in front)")
+    p.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"), default=(0.0, 0.0, 0.0),
+                   help="object orientation in the palm frame, rad (URDF roll-pitch-yaw)")
+    add_grasp_options(p)
+    p.add_argument("--volume", action="store_true", help="also the wrench-hull volume (the whole 6-D hull; slower)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     return p
 

@@ -21,7 +21,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from handgrasp_ros.cli.evaluate import DEFAULT_YCB_ROOT, _check
+from handgrasp_ros.cli.evaluate import _check, add_grasp_options
 from handgrasp_ros.exceptions import HandgraspError
 
 #: Default search budget (grasp evaluations).
@@ -47,23 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strategy", choices=("ours", "random", "anneal"), default="ours",
                    help="search (default ours: geometric seeds + cross-entropy); random / anneal: the baselines")
     p.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
-    p.add_argument("--mass", type=float, help="object mass, kg (default: density x volume; YCB: its model.urdf)")
-    p.add_argument("--density", type=float, help="object density, kg/m^3 (default 1000)")
-    p.add_argument("--mesh-scale", type=float, help="mesh file units -> m (0.001 for a millimetre STL)")
-    p.add_argument("--ycb-root", type=Path, default=DEFAULT_YCB_ROOT, help="folder of YCB objects for ycb:<Folder>")
-    p.add_argument("--hand-config", type=Path, help="hand description YAML (default: the package's raptor_hand.yaml)")
-    p.add_argument("--fold", type=float, default=1.0, help="commanded fold s in [0, 1] (default 1: close fully)")
-    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link", help="first-contact rule")
-    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, 0.0, -1.0),
-                   help="gravity direction in the palm frame (default 0 0 -1: palm down)")
-    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
-    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
-    p.add_argument("--cone-facets", type=int, default=8, help="facets of the linearised friction cone (default 8)")
-    eps = p.add_mutually_exclusive_group()
-    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
-    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
-    p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
-    p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
+    add_grasp_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     return p
 
@@ -129,7 +113,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         obj = load_object(spec, base_dir=Path.cwd())
         settings = GraspSettings(
             fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
+            cone=args.cone, gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
             wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
         )
         options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
