@@ -139,7 +139,7 @@ def segment_cylinder_distance(e0, e1, T, radius, length, samples: int = 2001):
 
 def capsule_axis(hand, link, angles):
     """The palm-frame axis ends (e0, e1) and radius of a one-capsule link at joint angles by name."""
-    from handgrasp_ros.contacts.hand_geometry import quat_mul, quat_rotate
+    from handgrasp_ros.spatial import quat_mul, quat_rotate
 
     (sh,) = hand.shapes[link]
     p, q = hand.link_pose(link, angles)

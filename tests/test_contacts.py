@@ -11,9 +11,10 @@ import trimesh
 from geometry_helpers import inside_convex, normal_in_cone
 
 from handgrasp_ros.contacts.contact_query import ContactScene, contacts_at
-from handgrasp_ros.contacts.hand_geometry import HandGeometry, quat_to_matrix
+from handgrasp_ros.contacts.hand_geometry import HandGeometry
 from handgrasp_ros.contacts.surface import nearest_surface_point
 from handgrasp_ros.objects import box, load_ycb, random_polyhedron
+from handgrasp_ros.spatial import quat_to_matrix
 
 
 @pytest.fixture(scope="module")

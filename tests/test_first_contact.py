@@ -216,7 +216,7 @@ def test_broad_phase_skips_fingers_that_cannot_reach(kin, solver):
 
 
 def test_capsule_end_acceleration_bound_holds(solver):
-    from handgrasp_ros.contacts.hand_geometry import quat_rotate
+    from handgrasp_ros.spatial import quat_rotate
 
     h = 1e-4
     for f in solver.fingers.values():
@@ -304,7 +304,7 @@ def test_planar_kinematics_agree_with_the_quaternion_chain(solver):
 
 def test_planar_acceleration_bound_holds_along_directions(solver):
     """|n . d^2 e / ds^2| <= |n_perp| sum_m cum_m^2 |x_m perp| (the planar step's sharper bound)."""
-    from handgrasp_ros.contacts.hand_geometry import quat_rotate
+    from handgrasp_ros.spatial import quat_rotate
 
     rng = np.random.default_rng(5)
     h = 1e-4

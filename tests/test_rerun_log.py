@@ -148,7 +148,7 @@ def test_scalars_and_object(recording, kin):
 
 
 def test_quaternions_and_batching(kin, tmp_path):
-    from handgrasp_ros.viz.rerun_log import quaternions_xyzw
+    from handgrasp_ros.spatial import quaternions_xyzw
 
     rng = np.random.default_rng(0)
     A = rng.normal(size=(200, 3, 3))

@@ -65,19 +65,11 @@ import numpy as np
 import trimesh
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.hand_geometry import (
-    HandGeometry,
-    LinkShape,
-    Quat,
-    Vec,
-    quat_from_matrix,
-    quat_mul,
-    quat_rotate,
-    shape_normal,
-)
+from handgrasp_ros.contacts.hand_geometry import HandGeometry, LinkShape, shape_normal
 from handgrasp_ros.contacts.surface import ON_SURFACE_TOL, MeshPlanes, mesh_planes, nearest_surface_point_planes, triangle_bounds
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.spatial import Quat, Vec, quat_from_matrix, quat_mul, quat_rotate
 
 #: Contacts are reported for link/part pairs closer than this, m.
 DEFAULT_MARGIN = 1e-4

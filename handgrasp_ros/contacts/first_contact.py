@@ -70,9 +70,10 @@ import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.contact_query import DEFAULT_MARGIN, ContactScene, _bounding_sphere
-from handgrasp_ros.contacts.hand_geometry import HandGeometry, Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
+from handgrasp_ros.contacts.hand_geometry import HandGeometry
 from handgrasp_ros.exceptions import ContactError
 from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.spatial import Quat, Vec, quat_axis_angle, quat_mul, quat_rotate
 
 try:  # the search loop compiled (contacts/_geometry.c, built by setup.py)
     from handgrasp_ros.contacts import _geometry

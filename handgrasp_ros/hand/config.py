@@ -18,6 +18,7 @@ import numpy as np
 import yaml
 
 from handgrasp_ros.exceptions import ConfigError
+from handgrasp_ros.spatial import rpy_to_matrix
 
 #: Finger order used everywhere (fingertip PoseArray, joint-state order, tables).
 FINGER_NAMES: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
@@ -127,19 +128,6 @@ class HandConfig:
     def joint_names(self) -> tuple[str, ...]:
         """All joints in the suite's order: thumb, index, middle, ring, pinky; MCP first."""
         return tuple(j for f in self.fingers for j in f.joint_names)
-
-
-def rpy_to_matrix(rpy: tuple[float, float, float] | np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw to a rotation matrix, R = Rz(y) Ry(p) Rx(r)."""
-    r, p, y = (float(a) for a in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def load_hand_config(path: str | Path | None = None) -> HandConfig:

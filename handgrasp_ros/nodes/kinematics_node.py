@@ -37,7 +37,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.hand_geometry import quat_from_matrix
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
@@ -47,6 +46,7 @@ from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM, input_qos
+from handgrasp_ros.spatial import quat_from_matrix
 
 
 class JointStateRejected(ValueError):

@@ -30,6 +30,7 @@ from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS, OBJECT_PARAMS, 
 from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
+from handgrasp_ros.spatial import quat_to_matrix
 
 
 def pose_from_msg(msg: PoseStamped) -> np.ndarray:
@@ -47,13 +48,8 @@ def pose_from_msg(msg: PoseStamped) -> np.ndarray:
     n = float(np.linalg.norm(q))
     if n < 1e-9:
         raise ObjectError("object pose orientation is a zero quaternion")
-    w, x, y, z = q / n
     T = np.eye(4)
-    T[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
+    T[:3, :3] = quat_to_matrix(tuple(q / n))
     T[:3, 3] = t
     return T
 

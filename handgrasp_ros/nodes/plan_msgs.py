@@ -17,9 +17,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped
 from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension
 
-from handgrasp_ros.contacts.hand_geometry import quat_from_matrix
 from handgrasp_ros.nodes.grasp_msgs import _kv
 from handgrasp_ros.planning import GraspPlan
+from handgrasp_ros.spatial import quat_from_matrix
 
 #: Columns of /grasp/plan/scores.
 SCORE_COLUMNS = ("total_tension_N", "tension_ratio", "hold_probability", "epsilon")

@@ -29,6 +29,7 @@ import numpy as np
 from handgrasp_ros.contacts.first_contact import GAP_TOL, IN_COLLISION_AT_OPEN
 from handgrasp_ros.evaluation import GraspEvaluation
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
+from handgrasp_ros.spatial import rpy_from_matrix
 
 #: Width of a tension bin of :func:`rank_key`, as a fraction of the fatigue-free limit.
 TENSION_BIN_FRACTION = 0.01
@@ -37,31 +38,13 @@ TENSION_BIN_FRACTION = 0.01
 INADMISSIBLE, NO_HOLD, OVER_LIMIT, HOLDS = 0, 1, 2, 3
 
 
-def pose_matrix(c: np.ndarray, R: np.ndarray, centroid: np.ndarray) -> np.ndarray:
+def presentation_pose(c: np.ndarray, R: np.ndarray, centroid: np.ndarray) -> np.ndarray:
     """``T_palm_object`` (4x4) of the presentation ``(c, R)`` of an object whose centre of
     mass is ``centroid`` (object frame, m)."""
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = np.asarray(c, dtype=float) - R @ np.asarray(centroid, dtype=float)
     return T
-
-
-def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
-    """Angle of the rotation ``Ra^T Rb``, rad, in [0, pi]."""
-    cos = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
-    return float(math.acos(min(1.0, max(-1.0, cos))))
-
-
-def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
-    """URDF roll-pitch-yaw (rad) of a rotation matrix, ``R = Rz(y) Ry(p) Rx(r)``."""
-    p = math.asin(max(-1.0, min(1.0, -float(R[2, 0]))))
-    if abs(math.cos(p)) > 1e-9:
-        r = math.atan2(float(R[2, 1]), float(R[2, 2]))
-        y = math.atan2(float(R[1, 0]), float(R[0, 0]))
-    else:  # gimbal lock: put the whole turn in roll
-        r = math.atan2(-float(R[1, 2]), float(R[1, 1]))
-        y = 0.0
-    return (r, p, y)
 
 
 def admissible(ev: GraspEvaluation) -> bool:

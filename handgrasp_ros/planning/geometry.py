@@ -50,7 +50,7 @@ class GraspRegion:
 
 def _capsule_points(shape, T_link: np.ndarray) -> tuple[np.ndarray, float]:
     """Palm-frame axis ends of a capsule / sphere / cylinder shape and its radius."""
-    from handgrasp_ros.contacts.hand_geometry import quat_to_matrix
+    from handgrasp_ros.spatial import quat_to_matrix
 
     Rs = quat_to_matrix(shape.q)
     ends = np.array([[0.0, 0.0, -shape.half_length], [0.0, 0.0, shape.half_length]])

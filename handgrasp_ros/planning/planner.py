@@ -46,7 +46,7 @@ from scipy.spatial.transform import Rotation
 from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError, PlanningError
 from handgrasp_ros.objects.body import GraspObject
-from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, pose_matrix
+from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
 
 STRATEGIES = ("ours", "random", "anneal")
@@ -318,7 +318,7 @@ class _Search:
 def evaluate_presentation(kin, obj: GraspObject, c: np.ndarray, R: np.ndarray, settings: GraspSettings) -> Candidate:
     """Close the hand on ``obj`` presented at ``(c, R)`` (centre of mass in the palm frame, m;
     rotation palm <- object) and return it as a :class:`Candidate`."""
-    T = pose_matrix(c, R, obj.centroid)
+    T = presentation_pose(c, R, obj.centroid)
     try:
         ev = evaluate_grasp(kin, obj.with_pose(T), settings)
     except HandgraspError:  # a degenerate contact set: no grasp here, not the end of the plan

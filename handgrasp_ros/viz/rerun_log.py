@@ -82,7 +82,8 @@ import numpy as np
 import rerun as rr
 import trimesh
 
-from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, load_hand_config, rpy_to_matrix
+from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, load_hand_config
+from handgrasp_ros.spatial import quaternions_xyzw, rpy_to_matrix
 
 APPLICATION_ID = "handgrasp_ros"
 #: Length of a drawn contact-force arrow per newton of force, m/N.
@@ -149,31 +150,6 @@ def link_mesh(config: HandConfig, link: str, sections: int = 12) -> trimesh.Trim
             mesh.apply_transform(T)
             return mesh
     raise KeyError(f"unknown link {link!r}")
-
-
-def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w) of rotation matrices (..., 3, 3), vectorised (Shepperd)."""
-    R = np.asarray(R, dtype=float)
-    shp = R.shape[:-2]
-    R = R.reshape(-1, 3, 3)
-    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
-    tr = m00 + m11 + m22
-    # candidate squared magnitudes 4w^2, 4x^2, 4y^2, 4z^2
-    cand = np.stack([1 + tr, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], axis=1)
-    k = np.argmax(cand, axis=1)
-    s = np.sqrt(np.maximum(cand[np.arange(len(R)), k], 1e-300)) * 2.0  # 4 * |component|
-    r = R
-    w = np.where(k == 0, 0.25 * s, np.where(k == 1, (r[:, 2, 1] - r[:, 1, 2]) / s,
-                 np.where(k == 2, (r[:, 0, 2] - r[:, 2, 0]) / s, (r[:, 1, 0] - r[:, 0, 1]) / s)))
-    x = np.where(k == 0, (r[:, 2, 1] - r[:, 1, 2]) / s, np.where(k == 1, 0.25 * s,
-                 np.where(k == 2, (r[:, 0, 1] + r[:, 1, 0]) / s, (r[:, 0, 2] + r[:, 2, 0]) / s)))
-    y = np.where(k == 0, (r[:, 0, 2] - r[:, 2, 0]) / s, np.where(k == 1, (r[:, 0, 1] + r[:, 1, 0]) / s,
-                 np.where(k == 2, 0.25 * s, (r[:, 1, 2] + r[:, 2, 1]) / s)))
-    z = np.where(k == 0, (r[:, 1, 0] - r[:, 0, 1]) / s, np.where(k == 1, (r[:, 0, 2] + r[:, 2, 0]) / s,
-                 np.where(k == 2, (r[:, 1, 2] + r[:, 2, 1]) / s, 0.25 * s)))
-    q = np.stack([x, y, z, w], axis=1)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return q.reshape(shp + (4,))
 
 
 def _free_port() -> int:

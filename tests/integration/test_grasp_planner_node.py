@@ -16,9 +16,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.hand_geometry import quat_to_matrix
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.objects import load_object
+from handgrasp_ros.spatial import quat_to_matrix
 
 # mass 0: density x volume (the shared default mass is the cup's 0.2 kg)
 BOX = ("shape:=box", "size:=[0.05,0.09,0.05]", "mass:=0.0", "gravity_direction:=[0.0,-1.0,0.0]")
