@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import queue
 import subprocess
 import sys
 import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +85,16 @@ class NodeProcess(_Process):
 
 
 class Listener:
-    """A test-side node that records messages per topic and publishes, spinning in a thread."""
+    """A test-side node that records messages per topic and publishes, spinning in a thread.
+
+    Every subscription, publisher and client is created and destroyed on the spinning thread
+    (:meth:`on_spin_thread`), between two ``spin_once`` calls: rclpy's executor raises
+    ``InvalidHandle`` when an entity it is about to wait on is destroyed from another thread, and
+    that ends ``spin()`` silently: every later test then received nothing (39 integration tests
+    timed out with 0 messages in one CI run). If the thread still dies, the next wait says why.
+    """
+
+    SPIN_PERIOD_S = 0.01
 
     def __init__(self) -> None:
         if not rclpy.ok():
@@ -95,8 +106,51 @@ class Listener:
         self.lock = threading.Lock()
         self._subs: dict[str, Any] = {}
         self._pubs: dict[str, Any] = {}
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._calls: queue.SimpleQueue[tuple[Callable[[], Any], Future]] = queue.SimpleQueue()
+        self._running = True
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while self._running:
+                while not self._calls.empty():
+                    fn, fut = self._calls.get()
+                    try:
+                        fut.set_result(fn())
+                    except BaseException as e:  # handed to the caller, not the spin loop
+                        fut.set_exception(e)
+                self.executor.spin_once(timeout_sec=self.SPIN_PERIOD_S)
+        except BaseException as e:
+            self.error = e
+            raise
+
+    def check_alive(self) -> None:
+        """Raise at once when the spinning thread has died (no message can arrive any more)."""
+        if not self._thread.is_alive():
+            raise RuntimeError(f"the listener's spinning thread died: {self.error!r}")
+
+    def on_spin_thread(self, fn: Callable[[], Any], timeout: float = 10.0) -> Any:
+        """Run ``fn()`` on the spinning thread between two spins and return its result."""
+        self.check_alive()
+        fut: Future = Future()
+        self._calls.put((fn, fut))
+        return fut.result(timeout=timeout)
+
+    def create_subscription(self, msg_type: type, topic: str, callback: Callable[[Any], None], qos):
+        return self.on_spin_thread(lambda: self.node.create_subscription(msg_type, topic, callback, qos))
+
+    def create_publisher(self, msg_type: type, topic: str, qos):
+        return self.on_spin_thread(lambda: self.node.create_publisher(msg_type, topic, qos))
+
+    def create_client(self, srv_type: type, name: str):
+        return self.on_spin_thread(lambda: self.node.create_client(srv_type, name))
+
+    def destroy(self, entity: Any) -> None:
+        """Destroy a subscription, publisher or client of this node (on the spinning thread)."""
+        kind = type(entity).__name__.lower()
+        self.on_spin_thread(lambda: getattr(self.node, f"destroy_{kind}")(entity))
 
     def subscribe(self, topic: str, msg_type: type, latched: bool = False, depth: int = 1000) -> None:
         if topic in self._subs:
@@ -108,22 +162,22 @@ class Listener:
             with self.lock:
                 self.messages[topic].append(msg)
 
-        self._subs[topic] = self.node.create_subscription(msg_type, topic, cb, qos)
+        self._subs[topic] = self.create_subscription(msg_type, topic, cb, qos)
 
     def unsubscribe(self, topic: str) -> None:
         sub = self._subs.pop(topic, None)
         if sub is not None:
-            self.node.destroy_subscription(sub)
+            self.destroy(sub)
         self.clear(topic)
 
     def publisher(self, topic: str, msg_type: type, depth: int = 1000):
         if topic not in self._pubs:
-            self._pubs[topic] = self.node.create_publisher(msg_type, topic, depth)
+            self._pubs[topic] = self.create_publisher(msg_type, topic, depth)
         return self._pubs[topic]
 
     def drop_publishers(self) -> None:
         for pub in self._pubs.values():
-            self.node.destroy_publisher(pub)
+            self.destroy(pub)
         self._pubs.clear()
 
     def wait_for_subscribers(self, *topics: str, timeout: float = 30.0, settle: float | None = None) -> None:
@@ -175,6 +229,7 @@ class Listener:
             msgs = self.get(topic)
             if predicate(msgs):
                 return msgs
+            self.check_alive()
             for p in procs:
                 if not p.alive():
                     raise AssertionError(f"{p.name} exited with {p.proc.returncode}:\n{p.log()[-3000:]}")
@@ -183,6 +238,8 @@ class Listener:
             time.sleep(0.02)
 
     def close(self) -> None:
+        self._running = False
+        self._thread.join(timeout=5.0)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()

@@ -48,7 +48,7 @@ def _record_session(tmp_path, start_node, listener, repo, n_value=200, n_js=100,
     rec_types = ["std_msgs/msg/Float64", "", "", "", "", ""]  # "" = TOPIC_TYPES or discovered
     rec = start_node("bag_recorder", params_file=params_file(
         tmp_path, "bag_recorder", output=str(bag), topics=rec_topics, types=rec_types, discovery_period=0.2, **extra))
-    latched = listener.node.create_publisher(String, T_LATCHED, LATCHED_QOS)
+    latched = listener.create_publisher(String, T_LATCHED, LATCHED_QOS)
     latched.publish(String(data="latched before the recorder saw it"))
     pub_v = listener.publisher(T_VALUE, Float64)
     pub_js = listener.publisher(T_JS, JointState)
@@ -117,14 +117,14 @@ def test_recorder_sigint_finalises_every_message(tmp_path, start_node, listener,
     counts = _check_bag_contents(bag, sent, repo)
     log = rec.log()
     assert f"wrote {sum(counts.values())} messages" in log and f"{T_VALUE} 200" in log
-    listener.node.destroy_publisher(sent["latched"])
+    listener.destroy(sent["latched"])
 
 
 def test_recorder_sigterm_finalises_too(tmp_path, start_node, listener, repo):
     rec, cable, bag, sent = _record_session(tmp_path, start_node, listener, repo, n_value=50, n_js=30)
     assert signal_and_wait(rec, signal.SIGTERM) == 0, rec.log()
     _check_bag_contents(bag, sent, repo)
-    listener.node.destroy_publisher(sent["latched"])
+    listener.destroy(sent["latched"])
 
 
 def test_recorder_sigkill_leaves_a_readable_mcap(tmp_path, start_node, listener, repo, capsys):

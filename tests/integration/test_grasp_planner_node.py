@@ -25,13 +25,13 @@ BOX = ("shape:=box", "size:=[0.05,0.09,0.05]", "mass:=0.0", "gravity_direction:=
 
 
 def _call(listener, name: str, srv_type, request, timeout: float = 120.0):
-    client = listener.node.create_client(srv_type, name)
+    client = listener.create_client(srv_type, name)
     assert client.wait_for_service(timeout_sec=30.0), f"{name} not offered"
     fut = client.call_async(request)
     done = threading.Event()
     fut.add_done_callback(lambda _f: done.set())
     assert done.wait(timeout), f"{name} did not answer within {timeout} s"
-    listener.node.destroy_client(client)
+    listener.destroy(client)
     return fut.result()
 
 
@@ -80,7 +80,7 @@ def test_plan_service_and_latched_results(start_node, listener, kin):
 
 def test_second_request_refused_while_planning_and_other_callbacks_served(start_node, listener):
     node = start_node("grasp_planner_node", *BOX, "budget:=600", "robust_top:=5")
-    client = listener.node.create_client(Trigger, "/grasp_planner_node/plan")
+    client = listener.create_client(Trigger, "/grasp_planner_node/plan")
     assert client.wait_for_service(timeout_sec=30.0)
     first = client.call_async(Trigger.Request())
     deadline = time.monotonic() + 30
@@ -107,7 +107,7 @@ def test_second_request_refused_while_planning_and_other_callbacks_served(start_
         assert time.monotonic() < deadline and node.alive(), node.log()[-2000:]
         time.sleep(0.05)
     assert first.result().success, first.result().message
-    listener.node.destroy_client(client)
+    listener.destroy(client)
 
 
 def _set(listener, name: str, value):

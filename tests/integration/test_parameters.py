@@ -37,7 +37,7 @@ def shared(repo):
 
 
 def _call(listener, srv_type, service: str, request, timeout: float = 30.0):
-    client = listener.node.create_client(srv_type, service)
+    client = listener.create_client(srv_type, service)
     try:
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"service {service} did not appear")
@@ -49,7 +49,7 @@ def _call(listener, srv_type, service: str, request, timeout: float = 30.0):
             time.sleep(0.01)
         return future.result()
     finally:
-        listener.node.destroy_client(client)
+        listener.destroy(client)
 
 
 def set_param(listener, node: str, name: str, value):
@@ -177,12 +177,12 @@ def test_grasp_parameters_apply_at_run_time_and_cannot_hold_has_one_meaning(star
     # Latched /grasp/force_closure keeps the latest value only: a late subscriber with depth 10 gets 1.
     got: list = []
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    sub = listener.node.create_subscription(Bool, topics.FORCE_CLOSURE, got.append, qos)
+    sub = listener.create_subscription(Bool, topics.FORCE_CLOSURE, got.append, qos)
     deadline = time.monotonic() + 10
     while not got and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)
-    listener.node.destroy_subscription(sub)
+    listener.destroy(sub)
     assert len(got) == 1 and got[0].data is True, got
     assert "parameters applied: mu = 0.1" in grasp.log()
 
