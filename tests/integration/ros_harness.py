@@ -14,6 +14,7 @@ from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -103,6 +104,9 @@ class Listener:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.messages: dict[str, list[Any]] = defaultdict(list)
+        #: per topic, each message's DDS source timestamp (ns, the publisher's clock at publish):
+        #: timing a publisher by these does not depend on when this process got to run
+        self.source_stamps_ns: dict[str, list[int]] = defaultdict(list)
         self.lock = threading.Lock()
         self._subs: dict[str, Any] = {}
         self._pubs: dict[str, Any] = {}
@@ -158,9 +162,10 @@ class Listener:
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
-        def cb(msg, topic=topic):
+        def cb(msg, info, topic=topic):
             with self.lock:
                 self.messages[topic].append(msg)
+                self.source_stamps_ns[topic].append(info["source_timestamp"])
 
         self._subs[topic] = self.create_subscription(msg_type, topic, cb, qos)
 
@@ -218,8 +223,15 @@ class Listener:
         with self.lock:
             if topic is None:
                 self.messages.clear()
+                self.source_stamps_ns.clear()
             else:
                 self.messages[topic] = []
+                self.source_stamps_ns[topic] = []
+
+    def publish_times(self, topic: str) -> np.ndarray:
+        """Source timestamps (s) of the messages received on ``topic``, in arrival order."""
+        with self.lock:
+            return np.array(self.source_stamps_ns[topic], dtype=float) * 1e-9
 
     def wait_for(self, topic: str, predicate: Callable[[list[Any]], bool] = bool, timeout: float = 30.0,
                  procs: Sequence[NodeProcess] = ()) -> list[Any]:

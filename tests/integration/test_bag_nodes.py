@@ -173,20 +173,13 @@ def _interarrival_test_bag(tmp_path: Path, storage: str = "mcap") -> tuple[Path,
 def _play_and_collect(start_node, listener, tmp_path, bag, subscribe, count_topic, n_expected, timeout=20, **params):
     for topic, cls, latched in subscribe:
         listener.subscribe(topic, cls, latched=latched)
-    arrivals: list[float] = []
-    # not waited for: its arrivals are timed from its very first message
     player = start_node("bag_player", params_file=params_file(
         tmp_path, "bag_player", bag=str(bag), wait_for_subscribers=1, **params), wait=False)
-    deadline = time.monotonic() + timeout
-    seen = 0
-    while seen < n_expected and time.monotonic() < deadline:
-        msgs = listener.get(count_topic)
-        if len(msgs) > seen:
-            arrivals += [time.monotonic()] * (len(msgs) - seen)
-            seen = len(msgs)
-        time.sleep(0.0005)
+    listener.wait_for(count_topic, lambda m: len(m) >= n_expected, timeout=timeout)
     assert player.proc.wait(20) == 0, player.log()
-    return player, arrivals
+    # when the player published each message (DDS source timestamps, s): the player's pacing,
+    # not when this process got to run (under load it took a bunch of messages at once)
+    return player, listener.publish_times(count_topic)
 
 
 @pytest.mark.parametrize("rate", [1.0, 10.0])
@@ -302,7 +295,7 @@ def test_player_says_when_it_cannot_reach_the_rate(tmp_path, start_node, listene
     (200,000: 10 M messages/s) is logged with the rate it reached."""
     bag, _ = _interarrival_test_bag(tmp_path)
     subs = [(topics.JOINT_STATES, JointState, False), (topics.FOLD, Float64, False)]
-    player, arrivals = _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.JOINT_STATES, 50, rate=5.0)
+    player, _ = _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.JOINT_STATES, 50, rate=5.0)
     log = player.log()
     achieved = float(log.split("achieved rate factor ")[1].split()[0])
     assert achieved == pytest.approx(5.0, rel=0.05) and "cannot play" not in log, log

@@ -30,7 +30,7 @@ from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.resources import node_parameters
 
 SEED = 20251216
-FUZZ_SECONDS = 6.0
+FUZZ_PER_TOPIC = 60  # hostile messages per input topic (15 topics)
 NODES = ("cable_node", "contact_node", "grasp_node", "kinematics_node")
 HOME = tuple(node_parameters("contact_node")["position"])  # the default object of config/handgrasp.yaml
 Q_HOME = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # w x y z: rpy (pi/2, 0, 0)
@@ -243,15 +243,17 @@ def test_fuzz_every_input_topic(start_node, listener, kin, repo, tmp_path):
     pubs = {t: listener.publisher(t, ty) for t, (ty, _) in gen.items()}
     for t in pubs:
         listener.wait_for_subscribers(t)
+    # A fixed schedule (each topic FUZZ_PER_TOPIC times, in a random order), not a time budget:
+    # on a loaded machine a timed loop sent some topics only 3 messages.
     names = sorted(gen)
+    schedule = [t for t in names for _ in range(FUZZ_PER_TOPIC)]
+    fz.rng.shuffle(schedule)
     sent = dict.fromkeys(names, 0)
-    end = time.monotonic() + FUZZ_SECONDS
-    while time.monotonic() < end:
-        t = names[int(fz.rng.integers(len(names)))]
+    for t in schedule:
         pubs[t].publish(gen[t][1](fz.stamp(listener)))
         sent[t] += 1
         time.sleep(0.002)
-    assert min(sent.values()) >= 5, sent
+    assert set(sent.values()) == {FUZZ_PER_TOPIC}, sent
     for p in procs:
         assert p.alive(), f"{p.name} exited with {p.proc.returncode}:\n{p.log()[-3000:]}"
 
