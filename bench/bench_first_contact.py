@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.study_grid_contact import grid_first_contact
-from handgrasp_ros.contacts.first_contact import FirstContactSolver
+from handgrasp_ros.contacts import FirstContactSolver
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.objects import load_ycb, pose_from_position_rpy, random_polyhedron
 

@@ -21,7 +21,7 @@ from handgrasp_ros.objects.body import GraspObject
 
 if TYPE_CHECKING:  # imported where used: grasp_node needs only analyse_contacts, and the
     # first-contact solver loads coal (~30 MB resident)
-    from handgrasp_ros.contacts.first_contact import HandClosure
+    from handgrasp_ros.contacts import HandClosure
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
 def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = GraspSettings()) -> GraspEvaluation:
     """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp."""
     t0 = time.perf_counter()
-    from handgrasp_ros.contacts.first_contact import close_hand
+    from handgrasp_ros.contacts import close_hand
 
     closure = close_hand(kin, obj, s_max=settings.fold, mode=settings.mode)
     folds = closure.folds(settings.fold)

@@ -12,8 +12,7 @@ import pytest
 from geometry_helpers import capsule_axis, normal_in_cone, segment_mesh_nearest
 
 from handgrasp_ros.cli.main import main as cli_main
-from handgrasp_ros.contacts import surface
-from handgrasp_ros.contacts.first_contact import CONTACT, FirstContactSolver
+from handgrasp_ros.contacts import CONTACT, FirstContactSolver, surface
 from handgrasp_ros.objects import random_polyhedron
 
 #: held-out objects: seeds and placements not used by the other first-contact tests

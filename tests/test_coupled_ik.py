@@ -39,7 +39,7 @@ def test_off_curve_target_gives_the_nearest_fold(coupled, hand_config):
     assert r.distance <= min(d) + 1e-12
     assert r.distance == pytest.approx(math.dist(r.tip, target), abs=1e-15)
     # an off-plane target counts with its 3-D distance
-    lateral = np.asarray(c.R[:, 1])
+    lateral = np.asarray(c.axis)
     r2 = coupled.solve("index", np.asarray(target) + 0.01 * lateral)
     assert r2.s == pytest.approx(r.s, abs=1e-8)
     assert r2.distance == pytest.approx(math.hypot(r.distance, 0.01), abs=1e-9)

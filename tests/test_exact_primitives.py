@@ -16,13 +16,12 @@ from geometry_helpers import (
     segment_segment_nearest,
 )
 
-from handgrasp_ros.contacts import first_contact, surface
+from handgrasp_ros.contacts import CONTACT, GAP_TOL, FirstContactSolver, kernel, surface
 from handgrasp_ros.contacts.contact_query import ContactScene
-from handgrasp_ros.contacts.first_contact import CONTACT, GAP_TOL, FirstContactSolver
 from handgrasp_ros.contacts.hand_geometry import HandGeometry
 from handgrasp_ros.objects import box, capsule, cylinder, pose_from_position_rpy, sphere
 
-_geometry = first_contact._geometry
+_geometry = kernel._geometry
 
 
 def true_distance(obj, e0, e1, r) -> float:

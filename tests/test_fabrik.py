@@ -108,7 +108,7 @@ def test_off_plane_targets_are_projected_and_flagged(fabrik):
     for name, t, _ in _targets(fabrik, 200, seed=13):
         c = fabrik.chains[name]
         d = np.random.default_rng(len(name)).uniform(0.001, 0.02)
-        lateral = np.asarray(c.R[:, 1])  # the finger's flexion axis, normal to its plane
+        lateral = np.asarray(c.axis)  # the finger's flexion axis, normal to its plane
         r = fabrik.solve(name, t + d * lateral)
         assert r.projected
         assert r.off_plane_distance == pytest.approx(d, abs=1e-12)

@@ -11,7 +11,7 @@ from geometry_helpers import inside_convex, l_shape, normal_in_cone
 from scipy.optimize import brentq
 
 from bench.study_grid_contact import chain_points, grid_first_contact
-from handgrasp_ros.contacts.first_contact import (
+from handgrasp_ros.contacts import (
     CONTACT,
     IN_COLLISION_AT_OPEN,
     NO_CONTACT,
@@ -100,10 +100,10 @@ def test_thin_plate_is_not_skipped(kin, solver):
 
 def _assert_touch_not_penetrate(solver, scene, r, back=1e-4):
     f = solver.fingers[r.finger]
-    solver._place_finger(scene, f, max(0.0, r.s_contact - back))
+    solver.sweep(f).place_finger(scene, max(0.0, r.s_contact - back))
     for link in f.links:
         assert scene.link_distance(link) > 0.0, f"{link} penetrates before s_contact"
-    solver._place_finger(scene, f, r.s_contact)
+    solver.sweep(f).place_finger(scene, r.s_contact)
     assert 0.0 <= scene.link_distance(r.first_link) <= 1e-5
 
 
@@ -220,13 +220,13 @@ def test_capsule_end_acceleration_bound_holds(solver):
 
     h = 1e-4
     for f in solver.fingers.values():
-        for j, cap in enumerate(f.capsules):
+        for j, cap in enumerate(f.general.capsules):
             assert cap is not None
             _r, ends, accel = cap
             for s in np.linspace(h, 1.2, 121):
                 for e_local, A in zip(ends, accel):
                     def e(x, f=f, j=j, e_local=e_local):
-                        p, q = solver._chain(f, x, j)[j]
+                        p, q = f.general.poses(x, j)[j]
                         return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
                     acc = (e(s + h) - 2.0 * e(s) + e(s - h)) / h**2
                     assert np.linalg.norm(acc) <= A * (1.0 + 1e-4) + 1e-6
@@ -255,7 +255,7 @@ def _assert_clear_before(solver, scene, r, level, n=150):
     """Dense check of the certificate: every link is farther than ``level`` on [0, s_contact)."""
     f = solver.fingers[r.finger]
     for s in np.linspace(0.0, r.s_contact, n, endpoint=False):
-        solver._place_finger(scene, f, s)
+        solver.sweep(f).place_finger(scene, s)
         for link in f.links:
             assert scene.link_distance(link) > level
 
@@ -276,17 +276,15 @@ def test_thin_plate_and_corner_with_the_fcl_only_path(kin):
 
 def test_planar_kinematics_agree_with_the_quaternion_chain(solver):
     """The plain-float frames of a planar finger (placement, origins, bounding centre) vs the chain."""
-    from handgrasp_ros.contacts.first_contact import _planar_origins
-
     scene = solver.scene(sphere(0.01, pose=_at([0.1, 0.0, -0.05])))
     for f in solver.fingers.values():
-        assert f.planar is not None
+        assert f.planar is not None and not f.not_planar
         for s in np.linspace(0.0, 1.2, 13):
-            chain = solver._chain(f, s, len(f.links) - 1)
-            os = _planar_origins(f.planar, s, len(f.links) - 1)
+            chain = f.general.poses(s, len(f.links) - 1)
+            os = f.planar.chain.origins(s, len(f.links) - 1)
             for j, link in enumerate(f.links):
                 np.testing.assert_allclose(os[j], chain[j][0], atol=1e-15)
-                os2, _trig = solver._place_planar_at(scene, f, s, j)
+                os2, _trig = f.planar.place(scene, s, j)
                 np.testing.assert_allclose(os2, os[: j + 1], atol=1e-15)
                 lo = scene.links[link]
                 fast = [(np.array(p), np.array(q)) for p, q in lo.poses]
@@ -309,11 +307,11 @@ def test_planar_acceleration_bound_holds_along_directions(solver):
     rng = np.random.default_rng(5)
     h = 1e-4
     for f in solver.fingers.values():
-        w = np.asarray(f.planar.w)
-        for j, cap in enumerate(f.capsules):
+        w = np.asarray(f.planar.chain.w)
+        for j, cap in enumerate(f.planar.capsules):
             for e_local, Ap in zip(cap[1], f.planar.accel[j]):
                 def e(x, f=f, j=j, e_local=e_local):
-                    p, q = solver._chain(f, x, j)[j]
+                    p, q = f.general.poses(x, j)[j]
                     return np.asarray(p) + np.asarray(quat_rotate(q, e_local))
                 for s in np.linspace(h, 1.2, 25):
                     acc = (e(s + h) - 2.0 * e(s) + e(s - h)) / h**2

@@ -10,14 +10,13 @@ import numpy as np
 import pytest
 from geometry_helpers import l_shape
 
-from handgrasp_ros.contacts import first_contact
+from handgrasp_ros.contacts import FirstContactSolver, kernel
 from handgrasp_ros.contacts.contact_query import LEAF_SIZE, coal_bvh, coal_convex
-from handgrasp_ros.contacts.first_contact import FirstContactSolver
 from handgrasp_ros.contacts.surface import closest_points_on_triangles
 from handgrasp_ros.objects import from_arrays, load_ycb, pose_from_position_rpy, random_polyhedron
 from handgrasp_ros.objects.polyhedron import random_hull
 
-_geometry = first_contact._geometry
+_geometry = kernel._geometry
 
 
 def _at(p, rpy=(0.0, 0.0, 0.0)):
@@ -90,8 +89,9 @@ def test_gjk_lower_bound_is_exact_on_convex_polyhedra():
 def kernel_object_of(obj):
     from handgrasp_ros.contacts.contact_query import ContactScene
     from handgrasp_ros.contacts.hand_geometry import HandGeometry
+    from handgrasp_ros.hand.chain import HandTree
 
-    scene = ContactScene(HandGeometry("palm", {}, {}), obj)
+    scene = ContactScene(HandGeometry(HandTree("palm", {}, {}), {}), obj)
     return scene.kernel_object
 
 
@@ -159,6 +159,7 @@ def test_mesh_distance_over_several_non_convex_parts_and_poses():
 
     from handgrasp_ros.contacts.contact_query import ContactScene
     from handgrasp_ros.contacts.hand_geometry import HandGeometry
+    from handgrasp_ros.hand.chain import HandTree
     from handgrasp_ros.objects.body import GraspObject
 
     a = l_shape(np.eye(4)).collision_parts[0]
@@ -167,7 +168,7 @@ def test_mesh_distance_over_several_non_convex_parts_and_poses():
     c = tm.creation.box(extents=[0.01, 0.01, 0.01])
     c.apply_translation([0.05, 0.0, 0.0])
     obj = GraspObject.from_parts("two Ls", [a, b, c], mass=0.2)
-    scene = ContactScene(HandGeometry("palm", {}, {}), obj)
+    scene = ContactScene(HandGeometry(HandTree("palm", {}, {}), {}), obj)
     rng = np.random.default_rng(4)
     for pose in (np.eye(4), _at([0.02, -0.01, 0.03], (0.3, -0.5, 1.1))):
         scene.set_object_pose(pose)
@@ -203,9 +204,9 @@ def _compare(kin, objects, ds_tol):
             touched += 1
             assert abs(ra.s_contact - rb.s_contact) <= ds_tol
             fi = python.fingers[f]
-            python._place_finger(scene, fi, max(0.0, ra.s_contact - 1e-4))
+            python.sweep(fi).place_finger(scene, max(0.0, ra.s_contact - 1e-4))
             assert all(scene.link_distance(link) > 0.0 for link in fi.links)
-            python._place_finger(scene, fi, ra.s_contact)
+            python.sweep(fi).place_finger(scene, ra.s_contact)
             assert 0.0 <= scene.link_distance(ra.first_link) <= 1e-5 + 1e-7
             # the contacts at the stop: the same links, points and normals
             def key(c):

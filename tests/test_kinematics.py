@@ -92,14 +92,16 @@ def test_fold_jacobian_matches_finite_differences(kin, hand_config, s):
 
 
 def test_joint_chain_matches_pinocchio_on_every_link(kin):
+    from handgrasp_ros.spatial import quat_to_matrix
+
     rng = np.random.default_rng(8)
     for _ in range(20):
         q = rng.uniform(0.0, 1.2, kin.n_joints)
         poses = kin.link_poses(q)
         by_name = dict(zip(kin.joint_names, q))
         for link in kin.link_names:
-            _, p, R = kin.chain.joint_frames(link, by_name)
-            p, R = np.array(p), np.array(R).reshape(3, 3)
+            _, p, qr = kin.tree.joint_frames(link, by_name)
+            p, R = np.array(p), quat_to_matrix(qr)
             np.testing.assert_allclose(p, poses[link][:3, 3], rtol=0, atol=1e-14)
             np.testing.assert_allclose(R, poses[link][:3, :3], rtol=0, atol=1e-14)
             f = kin.finger_of_link(link)
@@ -119,7 +121,7 @@ def test_contact_and_grasp_nodes_do_not_load_pinocchio():
 
     code = ("import sys; import handgrasp_ros.nodes.contact_node, handgrasp_ros.nodes.grasp_node; "
             "from handgrasp_ros.kinematics import HandKinematics; from handgrasp_ros.evaluation import fold_jacobians; "
-            "from handgrasp_ros.objects import sphere; from handgrasp_ros.contacts.first_contact import close_hand; "
+            "from handgrasp_ros.objects import sphere; from handgrasp_ros.contacts import close_hand; "
             "import numpy as np; kin = HandKinematics(); obj = sphere(0.03, pose=np.eye(4)); "
             "kin.fold_jacobian('index', kin.angles_from_folds(0.3)); "
             "print('pinocchio' in sys.modules, 'osqp' in sys.modules)")

@@ -85,7 +85,7 @@ def test_every_shared_key_is_declared_by_a_node(repo):
 
 
 def test_mode_choices_are_the_first_contact_modes():
-    from handgrasp_ros.contacts.first_contact import MODES
+    from handgrasp_ros.contacts import MODES
     from handgrasp_ros.nodes.parameters import MODE
 
     assert MODE.choices == MODES

@@ -73,7 +73,7 @@ def test_shuffled_order_gives_identical_rows(jobs, in_order):
 def test_each_job_in_a_fresh_process_gives_identical_rows(jobs, in_order):
     ctx = mp.get_context("forkserver")
     # imports only (no evaluation state): the children fork from a server that has evaluated nothing
-    ctx.set_forkserver_preload(["handgrasp_ros.batch", "handgrasp_ros.evaluation", "handgrasp_ros.contacts.first_contact",
+    ctx.set_forkserver_preload(["handgrasp_ros.batch", "handgrasp_ros.evaluation", "handgrasp_ros.contacts.search",
                                 "handgrasp_ros.objects.spec", "coal", "clarabel", "osqp"])
     with ctx.Pool(2, maxtasksperchild=1) as pool:
         fresh = pool.map(_fresh, list(enumerate(jobs)), chunksize=1)

@@ -1,6 +1,7 @@
-"""The hand's collision geometry and its kinematic tree, read from the URDF.
+"""The hand's collision geometry: fcl and coal shapes per link, built from the URDF's one parse.
 
-Every link's ``<collision>`` elements become fcl shapes in the link frame (m):
+The URDF is read once, by :class:`~handgrasp_ros.hand.chain.HandTree` (joints, collision
+elements as numbers); every link's collision elements become fcl shapes in the link frame (m):
 
 * a ``<cylinder>`` whose two end caps are ``<sphere>`` elements of the same radius centred on
   the cylinder's axis ends (how :mod:`handgrasp_ros.hand.urdf` writes a finger link) becomes
@@ -10,10 +11,10 @@ Every link's ``<collision>`` elements become fcl shapes in the link frame (m):
 * a ``<mesh filename=... scale=...>`` becomes an ``fcl.BVHModel`` of the file (``file://``
   and plain paths; relative paths against ``base_dir``), scaled per axis.
 
-The joints (origin, axis, type) are parsed too, so link poses follow from joint angles with a
-small quaternion forward kinematics (:meth:`HandGeometry.link_poses`) that agrees with
-Pinocchio's; a pose is ``(p, q)``: position (m, palm frame) and unit quaternion ``(w, x, y, z)``
-of palm <- link.
+Link poses follow from joint angles through the tree's general chain
+(:meth:`HandGeometry.link_pose`, :meth:`~handgrasp_ros.hand.chain.HandTree.link_pose`), which
+agrees with Pinocchio's; a pose is ``(p, q)``: position (m, palm frame) and unit quaternion
+``(w, x, y, z)`` of palm <- link.
 
 :func:`shape_normal` gives a link shape's outward surface normal at a contact (the contact normal
 at an object's edges and vertices, see :meth:`~handgrasp_ros.contacts.contact_query.ContactScene.surface_contact`).
@@ -26,9 +27,8 @@ coal's exact GJK/EPA against convex object parts (see there why both libraries a
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import coal
@@ -36,7 +36,10 @@ import fcl
 import numpy as np
 
 from handgrasp_ros.exceptions import UrdfError
-from handgrasp_ros.spatial import Quat, Vec, pose_matrix, quat_axis_angle, quat_from_rpy, quat_mul, quat_rotate, quat_to_matrix
+from handgrasp_ros.hand.chain import CollisionElement, HandTree, JointInfo
+from handgrasp_ros.spatial import Quat, Vec, pose_matrix, quat_rotate, quat_to_matrix
+
+__all__ = ["HandGeometry", "JointInfo", "LinkShape", "shape_normal"]
 
 
 # ------------------------------------------------------------------------ data
@@ -68,102 +71,55 @@ class LinkShape:
     coal_geometry: object = None
 
 
-@dataclass(frozen=True)
-class JointInfo:
-    """A URDF joint: parent/child links, origin in the parent frame, axis, type."""
-
-    name: str
-    parent: str
-    child: str
-    p: Vec
-    q: Quat
-    axis: Vec
-    kind: str
-
-
 @dataclass
 class HandGeometry:
-    """Collision shapes per link and the joint tree, from one URDF.
+    """Collision shapes per link, with the joint tree they hang on (one URDF parse).
 
     Attributes:
-        root: the root link (``palm``).
+        tree: the parsed URDF (:class:`~handgrasp_ros.hand.chain.HandTree`).
         shapes: link name -> its collision shapes (links without any are absent).
-        joints: child link name -> the joint that moves it.
     """
 
-    root: str
+    tree: HandTree
     shapes: dict[str, list[LinkShape]]
-    joints: dict[str, JointInfo]
-    _order: list[str] = field(default_factory=list, repr=False)
 
     # ---------------------------------------------------------------- construction
     @classmethod
     def from_urdf(cls, urdf: str, base_dir: Path | str | None = None) -> HandGeometry:
         """Parse a URDF text; mesh paths that are relative resolve against ``base_dir``."""
-        try:
-            robot = ET.fromstring(urdf)
-        except ET.ParseError as e:
-            raise UrdfError(f"URDF is not valid XML: {e}") from None
+        return cls.from_tree(HandTree.from_urdf(urdf), base_dir)
+
+    @classmethod
+    def from_tree(cls, tree: HandTree, base_dir: Path | str | None = None) -> HandGeometry:
+        """The shapes of an already parsed URDF; relative mesh paths against ``base_dir``."""
         base = Path(base_dir) if base_dir is not None else Path.cwd()
-        shapes: dict[str, list[LinkShape]] = {}
-        for link in robot.findall("link"):
-            name = link.get("name", "")
-            parsed = _link_shapes(name, link.findall("collision"), base)
-            if parsed:
-                shapes[name] = parsed
-        joints: dict[str, JointInfo] = {}
-        for j in robot.findall("joint"):
-            origin = j.find("origin")
-            xyz = _floats(origin.get("xyz", "0 0 0") if origin is not None else "0 0 0", 3)
-            rpy = _floats(origin.get("rpy", "0 0 0") if origin is not None else "0 0 0", 3)
-            ax_el = j.find("axis")
-            axis = _floats(ax_el.get("xyz", "1 0 0") if ax_el is not None else "1 0 0", 3)
-            n = math.sqrt(sum(a * a for a in axis)) or 1.0
-            parent, child = j.find("parent"), j.find("child")
-            if parent is None or child is None:
-                raise UrdfError(f"URDF joint {j.get('name')!r} lacks a parent or child")
-            joints[child.get("link", "")] = JointInfo(
-                name=j.get("name", ""), parent=parent.get("link", ""), child=child.get("link", ""),
-                p=tuple(xyz), q=quat_from_rpy(rpy), axis=tuple(a / n for a in axis),  # type: ignore[arg-type]
-                kind=j.get("type", "fixed"),
-            )
-        children = set(joints)
-        roots = [l.get("name", "") for l in robot.findall("link") if l.get("name") not in children]
-        if len(roots) != 1:
-            raise UrdfError(f"URDF must have exactly one root link, found {roots}")
-        return cls(root=roots[0], shapes=shapes, joints=joints)
+        return cls(tree=tree, shapes={l: [_shape(e, base) for e in els] for l, els in tree.collisions.items()})
 
     @classmethod
     def from_kinematics(cls, kin) -> HandGeometry:
-        """The geometry of the URDF a :class:`~handgrasp_ros.kinematics.HandKinematics` was built from."""
+        """The geometry of the URDF a :class:`~handgrasp_ros.kinematics.HandKinematics` was built
+        from (its parsed tree: no second parse)."""
         base = kin.config.source.parent if kin.config.source is not None else None
-        return cls.from_urdf(kin.urdf, base)
+        return cls.from_tree(kin.tree, base)
+
+    @property
+    def root(self) -> str:
+        """The root link (``palm``)."""
+        return self.tree.root
+
+    @property
+    def joints(self) -> dict[str, JointInfo]:
+        """Child link name -> the joint that moves it."""
+        return self.tree.joints
 
     # ---------------------------------------------------------------- kinematics
     def chain(self, link: str) -> list[JointInfo]:
         """Joints from the root down to ``link`` (root first)."""
-        out = []
-        while link in self.joints:
-            j = self.joints[link]
-            out.append(j)
-            link = j.parent
-        return out[::-1]
+        return self.tree.chain(link)
 
     def link_pose(self, link: str, angles: Mapping[str, float]) -> tuple[Vec, Quat]:
         """Pose palm <- link: position (m) and quaternion, for joint angles by name (rad; absent = 0)."""
-        p: Vec = (0.0, 0.0, 0.0)
-        q: Quat = (1.0, 0.0, 0.0, 0.0)
-        for j in self.chain(link):
-            o = quat_rotate(q, j.p)
-            p = (p[0] + o[0], p[1] + o[1], p[2] + o[2])
-            q = quat_mul(q, j.q)
-            if j.kind in ("revolute", "continuous"):
-                q = quat_mul(q, quat_axis_angle(j.axis, angles.get(j.name, 0.0)))
-            elif j.kind == "prismatic":
-                d = quat_rotate(q, j.axis)
-                a = angles.get(j.name, 0.0)
-                p = (p[0] + a * d[0], p[1] + a * d[1], p[2] + a * d[2])
-        return p, q
+        return self.tree.link_pose(link, angles)
 
     def link_poses(self, angles: Mapping[str, float]) -> dict[str, np.ndarray]:
         """4x4 pose palm <- link of every link with collision shapes."""
@@ -174,24 +130,7 @@ class HandGeometry:
         return max((s.reach for s in self.shapes.get(link, [])), default=0.0)
 
 
-# ------------------------------------------------------------------------ parsing
-def _floats(text: str, n: int) -> list[float]:
-    try:
-        vals = [float(t) for t in text.split()]
-    except ValueError:
-        raise UrdfError(f"URDF: {text!r} is not {n} numbers") from None
-    if len(vals) != n:
-        raise UrdfError(f"URDF: {text!r} is not {n} numbers")
-    return vals
-
-
-def _origin(el: ET.Element) -> tuple[Vec, Quat]:
-    o = el.find("origin")
-    xyz = _floats(o.get("xyz", "0 0 0"), 3) if o is not None else [0.0, 0.0, 0.0]
-    rpy = _floats(o.get("rpy", "0 0 0"), 3) if o is not None else [0.0, 0.0, 0.0]
-    return tuple(xyz), quat_from_rpy(rpy)  # type: ignore[return-value]
-
-
+# ------------------------------------------------------------------------ shapes
 def _norm(v: Sequence[float]) -> float:
     return math.sqrt(sum(c * c for c in v))
 
@@ -213,69 +152,35 @@ def _bvh(vertices: np.ndarray, faces: np.ndarray) -> fcl.BVHModel:
     return m
 
 
-def _link_shapes(link: str, collisions: list[ET.Element], base: Path) -> list[LinkShape]:
-    raw = []  # (kind, attrs, p, q)
-    for c in collisions:
-        g = c.find("geometry")
-        if g is None or len(g) == 0:
-            continue
-        el = g[0]
-        p, q = _origin(c)
-        raw.append((el.tag, el.attrib, p, q))
-    out: list[LinkShape] = []
-    used = set()
-    # Merge a cylinder with the two spheres capping its ends into one capsule.
-    for i, (kind, attrs, p, q) in enumerate(raw):
-        if kind != "cylinder":
-            continue
-        r, length = float(attrs["radius"]), float(attrs["length"])
+def _shape(e: CollisionElement, base: Path) -> LinkShape:
+    """The fcl (and coal) shape of one collision element."""
+    link, p, q, r, h = e.link, e.p, e.q, e.radius, e.half_length
+    if e.kind == "capsule":
         axis = quat_rotate(q, (0.0, 0.0, 1.0))
-        ends = [tuple(p[k] + s * 0.5 * length * axis[k] for k in range(3)) for s in (-1.0, 1.0)]
-        caps = []
-        for end in ends:
-            for k, (kind2, attrs2, p2, _q2) in enumerate(raw):
-                if kind2 == "sphere" and k not in used and k not in caps and abs(float(attrs2["radius"]) - r) < 1e-12 \
-                        and _norm([p2[m] - end[m] for m in range(3)]) < 1e-9:
-                    caps.append(k)
-                    break
-        reach = max(_norm(e) for e in ends) + r
-        if len(caps) == 2:
-            used.update([i, *caps])
-            out.append(LinkShape(link, "capsule", fcl.Capsule(r, length), p, q, reach, r, 0.5 * length,
-                                 coal.Capsule(r, length)))
-    for i, (kind, attrs, p, q) in enumerate(raw):
-        if i in used:
-            continue
-        if kind == "cylinder":
-            r, length = float(attrs["radius"]), float(attrs["length"])
-            reach = _norm(p) + math.hypot(r, 0.5 * length)
-            out.append(LinkShape(link, "cylinder", fcl.Cylinder(r, length), p, q, reach, r, 0.5 * length,
-                                 coal.Cylinder(r, length)))
-        elif kind == "sphere":
-            r = float(attrs["radius"])
-            out.append(LinkShape(link, "sphere", fcl.Sphere(r), p, q, _norm(p) + r, r, coal_geometry=coal.Sphere(r)))
-        elif kind == "box":
-            sx, sy, sz = _floats(attrs["size"], 3)
-            out.append(LinkShape(link, "box", fcl.Box(sx, sy, sz), p, q, _norm(p) + 0.5 * _norm((sx, sy, sz)),
-                                 coal_geometry=coal.Box(sx, sy, sz)))
-        elif kind == "mesh":
-            import trimesh
+        reach = max(_norm([p[k] + sgn * h * axis[k] for k in range(3)]) for sgn in (-1.0, 1.0)) + r
+        return LinkShape(link, "capsule", fcl.Capsule(r, 2.0 * h), p, q, reach, r, h, coal.Capsule(r, 2.0 * h))
+    if e.kind == "cylinder":
+        return LinkShape(link, "cylinder", fcl.Cylinder(r, 2.0 * h), p, q, _norm(p) + math.hypot(r, h), r, h,
+                         coal.Cylinder(r, 2.0 * h))
+    if e.kind == "sphere":
+        return LinkShape(link, "sphere", fcl.Sphere(r), p, q, _norm(p) + r, r, coal_geometry=coal.Sphere(r))
+    if e.kind == "box":
+        sx, sy, sz = e.size
+        return LinkShape(link, "box", fcl.Box(sx, sy, sz), p, q, _norm(p) + 0.5 * _norm((sx, sy, sz)),
+                         coal_geometry=coal.Box(sx, sy, sz))
+    import trimesh
 
-            path = _mesh_path(attrs["filename"], base)
-            scale = _floats(attrs.get("scale", "1 1 1"), 3)
-            try:
-                mesh = trimesh.load(str(path), force="mesh")
-            except Exception as e:  # noqa: BLE001 - trimesh raises many types
-                raise UrdfError(f"URDF link {link!r}: cannot read mesh {path}: {e}") from None
-            v = np.asarray(mesh.vertices, dtype=float) * np.asarray(scale)
-            if len(mesh.faces) == 0:
-                raise UrdfError(f"URDF link {link!r}: mesh {path} has no triangles")
-            pts = np.array([quat_rotate(q, x) for x in v]) + np.asarray(p)
-            reach = float(np.linalg.norm(pts, axis=1).max())
-            out.append(LinkShape(link, "mesh", _bvh(v, np.asarray(mesh.faces)), p, q, reach))
-        else:
-            raise UrdfError(f"URDF link {link!r}: unsupported collision geometry <{kind}>")
-    return out
+    path = _mesh_path(e.filename, base)
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as err:  # noqa: BLE001 - trimesh raises many types
+        raise UrdfError(f"URDF link {link!r}: cannot read mesh {path}: {err}") from None
+    v = np.asarray(mesh.vertices, dtype=float) * np.asarray(e.scale)
+    if len(mesh.faces) == 0:
+        raise UrdfError(f"URDF link {link!r}: mesh {path} has no triangles")
+    pts = np.array([quat_rotate(q, x) for x in v]) + np.asarray(p)
+    reach = float(np.linalg.norm(pts, axis=1).max())
+    return LinkShape(link, "mesh", _bvh(v, np.asarray(mesh.faces)), p, q, reach)
 
 
 # ------------------------------------------------------------------------ contact normals

@@ -21,7 +21,7 @@ from scipy.optimize import minimize_scalar
 
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import HandConfig, load_hand_config
-from handgrasp_ros.kinematics.fabrik import FingerChain
+from handgrasp_ros.kinematics.fabrik import finger_chains
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,9 @@ class CoupledSolver:
 
     def __init__(self, config: HandConfig | None = None, scan: int = 65, xatol: float = 1e-12) -> None:
         self.config = config if config is not None else load_hand_config()
-        self.chains = {f.name: FingerChain(f) for f in self.config.fingers}
+        self.chains, declined = finger_chains(self.config)
+        if declined:
+            raise HandgraspError("; ".join(declined.values()))
         self.ratios = {f.name: tuple(float(r) for r in f.joint_per_fold) for f in self.config.fingers}
         self.scan = int(scan)
         self.xatol = float(xatol)
@@ -63,7 +65,7 @@ class CoupledSolver:
         # cam-line tips in the finger plane at the scan samples, (scan,) each
         self._grid: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for f in self.config.fingers:
-            L = np.asarray(f.link_lengths)
+            L = np.asarray(self.chains[f.name].L)
             phi = np.cumsum(np.outer(s, f.joint_per_fold), axis=1)
             self._grid[f.name] = ((L * np.cos(phi)).sum(1), (L * np.sin(phi)).sum(1))
 

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from handgrasp_ros.exceptions import HandgraspError
-from handgrasp_ros.kinematics.fabrik import PROJECTION_EPS, FingerChain, IKResult
+from handgrasp_ros.kinematics.fabrik import PROJECTION_EPS, IKResult, finger_chains
 from handgrasp_ros.kinematics.model import HandKinematics
 
 
@@ -42,7 +42,7 @@ class DlsSolver:
         self.max_step = float(max_step)
         model = self.kin.model
         self._model, self._data = model, model.createData()
-        self.chains = {f.name: FingerChain(f) for f in self.kin.config.fingers}
+        self.chains, _declined = finger_chains(self.kin.config, {**self.kin.not_planar, **self.kin.planar_chains})
         self._finger = {}
         for f in self.kin.config.fingers:
             iq = np.array([model.joints[model.getJointId(j)].idx_q for j in f.joint_names])

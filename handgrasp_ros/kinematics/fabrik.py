@@ -34,12 +34,13 @@ tip and the projected target, m.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.hand.chain import HandTree, PlanarChain
 from handgrasp_ros.hand.config import FingerConfig, HandConfig, load_hand_config
 
 _TWO_PI = 2.0 * math.pi
@@ -86,30 +87,35 @@ def _make_result(*values) -> IKResult:
 
 
 class FingerChain:
-    """The planar chain of one finger: plane transform, FK, limits (plain floats, fast).
+    """FABRIK's 2-D view of one finger's planar chain: plane transform, FK, limits (plain floats).
 
     Args:
-        finger: the finger's configuration (base pose in the palm frame, link lengths in m,
-            joint limits in rad, cam ratios).
+        finger: the finger's configuration (joint limits in rad, cam ratios).
+        chain: the finger's :class:`~handgrasp_ros.hand.chain.PlanarChain` (base point, plane
+            axes and link lengths, m, from the URDF). :class:`HandgraspError` with the reason
+            when it is not a straight planar finger (FABRIK's model).
     """
 
-    def __init__(self, finger: FingerConfig) -> None:
+    def __init__(self, finger: FingerConfig, chain: PlanarChain) -> None:
+        plane = chain.plane()
+        if isinstance(plane, str):
+            raise HandgraspError(f"{finger.name}: FABRIK needs a straight planar finger: {plane}")
+        ex, ew, ey, lengths = plane
         self.finger = finger
         self.name = finger.name
         self.n = finger.n_joints
-        self.L: tuple[float, ...] = tuple(float(x) for x in finger.link_lengths)
+        self.L: tuple[float, ...] = lengths
         self.lo: tuple[float, ...] = tuple(float(a) for a, _ in finger.joint_limits)
         self.hi: tuple[float, ...] = tuple(float(b) for _, b in finger.joint_limits)
         # Each relative angle is wrapped to [mid - pi, mid + pi) before clamping, so an
         # out-of-range angle snaps to the bound nearest on the circle (Hwang 2025's findAngle).
         self.mid: tuple[float, ...] = tuple(0.5 * (a + b) for a, b in zip(self.lo, self.hi))
-        self.b = tuple(float(x) for x in finger.base_xyz)
-        R = finger.base_rotation()
-        self.R = R
-        # palm <- finger rotation entries, as floats (columns ex, ey, ez of the finger frame)
-        self._ex = (float(R[0, 0]), float(R[1, 0]), float(R[2, 0]))
-        self._ey = (float(R[0, 1]), float(R[1, 1]), float(R[2, 1]))
-        self._ez = (float(R[0, 2]), float(R[1, 2]), float(R[2, 2]))
+        self.b = chain.o0
+        # palm-frame directions of the plane: u along ex, w along ew (= -z of the finger frame
+        # of the config), the off-plane coordinate along the joint axis ey
+        self._ex, self._ew, self._ey = ex, ew, ey
+        #: the flexion axis (palm frame), normal to the finger plane
+        self.axis = ey
         self.reach = sum(self.L)
         ratios = [float(r) for r in finger.joint_per_fold]
         self.seeds: list[tuple[tuple[float, ...], float, float]] = []
@@ -123,20 +129,21 @@ class FingerChain:
     def to_plane(self, p: Sequence[float]) -> tuple[float, float, float]:
         """Palm-frame point (m) -> finger-plane (u, w) and signed off-plane distance (m)."""
         dx, dy, dz = float(p[0]) - self.b[0], float(p[1]) - self.b[1], float(p[2]) - self.b[2]
-        ex, ey, ez = self._ex, self._ey, self._ez
+        ex, ey, ew = self._ex, self._ey, self._ew
         u = ex[0] * dx + ex[1] * dy + ex[2] * dz
         y = ey[0] * dx + ey[1] * dy + ey[2] * dz
-        w = -(ez[0] * dx + ez[1] * dy + ez[2] * dz)
+        w = ew[0] * dx + ew[1] * dy + ew[2] * dz
         return u, w, y
 
     def to_palm(self, u: float, w: float) -> tuple[float, float, float]:
         """Finger-plane (u, w), m -> palm-frame point, m."""
-        ex, ez, b = self._ex, self._ez, self.b
-        return (b[0] + u * ex[0] - w * ez[0], b[1] + u * ex[1] - w * ez[1], b[2] + u * ex[2] - w * ez[2])
+        ex, ew, b = self._ex, self._ew, self.b
+        return (b[0] + u * ex[0] + w * ew[0], b[1] + u * ex[1] + w * ew[1], b[2] + u * ex[2] + w * ew[2])
 
     # -- kinematics -----------------------------------------------------------------------
     def tip_plane(self, theta: Sequence[float]) -> tuple[float, float]:
-        """Tip (u, w) in the finger plane, m, for joint angles theta (rad)."""
+        """Tip (u, w) in the finger plane, m, for joint angles theta (rad): the planar chain's
+        ``sum_k L_k (cos phi_k, sin phi_k)`` with ``phi_k = theta_0 + ... + theta_k``."""
         u = w = phi = 0.0
         for L, th in zip(self.L, theta):
             phi += th
@@ -162,9 +169,12 @@ class FabrikSolver:
         config: the hand description (default: the package's ``config/raptor_hand.yaml``).
         tolerance: tip distance that counts as reached, m.
         max_iterations: cap on FABRIK iterations (one forward plus one backward reach) per solve.
+        chains: the fingers' planar chains (e.g. ``HandKinematics.planar_chains``); default:
+            from the URDF generated from ``config``.
     """
 
-    def __init__(self, config: HandConfig | None = None, tolerance: float = 1e-4, max_iterations: int = 30) -> None:
+    def __init__(self, config: HandConfig | None = None, tolerance: float = 1e-4, max_iterations: int = 30,
+                 chains: Mapping[str, PlanarChain | str] | None = None) -> None:
         if not (math.isfinite(tolerance) and tolerance > 0):
             raise HandgraspError(f"FABRIK tolerance must be a positive length in m, got {tolerance}")
         if int(max_iterations) < 1:
@@ -172,12 +182,16 @@ class FabrikSolver:
         self.config = config if config is not None else load_hand_config()
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
-        self.chains: dict[str, FingerChain] = {f.name: FingerChain(f) for f in self.config.fingers}
+        self.chains, self.declined = finger_chains(self.config, chains)
 
     def chain(self, finger: str) -> FingerChain:
+        """The finger's FABRIK chain; :class:`HandgraspError` for an unknown finger or one whose
+        chain FABRIK cannot model (the reason in :attr:`declined`)."""
         try:
             return self.chains[finger]
         except KeyError:
+            if finger in self.declined:
+                raise HandgraspError(self.declined[finger]) from None
             raise HandgraspError(f"unknown finger '{finger}' (known: {', '.join(self.chains)})") from None
 
     # -- public ---------------------------------------------------------------------------
@@ -218,6 +232,26 @@ class FabrikSolver:
         err = math.hypot(u - tu, w - tw)
         off = abs(y)
         return _make_result(tuple(theta), c.to_palm(u, w), err, it, err <= tol, off > PROJECTION_EPS, off, finger)
+
+
+def finger_chains(config: HandConfig, chains: Mapping[str, PlanarChain | str] | None = None
+                  ) -> tuple[dict[str, FingerChain], dict[str, str]]:
+    """FABRIK chains of a hand's fingers from their planar chains (default: of the URDF generated
+    from ``config``), and per finger without one the reason."""
+    if chains is None:
+        chains = HandTree.from_config(config).finger_chains(config)
+    out: dict[str, FingerChain] = {}
+    declined: dict[str, str] = {}
+    for f in config.fingers:
+        pc = chains.get(f.name, f"{f.name}: no planar chain given")
+        if isinstance(pc, str):
+            declined[f.name] = f"{f.name}: FABRIK needs a planar finger: {pc}"
+            continue
+        try:
+            out[f.name] = FingerChain(f, pc)
+        except HandgraspError as e:
+            declined[f.name] = str(e)
+    return out, declined
 
 
 # -- FABRIK -------------------------------------------------------------------------------

@@ -15,9 +15,9 @@ import numpy as np
 
 from handgrasp_ros.exceptions import JointStateError, UrdfError
 from handgrasp_ros.hand.cable import CableModel
+from handgrasp_ros.hand.chain import HandTree, PlanarChain, point_velocity
 from handgrasp_ros.hand.config import HandConfig, load_hand_config
 from handgrasp_ros.hand.urdf import generate_urdf
-from handgrasp_ros.kinematics.joint_chain import JointChain
 
 
 class HandKinematics:
@@ -32,17 +32,29 @@ class HandKinematics:
         self.config = config if config is not None else load_hand_config()
         self.cable = CableModel(self.config)
         self.urdf = urdf if urdf is not None else generate_urdf(self.config)
-        self.chain = JointChain(self.urdf)
+        #: the URDF, parsed once (joints, collision elements); HandGeometry and the chains read it
+        self.tree = HandTree.from_urdf(self.urdf)
         self.joint_names: tuple[str, ...] = self.config.joint_names
-        missing = [j for j in self.joint_names if j not in self.chain.joint_names]
+        missing = [j for j in self.joint_names if j not in self.tree.joint_names]
         if missing:
             raise UrdfError(f"the URDF lacks joints {missing}")
+        #: finger -> its planar chain (the fast path of FK, fold Jacobians, FABRIK, first contact)
+        self.planar_chains: dict[str, PlanarChain] = {}
+        #: finger -> why it has no planar chain (those fingers use the tree's general chain)
+        self.not_planar: dict[str, str] = {}
+        for name, chain in self.tree.finger_chains(self.config).items():
+            if isinstance(chain, str):
+                self.not_planar[name] = chain
+            else:
+                self.planar_chains[name] = chain
         self._name_to_suite = {j: i for i, j in enumerate(self.joint_names)}
         self.tip_frames = tuple(f.tip_frame for f in self.config.fingers)
         self.link_names = ("palm",) + tuple(l for f in self.config.fingers for l in f.link_names)
         self._finger_of_link = {l: f.name for f in self.config.fingers for l in f.link_names}
         self._fold_rates = {f.name: dict(zip(f.joint_names, self.cable.joint_per_fold(f.name).tolist()))
                             for f in self.config.fingers}
+        self._slices = {f.name: self.cable.finger_slice(f.name) for f in self.config.fingers}
+        self._link_index = {l: k for f in self.config.fingers for k, l in enumerate(f.link_names)}
         self._pin = None
         if urdf is not None:  # a given URDF is checked now; the generated one when first needed
             self._load_pinocchio()
@@ -182,19 +194,33 @@ class HandKinematics:
 
         Without ``link``/``point`` this is the fingertip's; otherwise the given point
         fixed to ``link`` (palm frame). Only the finger's own columns contribute. Computed
-        on the URDF's joint chain (:class:`JointChain`, no Pinocchio): ``v = sum_k
-        (dtheta_k/ds) w_k x (p - o_k)``.
+        on the finger's planar chain (no Pinocchio; the tree's general chain for a finger that
+        is not planar): ``v = sum_k (dtheta_k/ds) w_k x (p - o_k)``.
         """
-        by_name = self._angles_by_name(angles)
+        a = self._angle_vector(angles).tolist()
         if link is None:
-            frames, point, _ = self.chain.joint_frames(self.tip_frames[self.config.finger_names.index(finger)], by_name)
+            chain = self.planar_chains.get(finger)
+            if chain is not None and chain.tip_X is not None:
+                th = a[self._slices[finger]]
+                frames, point = chain.joint_frames(th, chain.n - 1), chain.tip_position(th)
+            else:
+                frames, point, _ = self.tree.joint_frames(self.tip_frames[self.config.finger_names.index(finger)],
+                                                          dict(zip(self.joint_names, a)))
         else:
-            frames = self.chain.joint_frames(link, by_name, pose=False)[0]
-        return self.chain.point_velocity(frames, point, self._fold_rates[finger])
+            frames = self._frames(link, a)
+        return np.array(point_velocity(frames, point, self._fold_rates[finger]))
+
+    def _frames(self, link: str, a: list[float]) -> list:
+        """``(name, o, w)`` along the chain to ``link`` at suite-order angles ``a`` (rad)."""
+        finger = self._finger_of_link[link]
+        chain = self.planar_chains.get(finger)
+        if chain is not None:
+            return chain.joint_frames(a[self._slices[finger]], self._link_index[link])
+        return self.tree.joint_frames(link, dict(zip(self.joint_names, a)), pose=False)[0]
 
     def fold_jacobians(self, links: Sequence[str], points: np.ndarray, angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(k, 3): :meth:`fold_jacobian` of each point fixed to its link (zero on the palm)."""
-        by_name = self._angles_by_name(angles)
+        a = self._angle_vector(angles).tolist()
         out = np.zeros((len(links), 3))
         frames: dict[str, list] = {}  # per link: contacts on one link share its chain
         for c, link in enumerate(links):
@@ -202,8 +228,8 @@ class HandKinematics:
             if finger is not None:
                 fr = frames.get(link)
                 if fr is None:
-                    fr = frames[link] = self.chain.joint_frames(link, by_name, pose=False)[0]
-                out[c] = self.chain.point_velocity(fr, points[c], self._fold_rates[finger])
+                    fr = frames[link] = self._frames(link, a)
+                out[c] = point_velocity(fr, points[c], self._fold_rates[finger])
         return out
 
     def fold_angular_jacobians(self, links: Sequence[str], angles: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -211,7 +237,7 @@ class HandKinematics:
         (zero on the palm): ``w_s = J_omega dtheta/ds = sum_k (dtheta_k/ds) w_k`` over the
         link's revolute joints (unit axes w_k, palm frame). Used by the soft-finger torsion
         term of the cable balance (``grasp.cable_tension``)."""
-        by_name = self._angles_by_name(angles)
+        a = self._angle_vector(angles).tolist()
         out = np.zeros((len(links), 3))
         rows: dict[str, np.ndarray] = {}
         for c, link in enumerate(links):
@@ -220,8 +246,7 @@ class HandKinematics:
                 continue
             if link not in rows:
                 rates = self._fold_rates[finger]
-                frames = self.chain.joint_frames(link, by_name, pose=False)[0]
-                rows[link] = sum((rates.get(name, 0.0) * np.asarray(w) for name, _o, w in frames), np.zeros(3))
+                rows[link] = sum((rates.get(name, 0.0) * np.asarray(w) for name, _o, w in self._frames(link, a)), np.zeros(3))
             out[c] = rows[link]
         return out
 
@@ -230,6 +255,3 @@ class HandKinematics:
         if a.shape != (self.n_joints,):
             raise JointStateError(f"expected {self.n_joints} joint angles, got shape {a.shape}")
         return a
-
-    def _angles_by_name(self, angles) -> dict[str, float]:
-        return dict(zip(self.joint_names, self._angle_vector(angles).tolist()))

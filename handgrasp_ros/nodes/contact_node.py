@@ -32,7 +32,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.first_contact import IN_COLLISION_AT_OPEN, FirstContactSolver, HandClosure
+from handgrasp_ros.contacts import IN_COLLISION_AT_OPEN, FirstContactSolver, HandClosure
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics

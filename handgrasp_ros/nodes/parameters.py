@@ -248,8 +248,7 @@ CONTACT_MODEL = Param("contact_model", "hard_finger", "contact model of every co
 GRAVITY_DIRECTION = Param("gravity_direction", [0.0, -1.0, 0.0],
                           "direction of gravity in the palm frame (normalised; magnitude 9.80665 m/s^2)",
                           length=3, nonzero=True)
-# = handgrasp_ros.contacts.first_contact.MODES (not imported: it loads the collision library, which
-# grasp_node does not need; a unit test keeps the two equal)
+# = handgrasp_ros.contacts.closure.MODES (a unit test keeps the two equal)
 MODES = ("any_link", "tip_first")
 MODE = Param("mode", "any_link", "first-contact rule: any link may touch first, or the fingertip link must (the "
              "rule of Hwang 2025)", choices=MODES)

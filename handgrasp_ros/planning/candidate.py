@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handgrasp_ros.contacts.first_contact import GAP_TOL, IN_COLLISION_AT_OPEN
+from handgrasp_ros.contacts.closure import GAP_TOL, IN_COLLISION_AT_OPEN
 from handgrasp_ros.evaluation import GraspEvaluation
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
 from handgrasp_ros.spatial import rpy_from_matrix

@@ -60,7 +60,7 @@ def _capsule_points(shape, T_link: np.ndarray) -> tuple[np.ndarray, float]:
 
 def grasp_region(kin) -> GraspRegion:
     """The :class:`GraspRegion` of the hand ``kin`` (a :class:`HandKinematics`)."""
-    from handgrasp_ros.contacts.first_contact import solver_for
+    from handgrasp_ros.contacts import solver_for
 
     hand = solver_for(kin).hand
     poses = hand.link_poses({})

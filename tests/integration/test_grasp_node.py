@@ -139,7 +139,7 @@ def test_joint_states_outside_the_urdf_limits_are_not_used(start_node, listener,
     analysed with the next good joint state (as the core computes it), not with the bad angles."""
     from builtin_interfaces.msg import Time
 
-    from handgrasp_ros.contacts.first_contact import close_hand
+    from handgrasp_ros.contacts import close_hand
     from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 
     grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")

@@ -11,7 +11,7 @@ from geometry_msgs.msg import PointStamped, PoseArray
 from sensor_msgs.msg import JointState
 
 from handgrasp_ros import topics
-from handgrasp_ros.kinematics.fabrik import FingerChain
+from handgrasp_ros.kinematics.fabrik import FabrikSolver
 
 
 def _joint_state(names, positions, sec=0, nanosec=0):
@@ -153,7 +153,7 @@ def test_bad_joint_states_are_dropped(kin_node, listener, kin, hand_config):
 
 
 def test_ik_target_gives_a_joint_state_that_hits_it(kin_node, listener, hand_config):
-    chain = FingerChain(hand_config.finger("middle"))
+    chain = FabrikSolver(hand_config).chain("middle")
     target = chain.tip_palm([0.5, 0.7, 0.4])
     pub = listener.publisher(topics.ik_target("middle"), PointStamped)
     listener.wait_for_subscribers(topics.ik_target("middle"))

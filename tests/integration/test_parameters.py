@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Bool, Float64
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.first_contact import close_hand
+from handgrasp_ros.contacts import close_hand
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_object

@@ -7,7 +7,7 @@ import numpy as np
 from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
-from handgrasp_ros.contacts.first_contact import close_hand
+from handgrasp_ros.contacts import close_hand
 from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_ycb, pose_from_position_rpy
