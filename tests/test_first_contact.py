@@ -377,3 +377,30 @@ def test_ycb_pear_closes_every_finger_certified(kin, solver, ycb_root):
     for r in hc.results.values():
         _assert_touch_not_penetrate(solver, scene, r)
         _assert_clear_before(solver, scene, r, 0.0, n=60)
+
+
+def test_the_solver_cache_is_bounded(hand_config):
+    """solver_for keeps the SOLVER_CACHE_SIZE most recently used solvers; an evicted hand is freed."""
+    import gc
+    import weakref
+
+    from handgrasp_ros.contacts import SOLVER_CACHE_SIZE, search, solver_for
+
+    search._SOLVERS.clear()
+    kins = [HandKinematics(hand_config) for _ in range(SOLVER_CACHE_SIZE + 2)]
+    solvers = [solver_for(k) for k in kins]
+    assert len(search._SOLVERS) == SOLVER_CACHE_SIZE
+    assert solver_for(kins[-1]) is solvers[-1]  # still cached
+    solver_for(kins[2])  # used again: now the most recent
+    solver_for(HandKinematics(hand_config))  # evicts the least recently used, kins[3]
+    assert solver_for(kins[2]) is solvers[2]
+    assert [e[0] for e in search._SOLVERS.values()][-1] is kins[2]
+    assert all(e[0] is not kins[0] and e[0] is not kins[1] for e in search._SOLVERS.values())
+    gone = weakref.ref(kins[0])
+    first = weakref.ref(solvers[0])
+    del kins[0], solvers[0]
+    gc.collect()
+    assert gone() is None and first() is None  # nothing in the cache holds an evicted hand
+    new = solver_for(kins[0])  # (was kins[1]) evicted earlier: a fresh solver
+    assert new is not solvers[0]
+    search._SOLVERS.clear()

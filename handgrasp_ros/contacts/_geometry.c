@@ -1,9 +1,11 @@
 /* Compiled geometry kernels of the contacts layer: capsule-to-object distances, the
  * first-contact search of planar capsule fingers, and the nearest surface point of a mesh.
  *
- * search(): the same conservative advancement as FirstContactSolver._search_planar
- * (first_contact.py: the certificates are explained there), with its own distances in place
- * of coal's; every step still rests on a lower bound of the distance:
+ * search(): the compiled twin of the Python search loop (FirstContactSolver._search in
+ * search.py) on a planar finger (PlanarSweep in sweep.py: the certificates are explained
+ * there; the finger buffer is packed by kernel.py from the finger's planar chain,
+ * hand/chain.py), with its own distances in place of coal's; every step still rests on a
+ * lower bound of the distance:
  *
  * - convex parts: GJK (van den Bergen's form) on the part's vertices keeps a point v of the
  *   Minkowski difference C = P - S (part minus the capsule's axis segment) and the support
@@ -462,7 +464,7 @@ static inline v3 point9(v3 o, const double *X, double c, double sn, double u) {
               o.z + c * X[2] + sn * X[5] + u * X[8]);
 }
 
-/* joint origins o_0..o_j at fold s, and (c, sn, u) of link j's angle */
+/* joint origins o_0..o_j at fold s, and (c, sn, u) of link j's angle (PlanarChain.origins) */
 static void origins(const finger *f, double s, int j, v3 *os, double *trig) {
     v3 o = f->o0;
     os[0] = o;
@@ -494,7 +496,7 @@ static int sweep_misses(const finger *f, const object *o, int j, double s_max) {
     return 1;
 }
 
-/* the certified second-order step of _slab_step_planar (0 when it does not apply) */
+/* the certified second-order step of PlanarSweep.slab_step (0 when it does not apply) */
 static double slab_step(const finger *f, const object *o, int j, const v3 *os, const double *trig, v3 n,
                         double lev) {
     if (n.x == 0.0 && n.y == 0.0 && n.z == 0.0) return 0.0;
@@ -859,7 +861,7 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_geometry",
-    "Compiled conservative advancement of planar capsule fingers against convex parts (see first_contact.py).",
+    "Compiled conservative advancement of planar capsule fingers against convex parts (see search.py, sweep.py).",
     -1, methods, NULL, NULL, NULL, NULL,
 };
 
