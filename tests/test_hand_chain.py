@@ -15,6 +15,7 @@ from handgrasp_ros.exceptions import HandgraspError, UrdfError
 from handgrasp_ros.hand.chain import HandTree, PlanarChain, planar_chain
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.kinematics import HandKinematics
+from handgrasp_ros.kinematics.dls import DlsSolver
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.objects import pose_from_position_rpy, sphere
 from handgrasp_ros.spatial import quat_to_matrix
@@ -99,6 +100,9 @@ def test_a_tilted_axis_turns_the_fast_paths_off_with_the_reason(tilted):
     with pytest.raises(HandgraspError, match="index_pip"):
         fabrik.solve("index", (0.1, 0.0, -0.03))
     assert fabrik.solve("middle", (0.1, 0.0, -0.03)).finger == "middle"
+    dls = DlsSolver(tilted)
+    with pytest.raises(HandgraspError, match="index_pip"):
+        dls.solve("index", (0.1, 0.0, -0.03))
 
 
 def test_the_tilted_hand_agrees_with_pinocchio(tilted):

@@ -27,9 +27,11 @@ Two forward kinematics use the tree, and every fast path in the package goes thr
   search and the compiled kernel's finger buffer (:mod:`~handgrasp_ros.contacts.kernel`).
 
 A finger that is not planar gets no planar chain: :func:`planar_chain` returns the reason
-instead (e.g. a tilted joint axis), and every user falls back to the general chain, stating so
-(:attr:`HandTree`-based users keep the reason per finger). Poses are ``(p, q)``: position (m,
-palm frame) and unit quaternion ``(w, x, y, z)`` of palm <- frame (:mod:`handgrasp_ros.spatial`).
+instead (e.g. a tilted joint axis), and every user falls back to the general chain and keeps
+the reason per finger (``HandKinematics.not_planar``, ``FirstContactSolver.not_planar``,
+``FabrikSolver.declined``: FABRIK's 2-D model has no general fallback). Poses are ``(p, q)``:
+position (m, palm frame) and unit quaternion ``(w, x, y, z)`` of palm <- frame
+(:mod:`handgrasp_ros.spatial`).
 """
 
 from __future__ import annotations

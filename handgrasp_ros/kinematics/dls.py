@@ -42,7 +42,8 @@ class DlsSolver:
         self.max_step = float(max_step)
         model = self.kin.model
         self._model, self._data = model, model.createData()
-        self.chains, _declined = finger_chains(self.kin.config, {**self.kin.not_planar, **self.kin.planar_chains})
+        #: finger -> its planar FABRIK view (the plane of its residual); declined: finger -> why it has none
+        self.chains, self.declined = finger_chains(self.kin.config, {**self.kin.not_planar, **self.kin.planar_chains})
         self._finger = {}
         for f in self.kin.config.fingers:
             iq = np.array([model.joints[model.getJointId(j)].idx_q for j in f.joint_names])
@@ -56,6 +57,8 @@ class DlsSolver:
         """
         if finger not in self._finger:
             raise HandgraspError(f"unknown finger '{finger}'")
+        if finger in self.declined:
+            raise HandgraspError(self.declined[finger])
         c = self.chains[finger]
         iq, iv, fid = self._finger[finger]
         lo, hi = np.asarray(c.lo), np.asarray(c.hi)
