@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 from handgrasp_ros.exceptions import UrdfError
 from handgrasp_ros.hand.config import HandConfig
-from handgrasp_ros.spatial import Quat, Vec, quat_axis_angle, quat_from_rpy, quat_mul, quat_rotate
+from handgrasp_ros.spatial import Quat, Vec, quat_axis_angle, quat_from_rpy, quat_mul, quat_rotate, quat_to_matrix
 
 _IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)
 _REVOLUTE = ("revolute", "continuous")
@@ -258,12 +258,10 @@ def point_velocity(frames: Sequence[tuple[str, Vec, Vec]], point: Sequence[float
 
 
 # ------------------------------------------------------------------------ planar chain
+# 3x3 matrices as 9 floats, row-major: the planar chain's precomputed terms are plain floats
 def _mat9(q: Quat) -> tuple:
-    """Rotation matrix of a unit quaternion, row-major as 9 floats."""
-    w, x, y, z = q
-    return (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+    """Rotation matrix of a unit quaternion (:func:`~handgrasp_ros.spatial.quat_to_matrix`)."""
+    return tuple(quat_to_matrix(q).ravel().tolist())
 
 
 def _mm9(A: tuple, B: tuple) -> tuple:
