@@ -125,44 +125,25 @@ class FingerSweep:
         for link, (p, q) in zip(self.links, self.poses(s, len(self.links) - 1)):
             scene.place_link(link, p, q)
 
-    # ---------------------------------------------------------------- certificates
-    def sweep_misses(self, scene: ContactScene, j: int, s0: float, s1: float) -> bool:
-        """True when link ``j`` certainly stays clear of every object part over folds [s0, s1]:
-        each of its points stays within ``V_j (s1 - s0) / 2`` of where it is at the middle fold,
-        so the link's bounding sphere there, grown by that, bounds the whole sweep."""
-        lo = scene.links.get(self.links[j])
-        if lo is None:
-            return True
-        p, q = self.poses(0.5 * (s0 + s1), j)[j]
+    def _centre_at(self, lo, s: float, j: int) -> Vec:
+        """Link ``j``'s bounding-sphere centre (palm frame, m) at fold ``s``."""
+        p, q = self.poses(s, j)[j]
         c = quat_rotate(q, lo.centre)
-        return _misses(scene, p[0] + c[0], p[1] + c[1], p[2] + c[2], lo.radius + self.speed[j] * 0.5 * (s1 - s0))
+        return p[0] + c[0], p[1] + c[1], p[2] + c[2]
 
-    def slab_step(self, scene: ContactScene, j: int, poses, wl, wo, lev: float) -> float:
-        """A certified clear step (fold) from the configuration :meth:`place` left (``poses``),
-        from the witness points ``wl`` (link) and ``wo`` (object); 0 when it does not apply. See
-        the module docstring: the first ``t`` where the lower bound of the distance falls to
-        ``lev`` ends the step."""
-        cap = self.capsules[j]
-        if cap is None or wl is None or wo is None:
-            return 0.0
-        nx, ny, nz = wo[0] - wl[0], wo[1] - wl[1], wo[2] - wl[2]
-        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if nn <= 0.0:
-            return 0.0
-        nx, ny, nz = nx / nn, ny / nn, nz / nn
-        if scene.single_convex:
-            # one convex part and coal's exact witness: the part's support plane passes through wo
-            c = nx * wo[0] + ny * wo[1] + nz * wo[2]
-        else:
-            c = scene.support_min((nx, ny, nz))
-        radius, ends, accel = cap
+    def _end_motion(self, j: int, poses, nx: float, ny: float, nz: float) -> list[tuple]:
+        """Per capsule axis end of link ``j`` in the configuration :meth:`place` left
+        (``poses``): its position ``(ex, ey, ez)`` (palm frame, m), ``b = n . de/ds`` (m per unit
+        fold) and ``A``, the bound of ``|d^2 e/ds^2|`` (:func:`capsule_bounds`). On the general
+        chain ``de/ds = sum_k r_k w_k x (e - o_k)`` over the joint axes ``w_k`` and origins ``o_k``."""
+        _radius, ends, accel = self.capsules[j]
         p, q = poses[j]
         # joint rates: w_k (palm frame axis) and origin o_k
         rates = []
         for k in range(j + 1):
             o, qk = poses[k]
             rates.append((self.rates[k], quat_rotate(qk, self.joints[k].axis), o))
-        step = math.inf
+        out = []
         for e_local, A in zip(ends, accel):
             d = quat_rotate(q, e_local)
             ex, ey, ez = p[0] + d[0], p[1] + d[1], p[2] + d[2]
@@ -172,22 +153,58 @@ class FingerSweep:
                 vx += r * (w[1] * dz - w[2] * dy)
                 vy += r * (w[2] * dx - w[0] * dz)
                 vz += r * (w[0] * dy - w[1] * dx)
+            out.append((ex, ey, ez, nx * vx + ny * vy + nz * vz, A))
+        return out
+
+    # ---------------------------------------------------------------- certificates
+    def sweep_misses(self, scene: ContactScene, j: int, s0: float, s1: float) -> bool:
+        """True when link ``j`` certainly stays clear of every object part over folds [s0, s1]:
+        each of its points stays within ``V_j (s1 - s0) / 2`` of where it is at the middle fold,
+        so the link's bounding sphere there, grown by that, bounds the whole sweep."""
+        lo = scene.links.get(self.links[j])
+        if lo is None:
+            return True
+        cx, cy, cz = self._centre_at(lo, 0.5 * (s0 + s1), j)
+        grow = lo.radius + self.speed[j] * 0.5 * (s1 - s0)
+        for part in scene.parts:
+            if math.sqrt((cx - part.cx) ** 2 + (cy - part.cy) ** 2 + (cz - part.cz) ** 2) - grow - part.radius <= 0.0:
+                return False
+        return True
+
+    def slab_step(self, scene: ContactScene, j: int, state, wl, wo, lev: float) -> float:
+        """A certified clear step (fold) from the configuration :meth:`place` left (``state``),
+        from the witness points ``wl`` (link) and ``wo`` (object); 0 when it does not apply. See
+        the module docstring: with ``n = (wo - wl) / |wo - wl|`` the object lies in
+        ``n . x >= c`` and the capsule of link ``j`` (axis ends ``e_i``, radius ``r``) in
+        ``n . x <= max_i n . e_i + r``, so ``d >= c - r - max_i n . e_i(s)``; each
+        ``n . e_i(s0 + t) <= n . e_i + b_i t + A_i t^2 / 2`` (``b_i = n . de_i/ds``); the first
+        ``t`` where this lower bound falls to ``lev`` ends the step."""
+        cap = self.capsules[j]
+        if cap is None or wl is None or wo is None:
+            return 0.0
+        wlx, wly, wlz = wl.tolist() if hasattr(wl, "tolist") else wl
+        wox, woy, woz = wo.tolist() if hasattr(wo, "tolist") else wo
+        nx, ny, nz = wox - wlx, woy - wly, woz - wlz
+        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if nn <= 0.0:
+            return 0.0
+        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        if scene.single_convex:
+            # one convex part and coal's exact witness: the part's support plane passes through wo
+            c = nx * wox + ny * woy + nz * woz
+        else:
+            c = scene.support_min((nx, ny, nz))
+        radius = cap[0]
+        step = math.inf
+        for ex, ey, ez, b, A in self._end_motion(j, state, nx, ny, nz):
             m = c - radius - (nx * ex + ny * ey + nz * ez) - lev  # margin of this end's bound
             if m <= 0.0:
                 return 0.0
-            b = nx * vx + ny * vy + nz * vz
             # smallest t > 0 with A t^2 / 2 + b t = m
             t = (m / b if b > 0.0 else math.inf) if A <= 0.0 else (-b + math.sqrt(b * b + 2.0 * A * m)) / A
-            step = min(step, t)
+            if t < step:
+                step = t
         return step
-
-
-def _misses(scene: ContactScene, cx: float, cy: float, cz: float, grow: float) -> bool:
-    """True when the sphere at ``c`` of radius ``grow`` misses every part's bounding sphere."""
-    for part in scene.parts:
-        if math.sqrt((cx - part.cx) ** 2 + (cy - part.cy) ** 2 + (cz - part.cz) ** 2) - grow - part.radius <= 0.0:
-            return False
-    return True
 
 
 class PlanarSweep(FingerSweep):
@@ -264,43 +281,23 @@ class PlanarSweep(FingerSweep):
         for j, o in enumerate(self.chain.origins(s, len(self.links) - 1)):
             self._place_link(scene, s, j, o)
 
-    # ---------------------------------------------------------------- certificates
-    def sweep_misses(self, scene: ContactScene, j: int, s0: float, s1: float) -> bool:
-        lo = scene.links.get(self.links[j])
-        if lo is None:
-            return True
-        sm = 0.5 * (s0 + s1)
-        ox, oy, oz = self.chain.origins(sm, j)[j]
-        phi = self.chain.cum[j] * sm
+    def _centre_at(self, lo, s: float, j: int) -> Vec:
+        ox, oy, oz = self.chain.origins(s, j)[j]
+        phi = self.chain.cum[j] * s
         c, sn = math.cos(phi), math.sin(phi)
         u = 1.0 - c
         Z = self.centre[j]
-        return _misses(scene, ox + c * Z[0] + sn * Z[3] + u * Z[6], oy + c * Z[1] + sn * Z[4] + u * Z[7],
-                       oz + c * Z[2] + sn * Z[5] + u * Z[8], lo.radius + self.speed[j] * 0.5 * (s1 - s0))
+        return ox + c * Z[0] + sn * Z[3] + u * Z[6], oy + c * Z[1] + sn * Z[4] + u * Z[7], oz + c * Z[2] + sn * Z[5] + u * Z[8]
 
-    def slab_step(self, scene: ContactScene, j: int, state, wl, wo, lev: float) -> float:
-        """:meth:`FingerSweep.slab_step` on the planar chain (``state``: what :meth:`place`
+    def _end_motion(self, j: int, state, nx: float, ny: float, nz: float) -> list[tuple]:
+        """:meth:`FingerSweep._end_motion` on the planar chain (``state``: what :meth:`place`
         returned): every joint axis is ``w``, so an end's velocity is ``w x (cum_j e - sum_k r_k
         o_k)``; and its acceleration along ``n`` is ``-sum_m cum_m^2 n . (R_m x_m)_perp``
         (``x_m``: the lever vectors of the chain to the end, ``perp``: normal to ``w``), at most
         ``|n_perp| sum_m cum_m^2 |x_m perp|``: a sharper ``A`` than the direction-free bound of
         :func:`capsule_bounds` (the smaller is used)."""
-        E = self.ends[j]
-        if E is None or wl is None or wo is None:
-            return 0.0
         os, (c, sn, u) = state
-        wlx, wly, wlz = wl.tolist() if hasattr(wl, "tolist") else wl
-        wox, woy, woz = wo.tolist() if hasattr(wo, "tolist") else wo
-        nx, ny, nz = wox - wlx, woy - wly, woz - wlz
-        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if nn <= 0.0:
-            return 0.0
-        nx, ny, nz = nx / nn, ny / nn, nz / nn
-        if scene.single_convex:
-            cpl = nx * wox + ny * woy + nz * woz
-        else:
-            cpl = scene.support_min((nx, ny, nz))
-        radius, _ends, accel = self.capsules[j]
+        accel = self.capsules[j][2]
         pl = self.chain
         wx, wy, wz = pl.w
         nw = nx * wx + ny * wy + nz * wz
@@ -314,20 +311,14 @@ class PlanarSweep(FingerSweep):
             rx += r * o[0]
             ry += r * o[1]
             rz += r * o[2]
-        step = math.inf
-        for X, A, Ap in zip(E, accel, self.accel[j]):
+        out = []
+        for X, A, Ap in zip(self.ends[j], accel, self.accel[j]):
             Ap *= perp
             if Ap < A:
                 A = Ap
             ex = ox + c * X[0] + sn * X[3] + u * X[6]
             ey = oy + c * X[1] + sn * X[4] + u * X[7]
             ez = oz + c * X[2] + sn * X[5] + u * X[8]
-            m = cpl - radius - (nx * ex + ny * ey + nz * ez) - lev  # margin of this end's bound
-            if m <= 0.0:
-                return 0.0
             dx, dy, dz = cj * ex - rx, cj * ey - ry, cj * ez - rz
-            b = nx * (wy * dz - wz * dy) + ny * (wz * dx - wx * dz) + nz * (wx * dy - wy * dx)
-            t = (m / b if b > 0.0 else math.inf) if A <= 0.0 else (-b + math.sqrt(b * b + 2.0 * A * m)) / A
-            if t < step:
-                step = t
-        return step
+            out.append((ex, ey, ez, nx * (wy * dz - wz * dy) + ny * (wz * dx - wx * dz) + nz * (wx * dy - wy * dx), A))
+        return out
