@@ -23,7 +23,7 @@ $(STAMP): requirements.txt requirements-nodeps.txt setup.py handgrasp_ros/contac
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m handgrasp_ros.nodes.demo
+	PYTHONPATH=$(CURDIR) $(PY) -m handgrasp_ros.tools.demo
 
 test: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m pytest tests -q -p no:cacheprovider

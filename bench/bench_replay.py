@@ -24,7 +24,7 @@ sys.path.insert(0, str(REPO))
 from handgrasp_ros import topics  # noqa: E402
 from handgrasp_ros.bags import BagReader  # noqa: E402
 from handgrasp_ros.bags.compare import compare_bags  # noqa: E402
-from handgrasp_ros.nodes.make_examples import (  # noqa: E402
+from handgrasp_ros.tools.make_examples import (  # noqa: E402
     EXPECTED_TOPICS,
     Proc,
     params_file,

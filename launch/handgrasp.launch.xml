@@ -2,8 +2,8 @@
 <!-- The node suite with the one shared configuration:
        ros2 launch handgrasp_ros handgrasp.launch.xml [object:=<params file>] [rerun:=false] [rerun_save:=out.rrd]
                                                     [planner:=false]
-     The demo (python -m handgrasp_ros.nodes.demo) starts its processes from this file too
-     (handgrasp_ros.nodes.launch_file reads it), so the list of nodes is written once. -->
+     The demo (python -m handgrasp_ros.tools.demo) starts its processes from this file too
+     (handgrasp_ros.tools.launch_file reads it), so the list of nodes is written once. -->
 <launch>
   <arg name="params_file" default="$(find-pkg-share handgrasp_ros)/config/handgrasp.yaml"
        description="the suite's shared params file (/** section + one section per node)"/>

@@ -138,9 +138,10 @@ def _rss_bytes() -> int:
 
 
 def test_fingertip_pose_message_is_fk_and_does_not_leak(kin):
-    """kinematics_node's Pose: the FK rotation as a unit quaternion (w >= 0), and no memory kept per
-    call (pin.Quaternion(R).coeffs() kept 80 B per call: 8 MB per 100,000 here)."""
-    from handgrasp_ros.nodes.kinematics_node import _pose
+    """The one Pose conversion (ros/pose_msg.py: kinematics_node, plan_msgs): the FK rotation as a
+    unit quaternion (w >= 0), and no memory kept per call (pin.Quaternion(R).coeffs() kept 80 B per
+    call: 8 MB per 100,000 here)."""
+    from handgrasp_ros.ros.pose_msg import pose_msg as _pose
 
     rng = np.random.default_rng(3)
     for s in rng.uniform(0, 1, 20):

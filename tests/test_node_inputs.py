@@ -12,15 +12,15 @@ from std_msgs.msg import Float64
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError, ObjectError
-from handgrasp_ros.nodes.contact_cloud import (
+from handgrasp_ros.ros.contact_cloud import (
     CONTACT_DTYPE,
     array_to_cloud,
     cloud_to_contacts,
     contacts_to_array,
 )
-from handgrasp_ros.nodes.input_limits import MAX_CONTACTS
-from handgrasp_ros.nodes.object_input import mesh_arrays, pose_from_msg
-from handgrasp_ros.nodes.output_check import non_finite_fields, refuse_reason
+from handgrasp_ros.ros.input_limits import MAX_CONTACTS
+from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
+from handgrasp_ros.ros.output_check import non_finite_fields, refuse_reason
 
 
 def _array(kin, n: int = 2) -> np.ndarray:
@@ -100,10 +100,10 @@ def _pose(x: float) -> PoseStamped:
 
 
 def test_pose_outside_workspace_is_refused():
-    assert pose_from_msg(_pose(0.99))[0, 3] == pytest.approx(0.99)
+    assert object_pose_from_msg(_pose(0.99))[0, 3] == pytest.approx(0.99)
     for x in (1.01, 1e308):
         with pytest.raises(ObjectError, match="farther than 1.0 m"):
-            pose_from_msg(_pose(x))
+            object_pose_from_msg(_pose(x))
 
 
 def _mesh(n_tri: int, scale: float = 0.01) -> Mesh:

@@ -13,7 +13,6 @@ import sys
 import pytest
 import yaml
 
-from handgrasp_ros.nodes.launch_file import LaunchFileError, read_launch_file
 from handgrasp_ros.nodes.object_input import MAX_MESH_TRIANGLES_PARAM
 from handgrasp_ros.nodes.object_params import OBJECT_PARAMS
 from handgrasp_ros.nodes.parameters import (
@@ -25,6 +24,7 @@ from handgrasp_ros.nodes.parameters import (
     ParameterError,
 )
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.tools.launch_file import LaunchFileError, read_launch_file
 
 NODES = ("cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node", "bag_player", "bag_recorder",
          "grasp_planner_node")
@@ -237,7 +237,7 @@ def test_setup_installs_the_launch_file(repo):
 
 def test_the_demo_has_no_list_of_nodes_of_its_own(repo):
     """One list of nodes: the demo reads the launch file (no second list to keep in step)."""
-    src = (repo / "handgrasp_ros" / "nodes" / "demo.py").read_text()
+    src = (repo / "handgrasp_ros" / "tools" / "demo.py").read_text()
     assert "read_launch_file()" in src
     for name in ("cable_node", "kinematics_node"):
         assert f'"{name}"' not in src

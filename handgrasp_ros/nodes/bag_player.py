@@ -49,10 +49,10 @@ from rosgraph_msgs.msg import Clock
 from handgrasp_ros.bags import BagReader, is_latched
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.msg_types import message_class
 from handgrasp_ros.nodes.node_main import init_ros
 from handgrasp_ros.nodes.parameters import Param, ParameterSet
 from handgrasp_ros.nodes.stop_signal import stop_on_signals
+from handgrasp_ros.ros.msg_types import message_class
 
 #: A rate factor at or above this (or <= 0) means "as fast as possible".
 AS_FAST_AS_POSSIBLE = 1e6

@@ -37,9 +37,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from handgrasp_ros import topics as suite
 from handgrasp_ros.bags import BagWriter, make_qos, message_definition
 from handgrasp_ros.exceptions import BagError, HandgraspError
-from handgrasp_ros.nodes.msg_types import message_class, qos_numbers
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import Param, ParameterSet
+from handgrasp_ros.ros.msg_types import message_class, qos_numbers
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
 QUEUE_DEPTH = 10000

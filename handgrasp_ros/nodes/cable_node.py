@@ -21,10 +21,10 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.profiles import PROFILES, fold_profile
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, STREAM, input_qos
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
 
 #: cable_node's parameters (code defaults = config/handgrasp.yaml).
 PARAMETERS = (

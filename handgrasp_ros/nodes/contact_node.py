@@ -9,19 +9,19 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
   (:meth:`CableModel.fold_from_joint_angles`); a finger that has not reached its contact keeps
   its incoming angles;
 * ``/grasp/contacts``: sensor_msgs/PointCloud2, one point per contact present at that fold
-  (layout in :mod:`handgrasp_ros.nodes.contact_cloud`).
+  (layout in :mod:`handgrasp_ros.ros.contact_cloud`).
 
 First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
 and the old object keeps serving: the first-contact search is linear in the triangles and runs
 on the callback thread). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
-frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.nodes.input_limits`) is
+frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.ros.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are taken
 newest first (``KEEP_LAST`` 20 and a worker thread, :mod:`~handgrasp_ros.nodes.qos`); skipped stale
 ones are counted.
-Nothing non-finite is published (:mod:`~handgrasp_ros.nodes.output_check`).
+Nothing non-finite is published (:mod:`~handgrasp_ros.ros.output_check`).
 """
 
 from __future__ import annotations
@@ -37,15 +37,15 @@ from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
 from handgrasp_ros.nodes.input_queue import InputQueue
-from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.output_check import refuse_reason
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
 from handgrasp_ros.objects import GraspObject
+from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
+from handgrasp_ros.ros.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.ros.output_check import refuse_reason
 
 #: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
 #: (:mod:`handgrasp_ros.nodes.object_params`) are added by :class:`ObjectInput`: contact_node owns them.

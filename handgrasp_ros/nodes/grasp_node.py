@@ -1,6 +1,6 @@
 """grasp_node: contacts -> forces that hold the object, cable tension, force closure, verdict.
 
-Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.nodes.contact_cloud`) and
+Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.ros.contact_cloud`) and
 ``/grasp/joint_states`` (the stopped hand, for the cable statics), plus ``/grasp/object`` and
 ``/grasp/object_pose`` like contact_node (same object parameters, one shared loader).
 For every contact cloud it publishes, with the cloud's stamp:
@@ -11,13 +11,13 @@ For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/markers`` (MarkerArray). An unchanged contact set (same cloud bytes, same joint
 state of the touching fingers, same object) is not analysed again: the last results are republished with the new stamp.
 
-Hostile input (issue 18): a cloud outside the bounds of :mod:`~handgrasp_ros.nodes.contact_cloud`
+Hostile input (issue 18): a cloud outside the bounds of :mod:`~handgrasp_ros.ros.contact_cloud`
 (more than 64 points, unknown datatypes, finger / link / depth out of range) is refused with the
 reason. A cloud with a contact deeper than :data:`OVERLAP_DEPTH_M` means the object overlaps the
 open hand (contact_node sends the overlapping links' contacts): the verdict says so (ERROR,
 ``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
-except where :mod:`~handgrasp_ros.nodes.output_check` documents it; an output message that would
+except where :mod:`~handgrasp_ros.ros.output_check` documents it; an output message that would
 is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
 see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
 """
@@ -28,7 +28,7 @@ import sys
 from collections import OrderedDict, deque
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
@@ -42,21 +42,9 @@ from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.grasp_msgs import (
-    STATUS_NAME,
-    ResultOutputs,
-    _kv,
-    markers_msg,
-    result_outputs,
-    verdict_msg,
-    wrench_msg,
-)
 from handgrasp_ros.nodes.input_queue import InputQueue
-from handgrasp_ros.nodes.joint_state_msg import JointLimits
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
-from handgrasp_ros.nodes.output_check import refuse_reason
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
     CONTACT_MODEL,
@@ -69,6 +57,17 @@ from handgrasp_ros.nodes.parameters import (
     ParameterSet,
 )
 from handgrasp_ros.nodes.qos import LATCHED, STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
+from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.ros.grasp_msgs import (
+    ResultOutputs,
+    overlap_verdict_msg,
+    result_outputs,
+    verdict_msg,
+    wrench_msg,
+)
+from handgrasp_ros.ros.joint_state_msg import JointLimits
+from handgrasp_ros.ros.markers import markers_msg
+from handgrasp_ros.ros.output_check import refuse_reason
 
 EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
 
@@ -104,8 +103,6 @@ JOINT_STATE_HISTORY = 200
 #: A contact this deep (m) means the object overlaps the hand (a touching contact has depth ~0:
 #: first contacts stop within 1e-5 m).
 OVERLAP_DEPTH_M = 1e-4
-#: ``reason_code`` of the verdict for an object overlapping the open hand.
-OVERLAP_REASON_CODE = "object_overlaps_hand"
 
 
 class GraspNode(Node):
@@ -242,7 +239,7 @@ class GraspNode(Node):
             reason = refuse_reason(pub.topic_name, m)
             if reason is None:
                 kept.append((pub, m))
-            else:  # the one output check (nodes/output_check.py): only the documented NaN tension passes
+            else:  # the one output check (ros/output_check.py): only the documented NaN tension passes
                 self.bad.drop("non-finite output", f"not published: {reason}")
         out = kept
         self._last_key, self._last_out = key, out
@@ -252,7 +249,7 @@ class GraspNode(Node):
     def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float) -> list[tuple]:
         """(publisher, message) of every output of one analysis, built once.
 
-        ``outputs`` (:func:`~handgrasp_ros.nodes.grasp_msgs.result_outputs`) holds the one
+        ``outputs`` (:func:`~handgrasp_ros.ros.grasp_msgs.result_outputs`) holds the one
         meaning of "cannot hold" on every topic. An unchanged contact set republishes these with
         the new stamp (:meth:`_send`): building the markers and the verdict again for every
         cloud cost ~3 ms of the ~3.5 ms per message.
@@ -277,14 +274,9 @@ class GraspNode(Node):
         reason = (f"the object overlaps the open hand ({', '.join(links)}, up to {depth:.3g} m deep): "
                   f"move the object out of the hand; no forces are computed")
         self.bad.warn_once("object overlaps the hand", reason)
-        st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason, hardware_id=name)
-        st.values = [_kv(k, v) for k, v in (
-            ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
-            ("force_closure", False), ("contacts", len(deep)), ("overlap_depth_m", float(depth)),
-            ("object", name), ("mass_kg", float(mass)))]
         return [(self.pub_tension, Float64(data=float("nan"))),
                 (self.pub_closure, Bool(data=False)),
-                (self.pub_verdict, DiagnosticArray(header=header, status=[st]))]
+                (self.pub_verdict, overlap_verdict_msg(header, reason, len(deep), depth, name, mass))]
 
     @staticmethod
     def _send(out: list[tuple], stamp) -> None:

@@ -53,7 +53,6 @@ from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import (
@@ -68,10 +67,11 @@ from handgrasp_ros.nodes.parameters import (
     Param,
     ParameterSet,
 )
-from handgrasp_ros.nodes.plan_msgs import pose_stamped_msg, poses_msg, scores_msg, summary, verdicts_msg
 from handgrasp_ros.nodes.qos import LATCHED, STREAM
 from handgrasp_ros.planning import PlanOptions
 from handgrasp_ros.planning.planner import RANKS
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
+from handgrasp_ros.ros.plan_msgs import pose_stamped_msg, poses_msg, scores_msg, summary, verdicts_msg
 
 #: grasp_planner_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
 #: and ``object_source`` are added by :class:`ObjectInput` (the planner follows contact_node).

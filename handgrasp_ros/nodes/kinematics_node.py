@@ -17,7 +17,7 @@ Subscribes
   logs the residual and whether the target is reachable.
 
 Bad input — non-finite values, angles outside the URDF joint limits (beyond
-:data:`~handgrasp_ros.nodes.joint_state_msg.LIMIT_TOLERANCE_RAD`), unknown or repeated joint
+:data:`~handgrasp_ros.ros.joint_state_msg.LIMIT_TOLERANCE_RAD`), unknown or repeated joint
 names, names and positions of different lengths, an IK target in another frame — is dropped with a reason through
 :class:`BadInputLog` (logged once per kind, counted); the node keeps its last good state.
 
@@ -32,21 +32,21 @@ import sys
 from collections.abc import Sequence
 
 import numpy as np
-from geometry_msgs.msg import PointStamped, Pose, PoseArray
+from geometry_msgs.msg import PointStamped, PoseArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from handgrasp_ros import topics
-from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.exceptions import HandgraspError, JointStateError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.joint_state_msg import JointLimits, make_joint_state
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM, input_qos
-from handgrasp_ros.spatial import quat_from_matrix
+from handgrasp_ros.ros.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.ros.pose_msg import pose_msg
 
 
 class JointStateRejected(ValueError):
@@ -60,48 +60,38 @@ class JointStateRejected(ValueError):
 class JointStateMerger:
     """The last configuration of one joint-state source, updated from (possibly partial) messages.
 
-    Angles in rad, suite joint order. :meth:`update` raises :class:`ValueError` with the
-    reason (:class:`JointStateRejected`) and leaves the state untouched when the message is bad.
+    Angles in rad, suite joint order. The message is read by
+    :meth:`HandKinematics.angles_from_named` with ``require_all=False`` (its checks: lengths,
+    known names, finite values); the merger adds what a partial update needs: at least one
+    name, no name twice, and the URDF joint limits. :meth:`update` raises
+    :class:`JointStateRejected` (a :class:`ValueError`) with the reason and leaves the state
+    untouched when the message is bad.
     """
 
-    def __init__(self, joint_names: Sequence[str], limits: JointLimits | None = None) -> None:
-        self.joint_names = tuple(joint_names)
+    def __init__(self, kin: HandKinematics, limits: JointLimits | None = None) -> None:
+        self.kin = kin
+        self.joint_names = tuple(kin.joint_names)
         self.limits = limits
         self._index = {n: i for i, n in enumerate(self.joint_names)}
         self.angles = np.zeros(len(self.joint_names))
 
     def update(self, names: Sequence[str], positions: Sequence[float]) -> np.ndarray:
-        if len(names) != len(positions):
-            raise JointStateRejected("wrong array lengths", f"wrong array lengths: {len(names)} names but {len(positions)} positions")
+        try:
+            given = self.kin.angles_from_named(names, positions, require_all=False)
+        except JointStateError as e:
+            # The kind only groups the log lines (one per kind); the check is the core's.
+            kind = ("wrong array lengths" if len(names) != len(positions) else
+                    "unknown joint names" if any(n not in self._index for n in names) else "non-finite")
+            raise JointStateRejected(kind, str(e)) from None
         if not names:
             raise JointStateRejected("empty", "no joint names")
-        unknown = [n for n in names if n not in self._index]
-        if unknown:
-            raise JointStateRejected("unknown joint names", f"unknown joint names {unknown}")
         if len(set(names)) != len(names):
             raise JointStateRejected("repeated joint names", f"repeated joint names in {list(names)}")
-        bad = [n for n, p in zip(names, positions) if not math.isfinite(p)]
-        if bad:
-            raise JointStateRejected("non-finite", f"non-finite positions for joints {bad}")
         if self.limits is not None and (why := self.limits.violation(names, positions)):
             raise JointStateRejected("outside the joint limits", why)
-        for n, p in zip(names, positions):
-            self.angles[self._index[n]] = p
+        idx = [self._index[n] for n in names]
+        self.angles[idx] = given[idx]
         return self.angles
-
-
-def _pose(T: np.ndarray) -> Pose:
-    """geometry_msgs/Pose from a 4x4 homogeneous transform (m); quaternion with w >= 0.
-
-    Plain Python (Shepperd's method): ``pin.Quaternion(R).coeffs()`` leaked 80 B per call
-    (kinematics_node grew 365 KiB per 1,000 joint states)."""
-    p = Pose()
-    p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-    w, x, y, z = quat_from_matrix(T[:3, :3])
-    if w < 0:
-        w, x, y, z = -w, -x, -y, -z
-    p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = float(x), float(y), float(z), float(w)
-    return p
 
 
 #: kinematics_node's parameters (code defaults = config/handgrasp.yaml).
@@ -127,7 +117,7 @@ class KinematicsNode(Node):
         self.params.on_change(("fabrik_tolerance", "fabrik_max_iterations"), self._prepare_ik)
         self.bad = BadInputLog(self.get_logger())
         limits = JointLimits(config)
-        self.states = {t: JointStateMerger(self.kin.joint_names, limits)
+        self.states = {t: JointStateMerger(self.kin, limits)
                        for t in (topics.JOINT_STATES, topics.GRASP_JOINT_STATES)}
         #: joint-state topic -> its fingertips topic (free hand, stopped hand)
         self.pub_tips = {topics.JOINT_STATES: self.create_publisher(PoseArray, topics.FINGERTIPS, STREAM),
@@ -159,7 +149,7 @@ class KinematicsNode(Node):
         out = PoseArray()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = topics.PALM_FRAME
-        out.poses = [_pose(T) for T in self.kin.fingertip_poses(angles)]
+        out.poses = [pose_msg(T) for T in self.kin.fingertip_poses(angles)]
         self.pub_tips[topic].publish(out)
 
     def on_target(self, finger: str, msg: PointStamped) -> None:

@@ -1,5 +1,8 @@
 """The object a node works on: from parameters, replaced by /grasp/object and /grasp/object_pose.
 
+Node plumbing (subscriptions, the owner's parameter events and GetParameters service); the
+messages are read and checked by :mod:`handgrasp_ros.ros.object_msgs`.
+
 Shared by contact_node, grasp_node and rerun_node so all see the same object the same way.
 One node owns the object parameters (contact_node: the object it closes the hand on); the
 others follow it (``object_source``, default ``/contact_node``): they start from the same
@@ -25,57 +28,12 @@ from shape_msgs.msg import Mesh
 
 from handgrasp_ros import topics
 from handgrasp_ros.exceptions import HandgraspError, ObjectError
-from handgrasp_ros.nodes.input_limits import MAX_MESH_TRIANGLES, MAX_OBJECT_EXTENT_M, WORKSPACE_RADIUS_M
 from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS, OBJECT_PARAMS, object_from_parameters, spec_from_values
 from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
-from handgrasp_ros.spatial import quat_to_matrix
-
-
-def pose_from_msg(msg: PoseStamped) -> np.ndarray:
-    """T_palm_object (4x4) of a PoseStamped; raises ObjectError on a bad frame or values."""
-    if msg.header.frame_id != topics.PALM_FRAME:
-        raise ObjectError(f"object pose frame {msg.header.frame_id!r} is not {topics.PALM_FRAME!r}")
-    p, o = msg.pose.position, msg.pose.orientation
-    t = np.array([p.x, p.y, p.z], dtype=float)
-    q = np.array([o.w, o.x, o.y, o.z], dtype=float)
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
-        raise ObjectError("object pose contains NaN or inf")
-    if np.any(np.abs(t) > WORKSPACE_RADIUS_M) or float(np.linalg.norm(t)) > WORKSPACE_RADIUS_M:
-        raise ObjectError(f"object pose position {t.tolist()} m is farther than {WORKSPACE_RADIUS_M} m from the palm "
-                          f"(bound WORKSPACE_RADIUS_M: the hand reaches ~0.2 m)")
-    n = float(np.linalg.norm(q))
-    if n < 1e-9:
-        raise ObjectError("object pose orientation is a zero quaternion")
-    T = np.eye(4)
-    T[:3, :3] = quat_to_matrix(tuple(q / n))
-    T[:3, 3] = t
-    return T
-
-
-def mesh_arrays(msg: Mesh, max_triangles: int = MAX_MESH_TRIANGLES) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n, 3) m, triangles (m, 3) indices) of a shape_msgs/Mesh.
-
-    Raises ObjectError for more than ``max_triangles`` triangles (or more than 3 vertices per
-    allowed triangle; checked before anything is converted), or vertex coordinates that are
-    not finite or larger than :data:`MAX_OBJECT_EXTENT_M`.
-    """
-    nt, nv = len(msg.triangles), len(msg.vertices)
-    if nt > max_triangles:
-        raise ObjectError(f"object mesh of {nt} triangles: more than max_mesh_triangles = {max_triangles} "
-                          f"(decimate it, or raise the parameter)")
-    if nv > 3 * max_triangles:
-        raise ObjectError(f"object mesh of {nv} vertices: more than 3 x max_mesh_triangles = {3 * max_triangles}")
-    v = np.array([[p.x, p.y, p.z] for p in msg.vertices], dtype=float).reshape(-1, 3)
-    t = np.array([list(tr.vertex_indices) for tr in msg.triangles], dtype=np.int64).reshape(-1, 3)
-    if not np.all(np.isfinite(v)):
-        raise ObjectError("object mesh vertices contain NaN or inf")
-    if v.size and float(np.max(np.abs(v))) > MAX_OBJECT_EXTENT_M:
-        raise ObjectError(f"object mesh vertex coordinate {float(np.max(np.abs(v))):.3g} m is larger than "
-                          f"{MAX_OBJECT_EXTENT_M} m (bound MAX_OBJECT_EXTENT_M)")
-    return v, t
-
+from handgrasp_ros.ros.input_limits import MAX_MESH_TRIANGLES
+from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
 
 #: Received meshes beyond this are refused (issue 18: a 200,000-triangle mesh kept contact_node's
 #: first-contact search busy for minutes); a run-time parameter of every node that takes objects.
@@ -200,7 +158,7 @@ class ObjectInput:
                                          pose=pose, name="grasp_object"))
 
     def on_pose(self, msg: PoseStamped) -> GraspObject:
-        T = pose_from_msg(msg)
+        T = object_pose_from_msg(msg)
         if self.obj is None:
             raise ObjectError("an object pose arrived before any object")
         return self._changed(self.obj.with_pose(T))

@@ -2,7 +2,7 @@
 
 Subscribes (any subset may be running): ``/hand/joint_states``, ``/hand/fold``,
 ``/hand/fingertips``, ``/grasp/joint_states``, ``/grasp/contacts`` (PointCloud2, decoded with
-:mod:`handgrasp_ros.nodes.contact_cloud`),
+:mod:`handgrasp_ros.ros.contact_cloud`),
 ``/grasp/wrench/<finger>``, ``/grasp/wrench/net``, ``/grasp/cable_tension``,
 ``/grasp/verdict``, ``/grasp/object`` + ``/grasp/object_pose``, ``/robot_description``
 (latched; only noted: the hand config gives the geometry). Entity paths: see
@@ -50,11 +50,11 @@ from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import CONE_FACETS, HAND_CONFIG, MU, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, input_qos
+from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}

@@ -18,11 +18,11 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from handgrasp_ros.nodes.process import NodeProcess as _Process
+from handgrasp_ros.tools.process import NodeProcess as _Process
 
 PY_VER = f"python{sys.version_info.major}.{sys.version_info.minor}"
 #: Seconds to wait after an endpoint match is seen, for the remote side to match too (as
-#: handgrasp_ros.nodes.make_examples.wait_ready does).
+#: handgrasp_ros.tools.make_examples.wait_ready does).
 MATCH_SETTLE_S = 0.5
 
 

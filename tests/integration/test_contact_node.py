@@ -11,10 +11,10 @@ from shape_msgs.msg import Mesh, MeshTriangle
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.first_contact import close_hand
-from handgrasp_ros.nodes.contact_cloud import cloud_to_array, cloud_to_contacts
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.ros.contact_cloud import cloud_to_array, cloud_to_contacts
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
 
 
 def _cup(repo):

@@ -64,7 +64,7 @@ def _our_processes() -> list[str]:
 def demo_run(tmp_path_factory):
     cwd = tmp_path_factory.mktemp("demo")
     env = dict(os.environ, PYTHONPATH=str(REPO), HANDGRASP_DEMO_TEST_RUN=RUN_TOKEN)
-    proc = subprocess.run([sys.executable, "-m", "handgrasp_ros.nodes.demo"], cwd=cwd, env=env,
+    proc = subprocess.run([sys.executable, "-m", "handgrasp_ros.tools.demo"], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=420)
     return cwd, proc
 

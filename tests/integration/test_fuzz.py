@@ -25,9 +25,9 @@ from std_msgs.msg import Float64
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.nodes.contact_cloud import array_to_cloud, cloud_to_array, contacts_to_array
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.ros.contact_cloud import array_to_cloud, cloud_to_array, contacts_to_array
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
 
 SEED = 20251216
 FUZZ_SECONDS = 6.0

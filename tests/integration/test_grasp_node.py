@@ -14,10 +14,10 @@ from visualization_msgs.msg import MarkerArray
 
 from handgrasp_ros import topics
 from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
-from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
@@ -125,7 +125,7 @@ def test_malformed_clouds_are_dropped(start_node, listener, repo):
     assert grasp.alive()
     assert not listener.get(topics.VERDICT)  # nothing was analysed from them
     # An empty but well-formed cloud is a real input: the verdict says there is no contact.
-    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
 
     pub.publish(contacts_to_cloud([], ["palm"], None, "palm"))
     v = listener.wait_for(topics.VERDICT, procs=[grasp])[-1]
@@ -140,7 +140,7 @@ def test_joint_states_outside_the_urdf_limits_are_not_used(start_node, listener,
     from builtin_interfaces.msg import Time
 
     from handgrasp_ros.contacts.first_contact import close_hand
-    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
 
     grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.VERDICT, DiagnosticArray)

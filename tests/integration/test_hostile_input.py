@@ -20,10 +20,10 @@ from std_msgs.msg import Float64
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.nodes.contact_cloud import CONTACT_DTYPE, array_to_cloud, cloud_to_array, contacts_to_array
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
-from handgrasp_ros.nodes.output_check import non_finite_fields
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.ros.contact_cloud import CONTACT_DTYPE, array_to_cloud, cloud_to_array, contacts_to_array
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
+from handgrasp_ros.ros.output_check import non_finite_fields
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 #: The default object's pose in config/handgrasp.yaml: position, and rpy (pi/2, 0, 0) as a quaternion.

@@ -148,7 +148,7 @@ def test_bad_joint_states_are_dropped(kin_node, listener, kin, hand_config):
     log = kin_node.log()
     assert log.count("dropped joint state on /hand/joint_states (non-finite)") == 1 and "non-finite positions" in log
     assert "unknown joint names ['wrist']" in log
-    assert "wrong array lengths: 14 names but 5 positions" in log
+    assert "(wrong array lengths): 14 joint names but 5 positions" in log
     assert kin_node.alive()
 
 

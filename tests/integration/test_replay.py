@@ -25,7 +25,7 @@ from handgrasp_ros import topics
 from handgrasp_ros.bags import BagReader, BagWriter, default_qos
 from handgrasp_ros.bags.compare import compare_bags
 from handgrasp_ros.bags.typedefs import typestore
-from handgrasp_ros.nodes.make_examples import EXPECTED_TOPICS, REPLAY_RATE_HZ, wait_ready
+from handgrasp_ros.tools.make_examples import EXPECTED_TOPICS, REPLAY_RATE_HZ, wait_ready
 from tests.integration.ros_harness import NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
@@ -127,8 +127,8 @@ def _assert_equal(report) -> None:
 
 
 def test_examples_are_complete_and_parse(repo):
-    from handgrasp_ros.nodes.msg_types import message_class
-    from handgrasp_ros.nodes.msg_yaml import message_from_dict
+    from handgrasp_ros.ros.msg_types import message_class
+    from handgrasp_ros.ros.msg_yaml import message_from_dict
 
     index = yaml.safe_load((EXAMPLES / "index.yaml").read_text())
     files = {p.name for p in EXAMPLES.glob("*.yaml")} - {"index.yaml"}

@@ -109,7 +109,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     from std_msgs.msg import Float64
 
     from handgrasp_ros.contacts.contact import Contact
-    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
     from handgrasp_ros.viz import FORCE_SCALE_M_PER_N
     from handgrasp_ros.viz.rrd_reader import text_rows
 

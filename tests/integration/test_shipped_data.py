@@ -8,9 +8,9 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.first_contact import close_hand
-from handgrasp_ros.nodes.contact_cloud import cloud_to_contacts
-from handgrasp_ros.nodes.joint_state_msg import make_joint_state
 from handgrasp_ros.objects import load_ycb, pose_from_position_rpy
+from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.ros.joint_state_msg import make_joint_state
 
 TENNIS_BALL_AT = [0.025, -0.0068, -0.072]  # config/demo.yaml's pose
 

@@ -17,7 +17,7 @@ depth      36      float32  penetration depth, m (0 when touching)
 =========  ======  =======  ==========================================================
 
 A received cloud is checked before anything is built from it (:func:`cloud_to_array`,
-:func:`cloud_to_contacts`; bounds in :mod:`~handgrasp_ros.nodes.input_limits`): at most
+:func:`cloud_to_contacts`; bounds in :mod:`~handgrasp_ros.ros.input_limits`): at most
 :data:`MAX_CONTACTS` points, every field above present with its datatype (no unknown
 datatype), ``data`` as long as ``width * height * point_step``; per point: finite
 coordinates within the workspace, a unit normal, ``finger`` in -1..4, ``link`` an index of
@@ -37,7 +37,7 @@ from sensor_msgs.msg import PointCloud2, PointField
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.hand.config import FINGER_NAMES
-from handgrasp_ros.nodes.input_limits import MAX_CONTACT_DEPTH_M, MAX_CONTACTS, WORKSPACE_RADIUS_M
+from handgrasp_ros.ros.input_limits import MAX_CONTACT_DEPTH_M, MAX_CONTACTS, WORKSPACE_RADIUS_M
 
 #: The ``finger`` value of a palm contact.
 PALM_FINGER_INDEX = -1

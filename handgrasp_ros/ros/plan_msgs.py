@@ -14,24 +14,15 @@ import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Pose, PoseArray, PoseStamped
+from geometry_msgs.msg import PoseArray, PoseStamped
 from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension
 
-from handgrasp_ros.nodes.grasp_msgs import _kv
 from handgrasp_ros.planning import GraspPlan
-from handgrasp_ros.spatial import quat_from_matrix
+from handgrasp_ros.ros.grasp_msgs import key_value
+from handgrasp_ros.ros.pose_msg import pose_msg
 
 #: Columns of /grasp/plan/scores.
 SCORE_COLUMNS = ("total_tension_N", "tension_ratio", "hold_probability", "epsilon")
-
-
-def pose_msg(T: np.ndarray) -> Pose:
-    """``geometry_msgs/Pose`` of a 4x4 ``T_palm_object``."""
-    w, x, y, z = quat_from_matrix(np.asarray(T[:3, :3], dtype=float))
-    p = Pose()
-    p.position.x, p.position.y, p.position.z = (float(v) for v in T[:3, 3])
-    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = float(w), float(x), float(y), float(z)
-    return p
 
 
 def poses_msg(plan: GraspPlan, header: Header) -> PoseArray:
@@ -70,7 +61,7 @@ def verdicts_msg(plan: GraspPlan, header: Header) -> DiagnosticArray:
                   "position_m": " ".join(f"{v:.6f}" for v in d["position_m"]),
                   "orientation_rpy_rad": " ".join(f"{v:.6f}" for v in d["rpy_rad"]),
                   "plan_holds": plan.holds, "plan_reason": plan.reason}
-        st.values = [_kv(k, v) for k, v in values.items()]
+        st.values = [key_value(k, v) for k, v in values.items()]
         out.status.append(st)
     return out
 

@@ -1,4 +1,4 @@
-"""Grasp results -> ROS messages: wrenches, the verdict (DiagnosticArray), RViz markers.
+"""Grasp results -> ROS messages: wrenches and the verdict (DiagnosticArray); markers: :mod:`~handgrasp_ros.ros.markers`.
 
 Conversions only: the numbers come from :func:`handgrasp_ros.grasp.analyse_grasp`.
 """
@@ -11,16 +11,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, Vector3, WrenchStamped
-from std_msgs.msg import ColorRGBA, Header
-from visualization_msgs.msg import Marker, MarkerArray
+from geometry_msgs.msg import Vector3, WrenchStamped
+from std_msgs.msg import Header
 
-from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult
-from handgrasp_ros.grasp.contact_frame import contact_basis
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 STATUS_NAME = "handgrasp_ros: grasp"
+#: ``reason_code`` of the verdict for an object overlapping the open hand.
+OVERLAP_REASON_CODE = "object_overlaps_hand"
 
 
 @dataclass(frozen=True)
@@ -81,7 +80,8 @@ def wrench_msg(w: np.ndarray, header: Header) -> WrenchStamped:
     return msg
 
 
-def _kv(key: str, value) -> KeyValue:
+def key_value(key: str, value) -> KeyValue:
+    """A diagnostic key-value: booleans ``true``/``false``, floats to 9 significant digits (``nan``)."""
     if isinstance(value, bool):
         text = "true" if value else "false"
     elif isinstance(value, float):
@@ -125,59 +125,18 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
     values += [(f"normal_force_{f}_N", v) for f, v in normal.items()]
     if t is not None:
         values += [(f"cable_tension_{f}_N", float(v)) for f, v in t.tensions_N.items()]
-    st.values = [_kv(k, v) for k, v in values]
+    st.values = [key_value(k, v) for k, v in values]
     return DiagnosticArray(header=header, status=[st])
 
 
-def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
-    return ColorRGBA(r=r, g=g, b=b, a=a)
-
-
-def _pt(p) -> Point:
-    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-
-
-def markers_msg(contacts: Sequence[Contact], forces: Sequence[np.ndarray], mu: float, header: Header,
-                force_scale_m_per_N: float = 0.01, normal_length_m: float = 0.02, cone_height_m: float = 0.015,
-                cone_edges: int = 8) -> MarkerArray:
-    """Contacts (spheres), inward normals, friction cones (line lists) and forces (arrows, scaled)."""
-    out = MarkerArray()
-    out.markers.append(Marker(header=header, ns="grasp", id=0, action=Marker.DELETEALL))
-    pts = Marker(header=header, ns="contacts", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
-    pts.scale = Vector3(x=0.004, y=0.004, z=0.004)
-    pts.color = _color(1.0, 0.8, 0.0)
-    pts.pose.orientation.w = 1.0
-    pts.points = [_pt(c.point) for c in contacts]
-    out.markers.append(pts)
-    cones = Marker(header=header, ns="cones", id=0, type=Marker.LINE_LIST, action=Marker.ADD)
-    cones.scale.x = 0.0005
-    cones.color = _color(0.2, 0.6, 1.0, 0.8)
-    cones.pose.orientation.w = 1.0
-    for k, (c, f) in enumerate(zip(contacts, forces)):
-        p = np.asarray(c.point, dtype=float)
-        n = np.asarray(c.normal, dtype=float)
-        normal = Marker(header=header, ns="normals", id=k, type=Marker.ARROW, action=Marker.ADD)
-        normal.points = [_pt(p - normal_length_m * n), _pt(p)]
-        normal.scale = Vector3(x=0.001, y=0.002, z=0.003)
-        normal.color = _color(0.1, 0.9, 0.1)
-        normal.pose.orientation.w = 1.0
-        out.markers.append(normal)
-        force = Marker(header=header, ns="forces", id=k, type=Marker.ARROW, action=Marker.ADD)
-        force.points = [_pt(p - force_scale_m_per_N * np.asarray(f)), _pt(p)]
-        force.scale = Vector3(x=0.0015, y=0.003, z=0.004)
-        force.color = _color(0.9, 0.1, 0.1)
-        force.pose.orientation.w = 1.0
-        out.markers.append(force)
-        # Cone of half-angle atan(mu) about the inward normal, apex at the contact, opening outward.
-        B = contact_basis(n)
-        r = mu * cone_height_m
-        for j in range(cone_edges):
-            a = 2.0 * math.pi * j / cone_edges
-            edge = p - cone_height_m * B[:, 0] + r * (math.cos(a) * B[:, 1] + math.sin(a) * B[:, 2])
-            cones.points += [_pt(p), _pt(edge)]
-    out.markers.append(cones)
-    return out
-
-
-def zero_wrenches(fingers: Sequence[str]) -> Mapping[str, np.ndarray]:
-    return {f: np.zeros(6) for f in fingers}
+def overlap_verdict_msg(header: Header, reason: str, contacts: int, depth_m: float, object_name: str,
+                        mass: float) -> DiagnosticArray:
+    """The ERROR verdict of an object that overlaps the open hand (``reason_code``
+    :data:`OVERLAP_REASON_CODE`): no forces were computed; ``overlap_depth_m`` is the deepest
+    contact's depth, m."""
+    st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason, hardware_id=object_name)
+    st.values = [key_value(k, v) for k, v in (
+        ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
+        ("force_closure", False), ("contacts", int(contacts)), ("overlap_depth_m", float(depth_m)),
+        ("object", object_name), ("mass_kg", float(mass)))]
+    return DiagnosticArray(header=header, status=[st])

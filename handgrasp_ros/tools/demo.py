@@ -1,7 +1,7 @@
 """The main job (``make demo``): the node suite closes the hand on default objects in turn.
 
 Starts the nodes of ``launch/handgrasp.launch.xml`` (cable_node, kinematics_node,
-contact_node, grasp_node, rerun_node; read by :mod:`handgrasp_ros.nodes.launch_file`) as
+contact_node, grasp_node, rerun_node; read by :mod:`handgrasp_ros.tools.launch_file`) as
 separate processes, drives ``/hand/wrist_angle`` from open to a full fold for each object of
 ``config/demo.yaml`` (the object is swapped at run time through contact_node's object
 parameters; grasp_node and rerun_node follow it), reads the verdicts the suite publishes, stops every process it started, then
@@ -24,9 +24,9 @@ from typing import Any
 
 import yaml
 
-from handgrasp_ros.nodes.launch_file import LaunchNode, read_launch_file
-from handgrasp_ros.nodes.process import NodeProcess
 from handgrasp_ros.resources import share_dir, ycb_dir
+from handgrasp_ros.tools.launch_file import LaunchNode, read_launch_file
+from handgrasp_ros.tools.process import NodeProcess
 
 #: The node that owns the object: it is swapped there for each demo object; grasp_node and
 #: rerun_node follow it (``object_source``).

@@ -1,6 +1,6 @@
 """Generate ``msg_examples/``: one YAML message per topic and two small replay bags, from a real run.
 
-``python -m handgrasp_ros.nodes.make_examples [--out msg_examples] [--logs DIR]``
+``python -m handgrasp_ros.tools.make_examples [--out msg_examples] [--logs DIR]``
 
 Runs the node suite from the source tree (``python -m handgrasp_ros.nodes.<node>`` processes:
 cable_node, kinematics_node, contact_node and grasp_node with ``config/handgrasp.yaml``), records every suite topic with the suite's own ``bag_recorder``,
@@ -36,8 +36,8 @@ import numpy as np
 import yaml
 
 from handgrasp_ros import topics
-from handgrasp_ros.nodes.process import NodeProcess
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.tools.process import NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
 SUITE = ("cable_node", "kinematics_node", "contact_node", "grasp_node")
@@ -186,8 +186,8 @@ def run(out: Path, logs: Path, force: bool = False) -> dict[str, object]:
     from std_msgs.msg import Float64
 
     from handgrasp_ros.bags import BagReader, BagWriter
-    from handgrasp_ros.nodes.msg_types import message_class
-    from handgrasp_ros.nodes.msg_yaml import message_to_dict
+    from handgrasp_ros.ros.msg_types import message_class
+    from handgrasp_ros.ros.msg_yaml import message_to_dict
     bags = out / "bags"
     targets = {"wrist_ramp": bags / "wrist_ramp", "wrist_ramp_expected": bags / "wrist_ramp_expected"}
     existing = [p for p in targets.values() if p.exists()]
@@ -277,7 +277,7 @@ def run(out: Path, logs: Path, force: bool = False) -> dict[str, object]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m handgrasp_ros.nodes.make_examples", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m handgrasp_ros.tools.make_examples", description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=REPO / "msg_examples", help="output folder (default: msg_examples)")
     ap.add_argument("--logs", type=Path, default=None, help="node logs (default: a temporary folder)")
     ap.add_argument("--force", action="store_true", help="replace existing example bags")
