@@ -46,6 +46,7 @@ from handgrasp_ros.bags.qos import is_latched
 from handgrasp_ros.bags.reader import BagReader
 from handgrasp_ros.bags.typedefs import typestore
 from handgrasp_ros.exceptions import BagError
+from handgrasp_ros.point_cloud import cloud_dtype
 
 # ---------------------------------------------------------------------------- tolerances
 
@@ -128,10 +129,6 @@ DEFAULT_TOLERANCES = Tolerances(
 
 # ---------------------------------------------------------------------------- flattening
 
-#: sensor_msgs/PointField datatypes -> numpy
-_POINT_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
-
-
 def _plain(obj: Any) -> Any:
     """A rosbags message as nested dicts / lists of Python scalars."""
     fields = getattr(obj, "__dataclass_fields__", None)
@@ -150,13 +147,9 @@ def _decode_cloud(d: dict) -> dict:
     """PointCloud2 as a dict with ``points`` (one dict per point) instead of the packed ``data``."""
     out = {k: v for k, v in d.items() if k != "data"}
     try:
-        big = bool(d["is_bigendian"])
-        dtype = np.dtype({
-            "names": [f["name"] for f in d["fields"]],
-            "formats": [(">" if big else "<") + _POINT_DTYPES[f["datatype"]] for f in d["fields"]],
-            "offsets": [f["offset"] for f in d["fields"]],
-            "itemsize": int(d["point_step"]),
-        })
+        # the one field-table decoder (handgrasp_ros.point_cloud), as the nodes read clouds
+        dtype = cloud_dtype([(f["name"], f["offset"], f["datatype"]) for f in d["fields"]], int(d["point_step"]),
+                            bool(d["is_bigendian"]))
         n = int(d["width"]) * int(d["height"])
         arr = np.frombuffer(bytes(bytearray(d["data"]))[: n * int(d["point_step"])], dtype=dtype, count=n)
         out["points"] = [{name: arr[name][i].item() for name in dtype.names} for i in range(n)]

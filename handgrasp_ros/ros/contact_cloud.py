@@ -24,7 +24,9 @@ coordinates within the workspace, a unit normal, ``finger`` in -1..4, ``link`` a
 the URDF's links, a finite depth in [0, :data:`MAX_CONTACT_DEPTH_M`]. Anything else raises
 :class:`~handgrasp_ros.exceptions.GraspInputError` naming the field and the point.
 
-(``sensor_msgs_py`` is not available as a wheel, hence this module.)
+(``sensor_msgs_py`` is not available as a wheel, hence this module.) The layout itself,
+:data:`~handgrasp_ros.point_cloud.CONTACT_DTYPE`, and the field-table decoder are in
+:mod:`handgrasp_ros.point_cloud`, shared with the bag comparer.
 """
 
 from __future__ import annotations
@@ -37,21 +39,11 @@ from sensor_msgs.msg import PointCloud2, PointField
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.hand.config import FINGER_NAMES
+from handgrasp_ros.point_cloud import CONTACT_DTYPE, POINT_FIELD_TYPES, cloud_dtype, field_dtype, layout_fields
 from handgrasp_ros.ros.input_limits import MAX_CONTACT_DEPTH_M, MAX_CONTACTS, WORKSPACE_RADIUS_M
 
 #: The ``finger`` value of a palm contact.
 PALM_FINGER_INDEX = -1
-
-CONTACT_DTYPE = np.dtype([
-    ("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
-    ("normal_x", "<f4"), ("normal_y", "<f4"), ("normal_z", "<f4"),
-    ("finger", "<i4"), ("link", "<i4"), ("face", "<i4"), ("depth", "<f4"),
-])
-
-_DATATYPE = {"<f4": PointField.FLOAT32, "<i4": PointField.INT32}
-_NUMPY = {PointField.FLOAT32: "<f4", PointField.INT32: "<i4", PointField.FLOAT64: "<f8",
-          PointField.UINT32: "<u4", PointField.INT16: "<i2", PointField.UINT16: "<u2",
-          PointField.INT8: "i1", PointField.UINT8: "u1"}
 
 
 def finger_index(finger: str) -> int:
@@ -77,11 +69,8 @@ def array_to_cloud(a: np.ndarray, stamp=None, frame_id: str = "palm") -> PointCl
     msg.header.frame_id = frame_id
     msg.height = 1
     msg.width = len(a)
-    msg.fields = [
-        PointField(name=name, offset=CONTACT_DTYPE.fields[name][1],
-                   datatype=_DATATYPE[CONTACT_DTYPE.fields[name][0].str], count=1)
-        for name in CONTACT_DTYPE.names
-    ]
+    msg.fields = [PointField(name=name, offset=offset, datatype=datatype, count=1)
+                  for name, offset, datatype in layout_fields(CONTACT_DTYPE)]
     msg.is_bigendian = False
     msg.point_step = CONTACT_DTYPE.itemsize
     msg.row_step = msg.point_step * len(a)
@@ -108,27 +97,24 @@ def cloud_to_array(msg: PointCloud2, max_points: int = MAX_CONTACTS) -> np.ndarr
         raise GraspInputError(f"contact cloud of {n} points: more than the {max_points} a hand can have "
                               f"(bound MAX_CONTACTS)")
     step = int(msg.point_step)
-    endian = ">" if msg.is_bigendian else "<"
-    names, formats, offsets = [], [], []
+    names = []
     for f in msg.fields:
-        if f.datatype not in _NUMPY:
+        if f.datatype not in POINT_FIELD_TYPES:
             raise GraspInputError(f"contact cloud field {f.name!r}: unknown PointField datatype {f.datatype}")
         if f.count != 1:
             raise GraspInputError(f"contact cloud field {f.name!r}: count {f.count}, expected 1")
-        fmt = np.dtype(endian + _NUMPY[f.datatype].lstrip("<"))
+        fmt = field_dtype(f.datatype, bool(msg.is_bigendian))
         if f.offset + fmt.itemsize > step:
             raise GraspInputError(f"contact cloud field {f.name!r} at offset {f.offset} does not fit "
                                   f"point_step {step}")
         if f.name in names:
             raise GraspInputError(f"contact cloud field {f.name!r} given twice")
         names.append(f.name)
-        formats.append(fmt)
-        offsets.append(f.offset)
     if n and len(msg.data) < n * step:
         raise GraspInputError(f"contact cloud data holds {len(msg.data)} bytes, {n} points of "
                               f"{step} bytes need {n * step}")
     try:
-        dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": step})
+        dtype = cloud_dtype([(f.name, f.offset, f.datatype) for f in msg.fields], step, bool(msg.is_bigendian))
     except (ValueError, TypeError) as e:
         raise GraspInputError(f"contact cloud fields overlap: {e}") from None
     if n == 0:

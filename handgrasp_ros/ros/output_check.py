@@ -17,13 +17,12 @@ from typing import Any
 import numpy as np
 
 from handgrasp_ros import topics
+from handgrasp_ros.point_cloud import FLOAT_TYPES, field_dtype
 
 #: Topics on which a non-finite value is documented, with its meaning.
 NON_FINITE_ALLOWED: dict[str, str] = {
     topics.CABLE_TENSION: "NaN = the object cannot be held (no finite least cable tension)",
 }
-
-_FLOAT_DATATYPES = {7: "<f4", 8: "<f8"}  # sensor_msgs/PointField FLOAT32, FLOAT64
 
 
 def _cloud_non_finite(msg: Any, path: str) -> list[str]:
@@ -33,12 +32,10 @@ def _cloud_non_finite(msg: Any, path: str) -> list[str]:
     if n == 0 or step == 0 or len(msg.data) < n * step:
         return out
     raw = np.frombuffer(bytes(msg.data[:n * step]), dtype=np.uint8).reshape(n, step)
-    endian = ">" if msg.is_bigendian else "<"
     for f in msg.fields:
-        fmt = _FLOAT_DATATYPES.get(int(f.datatype))
-        if fmt is None:
+        if int(f.datatype) not in FLOAT_TYPES:
             continue
-        dt = np.dtype(endian + fmt[1:])
+        dt = field_dtype(f.datatype, bool(msg.is_bigendian))
         if f.offset + dt.itemsize > step:
             continue
         vals = raw[:, f.offset:f.offset + dt.itemsize].copy().view(dt).ravel()
