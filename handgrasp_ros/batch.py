@@ -25,6 +25,7 @@ from typing import Any
 
 from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.grasp.finger_wrenches import finger_loads
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
@@ -117,14 +118,9 @@ def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int =
     """One flat row: the object, its pose, and the verdict fields of the evaluation."""
     r = ev.result
     t = r.tension
-    normal = {f: 0.0 for f in FINGERS}
-    palm = False
-    for cf in r.forces:
-        if cf.finger in normal:
-            normal[cf.finger] += float(cf.normal_N)
-        elif cf.finger == "palm":
-            palm = True
-    palm = palm or any(c.finger == "palm" for c in r.contacts)
+    loads = finger_loads(r)[0]
+    normal = {f: loads.get(f, 0.0) for f in FINGERS}
+    palm = any(c.finger == "palm" for c in r.contacts)
     row = _spec_columns(spec, job)
     row.update({
         "object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass),

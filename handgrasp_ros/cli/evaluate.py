@@ -96,9 +96,7 @@ def format_table(d: dict) -> str:
              + " ".join(f"{v:+.4f}" for v in o["centroid_m"]) + " m (palm frame)"]
     lines.append(f"{'finger':<8} {'status':<22} {'s_contact':>9} {'s_stop':>7}  {'normal N':>9} {'tension N':>9}")
     tension = (d.get("tension") or {}).get("tensions_N", {})
-    normal: dict[str, float] = {}
-    for f in d["forces"]:
-        normal[f["finger"]] = normal.get(f["finger"], 0.0) + f["normal_N"]
+    normal: dict[str, float] = d["normal_forces_N"]  # per finger: grasp.finger_wrenches.finger_normal_forces
     for name, fr in d["fingers"].items():
         sc = "-" if fr["s_contact"] is None else f"{fr['s_contact']:.4f}"
         lines.append(f"{name:<8} {fr['status']:<22} {sc:>9} {fr['s_stop']:7.4f}  "

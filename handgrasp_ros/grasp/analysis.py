@@ -18,6 +18,7 @@ from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.cable_tension import TensionResult, min_tension_forces
 from handgrasp_ros.grasp.contact_model import get_model
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces, min_norm_forces_exact
+from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
@@ -142,6 +143,7 @@ class GraspResult:
                  "torsion_Nm": float(cf.torsion_Nm)}
                 for cf in self.forces
             ],
+            "normal_forces_N": finger_loads(self)[0],
             "w_ext": [float(v) for v in self.w_ext],
             "equilibrium": None if eq is None else {
                 "feasible": bool(eq.feasible), "status": eq.status, "iterations": int(eq.iterations),

@@ -6,7 +6,8 @@ Subscribes (any subset may be running): ``/hand/joint_states``, ``/hand/fold``,
 ``/grasp/wrench/<finger>``, ``/grasp/wrench/net``, ``/grasp/cable_tension``,
 ``/grasp/verdict``, ``/grasp/object`` + ``/grasp/object_pose``, ``/robot_description``
 (latched; only noted: the hand config gives the geometry). Entity paths: see
-:mod:`handgrasp_ros.viz.rerun_log`.
+:mod:`handgrasp_ros.viz.rerun_log`; ``plots/normal_force/<finger>`` are the verdict's
+``normal_force_<finger>_N`` (:func:`handgrasp_ros.grasp.finger_wrenches.finger_normal_forces`).
 
 The hand is drawn from ``/hand/joint_states`` until the first ``/grasp/joint_states`` arrives
 (the configuration with fingers stopped at the object), then from that topic only. The
@@ -33,6 +34,7 @@ SIGINT/SIGTERM: the queued messages are taken, then the recording is flushed and
 from __future__ import annotations
 
 import math
+import re
 import sys
 import threading
 import time
@@ -58,6 +60,8 @@ from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+#: The verdict's per-finger normal force key (``plots/normal_force/<finger>``).
+_NORMAL_FORCE_KEY = re.compile(r"normal_force_([a-z]+)_N")
 #: Messages waiting for the writer thread at most (the oldest are dropped beyond, counted).
 QUEUE_LIMIT = 2000
 #: The writer thread logs what is queued every this many seconds, s.
@@ -329,14 +333,6 @@ class RerunNode(Node):
                 forces.append(force)
         if names:
             self.recorder.log_forces(t, np.array(origins), np.array(forces), labels=names)
-        if self._contacts is not None:
-            P, N, fingers, _ = self._contacts
-            idx = [i for i, ff in enumerate(fingers) if ff == finger]
-            if idx:
-                n = N[idx].sum(axis=0)
-                nn = np.linalg.norm(n)
-                if nn > 1e-9:
-                    self.recorder.log_scalars(t, normal_forces={finger: float(max(f @ (n / nn), 0.0))})
 
     def on_net_wrench(self, msg: WrenchStamped) -> None:
         f = np.array([msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z], dtype=float)
@@ -360,7 +356,21 @@ class RerunNode(Node):
         st = msg.status[0]
         level = st.level[0] if isinstance(st.level, (bytes, bytearray)) else int(st.level)
         values = {kv.key: kv.value for kv in st.values}
-        self.recorder.log_verdict(_stamp_or_now(self, msg.header), _LEVELS.get(level, str(level)), st.message, values)
+        # The per-finger normal forces as grasp_node computed them (grasp.finger_wrenches, the one
+        # definition): plotted from the verdict, not recomputed here from wrenches and normals.
+        normal = {}
+        for key, text in values.items():
+            m = _NORMAL_FORCE_KEY.fullmatch(key)
+            if m is not None:
+                try:
+                    normal[m.group(1)] = float(text)
+                except ValueError:
+                    self.bad.drop("verdict", f"{key} = {text!r} is not a number")
+                    return
+        t = _stamp_or_now(self, msg.header)
+        self.recorder.log_verdict(t, _LEVELS.get(level, str(level)), st.message, values)
+        if normal:
+            self.recorder.log_scalars(t, normal_forces=normal)
 
     def on_robot_description(self, msg: String) -> None:
         self.get_logger().info(f"/robot_description received ({len(msg.data)} chars); geometry comes from the hand config")

@@ -15,6 +15,7 @@ from geometry_msgs.msg import Vector3, WrenchStamped
 from std_msgs.msg import Header
 
 from handgrasp_ros.grasp import GraspResult
+from handgrasp_ros.grasp.finger_wrenches import finger_loads
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 STATUS_NAME = "handgrasp_ros: grasp"
@@ -119,12 +120,9 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
         ("mass_kg", float(mass)),
         ("solve_time_ms", 1e3 * float(solve_time_s)),
     ]
-    normal: dict[str, float] = {}
-    for cf in result.forces:
-        normal[cf.finger] = normal.get(cf.finger, 0.0) + float(cf.normal_N)
+    normal, tension = finger_loads(result)
     values += [(f"normal_force_{f}_N", v) for f, v in normal.items()]
-    if t is not None:
-        values += [(f"cable_tension_{f}_N", float(v)) for f, v in t.tensions_N.items()]
+    values += [(f"cable_tension_{f}_N", v) for f, v in tension.items()]
     st.values = [key_value(k, v) for k, v in values]
     return DiagnosticArray(header=header, status=[st])
 

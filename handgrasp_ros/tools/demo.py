@@ -24,6 +24,7 @@ from typing import Any
 
 import yaml
 
+from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.resources import share_dir, ycb_dir
 from handgrasp_ros.tools.launch_file import LaunchNode, read_launch_file
 from handgrasp_ros.tools.process import NodeProcess
@@ -189,7 +190,8 @@ class NodeProcesses:
 class DemoDriver:
     """The demo's own rclpy node: drives the wrist, swaps objects, collects verdicts."""
 
-    def __init__(self, procs: NodeProcesses) -> None:
+    def __init__(self, procs: NodeProcesses, index_fold_to_mcp: float) -> None:
+        """``index_fold_to_mcp``: the index MCP angle of a full fold, rad (hand config's cam)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rcl_interfaces.srv import SetParametersAtomically
@@ -202,6 +204,7 @@ class DemoDriver:
         rclpy.init()
         self.rclpy = rclpy
         self.procs = procs
+        self.index_fold_to_mcp = float(index_fold_to_mcp)
         self.node = rclpy.create_node("handgrasp_demo")
         self.wrist = self.node.create_publisher(Float64, topics.WRIST_ANGLE, STREAM)
         self.Float64 = Float64
@@ -220,7 +223,9 @@ class DemoDriver:
 
     def _on_js(self, msg) -> None:
         if "index_mcp" in msg.name:
-            self.fold_at[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = msg.position[msg.name.index("index_mcp")] / (math.pi / 2)
+            # the fold s of theta_mcp = fold_to_mcp s (the hand config's cam), for the tension curve
+            theta = msg.position[msg.name.index("index_mcp")]
+            self.fold_at[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = theta / self.index_fold_to_mcp
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -321,8 +326,22 @@ def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
             "orientation_rpy": [float(x) for x in r.spec.get("orientation_rpy", (0.0, 0.0, 0.0))],
             "hold_probability": r.plan.get("hold_probability"),
             "planned_tension_N": r.plan.get("tension_N"),
+            "normal_force_N": _per_finger(v, "normal_force_"),
+            "finger_tension_N": _per_finger(v, "cable_tension_"),
         })
     return rows
+
+
+def _per_finger(values: dict[str, str], prefix: str) -> dict[str, float]:
+    """finger -> the verdict's ``<prefix><finger>_N`` (N): the per-finger normal forces and
+    tensions grasp_node published (:func:`handgrasp_ros.grasp.finger_wrenches.finger_loads`)."""
+    out = {}
+    for key, text in values.items():
+        if key.startswith(prefix) and key.endswith("_N"):
+            finger = key[len(prefix):-2]
+            if finger in FINGER_NAMES or finger == "palm":
+                out[finger] = float(text)
+    return out
 
 
 def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
@@ -342,6 +361,11 @@ def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
                  "handgrasp_ros.planning where config/demo.yaml gives none; P(hold): its hold probability)")
     for r in rows:
         lines.append(f"  {r['object']}: {r['reason']}")
+        normal, tension = r.get("normal_force_N") or {}, r.get("finger_tension_N") or {}
+        if normal or tension:
+            per = ", ".join(f"{f} {normal[f]:.2f}" + (f" / {tension[f]:.2f}" if f in tension else "")
+                            for f in (*FINGER_NAMES, "palm") if f in normal)
+            lines.append(f"    normal force N / cable tension N per finger: {per}")
     return "\n".join(lines)
 
 
@@ -378,11 +402,12 @@ def main(argv: list[str] | None = None) -> int:
                      "rerun_node": {**first, "mu": float(cfg["mu"])}}
         for node in suite:
             procs.start(node, overrides.get(node.name, {}))
-        driver = DemoDriver(procs)
         from handgrasp_ros.hand.cable import CableModel
         from handgrasp_ros.hand.config import load_hand_config
 
-        wrist_full = CableModel(load_hand_config()).wrist_angle_for_fold(1.0)
+        hand = load_hand_config()
+        driver = DemoDriver(procs, hand.finger("index").fold_to_mcp)
+        wrist_full = CableModel(hand).wrist_angle_for_fold(1.0)
         for i, run in enumerate(runs, 1):
             run_object(driver, run, wrist_full, cfg, i, len(runs))
         driver.publish_wrist(0.0)

@@ -51,7 +51,7 @@ entity                         archetype          content
 ``plots/fold/<finger>``        Scalars            each finger's fold s_i = theta_mcp / fold_to_mcp
                                                   of the drawn configuration
 ``plots/cable_tension``        Scalars            least total cable tension, N
-``plots/normal_force/<finger>``Scalars            sum of that finger's contact normal forces, N
+``plots/normal_force/<finger>``Scalars            that finger's normal force, N (``finger_normal_forces``)
 =============================  =================  ==========================================
 
 An empty list of contacts clears ``grasp/contacts``, ``normals``, ``cones``, ``forces`` (logs
@@ -82,6 +82,7 @@ import numpy as np
 import rerun as rr
 import trimesh
 
+from handgrasp_ros.grasp.finger_wrenches import finger_normal_forces
 from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, load_hand_config
 from handgrasp_ros.spatial import quaternions_xyzw, rpy_to_matrix
 
@@ -489,13 +490,7 @@ class GraspRecorder:
         F = np.zeros((len(P), 3)) if forces is None else np.asarray(forces, dtype=float).reshape(-1, 3)
         self.log_forces(None, P, F)
         self.log_net_force(None, F.sum(axis=0), centroid)
-        normal = {}
-        if result is not None and result.forces:
-            for cf in result.forces:
-                normal[cf.finger] = normal.get(cf.finger, 0.0) + float(cf.normal_N)
-        elif len(P):
-            for c, f in zip(contacts, F):
-                normal[c.finger] = normal.get(c.finger, 0.0) + max(float(np.dot(f, c.normal)), 0.0)
+        normal = finger_normal_forces(contacts, F) if len(P) else {}
         if normal:
             self.log_scalars(None, normal_forces=normal)
         if result is not None:

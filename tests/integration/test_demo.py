@@ -129,3 +129,10 @@ def test_demo_table_matches_handgrasp_evaluate(demo_run):
         if d["epsilon"] is not None:
             assert row["epsilon"] == pytest.approx(d["epsilon"], rel=1e-3, abs=1e-6), name
         assert row["reason"].split(":")[0] == d["reason"].split(":")[0], name
+        if d["holds"]:
+            # per finger: the one normal force (grasp.finger_wrenches) and tension, table = evaluate
+            assert set(row["normal_force_N"]) == set(d["normal_forces_N"]), name
+            for f, v in d["normal_forces_N"].items():
+                assert row["normal_force_N"][f] == pytest.approx(v, rel=1e-3, abs=1e-3), (name, f)
+            for f, v in d["tension"]["tensions_N"].items():
+                assert row["finger_tension_N"][f] == pytest.approx(v, rel=1e-3, abs=1e-3), (name, f)

@@ -144,7 +144,9 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     d = DiagnosticArray()
     d.header.stamp = stamp
     d.status = [DiagnosticStatus(level=DiagnosticStatus.WARN, name="grasp", message="holds; no force closure",
-                                 values=[KeyValue(key="contacts", value="2")])]
+                                 values=[KeyValue(key="contacts", value="2"),
+                                         KeyValue(key="normal_force_index_N", value="1.5"),
+                                         KeyValue(key="normal_force_thumb_N", value="0.75")])]
     pubs[topics.VERDICT].publish(d)
     time.sleep(0.5)
     assert node.stop(timeout=30) == 0, node.log()[-3000:]
@@ -159,7 +161,10 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     org = dict(rows(df, "grasp/forces", "Arrows3D", "origins"))[t_ns]
     np.testing.assert_allclose(vec, [[0.0, 0.0, 2.0 * FORCE_SCALE_M_PER_N]], atol=1e-7)
     np.testing.assert_allclose(org + vec, P[:1], atol=1e-6)
-    assert dict(rows(df, "plots/normal_force/index", "Scalars", "scalars"))[t_ns][0] == pytest.approx(2.0)
+    # The normal forces are the verdict's (one definition, grasp.finger_wrenches), not a projection
+    # of the finger wrench (2 N along the index contact's normal) recomputed by the node.
+    assert dict(rows(df, "plots/normal_force/index", "Scalars", "scalars"))[t_ns][0] == pytest.approx(1.5)
+    assert dict(rows(df, "plots/normal_force/thumb", "Scalars", "scalars"))[t_ns][0] == pytest.approx(0.75)
     net = dict(rows(df, "grasp/net_force", "Arrows3D", "vectors"))
     assert list(net) == [t_ns]
     assert [v[0] for _, v in rows(df, "plots/cable_tension", "Scalars", "scalars")] == [12.5]
