@@ -1,4 +1,4 @@
-"""Forward kinematics, Jacobians and inverse kinematics of the hand (Pinocchio)."""
+"""Forward kinematics and Jacobians of the hand (Pinocchio), inverse kinematics (constrained FABRIK, DLS)."""
 
 from handgrasp_ros.kinematics.model import HandKinematics
 

@@ -18,9 +18,9 @@ and the old object keeps serving: the first-contact search is linear in the tria
 on the callback thread). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.ros.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
-overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are taken
-newest first (``KEEP_LAST`` 20 and a worker thread, :mod:`~handgrasp_ros.nodes.qos`); skipped stale
-ones are counted.
+overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are worked
+off in order on a worker thread (``KEEP_LAST`` 100; inputs that waited longer than
+``STAGE_MAX_AGE_S`` = 0.5 s are skipped and counted, :mod:`~handgrasp_ros.nodes.qos`).
 Nothing non-finite is published (:mod:`~handgrasp_ros.ros.output_check`).
 """
 
@@ -129,11 +129,12 @@ class ContactNode(Node):
             for r in closure.results.values():
                 if r.status == IN_COLLISION_AT_OPEN:
                     self.bad.warn_once(f"{r.finger} in collision", r.message)
+        # s_i = min(s, s_contact_i) (HandClosure.folds); a finger short of its contact keeps its
+        # incoming angles, a stopped one takes the cam's angles at its stop.
         stopped = angles.copy()
-        for f, s in folds.items():
-            stop = closure.results[f].s_stop
-            if stop is not None and s > stop:
-                stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, stop)
+        for f, s_i in closure.folds(folds).items():
+            if s_i < folds[f]:
+                stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, s_i)
         stamp = msg.header.stamp
         contacts = list(closure.contacts_at(folds))
         # A finger overlapping the object at the open hand has no accepted contact; its

@@ -18,8 +18,8 @@ open hand (contact_node sends the overlapping links' contacts): the verdict says
 ``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
 except where :mod:`~handgrasp_ros.ros.output_check` documents it; an output message that would
-is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed on a worker thread, newest first (``KEEP_LAST`` 20,
-see :mod:`~handgrasp_ros.nodes.qos`); skipped stale ones are counted.
+is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed in order on a worker thread (``KEEP_LAST`` 100; clouds that waited
+longer than 0.5 s are skipped and counted, see :mod:`~handgrasp_ros.nodes.qos`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,13 @@
-"""sensor_msgs/JointState <-> numpy, and the checks every node applies to it."""
+"""Joint angles -> ``sensor_msgs/JointState`` (:func:`make_joint_state`), and the URDF joint-limit
+check (:class:`JointLimits`) of every node that takes a joint state (kinematics_node,
+contact_node, grasp_node).
+
+Reading one is the core's: :meth:`HandKinematics.angles_from_named
+<handgrasp_ros.kinematics.model.HandKinematics.angles_from_named>` checks the names, the
+lengths and that every value is finite (``require_all=False`` for kinematics_node's partial
+updates). The limits are checked here because they are a bound on what a message may ask,
+with a round-off tolerance (:data:`LIMIT_TOLERANCE_RAD`), not part of the kinematics.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +27,7 @@ LIMIT_TOLERANCE_RAD = 1e-6
 
 
 def make_joint_state(names: Sequence[str], positions: np.ndarray, stamp, frame_id: str = "") -> JointState:
+    """A JointState of ``names`` at ``positions`` (rad), stamped ``stamp`` (builtin_interfaces/Time)."""
     msg = JointState()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
