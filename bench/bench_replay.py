@@ -26,7 +26,6 @@ from handgrasp_ros.bags import BagReader  # noqa: E402
 from handgrasp_ros.bags.compare import compare_bags  # noqa: E402
 from handgrasp_ros.tools.make_examples import (  # noqa: E402
     EXPECTED_TOPICS,
-    Proc,
     params_file,
     source_command,
     source_env,
@@ -34,6 +33,7 @@ from handgrasp_ros.tools.make_examples import (  # noqa: E402
     start_suite,
     wait_ready,
 )
+from handgrasp_ros.tools.process import NodeProcess  # noqa: E402
 
 RATES = (1, 2, 5, 10, 20, 50)
 INPUT_BAG = REPO / "msg_examples" / "bags" / "wrist_ramp"
@@ -66,7 +66,7 @@ def run(rates=RATES, work: Path | None = None) -> dict:
             try:
                 wait_ready(node, EXPECTED_TOPICS, {**procs, "bag_recorder": rec})
                 verdicts.clear()
-                player = Proc("bag_player", source_command("bag_player") + ["--ros-args", "--params-file", str(
+                player = NodeProcess("bag_player", source_command("bag_player") + ["--ros-args", "--params-file", str(
                     params_file(logs / f"player_{rate}.yaml", {"bag": str(INPUT_BAG), "rate": float(rate),
                                                                 "wait_for_subscribers": 1}))],
                     source_env(), logs / f"bag_player_{rate}.log")
