@@ -37,6 +37,7 @@ import yaml
 
 from handgrasp_ros import topics
 from handgrasp_ros.resources import node_parameters
+from handgrasp_ros.spatial import quat_from_rpy, quat_to_xyzw
 from handgrasp_ros.tools.process import NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
@@ -170,8 +171,8 @@ def _hand_made_inputs() -> dict[str, object]:
     pose.header.frame_id = topics.PALM_FRAME
     cfg = node_parameters("contact_node", REPO / "config" / "handgrasp.yaml")
     pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in cfg["position"])
-    roll = float(cfg["orientation_rpy"][0])  # rpy (roll, 0, 0) -> quaternion (x, y, z, w)
-    pose.pose.orientation.x, pose.pose.orientation.w = float(np.sin(roll / 2)), float(np.cos(roll / 2))
+    o = pose.pose.orientation  # the configured rpy as the message's (x, y, z, w) quaternion
+    o.x, o.y, o.z, o.w = quat_to_xyzw(quat_from_rpy([float(v) for v in cfg["orientation_rpy"]]))
     box = trimesh.creation.box(extents=(0.04, 0.06, 0.04))
     mesh = Mesh(vertices=[Point(x=float(a), y=float(b), z=float(c)) for a, b, c in box.vertices],
                 triangles=[MeshTriangle(vertex_indices=[int(i) for i in f]) for f in box.faces])
