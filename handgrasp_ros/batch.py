@@ -26,6 +26,7 @@ from typing import Any
 from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.spatial import quat_from_xyzw, quat_to_matrix, rpy_from_matrix
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
@@ -83,12 +84,8 @@ def random_polyhedron_jobs(seeds: Sequence[int], per_seed: int, rng_seed: int = 
     h = np.asarray(half_range, dtype=float)
 
     def uniform_rpy():
-        q = rng.normal(size=4)
-        x, y, z, w = q / np.linalg.norm(q)
-        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return [roll, pitch, yaw]
+        x, y, z, w = (float(v) for v in rng.normal(size=4))  # normalised by quat_from_xyzw
+        return list(rpy_from_matrix(quat_to_matrix(quat_from_xyzw(x, y, z, w))))
 
     jobs: list[dict[str, Any]] = []
     for seed in seeds:

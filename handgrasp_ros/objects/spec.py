@@ -47,6 +47,7 @@ from handgrasp_ros.objects.mesh_file import MESH_SUFFIXES, load_mesh
 from handgrasp_ros.objects.polyhedron import random_polyhedron
 from handgrasp_ros.objects.primitives import box, capsule, cylinder, sphere
 from handgrasp_ros.objects.ycb import load_ycb
+from handgrasp_ros.spatial import rpy_to_matrix
 
 SHAPES = ("box", "sphere", "cylinder", "capsule", "polyhedron", "mesh", "ycb")
 SPEC_KEYS = (
@@ -61,14 +62,8 @@ def pose_from_position_rpy(
     position: Sequence[float] = (0.0, 0.0, 0.0), rpy: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> np.ndarray:
     """T_palm_object (4x4) from a position (m) and roll/pitch/yaw (rad), R = Rz(y) Ry(p) Rx(r)."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     T = np.eye(4)
-    T[:3, :3] = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
+    T[:3, :3] = rpy_to_matrix(rpy)
     T[:3, 3] = [float(v) for v in position]
     return T
 
