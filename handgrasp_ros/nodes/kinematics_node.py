@@ -89,8 +89,9 @@ class JointStateMerger:
             raise JointStateRejected("repeated joint names", f"repeated joint names in {list(names)}")
         if self.limits is not None and (why := self.limits.violation(names, positions)):
             raise JointStateRejected("outside the joint limits", why)
-        idx = [self._index[n] for n in names]
-        self.angles[idx] = given[idx]
+        for n in names:
+            i = self._index[n]
+            self.angles[i] = given[i]
         return self.angles
 
 
