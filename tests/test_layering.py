@@ -54,18 +54,24 @@ def test_only_nodes_import_rclpy_and_only_nodes_ros_tools_import_messages():
     assert "nodes/grasp_node.py" in rclpy_users and "ros/contact_cloud.py" in message_users
 
 
-def test_the_core_does_not_import_the_ros_layers():
-    """Nothing outside nodes/, ros/ and tools/ imports them (the arrows point down only)."""
+#: What each layer may not import: tools -> nodes -> ros -> core, never back up.
+ABOVE = {"": ("nodes", "ros", "tools"), "ros": ("nodes", "tools"), "nodes": ("tools",)}
+
+
+def test_imports_point_down_only():
+    """The core imports none of ros/, nodes/, tools/; ros/ none of nodes/, tools/; nodes/ not tools/."""
     up = []
     for path in sorted(PACKAGE.rglob("*.py")):
-        if _layer(path) in ("nodes", "ros", "tools"):
+        layer = _layer(path)
+        forbidden = tuple(f"handgrasp_ros.{p}" for p in ABOVE.get(layer if layer in ABOVE else "", ()))
+        if layer == "tools":
             continue
         tree = ast.parse(path.read_text(), str(path))
         for node in ast.walk(tree):
             mod = node.module if isinstance(node, ast.ImportFrom) and node.level == 0 else None
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else ([mod] if mod else [])
             for n in names:
-                if n.startswith(("handgrasp_ros.nodes", "handgrasp_ros.ros", "handgrasp_ros.tools")):
+                if n.startswith(forbidden):
                     up.append(f"{path.relative_to(PACKAGE)}: {n}")
     assert up == []
 
