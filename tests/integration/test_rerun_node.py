@@ -123,8 +123,11 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     listener.wait_for_subscribers(*pubs, timeout=20)
     stamp = listener.node.get_clock().now().to_msg()
     t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-    pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
-    time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
+    # twice, 0.3 s apart: a first message can precede the reader's match of this writer (it was
+    # lost once under load ~13 on 2 cores); the same stamp, so the recording holds one time point
+    for _ in range(2):
+        pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
+        time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
     w = WrenchStamped()
     w.header.stamp = stamp
     w.wrench.force.z = 2.0
