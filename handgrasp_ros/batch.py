@@ -25,6 +25,8 @@ from typing import Any
 
 from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.spatial import quat_from_xyzw, quat_to_matrix, rpy_from_matrix
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
@@ -82,12 +84,8 @@ def random_polyhedron_jobs(seeds: Sequence[int], per_seed: int, rng_seed: int = 
     h = np.asarray(half_range, dtype=float)
 
     def uniform_rpy():
-        q = rng.normal(size=4)
-        x, y, z, w = q / np.linalg.norm(q)
-        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return [roll, pitch, yaw]
+        x, y, z, w = (float(v) for v in rng.normal(size=4))  # normalised by quat_from_xyzw
+        return list(rpy_from_matrix(quat_to_matrix(quat_from_xyzw(x, y, z, w))))
 
     jobs: list[dict[str, Any]] = []
     for seed in seeds:
@@ -117,14 +115,9 @@ def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int =
     """One flat row: the object, its pose, and the verdict fields of the evaluation."""
     r = ev.result
     t = r.tension
-    normal = {f: 0.0 for f in FINGERS}
-    palm = False
-    for cf in r.forces:
-        if cf.finger in normal:
-            normal[cf.finger] += float(cf.normal_N)
-        elif cf.finger == "palm":
-            palm = True
-    palm = palm or any(c.finger == "palm" for c in r.contacts)
+    loads = finger_loads(r)[0]
+    normal = {f: loads.get(f, 0.0) for f in FINGERS}
+    palm = any(c.finger == "palm" for c in r.contacts)
     row = _spec_columns(spec, job)
     row.update({
         "object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass),

@@ -109,7 +109,7 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     from std_msgs.msg import Float64
 
     from handgrasp_ros.contacts.contact import Contact
-    from handgrasp_ros.nodes.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
     from handgrasp_ros.viz import FORCE_SCALE_M_PER_N
     from handgrasp_ros.viz.rrd_reader import text_rows
 
@@ -123,8 +123,11 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     listener.wait_for_subscribers(*pubs, timeout=20)
     stamp = listener.node.get_clock().now().to_msg()
     t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-    pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
-    time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
+    # twice, 0.3 s apart: a first message can precede the reader's match of this writer (it was
+    # lost once under load ~13 on 2 cores); the same stamp, so the recording holds one time point
+    for _ in range(2):
+        pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
+        time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
     w = WrenchStamped()
     w.header.stamp = stamp
     w.wrench.force.z = 2.0
@@ -144,7 +147,9 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     d = DiagnosticArray()
     d.header.stamp = stamp
     d.status = [DiagnosticStatus(level=DiagnosticStatus.WARN, name="grasp", message="holds; no force closure",
-                                 values=[KeyValue(key="contacts", value="2")])]
+                                 values=[KeyValue(key="contacts", value="2"),
+                                         KeyValue(key="normal_force_index_N", value="1.5"),
+                                         KeyValue(key="normal_force_thumb_N", value="0.75")])]
     pubs[topics.VERDICT].publish(d)
     time.sleep(0.5)
     assert node.stop(timeout=30) == 0, node.log()[-3000:]
@@ -159,7 +164,10 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     org = dict(rows(df, "grasp/forces", "Arrows3D", "origins"))[t_ns]
     np.testing.assert_allclose(vec, [[0.0, 0.0, 2.0 * FORCE_SCALE_M_PER_N]], atol=1e-7)
     np.testing.assert_allclose(org + vec, P[:1], atol=1e-6)
-    assert dict(rows(df, "plots/normal_force/index", "Scalars", "scalars"))[t_ns][0] == pytest.approx(2.0)
+    # The normal forces are the verdict's (one definition, grasp.finger_wrenches), not a projection
+    # of the finger wrench (2 N along the index contact's normal) recomputed by the node.
+    assert dict(rows(df, "plots/normal_force/index", "Scalars", "scalars"))[t_ns][0] == pytest.approx(1.5)
+    assert dict(rows(df, "plots/normal_force/thumb", "Scalars", "scalars"))[t_ns][0] == pytest.approx(0.75)
     net = dict(rows(df, "grasp/net_force", "Arrows3D", "vectors"))
     assert list(net) == [t_ns]
     assert [v[0] for _, v in rows(df, "plots/cable_tension", "Scalars", "scalars")] == [12.5]
