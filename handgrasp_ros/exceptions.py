@@ -44,3 +44,7 @@ class BagError(HandgraspError):
 
 class PlanningError(HandgraspError):
     """A grasp plan was asked with a bad budget, option or perturbation."""
+
+
+class StudyError(HandgraspError):
+    """A design study that cannot run: bad variants, objects, engine or output folder."""
