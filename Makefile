@@ -13,12 +13,14 @@ PYTHON ?= $(shell for p in python3.12 $$(ls -d $$HOME/.pyenv/versions/3.12*/bin/
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt requirements-nodeps.txt setup.py handgrasp_ros/contacts/_geometry.c handgrasp_ros/grasp/_nnls.c
+$(STAMP): requirements.txt requirements-nodeps.txt requirements-ray.txt setup.py handgrasp_ros/contacts/_geometry.c handgrasp_ros/grasp/_nnls.c
 	@test -n "$(PYTHON)" || { echo "error: no Python >= 3.10 found (install python3.12 or python3)"; exit 1; }
 	@test -x $(PY) || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
 	$(PY) -m pip install --quiet --upgrade pip==25.3 setuptools==80.9.0 wheel==0.45.1
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps -r requirements-nodeps.txt
+# optional engine of handgrasp study (--engine ray), installed so the tests run it too
+	$(PY) -m pip install --quiet -r requirements-ray.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(STAMP)
 

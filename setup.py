@@ -53,7 +53,7 @@ setup(
     maintainer_email="handgrasp@example.org",
     description="Kinematics, contacts, grasp forces and cable tension of a body-powered prosthetic hand.",
     license="Apache-2.0",
-    extras_require={"test": ["pytest"]},
+    extras_require={"test": ["pytest"], "ray": ["ray==2.60.0"]},  # ray: handgrasp study --engine ray
     entry_points={
         "console_scripts": [f"{name} = {target}" for name, target in NODES.items()]
         + ["handgrasp = handgrasp_ros.cli.main:main"],

@@ -1,4 +1,4 @@
-"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ``handgrasp batch``, ``handgrasp plan``)."""
+"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ``handgrasp batch``, ``handgrasp plan``, ``handgrasp study``)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ from collections.abc import Callable, Sequence
 
 
 def _commands() -> dict[str, Callable[[Sequence[str]], int]]:
-    from handgrasp_ros.cli import evaluate, plan
+    from handgrasp_ros.cli import evaluate, plan, study
     from handgrasp_ros.hand import urdf
 
-    return {"urdf": urdf.main, "evaluate": evaluate.main, "batch": evaluate.batch_main, "plan": plan.main}
+    return {"urdf": urdf.main, "evaluate": evaluate.main, "batch": evaluate.batch_main, "plan": plan.main, "study": study.main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
