@@ -279,8 +279,9 @@ def candidate_row(task: StudyTask, plan, rank: int, cand, kin) -> dict[str, Any]
     row["contact_link"] = [c.link for c in r.contacts]
     row["contact_point_m"] = [[float(x) for x in c.point] for c in r.contacts]
     row["contact_normal"] = [[float(x) for x in c.normal] for c in r.contacts]
-    if len(r.forces) == len(r.contacts) and r.forces:
-        row["contact_force_N"] = [[float(x) for x in cf.force_N] for cf in r.forces]
+    forces = [[float(x) for x in cf.force_N] for cf in r.forces]
+    if len(forces) == len(r.contacts) and forces and all(math.isfinite(x) for f in forces for x in f):
+        row["contact_force_N"] = forces  # else null: the min-norm problem has no solution
     return row
 
 
@@ -361,19 +362,20 @@ def _prepare_out_dir(out_dir: Path, man: dict[str, Any], resume: bool) -> set[in
 
 
 # ----------------------------------------------------------------------------- engines
-def _local_pool(processes: int):
+def _mp_context():
+    """fork when this process has one thread (workers inherit the imports); a multi-threaded
+    parent (rclpy, a progress bar's monitor thread) must not fork, so it spawns."""
     fork_ok = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
-    ctx = mp.get_context("fork" if fork_ok else "spawn")
-    return ctx.Pool(processes)
+    return mp.get_context("fork" if fork_ok else "spawn")
 
 
-def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None]) -> float:
+def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> float:
     if processes <= 1 or len(tasks) <= 1:
         for t in tasks:
             on_done(run_task(t))
         return 0.0
     t0 = time.perf_counter()
-    with _local_pool(processes) as pool:
+    with ctx.Pool(processes) as pool:
         start = time.perf_counter() - t0
         for res in pool.imap_unordered(run_task, tasks, chunksize=1):
             on_done(res)
@@ -454,7 +456,10 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
     man = manifest(tasks, seed)
     written = _prepare_out_dir(out_dir, man, resume)
     todo = [t for t in tasks if t.index not in written]
+    ctx = _mp_context()  # before the progress bar starts its monitor thread
     from tqdm import tqdm
+
+    tqdm.monitor_interval = 0  # no monitor thread: a later run in this process can still fork
 
     bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="pair", desc="handgrasp study",
                disable=None if progress is None else not progress, mininterval=0.5, dynamic_ncols=True)
@@ -472,7 +477,7 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
 
     try:
         if engine == "local":
-            start_s = _run_local(todo, processes, on_done)
+            start_s = _run_local(todo, processes, on_done, ctx)
         else:
             start_s = _run_ray(todo, processes, address, on_done) if todo else 0.0
     finally:
