@@ -227,6 +227,27 @@ def _batch_figs(r):
     return f, [("2 processes / 1 process (scaling)", r["speedup_2_over_1"], "the same jobs in one process")]
 
 
+def _study(ctx) -> dict:
+    # a fresh process, as _batch (its pool forks; its Ray is started and stopped there)
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "study.json"
+        cmd = [sys.executable, "-m", "bench.bench_study", "--json-out", str(out)] + (["--quick"] if ctx["quick"] else [])
+        subprocess.run(cmd, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), check=True,
+                       stdout=subprocess.DEVNULL, timeout=1800)
+        return json.loads(out.read_text())
+
+
+def _study_figs(r):
+    f = [(f"design study ({r['pairs']} pairs, budget {r['budget']}), 1 process", "grasps/s", r["1proc_grasps_per_s"]),
+         (f"design study, every core ({r['cores']}, local)", "grasps/s", r["all_cores_grasps_per_s"])]
+    q = [("study every core / 1 process", r["all_cores_over_1proc"], "the same tasks in one process")]
+    if "ray2_grasps_per_s" in r:
+        f += [("design study, Ray 2 workers (local cluster)", "grasps/s", r["ray2_grasps_per_s"]),
+              ("Ray start-up (ray.init, local 2-CPU cluster)", "s", r["ray2_engine_start_s"])]
+        q.append(("study Ray 2 workers / local every core", r["ray2_over_all_cores"], "local engine, same tasks"))
+    return f, q
+
+
 def _reasons(ctx) -> dict:
     # a fresh process, as _batch (its pool forks)
     with tempfile.TemporaryDirectory() as d:
@@ -298,6 +319,7 @@ BENCHES: list[tuple[str, str, Callable, Callable, int, int]] = [
     ("rerun", "Rerun logging", _rerun, _rerun_figs, 1, 3),
     ("batch", "Batch evaluation (multiprocessing)", _batch, _batch_figs, 1, 1),
     ("planner", "Grasp planner vs random vs annealing (same budget)", _planner, _planner_figs, 1, 1),
+    ("study", "Design study: local engine vs Ray", _study, _study_figs, 1, 1),
     ("reasons", "Verdict reasons and solvers over random presentations", _reasons, _reasons_figs, 1, 1),
     ("cable_rate", "cable_node joint-state rate", _cable_rate, _cable_rate_figs, 1, 1),
     ("kinematics_node", "kinematics_node across processes", _kin_node, _kin_node_figs, 1, 1),

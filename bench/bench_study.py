@@ -1,0 +1,92 @@
+"""Design study throughput: ``handgrasp_ros.study`` on 1 process, every core (local) and Ray with 2 workers.
+
+Workload: 2 hand variants (``s1.0_pla``, ``s1.0_rubber`` of config/variants.yaml) x seeded random
+polyhedra (12 points, half-extents 30 x 45 x 30 mm) plus a box and a cylinder; each pair planned
+with budget 40, top 3, a hold probability of the best with 10 samples (~50 grasp evaluations, a task
+of ~0.1-0.5 s). Gravity [0, -1, 0], mu of the variant. The same tasks run
+
+1. on 1 process (no pool),
+2. on every core (``--engine local``, multiprocessing, fork),
+3. on a local Ray of 2 CPUs started for the run (``--engine ray --processes 2``),
+
+each into a fresh folder; grasps/s = grasp evaluations (searches + hold probabilities) / wall time
+of the tasks, the engine's start-up excluded (reported apart: a local Ray's ``ray.init``; the pool's
+fork). The rows of every engine are checked equal to the 1-process rows.
+
+``python -m bench.bench_study [--quick] [--json-out FILE]``; :func:`run` returns a dict.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from handgrasp_ros.evaluation import GraspSettings  # noqa: E402
+from handgrasp_ros.hand.variants import load_variants  # noqa: E402
+from handgrasp_ros.planning import PlanOptions  # noqa: E402
+from handgrasp_ros.study import make_tasks, read_rows, run_study  # noqa: E402
+
+SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+OPTIONS = PlanOptions(top=3, robust_top=1, robust_samples=10)
+BUDGET = 40
+
+
+def tasks(n_polyhedra: int):
+    variants = [v for v in load_variants() if v.name in ("s1.0_pla", "s1.0_rubber")]
+    objects = [f"polyhedron:seed={i},scale=0.03x0.045x0.03" for i in range(n_polyhedra)]
+    objects += ["box:size=0.03x0.05x0.03", "cylinder:radius=0.02,length=0.08"]
+    return make_tasks(variants, objects, SETTINGS, BUDGET, OPTIONS)
+
+
+def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True) -> dict:
+    n = n_polyhedra or (6 if quick else 20)
+    ts = tasks(n)
+    out: dict = {"cores": os.cpu_count(), "pairs": len(ts), "budget": BUDGET,
+                 "load_start": os.getloadavg()[0]}
+    engines = [("1proc", {"engine": "local", "processes": 1}),
+               ("all_cores", {"engine": "local", "processes": os.cpu_count() or 1})]
+    if ray:
+        try:
+            import ray as _  # noqa: F401
+            engines.append(("ray2", {"engine": "ray", "processes": 2}))
+        except ImportError:
+            out["ray"] = "not installed (pip install -r requirements-ray.txt)"
+    tables = {}
+    with tempfile.TemporaryDirectory() as d:
+        for name, kw in engines:
+            t0 = time.perf_counter()
+            r = run_study(ts, Path(d) / name, progress=False, figure=False, **kw)
+            out[f"{name}_total_s"] = time.perf_counter() - t0
+            out[f"{name}_grasps_per_s"] = r.grasps_per_s
+            out[f"{name}_tasks_s"] = r.wall_s
+            out[f"{name}_engine_start_s"] = r.engine_start_s
+            out["evaluations"] = r.evaluations
+            out["rows"] = r.rows
+            tables[name] = read_rows(r.paths["dataset"])
+    base = tables["1proc"]
+    out["rows_equal"] = {k: bool(t.equals(base)) for k, t in tables.items() if k != "1proc"}
+    out["all_cores_over_1proc"] = out["all_cores_grasps_per_s"] / out["1proc_grasps_per_s"]
+    if "ray2_grasps_per_s" in out:
+        out["ray2_over_all_cores"] = out["ray2_grasps_per_s"] / out["all_cores_grasps_per_s"]
+    out["load_end"] = os.getloadavg()[0]
+    return out
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--no-ray", action="store_true", help="skip the Ray engine")
+    ap.add_argument("--json-out", type=Path, help="also write the result dict to this file")
+    a = ap.parse_args()
+    res = run(quick=a.quick, ray=not a.no_ray)
+    if a.json_out:
+        a.json_out.write_text(json.dumps(res))
+    print(json.dumps(res, indent=1))
