@@ -9,7 +9,7 @@ of ~0.1-0.5 s). Gravity [0, -1, 0], mu of the variant. The same tasks run
 2. on every core (``--engine local``, multiprocessing, fork),
 3. on a local Ray of 2 CPUs started for the run (``--engine ray --processes 2``),
 
-each into a fresh folder; grasps/s = grasp evaluations (searches + hold probabilities) / wall time
+each into a fresh folder, in ``--repeats`` rounds (3) with the order rotated; grasps/s = grasp evaluations (searches + hold probabilities) / wall time
 of the tasks, the engine's start-up excluded (reported apart: a local Ray's ``ray.init``; the pool's
 fork). The rows of every engine are checked equal to the 1-process rows.
 
@@ -23,7 +23,6 @@ import json
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,10 +45,14 @@ def tasks(n_polyhedra: int):
     return make_tasks(variants, objects, SETTINGS, BUDGET, OPTIONS)
 
 
-def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True) -> dict:
+def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, repeats: int = 1) -> dict:
+    """Each repeat runs every engine once, the order rotated between repeats (a shared machine's
+    load drifts); figures are medians over the repeats, ratios the medians of per-repeat ratios."""
+    import statistics
+
     n = n_polyhedra or (6 if quick else 20)
     ts = tasks(n)
-    out: dict = {"cores": os.cpu_count(), "pairs": len(ts), "budget": BUDGET,
+    out: dict = {"cores": os.cpu_count(), "pairs": len(ts), "budget": BUDGET, "repeats": repeats,
                  "load_start": os.getloadavg()[0]}
     engines = [("1proc", {"engine": "local", "processes": 1}),
                ("all_cores", {"engine": "local", "processes": os.cpu_count() or 1})]
@@ -59,23 +62,27 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True) -
             engines.append(("ray2", {"engine": "ray", "processes": 2}))
         except ImportError:
             out["ray"] = "not installed (pip install -r requirements-ray.txt)"
-    tables = {}
+    tables: dict = {}
+    per: dict = {}
     with tempfile.TemporaryDirectory() as d:
-        for name, kw in engines:
-            t0 = time.perf_counter()
-            r = run_study(ts, Path(d) / name, progress=False, figure=False, **kw)
-            out[f"{name}_total_s"] = time.perf_counter() - t0
-            out[f"{name}_grasps_per_s"] = r.grasps_per_s
-            out[f"{name}_tasks_s"] = r.wall_s
-            out[f"{name}_engine_start_s"] = r.engine_start_s
-            out["evaluations"] = r.evaluations
-            out["rows"] = r.rows
-            tables[name] = read_rows(r.paths["dataset"])
+        for rep in range(repeats):
+            order = engines[rep % len(engines):] + engines[: rep % len(engines)]
+            for name, kw in order:
+                r = run_study(ts, Path(d) / f"{name}_{rep}", progress=False, figure=False, **kw)
+                for key, val in (("grasps_per_s", r.grasps_per_s), ("tasks_s", r.wall_s),
+                                 ("engine_start_s", r.engine_start_s), ("load", os.getloadavg()[0])):
+                    per.setdefault(f"{name}_{key}", []).append(val)
+                out["evaluations"], out["rows"] = r.evaluations, r.rows
+                tables.setdefault(name, read_rows(r.paths["dataset"]))
+    for key, vals in per.items():
+        out[key] = statistics.median(vals)
+        out[key + "_all"] = vals
     base = tables["1proc"]
     out["rows_equal"] = {k: bool(t.equals(base)) for k, t in tables.items() if k != "1proc"}
-    out["all_cores_over_1proc"] = out["all_cores_grasps_per_s"] / out["1proc_grasps_per_s"]
-    if "ray2_grasps_per_s" in out:
-        out["ray2_over_all_cores"] = out["ray2_grasps_per_s"] / out["all_cores_grasps_per_s"]
+    g = {k: per[f"{k}_grasps_per_s"] for k, _ in engines}
+    out["all_cores_over_1proc"] = statistics.median(a / b for a, b in zip(g["all_cores"], g["1proc"]))
+    if "ray2" in g:
+        out["ray2_over_all_cores"] = statistics.median(a / b for a, b in zip(g["ray2"], g["all_cores"]))
     out["load_end"] = os.getloadavg()[0]
     return out
 
@@ -84,9 +91,10 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-ray", action="store_true", help="skip the Ray engine")
+    ap.add_argument("--repeats", type=int, default=3, help="rounds of every engine (default 3)")
     ap.add_argument("--json-out", type=Path, help="also write the result dict to this file")
     a = ap.parse_args()
-    res = run(quick=a.quick, ray=not a.no_ray)
+    res = run(quick=a.quick, ray=not a.no_ray, repeats=a.repeats)
     if a.json_out:
         a.json_out.write_text(json.dumps(res))
     print(json.dumps(res, indent=1))

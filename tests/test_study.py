@@ -247,6 +247,7 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(reference, study_dir):
     (["box:size=0.03x0.05x0.03", "--engine", "local", "--address", "1.2.3.4:6379"], "--address needs --engine ray"),
     (["box:size=0.03x0.05x0.03", "--budget", "0"], "--budget must be >= 1"),
     (["box:size=0.03x0.05x0.03", "--variants", "/nonexistent/variants.yaml"], "cannot read variants file"),
+    (["/nonexistent/cup.stl"], "object '/nonexistent/cup.stl'"),
 ])
 def test_cli_bad_input_is_one_line(args, message, tmp_path):
     res = _cli(*args, "--out", str(tmp_path / "o"))

@@ -133,6 +133,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                                         ("mesh_scale", args.mesh_scale)) if v is not None}
         tasks = make_tasks(variants, objects, settings, args.budget, options, seed=args.seed,
                            ycb_root=args.ycb_root, base_dir=Path.cwd(), overrides=overrides)
+        from handgrasp_ros.objects.spec import load_object
+
+        for t in tasks[: len(objects)]:  # a bad mesh file or field: one line now, not from a worker later
+            try:
+                load_object(t.spec, base_dir=Path.cwd())
+            except HandgraspError as e:
+                raise StudyError(f"object {t.object_spec!r}: {e}") from None
         result = run_study(tasks, args.out, engine=args.engine, processes=args.processes, address=args.address,
                            resume=args.resume, seed=args.seed, progress=args.progress, figure=not args.no_figure)
     except HandgraspError as e:
