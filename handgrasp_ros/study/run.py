@@ -209,6 +209,27 @@ def run_task(task: StudyTask) -> tuple[int, list[dict[str, Any]], int]:
     return task.index, rows, plan.evaluations + plan.robust_evaluations
 
 
+_THREADS_LIMITED = False
+
+
+def worker_task(task: StudyTask) -> tuple[int, list[dict[str, Any]], int]:
+    """:func:`run_task` in a worker process of an engine: first limits the process' BLAS and
+    OpenMP pools to one thread (once per process). A worker is one task on one core; numpy's and
+    scipy's OpenBLAS and the OpenMP runtime would otherwise start a thread per core in every
+    worker and oversubscribe the cores (Ray sets ``OMP_NUM_THREADS=1`` in its workers for the
+    same reason; a fork of a process that imported numpy can only be limited at run time)."""
+    global _THREADS_LIMITED
+    if not _THREADS_LIMITED:
+        try:
+            from threadpoolctl import threadpool_limits
+
+            threadpool_limits(limits=1)
+        except ImportError:  # an optional speed-up: the rows are the same without it
+            pass
+        _THREADS_LIMITED = True
+    return run_task(task)
+
+
 def _fin(x: Any) -> float | None:
     """A finite float, else None (null in the dataset)."""
     if x is None:
@@ -377,7 +398,7 @@ def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple]
     t0 = time.perf_counter()
     with ctx.Pool(processes) as pool:
         start = time.perf_counter() - t0
-        for res in pool.imap_unordered(run_task, tasks, chunksize=1):
+        for res in pool.imap_unordered(worker_task, tasks, chunksize=1):
             on_done(res)
     return start
 
@@ -404,7 +425,7 @@ def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
 def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_done: Callable[[tuple], None]) -> float:
     ray, started, start_s = start_ray(address, processes)
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
+        remote = ray.remote(num_cpus=1, max_retries=0)(worker_task)
         pending = [remote.remote(t) for t in tasks]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
