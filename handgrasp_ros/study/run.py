@@ -47,6 +47,9 @@ DATASET = "grasps.parquet"
 CARD = "dataset.json"
 SUMMARY = "summary.csv"
 FIGURE = "study.png"
+#: ray.init of a local Ray waits 30 s (fixed in Ray) for its raylet to register; on an overloaded
+#: machine that can pass, so a local start is tried this many times.
+RAY_START_ATTEMPTS = 3
 
 
 @dataclass(frozen=True)
@@ -416,9 +419,18 @@ def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
     if started:
         kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
         if address:
-            ray.init(address=address, **kw)
+            kw["address"] = address
         else:
-            ray.init(num_cpus=num_cpus, **kw)
+            kw["num_cpus"] = num_cpus
+        for attempt in range(1, RAY_START_ATTEMPTS + 1):
+            try:
+                ray.init(**kw)
+                break
+            except Exception as e:  # noqa: BLE001 - ray.init raises plain Exception on a start-up timeout
+                ray.shutdown()  # stops what the failed attempt started
+                if attempt == RAY_START_ATTEMPTS:
+                    raise StudyError(f"Ray did not start ({RAY_START_ATTEMPTS} attempts): "
+                                     f"{str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
     return ray, started, time.perf_counter() - t0
 
 
