@@ -223,7 +223,7 @@ def test_every_params_file_loads_in_rcl(repo):
     import rclpy
 
     for f in sorted((repo / "config").glob("*.yaml")):
-        if f.name in ("raptor_hand.yaml", "demo.yaml"):
+        if f.name in ("raptor_hand.yaml", "demo.yaml", "variants.yaml"):
             continue  # not params files
         ctx = rclpy.Context()
         rclpy.init(args=["--ros-args", "--params-file", str(f)], context=ctx)
