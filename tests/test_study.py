@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import yaml
 
+from handgrasp_ros.cli.study import main as study_main
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import ConfigError, StudyError
 from handgrasp_ros.hand.config import load_hand_config
@@ -249,15 +250,16 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(reference, study_dir):
     (["box:size=0.03x0.05x0.03", "--variants", "/nonexistent/variants.yaml"], "cannot read variants file"),
     (["/nonexistent/cup.stl"], "object '/nonexistent/cup.stl'"),
 ])
-def test_cli_bad_input_is_one_line(args, message, tmp_path):
-    res = _cli(*args, "--out", str(tmp_path / "o"))
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
+def test_cli_bad_input_is_one_line(args, message, tmp_path, capsys):
+    assert study_main([*args, "--out", str(tmp_path / "o")]) == 2  # the CLI's main, in this process
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and lines[0].startswith("handgrasp study: error:")
+    assert not (tmp_path / "o").exists()  # refused before anything is written
 
 
 def test_cli_names_the_bad_field_of_a_variants_file(tmp_path):
     vfile = _variants_file(tmp_path, {"ok": {}, "bad": {"scale": 1.2, "friction": 0.8}})
-    res = _cli("box:size=0.03x0.05x0.03", "--variants", str(vfile), "--out", str(tmp_path / "o"))
+    res = _cli("box:size=0.03x0.05x0.03", "--variants", str(vfile), "--out", str(tmp_path / "o"))  # a real process
     assert res.returncode == 2 and "unknown field 'variants.bad.friction'" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
