@@ -197,6 +197,20 @@ def test_ray_engine_gives_the_same_rows(reference, tasks, study_dir):
     assert read_rows(r.paths["dataset"]).equals(reference[1])
 
 
+def test_ray_address_runs_on_an_existing_cluster(reference, study_dir):
+    """--address: the CLI (its own process) joins a 2-CPU Ray cluster this test started."""
+    ray = pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
+    info = ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+    try:
+        out = study_dir / "ray_address"
+        res = _cli(*OBJECTS, "--variants", str(_variants_file(study_dir)), "--out", str(out), "--engine", "ray",
+                   "--address", info.address_info["gcs_address"], *CLI_ARGS)
+        assert res.returncode == 0, res.stderr
+    finally:
+        ray.shutdown()
+    assert read_rows(out / "grasps.parquet").equals(reference[1])
+
+
 def test_a_folder_of_another_study_is_refused(reference, tasks, study_dir):
     with pytest.raises(StudyError, match="already holds a study"):
         run_study(tasks, study_dir / "one", processes=1, progress=False)
