@@ -57,6 +57,10 @@ def run(n: int = 600, profile: str | None = None) -> dict:
     nodes = {"cable_node": CableNode(), "contact_node": ContactNode(), "grasp_node": GraspNode(),
              "kinematics_node": KinematicsNode()}
     cable, contact, grasp, kin = (nodes[k] for k in ("cable_node", "contact_node", "grasp_node", "kinematics_node"))
+    # The two stages work off their inputs on a thread of their own (nodes/input_queue.py); here
+    # each input is processed in the callback that took it, so its time is the stage's cost per input.
+    contact.queue.put = contact._process_joint_state  # type: ignore[method-assign]
+    grasp.queue.put = lambda item: grasp._analyse(*item)  # type: ignore[method-assign]
     captured: dict[str, list] = {}
 
     def tap(node, attr, key):
