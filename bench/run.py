@@ -28,11 +28,12 @@ import tempfile
 import time
 import traceback
 from collections.abc import Callable
-from importlib import metadata
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+
+from handgrasp_ros.resources import installed_versions  # noqa: E402  (after the path set-up)
 
 RESULTS = REPO / "bench" / "results.json"
 REPORT = REPO / "BENCHMARKS.md"
@@ -350,14 +351,8 @@ HOTSPOTS = [
 
 # ------------------------------------------------------------------------------ machine
 def _versions() -> dict:
-    out = {"python": platform.python_version()}
-    for dist in ("numpy", "scipy", "pin", "python-fcl", "coal", "osqp", "clarabel", "trimesh", "rerun-sdk", "rosbags",
-                 "ros-jazzy-rclpy", "ros-jazzy-rmw-fastrtps-cpp"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            pass
-    return out
+    return installed_versions(("numpy", "scipy", "pin", "python-fcl", "coal", "osqp", "clarabel", "trimesh",
+                               "rerun-sdk", "rosbags", "ros-jazzy-rclpy", "ros-jazzy-rmw-fastrtps-cpp"))
 
 
 def _machine() -> dict:

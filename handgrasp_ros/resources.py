@@ -7,6 +7,21 @@ from pathlib import Path
 _SRC_ROOT = Path(__file__).resolve().parents[1]
 
 
+def installed_versions(dists: tuple[str, ...]) -> dict[str, str]:
+    """``{"python": ..., dist: version}`` of the installed distributions among ``dists``
+    (those not installed are left out): for dataset cards and benchmark records."""
+    import platform
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for dist in dists:
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
 def share_dir() -> Path:
     """The folder holding ``config/``, ``urdf/``, ``msg_examples/`` and ``data/``.
 

@@ -89,14 +89,20 @@ class Progress:
             print(f"handgrasp plan: {self.name}: {done}/{total} evaluations", file=sys.stderr, flush=True)
 
 
+def check_robustness_args(args: argparse.Namespace) -> None:
+    """The presentation noise of the hold probability (--sigma-position m, --sigma-rotation rad,
+    --sigma-mu) must be finite and >= 0; HandgraspError naming the option otherwise."""
+    for name in ("sigma_position", "sigma_rotation", "sigma_mu"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v >= 0):
+            raise HandgraspError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         _check(args)
-        for name in ("sigma_position", "sigma_rotation", "sigma_mu"):
-            v = getattr(args, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise HandgraspError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+        check_robustness_args(args)
         if args.budget < 1:
             raise HandgraspError(f"--budget must be >= 1 evaluation, got {args.budget}")
         from handgrasp_ros.evaluation import GraspSettings

@@ -20,12 +20,12 @@ one line on stderr for bad input, 130 when interrupted (``--resume`` finishes it
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from handgrasp_ros.cli.evaluate import _check, add_grasp_options
+from handgrasp_ros.cli.plan import check_robustness_args
 from handgrasp_ros.exceptions import HandgraspError, StudyError
 
 #: Default search budget per pair (grasp evaluations).
@@ -85,10 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         _check(args)
-        for name in ("sigma_position", "sigma_rotation", "sigma_mu"):
-            v = getattr(args, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise StudyError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
+        check_robustness_args(args)
         for name, least in (("budget", 1), ("top", 1), ("robust_top", 0), ("robust_samples", 1)):
             if getattr(args, name) < least:
                 raise StudyError(f"--{name.replace('_', '-')} must be >= {least}, got {getattr(args, name)}")

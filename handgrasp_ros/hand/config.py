@@ -140,15 +140,20 @@ def load_hand_config(path: str | Path | None = None) -> HandConfig:
 
         path = default_hand_config()
     path = Path(path)
+    return parse_hand_config(read_yaml(path, "hand config"), source=path)
+
+
+def read_yaml(path: Path, what: str) -> Any:
+    """The parsed YAML file ``path``; ConfigError naming ``what`` and the file when it cannot be
+    read or parsed."""
     try:
         text = path.read_text()
     except OSError as e:
-        raise ConfigError(f"cannot read hand config {path}: {e.strerror}") from None
+        raise ConfigError(f"cannot read {what} {path}: {e.strerror}") from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {str(e).splitlines()[0]}") from None
-    return parse_hand_config(data, source=path)
 
 
 def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:

@@ -35,10 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from handgrasp_ros.exceptions import ConfigError
-from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, parse_hand_config
+from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, parse_hand_config, read_yaml
 
 #: Fields a variant may set.
 VARIANT_FIELDS: tuple[str, ...] = ("scale", "mu", "full_fold_excursion", "link_lengths", "cam_multipliers",
@@ -212,11 +210,9 @@ def parse_variants(data: Any, source: Path | None = None) -> list[HandVariant]:
     else:
         raise ConfigError(f"{where}field 'base' must be the path of a hand config, got {base!r}")
     try:
-        base_data = yaml.safe_load(base_path.read_text())
-    except OSError as e:
-        raise ConfigError(f"{where}field 'base': cannot read hand config {base_path}: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{where}field 'base': {base_path} is not valid YAML: {str(e).splitlines()[0]}") from None
+        base_data = read_yaml(base_path, "hand config")
+    except ConfigError as e:
+        raise ConfigError(f"{where}field 'base': {e}") from None
     if not isinstance(base_data, Mapping):
         raise ConfigError(f"{where}field 'base': {base_path} is not a hand description")
     parse_hand_config(base_data, source=base_path)  # the base itself is valid
@@ -241,15 +237,7 @@ def load_variants(path: str | Path | None = None) -> list[HandVariant]:
 
         path = share_dir() / "config" / "variants.yaml"
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ConfigError(f"cannot read variants file {path}: {e.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {str(e).splitlines()[0]}") from None
-    return parse_variants(data, source=path)
+    return parse_variants(read_yaml(path, "variants file"), source=path)
 
 
 __all__ = ["HandVariant", "VARIANT_FIELDS", "load_variants", "make_variant", "parse_variants"]

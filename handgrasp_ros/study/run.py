@@ -26,7 +26,6 @@ import json
 import math
 import multiprocessing as mp
 import os
-import platform
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -39,6 +38,7 @@ from handgrasp_ros.exceptions import HandgraspError, StudyError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.hand.variants import HandVariant
 from handgrasp_ros.planning.planner import PlanOptions
+from handgrasp_ros.resources import installed_versions
 from handgrasp_ros.study.columns import COLUMN_NAMES, FINGERS
 
 ENGINES = ("local", "ray")
@@ -526,16 +526,8 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
 
 def versions() -> dict[str, str]:
     """Versions of the packages the rows depend on (for the card)."""
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for dist in ("handgrasp_ros", "numpy", "scipy", "pin", "coal", "python-fcl", "trimesh", "osqp", "clarabel",
-                 "pyarrow", "ray"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            continue
-    return out
+    return installed_versions(("handgrasp_ros", "numpy", "scipy", "pin", "coal", "python-fcl", "trimesh", "osqp",
+                               "clarabel", "pyarrow", "ray"))
 
 
 __all__ = ["ENGINES", "StudyResult", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
