@@ -11,9 +11,13 @@ Reports per node: RSS at the start of the drive and at the end, the growth, and 
 the second half of the run (start-up allocations, allocator arenas and caches filling up are
 over by then: a leak keeps growing there); the verdict lag (wrist angle published -> its
 verdict received, ms) percentiles; the fraction of inputs that got a verdict; the recording's
-size. Target: growth < 1 MB for the pipeline nodes.
+size. Target: growth < 1 MB for every node.
 
-``python -m bench.bench_soak [--minutes 10] [--rate 100] [--sample 10] [--json out.json]``;
+``--compare-footer`` runs a second rerun_node alongside (node name ``rerun_node_footer``,
+``rrd_footer:=true``, its own file): the same input, with and without Rerun's in-memory chunk
+manifest, side by side under the same load.
+
+``python -m bench.bench_soak [--minutes 10] [--rate 100] [--sample 10] [--compare-footer] [--json out.json]``;
 :func:`run` returns a dict. Set ROS_DOMAIN_ID to a domain of your own.
 """
 
@@ -72,21 +76,33 @@ def _growth(series: list[tuple[float, int, int]]) -> dict:
             "slope_second_half_kB_per_min": slope * 60 / 1e3, "rss_peak_MB": rss.max() / MB}
 
 
-def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, install: Path | None = None,
-        rerun: bool = True) -> dict:
+def _start_rerun_node(install: Path, rrd: Path, name: str = "rerun_node", *params: str):
+    """rerun_node saving ``rrd``, as node ``name`` (a second one is renamed), with ``params`` (name:=value)."""
     from tests.integration.ros_harness import NodeProcess, install_env
+
+    exe = install / "handgrasp_ros" / "lib" / "handgrasp_ros" / "rerun_node"
+    args = [str(exe), "--ros-args", "-r", f"__node:={name}"]
+    for p in (f"save:={rrd}", *params):
+        args += ["-p", p]
+    return NodeProcess(name, args, install_env(install), install.parent / f"{name}-{time.monotonic_ns()}.log")
+
+
+def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, install: Path | None = None,
+        rerun: bool = True, compare_footer: bool = False) -> dict:
 
     seconds = minutes * 60.0
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         install = install or build(tmp / "ws")
         pipe = Pipeline(install, NODES)
-        rrd = tmp / "soak.rrd"
+        rrd, rrd_footer = tmp / "soak.rrd", tmp / "soak_footer.rrd"
         procs = dict(pipe.procs)
         try:
             if rerun:
-                procs["rerun_node"] = NodeProcess.start(install, "rerun_node", install_env(install),
-                                                        [f"save:={rrd}"]).wait_started()
+                procs["rerun_node"] = _start_rerun_node(install, rrd).wait_started()
+                if compare_footer:
+                    procs["rerun_node_footer"] = _start_rerun_node(
+                        install, rrd_footer, "rerun_node_footer", "rrd_footer:=true").wait_started()
             pipe.wait_ready()
             time.sleep(1.0)
             load_start = os.getloadavg()
@@ -100,9 +116,10 @@ def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, i
             load_end = os.getloadavg()
             alive = {n: p.alive() for n, p in procs.items()}
         finally:
-            rerun_code = procs["rerun_node"].stop(60) if "rerun_node" in procs else None
+            rerun_codes = {n: procs[n].stop(60) for n in ("rerun_node", "rerun_node_footer") if n in procs}
             codes = pipe.close()
         rrd_MB = rrd.stat().st_size / MB if rrd.exists() else 0.0
+        rrd_footer_MB = rrd_footer.stat().st_size / MB if rrd_footer.exists() else None
     lag = r.latency_ms("/grasp/verdict")
     got = lag[np.isfinite(lag)]
     pct = {f"p{q}": float(np.percentile(got, q)) if got.size else math.nan for q in (50, 90, 99, 99.9)}
@@ -110,11 +127,12 @@ def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, i
     return {
         "minutes": minutes, "rate_hz": rate_hz, "inputs": r.n, "rerun_node": rerun,
         "memory": {n: _growth(s) for n, s in sampler.series.items()},
+        "rss_series_MB": {n: [(round(t, 1), round(rss / MB, 2)) for t, rss, _ in s] for n, s in sampler.series.items()},
         "verdict_lag_ms": {**pct, "max": float(got.max()) if got.size else math.nan},
         "fraction_with_verdict": got.size / r.n,
         "stages": {k: {"in": v["in"], "out": v["out"]} for k, v in st.items()},
-        "recording_MB": rrd_MB, "alive_at_end": alive,
-        "exit_codes": {**codes, **({"rerun_node": rerun_code} if rerun else {})},
+        "recording_MB": rrd_MB, "recording_with_footer_MB": rrd_footer_MB, "alive_at_end": alive,
+        "exit_codes": {**codes, **rerun_codes},
         "loadavg_start": load_start, "loadavg_end": load_end, "send_late_ms_p99": r.send_late_ms_p99,
     }
 
@@ -125,15 +143,17 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=100.0, help="input rate, Hz")
     ap.add_argument("--sample", type=float, default=10.0, help="seconds between memory samples")
     ap.add_argument("--no-rerun", action="store_true", help="without rerun_node")
+    ap.add_argument("--compare-footer", action="store_true",
+                    help="a second rerun_node with rrd_footer:=true alongside (rerun_node_footer)")
     ap.add_argument("--json", type=Path, help="also write the result here")
     a = ap.parse_args()
-    res = run(a.minutes, a.rate, a.sample, rerun=not a.no_rerun)
+    res = run(a.minutes, a.rate, a.sample, rerun=not a.no_rerun, compare_footer=a.compare_footer)
     print(f"soak: {res['minutes']:g} min at {res['rate_hz']:g} Hz, {res['inputs']} inputs, "
           f"load {res['loadavg_start'][0]:.2f} -> {res['loadavg_end'][0]:.2f}")
-    print(f"{'node':>16} {'RSS start MB':>13} {'RSS end MB':>11} {'growth MB':>10} {'anon growth':>12} "
+    print(f"{'node':>17} {'RSS start MB':>13} {'RSS end MB':>11} {'growth MB':>10} {'anon growth':>12} "
           f"{'2nd half MB':>12} {'kB/min 2nd half':>16}")
     for n, m in res["memory"].items():
-        print(f"{n:>16} {m['rss_start_MB']:13.1f} {m['rss_end_MB']:11.1f} {m['growth_MB']:10.2f} "
+        print(f"{n:>17} {m['rss_start_MB']:13.1f} {m['rss_end_MB']:11.1f} {m['growth_MB']:10.2f} "
               f"{m['anon_growth_MB']:12.2f} {m['growth_second_half_MB']:12.2f} "
               f"{m['slope_second_half_kB_per_min']:16.1f}")
     lag = res["verdict_lag_ms"]
@@ -141,7 +161,9 @@ def main() -> None:
           f"p99.9 {lag['p99.9']:.1f}, max {lag['max']:.1f}; "
           f"inputs with a verdict {100 * res['fraction_with_verdict']:.2f} %")
     print("stages (in/out): " + ", ".join(f"{k} {v['in']}/{v['out']}" for k, v in res["stages"].items()))
-    print(f"recording {res['recording_MB']:.1f} MB; alive at the end {res['alive_at_end']}; "
+    footer = res["recording_with_footer_MB"]
+    print(f"recording {res['recording_MB']:.1f} MB" + (f" (with footer {footer:.1f} MB)" if footer else "")
+          + f"; alive at the end {res['alive_at_end']}; "
           f"exit codes {res['exit_codes']}")
     if a.json:
         a.json.write_text(json.dumps(res, indent=1))

@@ -78,6 +78,7 @@ grasp_planner_node:
 rerun_node:
   ros__parameters:
     save: ""                 # .rrd file to write; empty: stream (connect) or serve a web viewer
+    rrd_footer: false        # true: chunk manifest at the end of the .rrd (held in memory until exit: grows)
     connect: ""              # URL of a running Rerun viewer / proxy
     grpc_port: 9876          # served viewer (0: a free port)
     web_port: 9090

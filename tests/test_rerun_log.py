@@ -177,3 +177,18 @@ def test_memory_sink_and_time_helpers():
     assert time_ns(_Stamp(T0_NS)) == T0_NS
     with pytest.raises(ValueError):
         GraspRecorder(save="x.rrd", memory=True)
+
+
+def test_footer_is_optional_and_a_file_without_it_reads_back(tmp_path, kin):
+    """footer=False (rerun_node's default: Rerun's file sink holds the footer's chunk manifest in
+    memory until the file closes) writes no footer; the file is still a complete recording."""
+    a = kin.angles_from_folds(0.5)
+    for footer in (True, False):
+        path = tmp_path / f"footer_{footer}.rrd"
+        with GraspRecorder(kin.config, save=path, kinematics=kin, footer=footer) as rec:
+            for i in range(3):
+                rec.log_hand(Nanos(T0_NS + i * DT_NS), a)
+        assert (b"RRF2FOOT" in path.read_bytes()[-64:]) is footer
+        tips = dict(rows(read_rrd(path), "hand/fingertips", "Points3D", "positions"))
+        assert sorted(tips) == [T0_NS + i * DT_NS for i in range(3)]
+        np.testing.assert_allclose(tips[T0_NS], kin.fingertip_positions(a), atol=1e-6)

@@ -12,7 +12,11 @@ The hand is drawn from ``/hand/joint_states`` until the first ``/grasp/joint_sta
 (the configuration with fingers stopped at the object), then from that topic only. The
 ``time`` timeline follows message stamps; unstamped messages (Float64) get the node clock.
 
-Parameters: ``save`` (path of an .rrd to write; empty: no file), ``connect`` (URL of a
+Parameters: ``save`` (path of an .rrd to write; empty: no file), ``rrd_footer`` (false: the
+file has no chunk manifest at its end, so the node's memory stays flat however long it records;
+true: Rerun's file sink keeps that manifest in memory until the node stops, ~0.3 KB per chunk,
+a few hundred chunks per second: for short recordings that want fast random access; ``rerun rrd
+optimize`` adds a footer to a finished file too), ``connect`` (URL of a
 running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 127.0.0.1 on
 ``grpc_port``/``web_port`` (0: free ports); ``hand_config``; ``mu`` and ``cone_facets``
 (friction cones drawn at contacts, as the grasp node's); the shared object parameters of
@@ -76,6 +80,8 @@ _SINK = "the recording (file, viewer connection or served viewer) is opened at s
 #: ``object_source`` (:class:`ObjectInput`).
 PARAMETERS = (
     Param("save", "", "path of an .rrd recording to write; empty: no file", read_only=_SINK),
+    Param("rrd_footer", False, "end the .rrd with Rerun's chunk manifest (held in memory until the node stops: "
+          "grows with the recording; false keeps memory flat)", read_only=_SINK),
     Param("connect", "", "URL of a running Rerun viewer / proxy; empty: serve one", read_only=_SINK),
     Param("grpc_port", 9876, "port of the served viewer's gRPC proxy (0: a free port)", low=0, high=65535,
           read_only=_SINK),
@@ -113,8 +119,9 @@ class RerunNode(Node):
         save = str(self.params["save"] or "")
         connect = str(self.params["connect"] or "")
         if save:
-            self.recorder = GraspRecorder(kinematics=self.kin, save=save)
-            where = f"writing {save}"
+            footer = bool(self.params["rrd_footer"])
+            self.recorder = GraspRecorder(kinematics=self.kin, save=save, footer=footer)
+            where = f"writing {save} ({'with' if footer else 'without'} a chunk manifest footer)"
         elif connect:
             self.recorder = GraspRecorder(kinematics=self.kin, connect=connect)
             where = f"streaming to {connect}"

@@ -63,6 +63,15 @@ command-line server bound to 127.0.0.1 (``rerun --serve-web --bind 127.0.0.1``: 
 a web viewer at ``http://127.0.0.1:<web_port>``) and streams to it. The SDK's own
 ``serve_grpc``/``serve_web_viewer`` listen on 0.0.0.0 in Rerun 0.41 and are not used.
 ``memory=True`` keeps the data in memory (benchmarks). Call :meth:`close` to flush.
+
+Memory of a long recording: with ``footer=True`` (default) a saved ``.rrd`` ends in Rerun's
+footer, a manifest of every chunk for random access; Rerun's file sink keeps that manifest in
+memory until the file is closed, so the process grows with every chunk logged (measured with
+Rerun 0.41: +86 MB per 300,000 chunks, ``python -m bench.bench_rerun_memory``; rerun_node sends
+a few hundred chunks per second). ``footer=False`` writes the same chunks without it (a valid
+``.rrd``: the viewer and :func:`~handgrasp_ros.viz.rrd_reader.read_rrd` read it; ``rerun rrd
+optimize`` adds a footer afterwards) and the sink's memory stays flat. A node that records for
+hours uses ``footer=False``.
 """
 
 from __future__ import annotations
@@ -210,6 +219,9 @@ class GraspRecorder:
         kinematics: a :class:`HandKinematics` to reuse (default: built from ``config``).
         batch_frames: hand frames buffered per ``send_columns`` (1: send each frame at once).
             A live caller should also call :meth:`flush_hand` on a timer (rerun_node: 10 Hz).
+        footer: with ``save``, end the file with Rerun's chunk manifest (random access), which
+            the sink holds in memory until :meth:`close`: memory grows with the recording's
+            length (see the module docstring); False for long-running recorders.
 
     Exactly one of ``save``, ``connect``, ``serve``, ``memory`` may be given.
     """
@@ -217,7 +229,8 @@ class GraspRecorder:
     def __init__(self, config: HandConfig | None = None, *, save: str | Path | None = None,
                  connect: str | None = None, serve: bool = False, memory: bool = False,
                  grpc_port: int = 0, web_port: int = 0, time_kind: str = "timestamp",
-                 recording_id: str | None = None, kinematics=None, batch_frames: int = 25) -> None:
+                 recording_id: str | None = None, kinematics=None, batch_frames: int = 25,
+                 footer: bool = True) -> None:
         if sum(bool(x) for x in (save, connect, serve, memory)) > 1:
             raise ValueError("give at most one of save, connect, serve, memory")
         if time_kind not in ("timestamp", "duration"):
@@ -238,7 +251,7 @@ class GraspRecorder:
         if save:
             self.save_path = Path(save)
             self.save_path.parent.mkdir(parents=True, exist_ok=True)
-            self.rec.save(str(self.save_path))
+            self.rec.save(str(self.save_path), write_footer=bool(footer))
         elif connect:
             self.grpc_url = connect
             self.rec.connect_grpc(connect)

@@ -57,6 +57,9 @@ def test_rerun_node_records_cable_node(start_node, listener, kin, tmp_path):
     assert rerun.stop(timeout=30) == 0, rerun.log()[-3000:]
     cable.stop()
     assert rrd.stat().st_size > 0
+    # rrd_footer false (default): no footer, whose chunk manifest Rerun's file sink would keep in
+    # memory until exit (the node grew by ~18 MB per minute at 100 Hz with it)
+    assert b"RRF2FOOT" not in rrd.read_bytes()[-64:] and "without a chunk manifest footer" in rerun.log()
 
     sent = {_stamp_ns(m): kin.angles_from_named(list(m.name), list(m.position)) for m in listener.get(topics.JOINT_STATES)}
     df = read_rrd(rrd)
