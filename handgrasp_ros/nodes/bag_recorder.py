@@ -8,12 +8,20 @@ Parameters: ``output`` (bag folder, default ``bags/handgrasp_<date>``; never ove
 ``discovery_period`` (seconds between looks for topics whose type is not yet known).
 
 Messages are taken from raw subscriptions (the CDR bytes as sent, no re-serialisation); the
-log time is the middleware's receive time (ns since the epoch). The subscription callbacks only
-queue each message; a writer thread serialises it into the bag (MCAP chunks, file flushes), so
-a slow disk or a chunk being written never holds up taking messages from DDS: a reliable
-publisher's history (KEEP_LAST 100 in the suite) would otherwise overwrite samples the
-recorder has not acknowledged yet, and the recorder would miss them while other subscribers
-of the same run receive them. Latched topics (topics.LATCHED,
+log time is the middleware's receive time (ns since the epoch). A message waking the executor
+starts a sweep that takes what waits on every subscription (at most every 5 ms, see
+:meth:`BagRecorder._sweep`); the callbacks only queue each message, and a writer thread
+serialises it into the bag (MCAP chunks, file flushes), so a slow disk or a chunk being written
+never holds up taking messages from DDS.
+
+What the recorder can still miss: a sample the transport did not deliver to it (its receive
+thread was not scheduled in time, e.g. shared-memory buffers reused under load) is sent again
+only when the writer learns of the gap, and only if the writer still holds it. The suite's
+stream publishers keep 1,000 samples (``nodes/qos.py`` ``STREAM``) for that reason (with 100,
+a 300 Hz pipeline lost 8-1,265 of ~25,000 messages per 10 s run to the recorder at load ~10
+while a subscriber of the same run got them all; with 1,000, none). Such losses are reported by
+the middleware (``message_lost`` events): the recorder counts them per topic, logs the first of
+each topic and the totals at exit. Latched topics (topics.LATCHED,
 or any publisher offering transient local) are subscribed transient local. The offered QoS of
 the publishers seen at a topic's first message is stored with it. SIGINT or SIGTERM: take every
 message still queued, finalise the bag (summary, metadata.yaml), log one line per topic.
@@ -28,6 +36,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import Executor
 from rclpy.node import Node
@@ -43,8 +52,11 @@ from handgrasp_ros.nodes.parameters import Param, ParameterSet
 
 #: Subscriber queue: deep enough that a burst at kHz rates waits in DDS rather than being dropped.
 QUEUE_DEPTH = 10000
-#: Messages taken from one subscription per callback (the first by the executor, the rest here).
+#: Messages taken from one subscription per sweep (:meth:`BagRecorder._sweep`).
 BURST = 500
+#: A sweep of every subscription at most this often, s: a wake-up of the executor takes what
+#: arrived on every topic meanwhile (5 ms: 200 wake-ups/s at most, ~25 messages each at 300 Hz).
+SWEEP_PERIOD_S = 0.005
 
 
 def default_output() -> str:
@@ -100,9 +112,12 @@ class BagRecorder(Node):
         self._flush_interval = flush
         self._writer_thread = threading.Thread(target=self._write_loop, name="bag_writer", daemon=True)
         self._writer_thread.start()
-        self._subs: dict[str, object] = {}
+        self._subs: dict[str, tuple[object, str]] = {}  # topic -> (subscription, type)
+        self._last_sweep = 0.0
         self._pending: dict[str, str] = {}  # topic -> explicit type or "" (discover)
         self._skipped: set[str] = set()
+        #: topic -> messages the middleware reported lost to this recorder (rmw message_lost events)
+        self.lost: dict[str, int] = {}
         for i, topic in enumerate(wanted):
             msgtype = (types[i] if types else "") or suite.TOPIC_TYPES.get(topic, "")
             self._pending[topic] = msgtype
@@ -145,26 +160,43 @@ class BagRecorder(Node):
 
         def on_message(data: bytes, info: dict, topic: str = topic, msgtype: str = msgtype) -> None:
             self._record(topic, msgtype, data, info)
-            self._take_burst(topic, msgtype)
+            self._sweep()
 
-        self._subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
+        def on_lost(status, topic: str = topic) -> None:
+            first = topic not in self.lost
+            self.lost[topic] = self.lost.get(topic, 0) + int(status.total_count_change)
+            if first:
+                self.get_logger().warning(f"bag_recorder: the middleware reports {status.total_count_change} "
+                                          f"message(s) of {topic} lost before the recorder took them "
+                                          "(counted; the total is in the summary at exit)")
 
-    def _take_burst(self, topic: str, msgtype: str) -> None:
-        """Take what else is waiting on this subscription now, up to :data:`BURST` messages.
+        sub = self.create_subscription(
+            cls, topic, on_message, qos, raw=True, event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
+        self._subs[topic] = (sub, msgtype)
 
-        rclpy's executor takes one message per wait: with ~30 subscriptions each wait rebuilds a
-        wait set of ~30 entities, which capped the recorder below the suite's message rate under
-        load, and a reliable KEEP_LAST 100 publisher then overwrote samples the recorder had not
-        taken (measured: 547 of 1,000 kept per topic at 3 x 1 kHz, 1,000 of 1,000 with bursts)."""
-        sub = self._subs.get(topic)
-        if sub is None:
-            return
-        with sub.handle:
-            for _ in range(BURST):
-                got = sub.handle.take_message(sub.msg_type, True)
-                if got is None:
-                    return
-                self._record(topic, msgtype, got[0], got[1])
+    def _sweep(self) -> None:
+        """After a message woke the executor: take what waits on *every* subscription (up to
+        :data:`BURST` each), at most every :data:`SWEEP_PERIOD_S` (it first sleeps out the rest
+        of the period, so the messages of all topics arriving meanwhile are taken in one go).
+
+        rclpy's executor takes one message per wait, and each wait rebuilds a wait set of every
+        subscription and event of the node (~31 topics, ~120 entities): at the suite's 300 Hz
+        (~5,000 messages/s into the recorder) that was a wake-up per message or two. One sweep
+        per period costs one wait and a take per topic whatever the rate: measured in the
+        pipeline at 300 Hz, side by side in one run (load ~10 on 2 cores), 54 % -> 22 % of a core
+        for the recorder's Python thread."""
+        if SWEEP_PERIOD_S > 0:
+            rest = self._last_sweep + SWEEP_PERIOD_S - time.monotonic()
+            if rest > 0:
+                time.sleep(rest)
+        for topic, (sub, msgtype) in list(self._subs.items()):
+            with sub.handle:
+                for _ in range(BURST):
+                    got = sub.handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    self._record(topic, msgtype, got[0], got[1])
+        self._last_sweep = time.monotonic()
 
     def _record(self, topic: str, msgtype: str, data: bytes, info: dict) -> None:
         """Subscription callback: queue the message for the writer thread (no file work here)."""
@@ -219,6 +251,9 @@ class BagRecorder(Node):
         counts = self.writer.counts
         per_topic = ", ".join(f"{t} {n}" for t, n in sorted(counts.items())) or "no messages"
         self.get_logger().info(f"bag_recorder: wrote {sum(counts.values())} messages to {self.output}: {per_topic}")
+        if self.lost:
+            self.get_logger().warning(f"bag_recorder: the middleware reported messages lost before the recorder "
+                                      f"took them: {dict(sorted(self.lost.items()))}")
 
 
 def main(args: list[str] | None = None) -> int:

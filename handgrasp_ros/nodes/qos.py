@@ -1,7 +1,11 @@
 """QoS profiles of the suite's topics, and the subscription depths of every node (issue 18).
 
-Publishers keep a reliable history of 100 (:data:`STREAM`), so a recorder or a test client
-with a deep queue of its own receives every message. What a *node* takes is bounded by its
+Publishers keep a reliable history of 1,000 (:data:`STREAM`), so a recorder or a test client
+with a deep queue of its own receives every message: a sample the transport failed to deliver
+to one reader (its receive thread not scheduled in time on a loaded machine) is sent again when
+the writer learns of the gap, which can be a few hundred ms later; with 100, a 300 Hz pipeline
+had overwritten it by then (bag_recorder lost 8-1,265 of ~25,000 messages per 10 s run at
+load ~10, none with 1,000; ``python -m bench.bench_bags --pipeline-only``). What a *node* takes is bounded by its
 subscription: ``KEEP_LAST`` with the depth in :data:`INPUT_DEPTH`. contact_node and
 grasp_node also work off their stream on a thread
 (:class:`~handgrasp_ros.nodes.input_queue.InputQueue`, :data:`STAGE_MAX_AGE_S`,
@@ -39,8 +43,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from handgrasp_ros import topics
 
-#: Publishers of streams: reliable, a history of 100 for readers that want every message.
-STREAM = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+#: Publishers of streams: reliable, a history of 1,000 for readers that want every message
+#: (3.3 s at 300 Hz: time for a reader to get a sample the transport dropped sent again).
+STREAM = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 #: Latched: a late subscriber gets the latest message only (depth 1), never a stale history
 #: (/robot_description, /grasp/force_closure). A recorder that must keep every result subscribes
