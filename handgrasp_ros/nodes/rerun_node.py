@@ -27,7 +27,8 @@ messages in between are skipped and counted (``thinned`` in the summary at exit)
 
 Off the callback path (issue 18): a subscription callback only thins and queues the message
 (a bounded queue, :data:`QUEUE_LIMIT`; overflow drops the oldest, counted); one writer thread
-takes the queue every :data:`WRITE_PERIOD_S`, decodes, checks and logs it to Rerun in one batch
+takes the queue every :data:`WRITE_PERIOD_S` (0.1 s; :data:`SAVE_WRITE_PERIOD_S`, 1 s, when only
+saving a file: fewer chunks, see there), decodes, checks and logs it to Rerun in one batch
 (hand frames as columns). So the recording never holds up the executor, and its CPU use is
 bounded by ``log_rate_hz`` rather than by the input rate. The object's mesh is logged again
 only when its geometry changes (a pose change logs the transform only).
@@ -64,8 +65,13 @@ from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 #: Messages waiting for the writer thread at most (the oldest are dropped beyond, counted).
 QUEUE_LIMIT = 2000
-#: The writer thread logs what is queued every this many seconds, s.
+#: The writer thread logs what is queued every this many seconds, s (a viewer watching live).
 WRITE_PERIOD_S = 0.1
+#: ... and when only saving a file (nobody watches): every hand frame buffered this long goes out
+#: as one chunk per entity, and Rerun's batcher flushes as often. Rerun's file sink keeps ~26 B
+#: per chunk even without a footer (``python -m bench.bench_rerun_memory``): 0.1 s made ~290
+#: chunks/s (~0.45 MB/min), 1 s makes ~37 chunks/s.
+SAVE_WRITE_PERIOD_S = 1.0
 
 
 def _stamp_or_now(node: RerunNode, header) -> Nanos:
@@ -116,11 +122,14 @@ class RerunNode(Node):
         self.object_input = ObjectInput(self, self.params, on_change=self._on_object, owner=False)
         obj = self.object_input.obj
 
+        self._write_period = WRITE_PERIOD_S
         save = str(self.params["save"] or "")
         connect = str(self.params["connect"] or "")
         if save:
             footer = bool(self.params["rrd_footer"])
-            self.recorder = GraspRecorder(kinematics=self.kin, save=save, footer=footer)
+            self.recorder = GraspRecorder(kinematics=self.kin, save=save, footer=footer,
+                                          flush_tick_s=SAVE_WRITE_PERIOD_S, batch_frames=1_000_000)
+            self._write_period = SAVE_WRITE_PERIOD_S
             where = f"writing {save} ({'with' if footer else 'without'} a chunk manifest footer)"
         elif connect:
             self.recorder = GraspRecorder(kinematics=self.kin, connect=connect)
@@ -217,7 +226,7 @@ class RerunNode(Node):
 
     # ------------------------------------------------------------------ writer thread
     def _write_loop(self) -> None:
-        while not self._stop.wait(WRITE_PERIOD_S):
+        while not self._stop.wait(self._write_period):
             self._write_queued()
 
     def _write_queued(self, everything: bool = False) -> None:

@@ -222,6 +222,9 @@ class GraspRecorder:
         footer: with ``save``, end the file with Rerun's chunk manifest (random access), which
             the sink holds in memory until :meth:`close`: memory grows with the recording's
             length (see the module docstring); False for long-running recorders.
+        flush_tick_s: period of Rerun's chunk batcher, s (None: Rerun's default, 0.2 s). Fewer,
+            larger chunks for a file nobody watches live: Rerun's sink still keeps ~26 B per
+            chunk without a footer (``python -m bench.bench_rerun_memory``).
 
     Exactly one of ``save``, ``connect``, ``serve``, ``memory`` may be given.
     """
@@ -230,7 +233,7 @@ class GraspRecorder:
                  connect: str | None = None, serve: bool = False, memory: bool = False,
                  grpc_port: int = 0, web_port: int = 0, time_kind: str = "timestamp",
                  recording_id: str | None = None, kinematics=None, batch_frames: int = 25,
-                 footer: bool = True) -> None:
+                 footer: bool = True, flush_tick_s: float | None = None) -> None:
         if sum(bool(x) for x in (save, connect, serve, memory)) > 1:
             raise ValueError("give at most one of save, connect, serve, memory")
         if time_kind not in ("timestamp", "duration"):
@@ -242,7 +245,8 @@ class GraspRecorder:
         self.kin = kinematics
         self.config = kinematics.config
         self.time_kind = time_kind
-        self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+        batcher = None if flush_tick_s is None else rr.ChunkBatcherConfig(flush_tick=float(flush_tick_s))
+        self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, batcher_config=batcher)
         self.save_path: Path | None = None
         self.web_url: str | None = None
         self.grpc_url: str | None = None
