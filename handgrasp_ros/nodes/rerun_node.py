@@ -13,7 +13,11 @@ The hand is drawn from ``/hand/joint_states`` until the first ``/grasp/joint_sta
 (the configuration with fingers stopped at the object), then from that topic only. The
 ``time`` timeline follows message stamps; unstamped messages (Float64) get the node clock.
 
-Parameters: ``save`` (path of an .rrd to write; empty: no file), ``connect`` (URL of a
+Parameters: ``save`` (path of an .rrd to write; empty: no file), ``rrd_footer`` (false: the
+file has no chunk manifest at its end, so the node's memory stays flat however long it records;
+true: Rerun's file sink keeps that manifest in memory until the node stops, ~0.3 KB per chunk,
+a few hundred chunks per second: for short recordings that want fast random access; ``rerun rrd
+optimize`` adds a footer to a finished file too), ``connect`` (URL of a
 running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 127.0.0.1 on
 ``grpc_port``/``web_port`` (0: free ports); ``hand_config``; ``mu`` and ``cone_facets``
 (friction cones drawn at contacts, as the grasp node's); the shared object parameters of
@@ -24,7 +28,8 @@ messages in between are skipped and counted (``thinned`` in the summary at exit)
 
 Off the callback path (issue 18): a subscription callback only thins and queues the message
 (a bounded queue, :data:`QUEUE_LIMIT`; overflow drops the oldest, counted); one writer thread
-takes the queue every :data:`WRITE_PERIOD_S`, decodes, checks and logs it to Rerun in one batch
+takes the queue every :data:`WRITE_PERIOD_S` (0.1 s; :data:`SAVE_WRITE_PERIOD_S`, 1 s, when only
+saving a file: fewer chunks, see there), decodes, checks and logs it to Rerun in one batch
 (hand frames as columns). So the recording never holds up the executor, and its CPU use is
 bounded by ``log_rate_hz`` rather than by the input rate. The object's mesh is logged again
 only when its geometry changes (a pose change logs the transform only).
@@ -64,8 +69,13 @@ _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 _NORMAL_FORCE_KEY = re.compile(r"normal_force_([a-z]+)_N")
 #: Messages waiting for the writer thread at most (the oldest are dropped beyond, counted).
 QUEUE_LIMIT = 2000
-#: The writer thread logs what is queued every this many seconds, s.
+#: The writer thread logs what is queued every this many seconds, s (a viewer watching live).
 WRITE_PERIOD_S = 0.1
+#: ... and when only saving a file (nobody watches): every hand frame buffered this long goes out
+#: as one chunk per entity, and Rerun's batcher flushes as often. Rerun's file sink keeps ~26 B
+#: per chunk even without a footer (``python -m bench.bench_rerun_memory``): 0.1 s made ~290
+#: chunks/s (~0.45 MB/min), 1 s makes ~37 chunks/s.
+SAVE_WRITE_PERIOD_S = 1.0
 
 
 def _stamp_or_now(node: RerunNode, header) -> Nanos:
@@ -80,6 +90,8 @@ _SINK = "the recording (file, viewer connection or served viewer) is opened at s
 #: ``object_source`` (:class:`ObjectInput`).
 PARAMETERS = (
     Param("save", "", "path of an .rrd recording to write; empty: no file", read_only=_SINK),
+    Param("rrd_footer", False, "end the .rrd with Rerun's chunk manifest (held in memory until the node stops: "
+          "grows with the recording; false keeps memory flat)", read_only=_SINK),
     Param("connect", "", "URL of a running Rerun viewer / proxy; empty: serve one", read_only=_SINK),
     Param("grpc_port", 9876, "port of the served viewer's gRPC proxy (0: a free port)", low=0, high=65535,
           read_only=_SINK),
@@ -114,11 +126,15 @@ class RerunNode(Node):
         self.object_input = ObjectInput(self, self.params, on_change=self._on_object, owner=False)
         obj = self.object_input.obj
 
+        self._write_period = WRITE_PERIOD_S
         save = str(self.params["save"] or "")
         connect = str(self.params["connect"] or "")
         if save:
-            self.recorder = GraspRecorder(kinematics=self.kin, save=save)
-            where = f"writing {save}"
+            footer = bool(self.params["rrd_footer"])
+            self.recorder = GraspRecorder(kinematics=self.kin, save=save, footer=footer,
+                                          flush_tick_s=SAVE_WRITE_PERIOD_S, batch_frames=1_000_000)
+            self._write_period = SAVE_WRITE_PERIOD_S
+            where = f"writing {save} ({'with' if footer else 'without'} a chunk manifest footer)"
         elif connect:
             self.recorder = GraspRecorder(kinematics=self.kin, connect=connect)
             where = f"streaming to {connect}"
@@ -214,7 +230,7 @@ class RerunNode(Node):
 
     # ------------------------------------------------------------------ writer thread
     def _write_loop(self) -> None:
-        while not self._stop.wait(WRITE_PERIOD_S):
+        while not self._stop.wait(self._write_period):
             self._write_queued()
 
     def _write_queued(self, everything: bool = False) -> None:
