@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 height: 1
 width: 5

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 status:
 - level: 0
@@ -22,12 +22,12 @@ status:
   - {key: cable_tension_ratio, value: '0.800129321'}
   - {key: object, value: cylinder}
   - {key: mass_kg, value: '0.2'}
-  - {key: solve_time_ms, value: '4.821049'}
-  - {key: normal_force_thumb_N, value: '2.71654124'}
-  - {key: normal_force_index_N, value: '2.6502061'}
-  - {key: normal_force_middle_N, value: '3.57248345e-16'}
-  - {key: normal_force_ring_N, value: '8.57396029e-16'}
-  - {key: normal_force_pinky_N, value: '0.0815459156'}
+  - {key: solve_time_ms, value: '3.386096'}
+  - {key: normal_force_thumb_N, value: '2.71654134'}
+  - {key: normal_force_index_N, value: '2.65020596'}
+  - {key: normal_force_middle_N, value: '3.57248326e-16'}
+  - {key: normal_force_ring_N, value: '8.57396059e-16'}
+  - {key: normal_force_pinky_N, value: '0.0815459158'}
   - {key: cable_tension_thumb_N, value: '12.6616704'}
   - {key: cable_tension_index_N, value: '18.7232954'}
   - {key: cable_tension_middle_N, value: '0'}

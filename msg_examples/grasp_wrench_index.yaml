@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 wrench:
   force: {x: -2.644575954732407, y: 1.258625280806394, z: -0.23572850066400866}

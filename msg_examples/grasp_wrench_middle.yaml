@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 wrench:
   force: {x: -3.6491622265624372e-16, y: -5.22603293973134e-15, z: 2.4213257453289902e-17}

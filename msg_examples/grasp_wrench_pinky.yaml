@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 wrench:
   force: {x: -0.05863367367440812, y: 0.02883083493865641, z: -0.0635849486968465}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 wrench:
   force: {x: -4.819352738972456e-16, y: -1.905324509277051e-15, z: -2.090514872879262e-15}

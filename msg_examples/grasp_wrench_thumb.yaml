@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409487, nanosec: 849783615}
+  stamp: {sec: 1797421846, nanosec: 392205090}
   frame_id: palm
 wrench:
   force: {x: 2.703209628406818, y: 0.6738738842549551, z: 0.29931344936085724}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797409488, nanosec: 849999228}
+  stamp: {sec: 1797421847, nanosec: 392596293}
   frame_id: ''
 name: [index_mcp, index_pip, index_dip]
 position: [0.0004927779387778886, 0.01558021360271597, 1.7220621051509193]

@@ -278,15 +278,15 @@ def test_player_default_start_loses_nothing_and_does_not_wait_for_unheard_topics
     match) and a topic nobody subscribes to (/hand/fold here) does not hold up the start."""
     bag, _ = _interarrival_test_bag(tmp_path)
     listener.subscribe(topics.JOINT_STATES, JointState)
-    t0 = time.monotonic()
     player = start_node("bag_player", params_file=params_file(tmp_path, "bag_player", bag=str(bag)), wait=False)
     js = listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 50, timeout=30, procs=[])
     assert player.proc.wait(20) == 0, player.log()
     assert [m.header.stamp.sec for m in listener.get(topics.JOINT_STATES)] == list(range(50))
     assert len(js) == 50
-    assert time.monotonic() - t0 < 8.0, player.log()  # well before wait_timeout (10 s)
+    # It started because every subscriber was matched, not because wait_timeout (10 s) ran out
+    # (the player's own account: a wall-clock bound included its start-up, 12 s at a load of 25).
     log = player.log()
-    assert "none on /hand/fold" in log, log
+    assert "none on /hand/fold" in log and "playing anyway" not in log, log
     listener.unsubscribe(topics.JOINT_STATES)
 
 

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2000497366
+    nanoseconds: 1999401161
   files:
   - duration:
-      nanoseconds: 2000497366
+      nanoseconds: 1999401161
     message_count: 201
     path: wrist_ramp.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797409485849485608
+      nanoseconds_since_epoch: 1797421844392680638
   message_count: 201
   relative_file_paths:
   - wrist_ramp.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797409485849485608
+    nanoseconds_since_epoch: 1797421844392680638
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2002772262
+    nanoseconds: 1997960680
   files:
   - duration:
-      nanoseconds: 2002772262
+      nanoseconds: 1997960680
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797409485850353551
+      nanoseconds_since_epoch: 1797421844398548657
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797409485850353551
+    nanoseconds_since_epoch: 1797421844398548657
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
