@@ -22,6 +22,7 @@ from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.ros.contact_cloud import CONTACT_DTYPE, array_to_cloud, cloud_to_array, contacts_to_array
+from handgrasp_ros.ros.grasp_msgs import OVERLAP_REASON_CODE
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
 from handgrasp_ros.ros.output_check import non_finite_fields
 
@@ -75,12 +76,26 @@ class Pipeline:
             while time.monotonic() < end:
                 got = [v for v in self.listener.get(topics.VERDICT) if v.header.stamp == stamp]
                 if got:
-                    time.sleep(0.2)
-                    net = [w for w in self.listener.get(topics.WRENCH_NET) if w.header.stamp == stamp]
-                    return got[0], (net[0] if net else None), stamp
+                    return got[0], self._net_wrench(got[0], stamp, deadline), stamp
                 self.alive()
                 time.sleep(0.02)
             assert time.monotonic() < deadline, "no verdict for a good joint state"
+
+    def _net_wrench(self, verdict, stamp, deadline: float):
+        """The net wrench of ``stamp``. Every verdict but an overlap comes with one, published on
+        another topic, so it may arrive later (under load, seconds later): waited for; after an
+        overlap verdict, None unless one shows up within 0.2 s."""
+        def net():
+            return next((w for w in self.listener.get(topics.WRENCH_NET) if w.header.stamp == stamp), None)
+
+        if _values(verdict).get("reason_code") == OVERLAP_REASON_CODE:
+            time.sleep(0.2)
+            return net()
+        while (w := net()) is None:
+            assert time.monotonic() < deadline, "a verdict without its net wrench"
+            self.alive()
+            time.sleep(0.02)
+        return w
 
     def same_as(self, before, fold: float = 1.0) -> None:
         """The node is alive and a good input's outputs equal ``before`` (from :meth:`answer`)."""
@@ -203,7 +218,7 @@ def test_object_overlapping_the_open_hand_gets_a_verdict_and_no_wrench(pipe, lis
     deadline = time.monotonic() + 20
     while True:
         v, net, stamp = pipe.answer()
-        if _values(v).get("reason_code") == "object_overlaps_hand":
+        if _values(v).get("reason_code") == OVERLAP_REASON_CODE:
             break
         assert time.monotonic() < deadline, v.status[0].message
     assert v.status[0].level == DiagnosticStatus.ERROR and "overlaps the open hand" in v.status[0].message

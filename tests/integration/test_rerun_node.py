@@ -126,8 +126,20 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     listener.wait_for_subscribers(*pubs, timeout=20)
     stamp = listener.node.get_clock().now().to_msg()
     t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-    # twice, 0.3 s apart: a first message can precede the reader's match of this writer (it was
-    # lost once under load ~13 on 2 cores); the same stamp, so the recording holds one time point
+    bad = WrenchStamped()
+    bad.header.stamp = stamp
+    bad.wrench.force.x = float("nan")
+    # First the handshake: a bad net wrench, dropped and logged once, published until the node
+    # says so. A message published before the node's reader has matched this process's writer is
+    # lost (our side's match does not mean theirs; under load the contacts of this test were lost
+    # twice). The endpoints of one process are announced together, so once one of the node's
+    # readers has matched ours, in practice the others have too.
+    deadline = time.monotonic() + 15
+    while "dropped net wrench" not in node.log():
+        assert time.monotonic() < deadline, node.log()[-3000:]
+        pubs[topics.WRENCH_NET].publish(bad)
+        time.sleep(0.2)
+    # twice, 0.3 s apart, the same stamp (the recording holds one time point)
     for _ in range(2):
         pubs[topics.CONTACTS].publish(contacts_to_cloud(cs, kin.link_names, stamp))
         time.sleep(0.3)  # the wrench arrow is anchored at the contacts received before it
@@ -135,16 +147,6 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     w.header.stamp = stamp
     w.wrench.force.z = 2.0
     pubs[topics.finger_wrench("index")].publish(w)
-    bad = WrenchStamped()
-    bad.header.stamp = stamp
-    bad.wrench.force.x = float("nan")
-    # dropped, logged once: published until the node says so (a first message can precede the
-    # reader's match of this writer), then the good one
-    deadline = time.monotonic() + 15
-    while "dropped net wrench" not in node.log():
-        assert time.monotonic() < deadline, node.log()[-3000:]
-        pubs[topics.WRENCH_NET].publish(bad)
-        time.sleep(0.2)
     pubs[topics.WRENCH_NET].publish(w)
     pubs[topics.CABLE_TENSION].publish(Float64(data=12.5))
     d = DiagnosticArray()
