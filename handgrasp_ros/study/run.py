@@ -16,7 +16,9 @@ the engine, the number of workers or the order in which the tasks finish.
 
 Engines: ``local`` (``multiprocessing`` over ``processes`` cores; 1: in this process) and
 ``ray`` (an existing cluster at ``address``, or a local one of ``processes`` CPUs started for
-the run and stopped after it; Ray is an optional dependency, ``requirements-ray.txt``).
+the run and stopped after it; Ray is an optional dependency, ``requirements-ray.txt``). On Ray
+the tasks go to one :class:`StudyWorker` actor per CPU, started (and the package imported in
+it) before the first task, as the local pool's forked workers are.
 """
 
 from __future__ import annotations
@@ -433,21 +435,48 @@ def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
     return ray, started, time.perf_counter() - t0
 
 
+class StudyWorker:
+    """One Ray worker of a study: an actor that imports the planner and limits its thread pools
+    once, when the engine starts, so that the tasks run on warm workers as the local pool's
+    forked ones do (a Ray task imports the package inside the first task each worker runs)."""
+
+    def __init__(self) -> None:
+        import handgrasp_ros.planning  # noqa: F401 - the import is the warm-up
+
+    def ready(self) -> bool:
+        return True
+
+    def run(self, task: StudyTask) -> tuple[int, list[dict[str, Any]], int]:
+        return worker_task(task)
+
+
 def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_done: Callable[[tuple], None]) -> float:
-    ray, started, start_s = start_ray(address, processes)
+    """Run the tasks on one :class:`StudyWorker` actor per CPU (a local Ray of ``processes``
+    CPUs, or every CPU of the cluster at ``address``); the start-up time returned includes the
+    actors' start."""
+    t0 = time.perf_counter()
+    ray, started, _ = start_ray(address, processes)
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(worker_task)
-        pending = [remote.remote(t) for t in tasks]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                try:
-                    on_done(ray.get(ref))
-                except ray.exceptions.RayTaskError as e:
-                    cause = e.as_instanceof_cause()
-                    if isinstance(cause, HandgraspError):
-                        raise StudyError(str(cause)) from None
-                    raise
+        from ray.util import ActorPool
+
+        n = processes if started and not address else max(1, int(ray.cluster_resources().get("CPU", 1)))
+        actor = ray.remote(num_cpus=1, max_restarts=0)(StudyWorker)
+        workers = [actor.remote() for _ in range(min(n, len(tasks)))]
+        ray.get([w.ready.remote() for w in workers])
+        start_s = time.perf_counter() - t0
+        pool = ActorPool(workers)
+        results = pool.map_unordered(lambda w, t: w.run.remote(t), tasks)
+        while True:
+            try:
+                res = next(results)
+            except StopIteration:
+                break
+            except ray.exceptions.RayTaskError as e:
+                cause = e.as_instanceof_cause()
+                if isinstance(cause, HandgraspError):
+                    raise StudyError(str(cause)) from None
+                raise
+            on_done(res)
     finally:
         if started:
             ray.shutdown()
@@ -530,5 +559,5 @@ def versions() -> dict[str, str]:
                                "clarabel", "pyarrow", "ray"))
 
 
-__all__ = ["ENGINES", "StudyResult", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
+__all__ = ["ENGINES", "StudyResult", "StudyWorker", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
            "run_study", "run_task", "start_ray", "versions"]
