@@ -16,6 +16,7 @@ environment (set one of your own).
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -129,6 +130,20 @@ def bench_player(tmp: Path, rate: float, n: int = 1000) -> dict:
             "achieved_factor": achieved, "in_order": in_order}
 
 
+def _wait_matched(rec, need, timeout: float = 60.0) -> None:
+    """Until bag_recorder has logged a matched publisher on every topic of ``need`` (its reader
+    matched the writer: nothing published from then on is lost at the start of the recording)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        log = rec.log()
+        missing = [t for t in need if not re.search(rf"matched [1-9]\d* publisher\(s\) on {re.escape(t)}$", log, re.M)]
+        if not missing:
+            return
+        if not rec.alive() or time.monotonic() > deadline:
+            raise RuntimeError(f"bag_recorder matched no publisher on {missing}:\n{log[-2000:]}")
+        time.sleep(0.05)
+
+
 def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10.0,
                             install: Path | None = None) -> list[dict]:
     """The recorder inside the pipeline at each of ``rates``: messages missing from the bag that a
@@ -149,7 +164,10 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
             params = tmp / f"rec_{int(rate)}.yaml"
             params.write_text(f"/**:\n  ros__parameters:\n    output: '{bag}'\n")
             rec = NodeProcess.start(install, "bag_recorder", install_env(install), params_file=params).wait_started()
-            time.sleep(2.0)  # every topic matched (the recorder subscribes the suite's topics at start)
+            t_match = time.monotonic()
+            _wait_matched(rec, [*pipe.TOPICS, *(topics.finger_wrench(f) for f in topics.FINGERS)])
+            matched_after = time.monotonic() - t_match
+            time.sleep(0.5)  # the writers' side of each match (DDS discovers both directions apart)
             r = pipe.drive(rate, seconds)
             time.sleep(1.0)
             if rec.stop(60) != 0 or not (bag / "metadata.yaml").exists():
@@ -170,7 +188,7 @@ def bench_recorder_pipeline(tmp: Path, rates=(100.0, 300.0), seconds: float = 10
             for f in topics.FINGERS:
                 t = topics.finger_wrench(f)
                 lost[t] = len(verdicts - in_bag.get(t, set()))
-            rows.append({"rate_hz": rate, "inputs": r.n, "seconds": seconds,
+            rows.append({"rate_hz": rate, "inputs": r.n, "seconds": seconds, "recorder_matched_after_s": matched_after,
                          "received_by_subscriber": sum(len(r.recv[t]) for t in pipe.TOPICS) + 5 * len(verdicts),
                          "lost": sum(lost.values()), "lost_per_topic": {t: n for t, n in lost.items() if n},
                          "lost_at_fraction_of_run": [round(x, 3) for x in where],

@@ -5,7 +5,8 @@ Parameters: ``output`` (bag folder, default ``bags/handgrasp_<date>``; never ove
 ``topics``; an empty entry means "from TOPIC_TYPES, else discovered on the graph"),
 ``storage`` (mcap | sqlite3), ``chunk_kib`` (MCAP chunk size, 64), ``flush_interval``
 (seconds, 0.5: a chunk is written at least this often, so a SIGKILL loses at most that much),
-``discovery_period`` (seconds between looks for topics whose type is not yet known).
+``discovery_period`` (seconds between looks for topics whose type is not yet known, and for
+changes of each topic's matched publishers, logged as ``matched N publisher(s) on <topic>``).
 
 Messages are taken from raw subscriptions (the CDR bytes as sent, no re-serialisation); the
 log time is the middleware's receive time (ns since the epoch). A message waking the executor
@@ -121,11 +122,27 @@ class BagRecorder(Node):
         for i, topic in enumerate(wanted):
             msgtype = (types[i] if types else "") or suite.TOPIC_TYPES.get(topic, "")
             self._pending[topic] = msgtype
+        #: topic -> publishers matched with the recorder's reader (as last logged)
+        self._matched: dict[str, int] = {}
         self._subscribe_pending()
-        self.create_timer(float(self.get_parameter("discovery_period").value), self._subscribe_pending)
+        self.create_timer(float(self.get_parameter("discovery_period").value), self._graph_tick)
         self.get_logger().info(f"bag_recorder: recording {len(wanted)} topics to {self.output}"
                                + (f" ({len(self._pending)} waiting for a publisher to tell their type)"
                                   if self._pending else ""))
+
+    def _graph_tick(self) -> None:
+        self._subscribe_pending()
+        self._report_matches()
+
+    def _report_matches(self) -> None:
+        """Log a topic's matched publishers when their number changes: a program that starts a
+        recording can wait for ``matched N publisher(s) on <topic>`` before it publishes (messages
+        sent before the reader matched the writer are not in the bag)."""
+        for topic, (sub, _) in self._subs.items():
+            n = sub.get_publisher_count()
+            if n != self._matched.get(topic, 0):
+                self._matched[topic] = n
+                self.get_logger().info(f"bag_recorder: matched {n} publisher(s) on {topic}")
 
     def _subscribe_pending(self) -> None:
         if not self._pending:

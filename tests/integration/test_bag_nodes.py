@@ -320,8 +320,7 @@ def test_recorder_keeps_what_a_subscriber_of_the_same_run_gets(tmp_path, start_n
     for t in names:
         listener.subscribe(t, JointState, depth=10000)
     pubs = [listener.publisher(t, JointState, depth=100) for t in names]
-    for t in names:
-        listener.wait_for_subscribers(t, timeout=20)
+    listener.wait_for_subscribers(*names, timeout=20)
     deadline = time.monotonic() + 10
     while any(p.get_subscription_count() < 2 for p in pubs):  # the recorder and this process
         assert time.monotonic() < deadline
@@ -358,24 +357,24 @@ def test_recorder_keeps_what_a_subscriber_of_the_same_run_gets(tmp_path, start_n
 
 
 def test_recorder_stopped_for_seconds_gets_the_missed_messages_again(tmp_path, start_node, listener):
-    """The recorder's process is stopped (SIGSTOP) for 8 s while cable_node publishes joint states
+    """The recorder's process is stopped (SIGSTOP) for 4 s while cable_node publishes joint states
     at 100 Hz: its DDS threads take nothing meanwhile, so most of those samples are not delivered
     to it. After SIGCONT the publisher sends again what the recorder reports missing, from its
-    history: with the suite's 1,000-deep stream history all ~800 are still there (with the former
-    100, 701 of 799 were lost, and reported lost by the middleware). The bag holds every joint
-    state this process received while the recorder was stopped, and nothing was reported lost."""
+    history: with the suite's 1,000-deep stream history all ~400 are still there (with the former
+    100, 701 of 799 were lost in 8 s, and reported lost by the middleware). The bag holds every
+    joint state this process received while the recorder was stopped, and nothing was reported
+    lost. The recording starts once the recorder logs its reader's match with cable_node."""
     bag = tmp_path / "stopped"
     start_node("cable_node", "rate_hz:=100.0")
     rec = start_node("bag_recorder", params_file=params_file(
         tmp_path, "bag_recorder", output=str(bag), topics=[topics.JOINT_STATES]))
     listener.subscribe(topics.JOINT_STATES, JointState, depth=10000)
     deadline = time.monotonic() + 20
-    while not any(i.node_name == "bag_recorder"
-                  for i in listener.node.get_subscriptions_info_by_topic(topics.JOINT_STATES)):
+    while f"matched 1 publisher(s) on {topics.JOINT_STATES}" not in rec.log():
         assert time.monotonic() < deadline, rec.log()
         time.sleep(0.05)
     listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 50, timeout=20)
-    time.sleep(1.0)  # both ends of the recorder's data path matched
+    time.sleep(0.5)  # the writer's side of the recorder's data path matched too
 
     def stamps() -> list[tuple[int, int]]:
         return [(m.header.stamp.sec, m.header.stamp.nanosec) for m in listener.get(topics.JOINT_STATES)]
@@ -383,17 +382,17 @@ def test_recorder_stopped_for_seconds_gets_the_missed_messages_again(tmp_path, s
     os.killpg(rec.proc.pid, signal.SIGSTOP)
     before = len(stamps())
     try:
-        time.sleep(8.0)
+        time.sleep(4.0)
         during = stamps()[before:]
     finally:
         os.killpg(rec.proc.pid, signal.SIGCONT)
-    time.sleep(5.0)  # the missed samples are sent again
+    time.sleep(3.0)  # the missed samples are sent again
     assert signal_and_wait(rec, signal.SIGINT, timeout=30) == 0, rec.log()
     store = typestore()
     with BagReader(bag) as r:
         in_bag = {(h.stamp.sec, h.stamp.nanosec) for m in r.messages({topics.JOINT_STATES})
                   for h in [store.deserialize_cdr(m.data, m.msgtype).header]}
-    assert len(during) >= 600, len(during)  # 100 Hz for 8 s, some slack for a loaded machine
+    assert len(during) >= 250, len(during)  # 100 Hz for 4 s (> the former 100-deep history), slack for load
     missing = sorted(set(during) - in_bag)
     assert not missing, (len(missing), len(during), missing[:5], rec.log()[-1500:])
     assert "lost before the recorder took them" not in rec.log()
