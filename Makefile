@@ -28,7 +28,9 @@ demo: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m handgrasp_ros.tools.demo
 
 test: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m pytest tests -q -p no:cacheprovider
+# two workers or more (pytest-xdist), a test file each at a time: the integration tests mostly
+# wait on other processes and DDS, so a second file runs beside them; the slowest are listed
+	PYTHONPATH=$(CURDIR) $(PY) -m pytest tests -q -p no:cacheprovider -n auto --dist loadfile --durations=15
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -21,9 +21,26 @@ def test_session_domain_is_set_for_every_process_it_starts():
     assert child.stdout.split() == [str(ROS_DOMAIN), "LOCALHOST"]
 
 
+def _unreserved(n: int) -> list[int]:
+    """``n`` ids that no session holds now (each parallel test worker holds one)."""
+    free = []
+    for d in DOMAIN_IDS:
+        if d == ROS_DOMAIN:
+            continue
+        try:
+            _, lock = reserve_ros_domain(set(DOMAIN_IDS) - {d}, random.Random(0))
+        except RuntimeError:
+            continue  # held by another session
+        lock.close()
+        free.append(d)
+        if len(free) == n:
+            return free
+    raise AssertionError(f"fewer than {n} free domain ids")
+
+
 def test_a_reserved_domain_is_never_handed_out_twice():
     """Two sessions: the second gets the one id left, then none is left."""
-    free = [d for d in DOMAIN_IDS if d != ROS_DOMAIN][:2]
+    free = _unreserved(2)
     avoid = set(DOMAIN_IDS) - set(free)
     d1, lock1 = reserve_ros_domain(avoid, random.Random(0))
     try:
@@ -43,7 +60,7 @@ def test_a_reserved_domain_is_never_handed_out_twice():
 
 
 def test_the_reservation_holds_against_another_process():
-    free = [d for d in DOMAIN_IDS if d != ROS_DOMAIN][:1]
+    free = _unreserved(1)
     d, lock = reserve_ros_domain(set(DOMAIN_IDS) - set(free), random.Random(1))
     try:
         probe = (f"import fcntl; f = open({lock.name!r}, 'w')\n"

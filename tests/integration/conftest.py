@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import shutil
 from pathlib import Path
 
@@ -13,15 +14,30 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="session")
-def colcon_install(tmp_path_factory) -> Path:
-    """``colcon build`` of this package into a temporary workspace; returns the install prefix."""
-    ws = tmp_path_factory.mktemp("colcon_ws")
-    try:
-        install = colcon_build(REPO, ws)
-    except RuntimeError as e:
-        pytest.fail(str(e))
-    yield install
-    shutil.rmtree(ws, ignore_errors=True)
+def colcon_install(tmp_path_factory, request) -> Path:
+    """``colcon build`` of this package into a temporary workspace; returns the install prefix.
+
+    Under pytest-xdist the workers of one run share one build: the first to get here builds
+    (the others wait on a lock), so two builds never write beside each other."""
+    worker = getattr(request.config, "workerinput", None)
+    if worker is None:
+        ws, lock_path = tmp_path_factory.mktemp("colcon_ws"), None
+    else:  # the run's workers share the parent of their temporary folders
+        ws = tmp_path_factory.getbasetemp().parent / f"colcon_ws_{worker['testrunuid']}"
+        lock_path = ws.with_suffix(".lock")
+        ws.mkdir(exist_ok=True)
+    with open(lock_path or ws / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        done = ws / "install" / ".built"
+        if not done.exists():
+            try:
+                colcon_build(REPO, ws)
+            except RuntimeError as e:
+                pytest.fail(str(e))
+            done.touch()
+    yield ws / "install"
+    if worker is None:
+        shutil.rmtree(ws, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
@@ -49,6 +65,8 @@ def start_node(colcon_install, ros_env):
         return p.wait_started() if wait else p
 
     yield _start
+    for p in procs:  # SIGINT to all first: they shut down side by side, not one after another
+        p.interrupt()
     for p in procs:
         p.stop()
 

@@ -241,8 +241,7 @@ def test_fuzz_every_input_topic(start_node, listener, kin, repo, tmp_path):
         **{topics.ik_target(f): (PointStamped, fz.target) for f in ("index", "thumb")},
     }
     pubs = {t: listener.publisher(t, ty) for t, (ty, _) in gen.items()}
-    for t in pubs:
-        listener.wait_for_subscribers(t)
+    listener.wait_for_subscribers(*pubs)  # one settle for all of them
     # A fixed schedule (each topic FUZZ_PER_TOPIC times, in a random order), not a time budget:
     # on a loaded machine a timed loop sent some topics only 3 messages.
     names = sorted(gen)

@@ -57,8 +57,7 @@ class Pipeline:
         self.pub = {t: listener.publisher(t, ty) for t, ty in (
             (topics.JOINT_STATES, JointState), (topics.CONTACTS, PointCloud2),
             (topics.OBJECT_MESH, Mesh), (topics.OBJECT_POSE, PoseStamped))}
-        for t in self.pub:
-            listener.wait_for_subscribers(t)
+        listener.wait_for_subscribers(*self.pub)  # one settle for all of them
         listener.wait_for_publishers(topics.VERDICT, topics.GRASP_JOINT_STATES)
 
     def alive(self) -> None:

@@ -66,6 +66,8 @@ def _start_suite(install: Path, env: dict, tmp: Path, grasp_overrides: dict | No
 
 
 def _stop_all(procs: dict[str, NodeProcess]) -> None:
+    for p in procs.values():  # SIGINT to all first: they shut down side by side
+        p.interrupt()
     for p in procs.values():
         p.stop()
 
