@@ -9,9 +9,13 @@ of ~0.1-0.5 s). Gravity [0, -1, 0], mu of the variant. The same tasks run
 2. on every core (``--engine local``, multiprocessing, fork),
 3. on a local Ray of 2 CPUs started for the run (``--engine ray --processes 2``),
 
-each into a fresh folder, in ``--repeats`` rounds (3) with the order rotated; grasps/s = grasp evaluations (searches + hold probabilities) / wall time
-of the tasks, the engine's start-up excluded (reported apart: a local Ray's ``ray.init``; the pool's
-fork). The rows of every engine are checked equal to the 1-process rows.
+each into a fresh folder and in a fresh Python process of its own (as ``handgrasp study`` runs: a
+process that has already planned would hand its hand models and loaded objects to the local
+pool's forked workers, which Ray's workers cannot inherit), in ``--repeats`` rounds (3) with the
+order rotated; grasps/s = grasp evaluations (searches + hold probabilities) / wall time of the
+tasks, the engine's start-up excluded (reported apart: the pool's fork; a local Ray's
+``ray.init`` and the start of its worker actors, which import the package and build the
+variants' hand models). The rows of every engine are checked equal to the 1-process rows.
 
 ``python -m bench.bench_study [--quick] [--json-out FILE]``; :func:`run` returns a dict.
 """
@@ -68,12 +72,13 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
         for rep in range(repeats):
             order = engines[rep % len(engines):] + engines[: rep % len(engines)]
             for name, kw in order:
-                r = run_study(ts, Path(d) / f"{name}_{rep}", progress=False, figure=False, **kw)
-                for key, val in (("grasps_per_s", r.grasps_per_s), ("tasks_s", r.wall_s),
-                                 ("engine_start_s", r.engine_start_s), ("load", os.getloadavg()[0])):
-                    per.setdefault(f"{name}_{key}", []).append(val)
-                out["evaluations"], out["rows"] = r.evaluations, r.rows
-                tables.setdefault(name, read_rows(r.paths["dataset"]))
+                out_dir = Path(d) / f"{name}_{rep}"
+                r = _run_fresh(n, kw, out_dir)
+                for key in ("grasps_per_s", "tasks_s", "engine_start_s"):
+                    per.setdefault(f"{name}_{key}", []).append(r[key])
+                per.setdefault(f"{name}_load", []).append(os.getloadavg()[0])
+                out["evaluations"], out["rows"] = r["evaluations"], r["rows"]
+                tables.setdefault(name, read_rows(r["dataset"]))
     for key, vals in per.items():
         out[key] = statistics.median(vals)
         out[key + "_all"] = vals
@@ -87,7 +92,30 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
     return out
 
 
+def _run_fresh(n_polyhedra: int, kw: dict, out_dir: Path) -> dict:
+    """One engine's study in a fresh Python process (``--one``); its figures as a dict."""
+    import subprocess
+
+    cmd = [sys.executable, "-m", "bench.bench_study", "--one", json.dumps({"n": n_polyhedra, "kw": kw,
+                                                                           "out": str(out_dir)})]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=1800,
+                          env=dict(os.environ, PYTHONPATH=str(REPO)))
+    if proc.returncode != 0:
+        raise RuntimeError(f"{kw}: {proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _one(spec: str) -> None:
+    a = json.loads(spec)
+    r = run_study(tasks(a["n"]), Path(a["out"]), progress=False, figure=False, **a["kw"])
+    print(json.dumps({"grasps_per_s": r.grasps_per_s, "tasks_s": r.wall_s, "engine_start_s": r.engine_start_s,
+                      "evaluations": r.evaluations, "rows": r.rows, "dataset": str(r.paths["dataset"])}))
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--one":
+        _one(sys.argv[2])
+        sys.exit(0)
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-ray", action="store_true", help="skip the Ray engine")

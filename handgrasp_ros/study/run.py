@@ -436,12 +436,16 @@ def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
 
 
 class StudyWorker:
-    """One Ray worker of a study: an actor that imports the planner and limits its thread pools
-    once, when the engine starts, so that the tasks run on warm workers as the local pool's
-    forked ones do (a Ray task imports the package inside the first task each worker runs)."""
+    """One Ray worker of a study: an actor that, when the engine starts, imports the planner and
+    builds the hand model of every variant of the study, so that the tasks run on warm workers
+    as the local pool's forked ones do (they inherit the imports and the models the parent has
+    built; a plain Ray task imported and built them inside the first task each worker ran)."""
 
-    def __init__(self) -> None:
-        import handgrasp_ros.planning  # noqa: F401 - the import is the warm-up
+    def __init__(self, variants: Sequence[HandVariant] = ()) -> None:
+        import handgrasp_ros.planning  # noqa: F401 - the import is part of the warm-up
+
+        for v in variants:
+            _kinematics(v)
 
     def ready(self) -> bool:
         return True
@@ -461,7 +465,8 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_don
 
         n = processes if started and not address else max(1, int(ray.cluster_resources().get("CPU", 1)))
         actor = ray.remote(num_cpus=1, max_restarts=0)(StudyWorker)
-        workers = [actor.remote() for _ in range(min(n, len(tasks)))]
+        variants = list({t.variant.name: t.variant for t in tasks}.values())
+        workers = [actor.remote(variants) for _ in range(min(n, len(tasks)))]
         ray.get([w.ready.remote() for w in workers])
         start_s = time.perf_counter() - t0
         pool = ActorPool(workers)
