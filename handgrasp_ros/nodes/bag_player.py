@@ -5,7 +5,7 @@ Parameters: ``bag`` (bag folder, or a .mcap / .db3 file), ``rate`` (time factor,
 ``remap`` (``"from:=to"`` entries), ``clock`` (bool: publish rosgraph_msgs/Clock on /clock
 with each message's bag time, for nodes with use_sim_time), ``wait_for_subscribers`` (N, 1:
 start once every topic has at least N matched subscribers, or, after ``discovery_time``
-(seconds, 1.0: long enough for DDS discovery on one machine), once every subscriber the ROS
+(seconds, 3.0: long enough for DDS discovery on a loaded machine), once every subscriber the ROS
 graph shows on a topic is matched and at least one topic has one, so that topics nobody
 listens to do not hold up the start; 0 = at once, and messages published before a
 subscriber matched are lost), ``wait_timeout`` (seconds, 10; then play anyway, with a

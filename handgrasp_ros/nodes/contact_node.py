@@ -14,8 +14,8 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
 First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
-and the old object keeps serving: the first-contact search is linear in the triangles and runs
-on the callback thread). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
+and the old object keeps serving: the first-contact search grows faster than linearly with the
+triangles and runs on the worker thread, where joint states wait for it). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.ros.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are worked

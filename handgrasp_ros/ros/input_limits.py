@@ -22,7 +22,7 @@ bound                          value       why
                                            (checked before the mesh is converted), the old
                                            object keeps serving. The YCB meshes have 15,728.
                                            contact_node's first-contact search runs on its
-                                           callback thread and grows faster than linearly
+                                           worker thread and grows faster than linearly
                                            with the triangles (a closed cylinder, load ~3 on 2
                                            cores: 5,000 in 0.4 s, 20,000 in 4.3 s, 50,000 in
                                            35 s), so the bound keeps a stall to seconds.
