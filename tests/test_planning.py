@@ -78,6 +78,27 @@ def test_candidates_are_ranked_and_distinct(kin):
     assert all(c.tension_N >= plan.best.tension_N - 0.01 * plan.limit_N for c in holding)
 
 
+def test_rank_robust_and_epsilon_reorder_the_same_kept_candidates(kin):
+    """--rank robust / epsilon change only the order of the kept candidates: holding ones first,
+    then by hold probability (robust) or by epsilon (epsilon)."""
+    obj = load_object(CUP)
+    opts = {r: PlanOptions(top=6, robust_top=6, robust_samples=6, rank=r) for r in ("tension", "robust", "epsilon")}
+    plans = {r: plan_grasps(kin, obj, THUMB_UP, 100, o) for r, o in opts.items()}
+
+    def poses(plan):
+        return sorted(tuple(np.round(c.pose, 12).ravel()) for c in plan.candidates)
+
+    assert poses(plans["robust"]) == poses(plans["tension"]) == poses(plans["epsilon"])
+    for rank, value in (("robust", lambda c: c.hold_probability),
+                        ("epsilon", lambda c: c.evaluation.result.epsilon or 0.0)):
+        held = [c.holds for c in plans[rank].candidates]
+        assert held == sorted(held, reverse=True), rank  # holding candidates first
+        values = [value(c) for c in plans[rank].candidates if c.holds]
+        assert len(values) >= 2 and values == sorted(values, reverse=True), (rank, values)
+    hp = [c.hold_probability for c in plans["robust"].candidates if c.holds]
+    assert hp[0] >= max(c.hold_probability for c in plans["tension"].candidates if c.holds)
+
+
 def _sphere(rot=None):
     m = trimesh.creation.icosphere(subdivisions=2, radius=0.03)
     T = np.eye(4)
