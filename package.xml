@@ -26,6 +26,8 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>shape_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- `ros2 launch handgrasp_ros handgrasp.launch.xml` (launch/, installed to share/) -->
+  <exec_depend>ros2launch</exec_depend>
 
   <!-- Python dependencies with rosdep keys (Debian/Ubuntu packages) -->
   <exec_depend>python3-numpy</exec_depend>
@@ -38,12 +40,14 @@
     pip-only dependencies (no rosdep key, or none at the version the code needs):
     install them with `pip install -r requirements-ros.txt` (see README, "Real ROS 2 Jazzy"):
       pin (Pinocchio 4), coal, python-fcl, trimesh, osqp, clarabel, rerun-sdk,
-      rosbags, mcap, mcap-ros2-support; tests also yourdfpy (no deps).
+      rosbags, mcap, mcap-ros2-support, pyarrow, tqdm, threadpoolctl; tests also yourdfpy
+      (no deps) and pytest-xdist.
     rerun-sdk needs numpy >= 2, so that file also puts numpy, scipy and matplotlib (pip builds)
     into the venv, over the system's numpy 1 builds there only.
   -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>ament_index_python</test_depend>
 
   <export>

@@ -18,7 +18,7 @@ def cable(hand_config):
 
 
 @pytest.mark.parametrize("s", [0.0, 0.1, 0.37, 0.8, 1.0])
-def test_cam_matches_study(cable, s):
+def test_cam_matches_hwang2025(cable, s):
     th1 = (math.pi / 2) * s
     th2 = 0.75 * th1
     th3 = 0.70 * th2

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 
-def study_tip(finger, thetas):
+def hwang2025_tip(finger, thetas):
     """seg_end = base + L (cos th, 0, -sin th), cumulative angles, in the finger frame, then placed on the palm."""
     p = np.zeros(3)
     cum = 0.0
@@ -24,11 +24,11 @@ def test_fingertips_match_planar_chain_random_joints(kin, hand_config):
         tips = kin.fingertip_positions(q)
         i = 0
         for k, f in enumerate(hand_config.fingers):
-            np.testing.assert_allclose(tips[k], study_tip(f, q[i:i + f.n_joints]), atol=1e-9)
+            np.testing.assert_allclose(tips[k], hwang2025_tip(f, q[i:i + f.n_joints]), atol=1e-9)
             i += f.n_joints
 
 
-def test_study_index_finger_at_fold(kin, hand_config):
+def test_hwang2025_index_finger_at_fold(kin, hand_config):
     """Hwang 2025's own numbers: L = 35, 25, 30 mm, th1 = (pi/2) s, th2 = 0.75 th1, th3 = 0.7 th2."""
     s = 0.6
     th1 = math.pi / 2 * s

@@ -17,7 +17,7 @@ def raw(repo):
     return yaml.safe_load((repo / "config" / "raptor_hand.yaml").read_text())
 
 
-def test_default_config_has_the_study_dimensions(hand_config):
+def test_default_config_has_hwang2025s_dimensions(hand_config):
     assert hand_config.finger_names == FINGER_NAMES
     assert hand_config.finger("index").link_lengths == (0.035, 0.025, 0.030)
     assert hand_config.finger("middle").link_lengths == (0.035, 0.025, 0.030)

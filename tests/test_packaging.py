@@ -25,7 +25,8 @@ def test_package_xml_declares_every_ros_package_the_code_imports():
 
 def test_package_xml_rosdep_keys_and_licences():
     assert {"python3-numpy", "python3-scipy", "python3-yaml", "python3-lxml"} <= _depends("exec_depend")
-    assert "python3-pytest" in _depends("test_depend")
+    assert {"python3-pytest", "python3-pytest-timeout"} <= _depends("test_depend")  # pytest.ini sets a timeout
+    assert "ros2launch" in _depends("exec_depend")  # the package ships a launch file
     root = ET.parse(REPO / "package.xml").getroot()
     licences = {e.text.strip(): e.get("file") for e in root.iter("license")}
     assert licences == {"Apache-2.0": "LICENSE", "CC-BY-4.0": "data/ycb/LICENSE"}

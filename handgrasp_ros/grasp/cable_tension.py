@@ -60,7 +60,7 @@ class TensionResult:
         fingers: fingers with a cable, in order of first contact.
         tensions_N: per-finger cable tension T_i of the least-tension solution, N.
         total_N: sum of ``tensions_N``, N (what the wearer must pull).
-        min_norm_tensions_N: per-finger tensions of the min-norm (study) forces, N.
+        min_norm_tensions_N: per-finger tensions of the min-norm forces (Hwang 2025's choice), N.
         min_norm_total_N: their sum, N.
         limit_N: fatigue-free limit = fatigue_free_fraction x wearer_max_cable_force_N.
         ratio: total_N / limit_N (> 1: over the limit).

@@ -1,7 +1,10 @@
 """The installed package finds its own YCB objects: contact_node from the colcon install closes
-on ``shape: ycb, mesh_path: YcbTennisBall`` (share/handgrasp_ros/data/ycb), as the core does."""
+on ``shape: ycb, mesh_path: YcbTennisBall`` (share/handgrasp_ros/data/ycb), as the core does;
+the launch file is installed beside them."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 from sensor_msgs.msg import JointState, PointCloud2
@@ -35,3 +38,22 @@ def test_contact_node_closes_on_the_installed_tennis_ball(start_node, listener, 
         assert (g.finger, g.link) == (w.finger, w.link)
         np.testing.assert_allclose(g.point, w.point, atol=1e-5)
     assert "refus" not in node.log().lower()
+
+
+def test_the_launch_file_is_installed_and_names_installed_executables(colcon_install):
+    """share/handgrasp_ros/launch/handgrasp.launch.xml in the install: it parses, and every node it
+    starts (rerun and planner on) is an executable of the install, with params files that exist."""
+    import os
+
+    from handgrasp_ros.tools.launch_file import read_launch_file
+
+    prefix = colcon_install / "handgrasp_ros"
+    path = prefix / "share" / "handgrasp_ros" / "launch" / "handgrasp.launch.xml"
+    assert path.is_file()
+    nodes = read_launch_file(path).nodes({"rerun": "true", "planner": "true"})
+    assert {"cable_node", "kinematics_node", "contact_node", "grasp_node", "rerun_node",
+            "grasp_planner_node"} <= {n.exec for n in nodes}
+    for n in nodes:
+        exe = prefix / "lib" / "handgrasp_ros" / n.exec
+        assert n.pkg == "handgrasp_ros" and exe.is_file() and os.access(exe, os.X_OK), exe
+        assert n.params_files and all(Path(f).is_file() for f in n.params_files), n.params_files
