@@ -170,16 +170,19 @@ class BagPlayer(Node):
         samples of a writer it has not matched (the first message of a replay was lost so)."""
         if self.min_subs <= 0 or not self.pubs:
             return
+        writers = dict(self.pubs)
+        if self.clock_pub is not None:  # /clock's first messages matter as much as the topics'
+            writers["/clock"] = self.clock_pub
         t0 = time.monotonic()
         deadline = t0 + self.wait_timeout
         while not stop.is_set():
-            matched = {t: p.get_subscription_count() for t, p in self.pubs.items()}
+            matched = {t: p.get_subscription_count() for t, p in writers.items()}
             short = [t for t, n in matched.items() if n < self.min_subs]
             if not short:
                 stop.wait(MATCH_SETTLE_S)
                 return
             if (time.monotonic() - t0 >= self.discovery_time and any(matched.values())
-                    and all(matched[t] >= self.count_subscribers(self.pubs[t].topic_name) for t in short)):
+                    and all(matched[t] >= self.count_subscribers(writers[t].topic_name) for t in short)):
                 self.get_logger().info(f"playing: every subscriber on the graph is matched; none on {', '.join(short)}")
                 return
             if time.monotonic() > deadline:

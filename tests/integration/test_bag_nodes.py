@@ -189,6 +189,7 @@ def test_player_timing_and_contents(tmp_path, start_node, listener, rate):
             (topics.ROBOT_DESCRIPTION, String, True)]
     player, arrivals = _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.JOINT_STATES, 50, rate=rate)
     js = listener.get(topics.JOINT_STATES)
+    listener.wait_for(topics.FOLD, lambda m: len(m) >= 50)  # its own topic: its callbacks may come later
     assert len(js) == 50 and len(listener.get(topics.FOLD)) == 50
     for i, m in enumerate(js):
         assert list(m.name) == JOINTS and list(m.position) == [float(i * k) for k in range(14)]
@@ -227,6 +228,7 @@ def test_player_reads_sqlite3_bags(tmp_path, start_node, listener):
             (topics.ROBOT_DESCRIPTION, String, True)]
     _play_and_collect(start_node, listener, tmp_path, bag, subs, topics.FOLD, 50, rate=0.0)
     assert [m.data for m in listener.get(topics.FOLD)] == [i / 50 for i in range(50)]
+    listener.wait_for(topics.JOINT_STATES, lambda m: len(m) >= 50)
     assert len(listener.get(topics.JOINT_STATES)) == 50
     for t, *_ in subs:
         listener.unsubscribe(t)

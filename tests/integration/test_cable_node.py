@@ -36,7 +36,8 @@ def test_wrist_angle_drives_joint_states(start_node, listener, hand_config, cabl
     pub.publish(Float64(data=angle))
     listener.wait_for(topics.JOINT_STATES, lambda m: np.allclose(m[-1].position, expected, atol=1e-12), procs=[node])
     np.testing.assert_allclose(_latest_positions(listener, hand_config.joint_names), expected, atol=1e-12)
-    assert listener.get(topics.FOLD)[-1].data == pytest.approx(cable.fold_from_wrist_angle(angle).s)
+    s = cable.fold_from_wrist_angle(angle).s  # /hand/fold is its own topic: no order against the joint states
+    listener.wait_for(topics.FOLD, lambda m: bool(m) and m[-1].data == pytest.approx(s), procs=[node])
     msg = listener.get(topics.JOINT_STATES)[-1]
     assert msg.header.stamp.sec > 0
 

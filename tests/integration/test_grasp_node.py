@@ -36,6 +36,10 @@ def _values(status: DiagnosticStatus) -> dict[str, str]:
     return {kv.key: kv.value for kv in status.values}
 
 
+OUTPUTS = (topics.CONTACTS, topics.GRASP_JOINT_STATES, *(topics.finger_wrench(f) for f in FINGERS), topics.WRENCH_NET,
+           topics.CABLE_TENSION, topics.FORCE_CLOSURE, topics.VERDICT, topics.MARKERS)
+
+
 def _subscribe_outputs(listener):
     listener.subscribe(topics.CONTACTS, PointCloud2)
     listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
@@ -53,6 +57,10 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
     procs = [contact, grasp]
     _subscribe_outputs(listener)
+    # Every output matched before the first input: a verdict's companions (tension, wrenches) are
+    # published once per input, and this loop stops at the first verdict (the tension's reader
+    # matched after it once, under load, and got nothing).
+    listener.wait_for_publishers(*OUTPUTS)
     pub = listener.publisher(topics.JOINT_STATES, JointState)
     listener.wait_for_subscribers(topics.JOINT_STATES)
     stamp = listener.node.get_clock().now().to_msg()

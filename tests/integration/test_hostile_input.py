@@ -58,7 +58,9 @@ class Pipeline:
             (topics.JOINT_STATES, JointState), (topics.CONTACTS, PointCloud2),
             (topics.OBJECT_MESH, Mesh), (topics.OBJECT_POSE, PoseStamped))}
         listener.wait_for_subscribers(*self.pub)  # one settle for all of them
-        listener.wait_for_publishers(topics.VERDICT, topics.GRASP_JOINT_STATES)
+        # every output the tests read, matched before the first input (each is published once per input)
+        listener.wait_for_publishers(topics.VERDICT, topics.WRENCH_NET, topics.CONTACTS, topics.CABLE_TENSION,
+                                     topics.GRASP_JOINT_STATES, *(topics.finger_wrench(f) for f in FINGERS))
 
     def alive(self) -> None:
         for p in self.procs:

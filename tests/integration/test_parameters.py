@@ -118,7 +118,8 @@ def test_grasp_parameters_apply_at_run_time_and_cannot_hold_has_one_meaning(star
     grasp = start_node("grasp_node", params_file=shared)
     procs = [contact, grasp]
     _subscribe_results(listener)
-    listener.wait_for_publishers(topics.VERDICT, topics.CABLE_TENSION, topics.WRENCH_NET)
+    listener.wait_for_publishers(topics.VERDICT, topics.CABLE_TENSION, topics.WRENCH_NET,
+                                 *(topics.finger_wrench(f) for f in FINGERS))
     drive = Driver(listener, kin, procs)
 
     # The core on the shipped configuration: the default cup holds within the limit.
@@ -195,7 +196,7 @@ def test_object_set_on_contact_node_reaches_every_node(start_node, listener, kin
     procs = [contact, grasp, rerun, planner]
     _subscribe_results(listener)
     listener.subscribe(topics.CONTACTS, PointCloud2)
-    listener.wait_for_publishers(topics.VERDICT)
+    listener.wait_for_publishers(topics.VERDICT, topics.CONTACTS)
     drive = Driver(listener, kin, procs)
     assert _values(drive.verdict_after_now())["mass_kg"] == "0.2"
 

@@ -76,6 +76,7 @@ def replay(install: Path, env: dict, listener, procs: dict[str, NodeProcess], ba
            n_expected: int = N_INPUTS, rate: float = RATE, remap: list[str] | None = None, timeout: float = 30.0) -> Path:
     """Play ``bag`` into the running suite, record the outputs into ``out``; returns ``out``."""
     listener.subscribe(topics.VERDICT, DiagnosticArray)
+    listener.wait_for_publishers(topics.VERDICT, settle=0)  # this reader matched grasp_node (wait_ready settles)
     listener.clear(topics.VERDICT)
     rec = NodeProcess.start(install, "bag_recorder", env, params_file=_params_file(
         out.parent / f"{out.name}_recorder.yaml", {"output": str(out), "topics": list(EXPECTED_TOPICS),
