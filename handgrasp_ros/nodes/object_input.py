@@ -15,6 +15,7 @@ then computed by the same loader from the same values in every node.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -34,6 +35,9 @@ from handgrasp_ros.nodes.qos import input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object
 from handgrasp_ros.ros.input_limits import MAX_MESH_TRIANGLES
 from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
+
+#: seconds after which an unanswered start-up copy request to the object's owner is sent again
+SYNC_RESEND_S = 2.0
 
 #: Received meshes beyond this are refused (issue 18: a 200,000-triangle mesh kept contact_node's
 #: first-contact search busy for minutes); a run-time parameter of every node that takes objects.
@@ -74,6 +78,7 @@ class ObjectInput:
             node.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
                                      qos_profile_parameter_events)
             self._client = node.create_client(GetParameters, f"{self.source}/get_parameters")
+            self._sync_sent: float | None = None
             self._sync_timer = node.create_timer(0.25, self._sync_once)
 
     # ------------------------------------------------------------------ following the owner
@@ -101,16 +106,25 @@ class ObjectInput:
 
     def _sync_once(self) -> None:
         """Once the owner's GetParameters service is up: copy its object parameters (a later
-        parameter event, if one came first, is newer and wins)."""
+        parameter event, if one came first, is newer and wins). The service showing in the graph
+        does not mean the owner has matched this client yet, and a request sent before that is
+        lost: an unanswered request is sent again every :data:`SYNC_RESEND_S` s until one is
+        answered."""
+        now = time.monotonic()
+        if self._sync_sent is not None and now - self._sync_sent < SYNC_RESEND_S:
+            return
         if not self._client.service_is_ready():
             return
-        self._sync_timer.cancel()
+        self._sync_sent = now
         events_before = self._events_seen
         names = list(OBJECT_PARAMETERS)
         future = self._client.call_async(GetParameters.Request(names=names))
 
         def done(fut) -> None:
-            if self._events_seen != events_before or fut.result() is None:
+            if fut.result() is None:
+                return
+            self._sync_timer.cancel()
+            if self._events_seen != events_before:
                 return
             self._mirror({n: parameter_value_to_python(v) for n, v in zip(names, fut.result().values)},
                          "start-up copy")

@@ -19,6 +19,7 @@ from handgrasp_ros import topics
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.spatial import quat_to_matrix
+from tests.integration.ros_harness import MATCH_SETTLE_S
 
 # mass 0: density x volume (the shared default mass is the cup's 0.2 kg)
 BOX = ("shape:=box", "size:=[0.05,0.09,0.05]", "mass:=0.0", "gravity_direction:=[0.0,-1.0,0.0]")
@@ -27,6 +28,9 @@ BOX = ("shape:=box", "size:=[0.05,0.09,0.05]", "mass:=0.0", "gravity_direction:=
 def _call(listener, name: str, srv_type, request, timeout: float = 120.0):
     client = listener.create_client(srv_type, name)
     assert client.wait_for_service(timeout_sec=30.0), f"{name} not offered"
+    # the server in the graph has not always matched this new client yet (a request sent before
+    # that is lost, and ~/plan is not one to send twice): as after a topic match, settle
+    time.sleep(MATCH_SETTLE_S)
     fut = client.call_async(request)
     done = threading.Event()
     fut.add_done_callback(lambda _f: done.set())
@@ -82,6 +86,7 @@ def test_second_request_refused_while_planning_and_other_callbacks_served(start_
     node = start_node("grasp_planner_node", *BOX, "budget:=600", "robust_top:=5")
     client = listener.create_client(Trigger, "/grasp_planner_node/plan")
     assert client.wait_for_service(timeout_sec=30.0)
+    time.sleep(MATCH_SETTLE_S)  # the server's side of the match (see _call)
     first = client.call_async(Trigger.Request())
     deadline = time.monotonic() + 30
     while "planning box" not in node.log():

@@ -36,18 +36,31 @@ def shared(repo):
     return repo / "config" / "handgrasp.yaml"
 
 
+#: A request with no answer after this long is sent again (the parameter services are idempotent).
+RESEND_S = 3.0
+
+
 def _call(listener, srv_type, service: str, request, timeout: float = 30.0):
+    """Call ``service`` and return its response. ``wait_for_service`` sees the server in the graph,
+    which does not mean the server has matched this new client's endpoints yet: a request (or its
+    response) sent before that is lost (a grasp_node started a moment earlier never answered, once
+    under load), so an unanswered request is sent again every :data:`RESEND_S` s until ``timeout``."""
     client = listener.create_client(srv_type, service)
     try:
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"service {service} did not appear")
-        future = client.call_async(request)
         deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"no answer from {service}")
-            time.sleep(0.01)
-        return future.result()
+        futures = []
+        while True:
+            futures.append(client.call_async(request))
+            resend = min(deadline, time.monotonic() + RESEND_S)
+            while time.monotonic() < resend:
+                done = [f for f in futures if f.done()]
+                if done:
+                    return done[0].result()
+                time.sleep(0.01)
+            if time.monotonic() >= deadline:
+                raise TimeoutError(f"no answer from {service} ({len(futures)} requests)")
     finally:
         listener.destroy(client)
 
