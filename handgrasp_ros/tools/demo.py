@@ -28,13 +28,12 @@ from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.resources import share_dir, ycb_dir
 from handgrasp_ros.tools.launch_file import LaunchNode, read_launch_file
 from handgrasp_ros.tools.process import NodeProcess
+from handgrasp_ros.tools.service_call import call_until_answered
 
 #: The node that owns the object: it is swapped there for each demo object; grasp_node and
 #: rerun_node follow it (``object_source``).
 OBJECT_NODES = ("contact_node",)
 OUT = Path("out")
-#: seconds after which an unanswered parameter request to a node is sent again
-RESEND_S = 3.0
 
 
 class DemoError(Exception):
@@ -251,17 +250,11 @@ class DemoDriver:
         params = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
         for name, client in self.param_clients.items():
             self.wait_until(f"{name}'s parameter service", lambda c=client: c.service_is_ready(), timeout)
-            # a service in the graph may not have matched this client yet (a request sent before
-            # that is lost): an unanswered request is sent again (the same values: idempotent)
-            end = time.monotonic() + timeout
-            futures = [client.call_async(self.SetParametersAtomically.Request(parameters=params))]
-            while not any(f.done() for f in futures):
-                if time.monotonic() > end:
-                    raise DemoError(f"timed out after {timeout:.0f} s waiting for {name} to accept the object")
-                self.spin_for(0.05)
-                if not any(f.done() for f in futures) and len(futures) * RESEND_S < time.monotonic() - end + timeout:
-                    futures.append(client.call_async(self.SetParametersAtomically.Request(parameters=params)))
-            res = next(f for f in futures if f.done()).result().result
+            try:  # the same values again while unanswered: idempotent
+                res = call_until_answered(client, self.SetParametersAtomically.Request(parameters=params),
+                                          timeout, wait=self.spin_for).result
+            except TimeoutError:
+                raise DemoError(f"timed out after {timeout:.0f} s waiting for {name} to accept the object") from None
             if not res.successful:
                 raise DemoError(f"{name} refused object {values.get('name')}: {res.reason}")
 

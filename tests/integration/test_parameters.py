@@ -26,6 +26,7 @@ from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
+from handgrasp_ros.tools.service_call import call_until_answered
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 G = 9.80665
@@ -36,31 +37,15 @@ def shared(repo):
     return repo / "config" / "handgrasp.yaml"
 
 
-#: A request with no answer after this long is sent again (the parameter services are idempotent).
-RESEND_S = 3.0
-
-
 def _call(listener, srv_type, service: str, request, timeout: float = 30.0):
-    """Call ``service`` and return its response. ``wait_for_service`` sees the server in the graph,
-    which does not mean the server has matched this new client's endpoints yet: a request (or its
-    response) sent before that is lost (a grasp_node started a moment earlier never answered, once
-    under load), so an unanswered request is sent again every :data:`RESEND_S` s until ``timeout``."""
+    """Call the (idempotent) parameter ``service`` and return its response, the request sent again
+    while unanswered (a grasp_node started a moment earlier never answered a single request, once
+    under load: see :mod:`handgrasp_ros.tools.service_call`)."""
     client = listener.create_client(srv_type, service)
     try:
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"service {service} did not appear")
-        deadline = time.monotonic() + timeout
-        futures = []
-        while True:
-            futures.append(client.call_async(request))
-            resend = min(deadline, time.monotonic() + RESEND_S)
-            while time.monotonic() < resend:
-                done = [f for f in futures if f.done()]
-                if done:
-                    return done[0].result()
-                time.sleep(0.01)
-            if time.monotonic() >= deadline:
-                raise TimeoutError(f"no answer from {service} ({len(futures)} requests)")
+        return call_until_answered(client, request, timeout)
     finally:
         listener.destroy(client)
 
