@@ -209,15 +209,20 @@ def _throughput_figs(r):
     return f, []
 
 
-def _batch(ctx) -> dict:
-    # A fresh process: this one runs threads (Rerun, rclpy) by now, so a pool here would have to
-    # spawn (re-import the core in every worker) instead of fork.
+def _in_fresh_process(module: str, ctx, timeout: float, quick_args: tuple[str, ...] = ("--quick",)) -> dict:
+    """``python -m <module> --json-out F [quick_args]`` in a fresh process; its result dict. This
+    process runs threads (Rerun, rclpy) by now, so a pool here would have to spawn (re-import the
+    core in every worker) instead of fork."""
     with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "batch.json"
-        cmd = [sys.executable, "-m", "bench.bench_batch", "--json-out", str(out)] + (["--quick"] if ctx["quick"] else [])
+        out = Path(d) / "result.json"
+        cmd = [sys.executable, "-m", module, "--json-out", str(out)] + (list(quick_args) if ctx["quick"] else [])
         subprocess.run(cmd, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), check=True,
-                       stdout=subprocess.DEVNULL, timeout=900)
+                       stdout=subprocess.DEVNULL, timeout=timeout)
         return json.loads(out.read_text())
+
+
+def _batch(ctx) -> dict:
+    return _in_fresh_process("bench.bench_batch", ctx, timeout=900)
 
 
 def _batch_figs(r):
@@ -229,13 +234,7 @@ def _batch_figs(r):
 
 
 def _study(ctx) -> dict:
-    # a fresh process, as _batch (its pool forks; its Ray is started and stopped there)
-    with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "study.json"
-        cmd = [sys.executable, "-m", "bench.bench_study", "--json-out", str(out)] + (["--quick"] if ctx["quick"] else [])
-        subprocess.run(cmd, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), check=True,
-                       stdout=subprocess.DEVNULL, timeout=1800)
-        return json.loads(out.read_text())
+    return _in_fresh_process("bench.bench_study", ctx, timeout=1800)  # its Ray is started and stopped there
 
 
 def _study_figs(r):
@@ -250,14 +249,7 @@ def _study_figs(r):
 
 
 def _reasons(ctx) -> dict:
-    # a fresh process, as _batch (its pool forks)
-    with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "reasons.json"
-        cmd = [sys.executable, "-m", "bench.bench_reasons", "--json-out", str(out)] + (
-            ["--seeds", "50"] if ctx["quick"] else [])
-        subprocess.run(cmd, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), check=True,
-                       stdout=subprocess.DEVNULL, timeout=1800)
-        return json.loads(out.read_text())
+    return _in_fresh_process("bench.bench_reasons", ctx, timeout=1800, quick_args=("--seeds", "50"))  # its pool forks
 
 
 def _reasons_figs(r):

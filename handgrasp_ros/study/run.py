@@ -469,19 +469,14 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_don
         workers = [actor.remote(variants) for _ in range(min(n, len(tasks)))]
         ray.get([w.ready.remote() for w in workers])
         start_s = time.perf_counter() - t0
-        pool = ActorPool(workers)
-        results = pool.map_unordered(lambda w, t: w.run.remote(t), tasks)
-        while True:
-            try:
-                res = next(results)
-            except StopIteration:
-                break
-            except ray.exceptions.RayTaskError as e:
-                cause = e.as_instanceof_cause()
-                if isinstance(cause, HandgraspError):
-                    raise StudyError(str(cause)) from None
-                raise
-            on_done(res)
+        try:
+            for res in ActorPool(workers).map_unordered(lambda w, t: w.run.remote(t), tasks):
+                on_done(res)
+        except ray.exceptions.RayTaskError as e:
+            cause = e.as_instanceof_cause()
+            if isinstance(cause, HandgraspError):
+                raise StudyError(str(cause)) from None
+            raise
     finally:
         if started:
             ray.shutdown()
