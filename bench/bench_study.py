@@ -13,9 +13,12 @@ each into a fresh folder and in a fresh Python process of its own (as ``handgras
 process that has already planned would hand its hand models and loaded objects to the local
 pool's forked workers, which Ray's workers cannot inherit), in ``--repeats`` rounds (3) with the
 order rotated; grasps/s = grasp evaluations (searches + hold probabilities) / wall time of the
-tasks, the engine's start-up excluded (reported apart: the pool's fork; a local Ray's
-``ray.init`` and the start of its worker actors, which import the package and build the
-variants' hand models). The rows of every engine are checked equal to the 1-process rows.
+tasks, the engine's start-up and stop excluded (reported apart: the pool's fork and
+terminate; a local Ray's ``ray.init`` and the start of its worker actors, which import the
+package and build the variants' hand models, and its ``ray.shutdown()``, ~1.2 s on 2 cores),
+and end to end with both. The rows of every engine are checked equal to the 1-process rows.
+40 polyhedra (84 pairs, ~7 s of tasks on 2 cores): at 20 the round-to-round spread of this
+shared machine was larger than the difference measured.
 
 ``python -m bench.bench_study [--quick] [--json-out FILE]``; :func:`run` returns a dict.
 """
@@ -54,7 +57,7 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
     load drifts); figures are medians over the repeats, ratios the medians of per-repeat ratios."""
     import statistics
 
-    n = n_polyhedra or (6 if quick else 20)
+    n = n_polyhedra or (6 if quick else 40)
     ts = tasks(n)
     out: dict = {"cores": os.cpu_count(), "pairs": len(ts), "budget": BUDGET, "repeats": repeats,
                  "load_start": os.getloadavg()[0]}
@@ -74,7 +77,7 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
             for name, kw in order:
                 out_dir = Path(d) / f"{name}_{rep}"
                 r = _run_fresh(n, kw, out_dir)
-                for key in ("grasps_per_s", "tasks_s", "engine_start_s"):
+                for key in ("grasps_per_s", "tasks_s", "engine_start_s", "engine_stop_s", "end_to_end_grasps_per_s"):
                     per.setdefault(f"{name}_{key}", []).append(r[key])
                 per.setdefault(f"{name}_load", []).append(os.getloadavg()[0])
                 out["evaluations"], out["rows"] = r["evaluations"], r["rows"]
@@ -109,6 +112,8 @@ def _one(spec: str) -> None:
     a = json.loads(spec)
     r = run_study(tasks(a["n"]), Path(a["out"]), progress=False, figure=False, **a["kw"])
     print(json.dumps({"grasps_per_s": r.grasps_per_s, "tasks_s": r.wall_s, "engine_start_s": r.engine_start_s,
+                      "engine_stop_s": r.engine_stop_s,
+                      "end_to_end_grasps_per_s": r.evaluations / (r.wall_s + r.engine_start_s + r.engine_stop_s),
                       "evaluations": r.evaluations, "rows": r.rows, "dataset": str(r.paths["dataset"])}))
 
 

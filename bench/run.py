@@ -243,7 +243,10 @@ def _study_figs(r):
     q = [("study every core / 1 process", r["all_cores_over_1proc"], "the same tasks in one process")]
     if "ray2_grasps_per_s" in r:
         f += [("design study, Ray 2 workers (local cluster)", "grasps/s", r["ray2_grasps_per_s"]),
-              ("Ray start-up (ray.init, local 2-CPU cluster)", "s", r["ray2_engine_start_s"])]
+              ("Ray start-up (ray.init, local 2-CPU cluster)", "s", r["ray2_engine_start_s"]),
+              ("Ray stop (ray.shutdown, after the last result)", "s", r["ray2_engine_stop_s"]),
+              ("design study, Ray 2 workers, start and stop included", "grasps/s",
+               r["ray2_end_to_end_grasps_per_s"])]
         q.append(("study Ray 2 workers / local every core", r["ray2_over_all_cores"], "local engine, same tasks"))
     return f, q
 

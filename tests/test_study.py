@@ -191,9 +191,10 @@ def test_local_processes_give_the_same_rows(reference, tasks, study_dir):
 
 
 def test_ray_engine_gives_the_same_rows(reference, tasks, study_dir):
-    pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
+    ray = pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
     r = run_study(tasks, study_dir / "ray", engine="ray", processes=2, progress=False, figure=False)
     assert r.engine_start_s > 0
+    assert r.engine_stop_s > 0 and not ray.is_initialized()  # the Ray started here is stopped, and timed apart
     assert read_rows(r.paths["dataset"]).equals(reference[1])
 
 

@@ -150,7 +150,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rate = f"{result.grasps_per_s:.0f} grasps/s" if result.run else "nothing left to run"
     print(f"study    {result.tasks} pairs ({result.run} run, {result.skipped} already written), {result.rows} rows; "
           f"{result.evaluations} grasp evaluations in {result.wall_s:.1f} s ({rate}; engine start "
-          f"{result.engine_start_s:.1f} s)")
+          f"{result.engine_start_s:.1f} s, stop {result.engine_stop_s:.1f} s)")
     for name, path in result.paths.items():
         print(f"{name:<8} {path}")
     return 0

@@ -91,8 +91,10 @@ class StudyResult:
         tasks: pairs in the study; run: pairs run now; skipped: pairs already written (resume).
         rows: rows in ``grasps.parquet``.
         evaluations: grasp evaluations of the pairs run now (search + hold probabilities).
-        wall_s: wall time of the tasks run now, s (engine start-up excluded).
+        wall_s: wall time of the tasks run now, s (the engine's start-up and stop excluded).
         engine_start_s: time to start (or connect to) the engine, s.
+        engine_stop_s: time to stop the engine after the last result, s (a local Ray's
+            ``ray.shutdown()`` takes ~1.4 s on 2 cores; the pool's terminate, milliseconds).
         paths: name -> path of every file written.
         summary: the per-variant summary (:func:`handgrasp_ros.study.report.summarise`).
     """
@@ -105,6 +107,7 @@ class StudyResult:
     evaluations: int
     wall_s: float
     engine_start_s: float
+    engine_stop_s: float = 0.0
     paths: dict[str, Path] = field(default_factory=dict)
     summary: list[dict[str, Any]] = field(default_factory=list)
 
@@ -394,17 +397,19 @@ def _mp_context():
     return mp.get_context("fork" if fork_ok else "spawn")
 
 
-def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> float:
+def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> tuple[float, float]:
+    """``(start-up s, stop s)`` of a pool of ``processes`` (none for one process)."""
     if processes <= 1 or len(tasks) <= 1:
         for t in tasks:
             on_done(run_task(t))
-        return 0.0
+        return 0.0, 0.0
     t0 = time.perf_counter()
     with ctx.Pool(processes) as pool:
         start = time.perf_counter() - t0
         for res in pool.imap_unordered(worker_task, tasks, chunksize=1):
             on_done(res)
-    return start
+        t_last = time.perf_counter()
+    return start, time.perf_counter() - t_last
 
 
 def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
@@ -454,11 +459,13 @@ class StudyWorker:
         return worker_task(task)
 
 
-def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_done: Callable[[tuple], None]) -> float:
+def _run_ray(tasks: list[StudyTask], processes: int, address: str | None,
+             on_done: Callable[[tuple], None]) -> tuple[float, float]:
     """Run the tasks on one :class:`StudyWorker` actor per CPU (a local Ray of ``processes``
-    CPUs, or every CPU of the cluster at ``address``); the start-up time returned includes the
-    actors' start."""
+    CPUs, or every CPU of the cluster at ``address``); ``(start-up s, stop s)``: the start-up
+    includes the actors' start, the stop a local Ray's shutdown."""
     t0 = time.perf_counter()
+    t_last = None
     ray, started, _ = start_ray(address, processes)
     try:
         from ray.util import ActorPool
@@ -472,6 +479,7 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_don
         try:
             for res in ActorPool(workers).map_unordered(lambda w, t: w.run.remote(t), tasks):
                 on_done(res)
+            t_last = time.perf_counter()
         except ray.exceptions.RayTaskError as e:
             cause = e.as_instanceof_cause()
             if isinstance(cause, HandgraspError):
@@ -480,7 +488,7 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None, on_don
     finally:
         if started:
             ray.shutdown()
-    return start_s
+    return start_s, time.perf_counter() - t_last
 
 
 def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = "local", processes: int | None = None,
@@ -538,18 +546,19 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
 
     try:
         if engine == "local":
-            start_s = _run_local(todo, processes, on_done, ctx)
+            start_s, stop_s = _run_local(todo, processes, on_done, ctx)
         else:
-            start_s = _run_ray(todo, processes, address, on_done) if todo else 0.0
+            start_s, stop_s = _run_ray(todo, processes, address, on_done) if todo else (0.0, 0.0)
     finally:
         bar.close()
-    wall = time.perf_counter() - t_start - start_s
+    wall = time.perf_counter() - t_start - start_s - stop_s
     from handgrasp_ros.study.report import write_outputs
 
     paths = write_outputs(out_dir, tasks, man, figure=figure)
     n_rows, summary = int(paths.pop("_rows")), paths.pop("_summary")
     return StudyResult(out_dir=out_dir, tasks=len(tasks), run=len(todo), skipped=len(tasks) - len(todo),
                        rows=n_rows, evaluations=evaluations, wall_s=wall, engine_start_s=start_s,
+                       engine_stop_s=stop_s,
                        paths=paths, summary=summary)
 
 
