@@ -15,7 +15,12 @@ size. Target: growth < 1 MB for every node.
 
 ``--compare-footer`` runs a second rerun_node alongside (node name ``rerun_node_footer``,
 ``rrd_footer:=true``, its own file): the same input, with and without Rerun's in-memory chunk
-manifest, side by side under the same load.
+manifest, side by side under the same load. ``--compare-allocator`` runs one (node name
+``rerun_node_purge1000``) with Rerun's allocator at its own default, ``MIMALLOC_PURGE_DELAY=1000``
+(rerun_node sets 0: :mod:`handgrasp_ros.viz.rerun_sdk`).
+
+Growth is given from the drive's start and also after its first minute (``growth_after_1_min_MB``:
+the working set of every code path is allocated by then; a leak keeps growing after it).
 
 ``python -m bench.bench_soak [--minutes 10] [--rate 100] [--sample 10] [--compare-footer] [--json out.json]``;
 :func:`run` returns a dict. Set ROS_DOMAIN_ID to a domain of your own.
@@ -70,32 +75,40 @@ def _growth(series: list[tuple[float, int, int]]) -> dict:
     anon = np.array([x[2] for x in series], dtype=float)
     half = t >= t[0] + (t[-1] - t[0]) / 2
     slope = np.polyfit(t[half], rss[half], 1)[0] if half.sum() >= 3 else math.nan  # B/s, second half
+    after = t >= t[0] + 60.0
     return {"rss_start_MB": rss[0] / MB, "rss_end_MB": rss[-1] / MB, "growth_MB": (rss[-1] - rss[0]) / MB,
             "anon_growth_MB": (anon[-1] - anon[0]) / MB,
+            "growth_after_1_min_MB": (rss[-1] - rss[after][0]) / MB if after.any() else math.nan,
+            # a least-squares slope: rerun_node's RSS swings +-1.5 MB as its allocator returns and
+            # takes back pages, so two samples' difference can land anywhere in that swing
+            "slope_after_1_min_kB_per_min": (np.polyfit(t[after], rss[after], 1)[0] * 60 / 1e3
+                                             if after.sum() >= 3 else math.nan),
             "growth_second_half_MB": (rss[-1] - rss[half][0]) / MB,
             "slope_second_half_kB_per_min": slope * 60 / 1e3, "rss_peak_MB": rss.max() / MB}
 
 
-def _start_rerun_node(install: Path, rrd: Path, name: str = "rerun_node", *params: str):
-    """rerun_node saving ``rrd``, as node ``name`` (a second one is renamed), with ``params`` (name:=value)."""
+def _start_rerun_node(install: Path, rrd: Path, name: str = "rerun_node", *params: str, env: dict | None = None):
+    """rerun_node saving ``rrd``, as node ``name`` (a second one is renamed), with ``params``
+    (name:=value) and ``env`` added to its environment."""
     from tests.integration.ros_harness import NodeProcess, install_env
 
     exe = install / "handgrasp_ros" / "lib" / "handgrasp_ros" / "rerun_node"
     args = [str(exe), "--ros-args", "-r", f"__node:={name}"]
     for p in (f"save:={rrd}", *params):
         args += ["-p", p]
-    return NodeProcess(name, args, install_env(install), install.parent / f"{name}-{time.monotonic_ns()}.log")
+    return NodeProcess(name, args, {**install_env(install), **(env or {})},
+                       install.parent / f"{name}-{time.monotonic_ns()}.log")
 
 
 def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, install: Path | None = None,
-        rerun: bool = True, compare_footer: bool = False) -> dict:
+        rerun: bool = True, compare_footer: bool = False, compare_allocator: bool = False) -> dict:
 
     seconds = minutes * 60.0
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         install = install or build(tmp / "ws")
         pipe = Pipeline(install, NODES)
-        rrd, rrd_footer = tmp / "soak.rrd", tmp / "soak_footer.rrd"
+        rrd, rrd_footer, rrd_purge = tmp / "soak.rrd", tmp / "soak_footer.rrd", tmp / "soak_purge1000.rrd"
         procs = dict(pipe.procs)
         try:
             if rerun:
@@ -103,6 +116,9 @@ def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, i
                 if compare_footer:
                     procs["rerun_node_footer"] = _start_rerun_node(
                         install, rrd_footer, "rerun_node_footer", "rrd_footer:=true").wait_started()
+                if compare_allocator:
+                    procs["rerun_node_purge1000"] = _start_rerun_node(
+                        install, rrd_purge, "rerun_node_purge1000", env={"MIMALLOC_PURGE_DELAY": "1000"}).wait_started()
             pipe.wait_ready()
             time.sleep(1.0)
             load_start = os.getloadavg()
@@ -116,7 +132,8 @@ def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, i
             load_end = os.getloadavg()
             alive = {n: p.alive() for n, p in procs.items()}
         finally:
-            rerun_codes = {n: procs[n].stop(60) for n in ("rerun_node", "rerun_node_footer") if n in procs}
+            rerun_codes = {n: procs[n].stop(60) for n in ("rerun_node", "rerun_node_footer", "rerun_node_purge1000")
+                           if n in procs}
             codes = pipe.close()
         rrd_MB = rrd.stat().st_size / MB if rrd.exists() else 0.0
         rrd_footer_MB = rrd_footer.stat().st_size / MB if rrd_footer.exists() else None
@@ -145,16 +162,20 @@ def main() -> None:
     ap.add_argument("--no-rerun", action="store_true", help="without rerun_node")
     ap.add_argument("--compare-footer", action="store_true",
                     help="a second rerun_node with rrd_footer:=true alongside (rerun_node_footer)")
+    ap.add_argument("--compare-allocator", action="store_true",
+                    help="a second rerun_node with Rerun's default MIMALLOC_PURGE_DELAY=1000 alongside")
     ap.add_argument("--json", type=Path, help="also write the result here")
     a = ap.parse_args()
-    res = run(a.minutes, a.rate, a.sample, rerun=not a.no_rerun, compare_footer=a.compare_footer)
+    res = run(a.minutes, a.rate, a.sample, rerun=not a.no_rerun, compare_footer=a.compare_footer,
+              compare_allocator=a.compare_allocator)
     print(f"soak: {res['minutes']:g} min at {res['rate_hz']:g} Hz, {res['inputs']} inputs, "
           f"load {res['loadavg_start'][0]:.2f} -> {res['loadavg_end'][0]:.2f}")
-    print(f"{'node':>17} {'RSS start MB':>13} {'RSS end MB':>11} {'growth MB':>10} {'anon growth':>12} "
-          f"{'2nd half MB':>12} {'kB/min 2nd half':>16}")
+    print(f"{'node':>20} {'RSS start MB':>13} {'RSS end MB':>11} {'growth MB':>10} {'anon growth':>12} "
+          f"{'after 1 min':>12} {'kB/min after':>13} {'2nd half MB':>12} {'kB/min 2nd half':>16}")
     for n, m in res["memory"].items():
-        print(f"{n:>17} {m['rss_start_MB']:13.1f} {m['rss_end_MB']:11.1f} {m['growth_MB']:10.2f} "
-              f"{m['anon_growth_MB']:12.2f} {m['growth_second_half_MB']:12.2f} "
+        print(f"{n:>20} {m['rss_start_MB']:13.1f} {m['rss_end_MB']:11.1f} {m['growth_MB']:10.2f} "
+              f"{m['anon_growth_MB']:12.2f} {m['growth_after_1_min_MB']:12.2f} {m['slope_after_1_min_kB_per_min']:13.1f} "
+              f"{m['growth_second_half_MB']:12.2f} "
               f"{m['slope_second_half_kB_per_min']:16.1f}")
     lag = res["verdict_lag_ms"]
     print(f"verdict lag ms: p50 {lag['p50']:.1f}, p90 {lag['p90']:.1f}, p99 {lag['p99']:.1f}, "

@@ -115,9 +115,9 @@ def write_plan_recording(path: Path, runs: list[ObjectRun], limit_N: float) -> P
     if not planned:
         return None
     import numpy as np
-    import rerun as rr
 
     from handgrasp_ros.objects.spec import load_object
+    from handgrasp_ros.viz.rerun_sdk import rr
 
     rec = rr.RecordingStream("handgrasp_plans")
     for run in planned:

@@ -71,7 +71,8 @@ Rerun 0.41: +86 MB per 300,000 chunks, ``python -m bench.bench_rerun_memory``; r
 a few hundred chunks per second). ``footer=False`` writes the same chunks without it (a valid
 ``.rrd``: the viewer and :func:`~handgrasp_ros.viz.rrd_reader.read_rrd` read it; ``rerun rrd
 optimize`` adds a footer afterwards) and the sink's memory stays flat. A node that records for
-hours uses ``footer=False``.
+hours uses ``footer=False``, and Rerun imported through :mod:`handgrasp_ros.viz.rerun_sdk`
+(its allocator then returns freed memory at once).
 """
 
 from __future__ import annotations
@@ -88,12 +89,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rerun as rr
 import trimesh
 
 from handgrasp_ros.grasp.finger_wrenches import finger_normal_forces
 from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, load_hand_config
 from handgrasp_ros.spatial import quaternions_xyzw, rpy_to_matrix
+from handgrasp_ros.viz.rerun_sdk import rr
 
 APPLICATION_ID = "handgrasp_ros"
 #: Length of a drawn contact-force arrow per newton of force, m/N.

@@ -26,7 +26,7 @@ import numpy as np
 
 def read_rrd(path: str | Path, contents: Sequence[str] = ("/**",), index: str | None = "time"):
     """The recording at ``path`` as a pandas DataFrame (see the module docstring)."""
-    import rerun as rr
+    from handgrasp_ros.viz.rerun_sdk import rr
 
     path = Path(path)
     if not path.is_file():
