@@ -22,7 +22,8 @@ manifest, side by side under the same load. ``--compare-allocator`` runs one (no
 Growth is given from the drive's start and also after its first minute (``growth_after_1_min_MB``:
 the working set of every code path is allocated by then; a leak keeps growing after it).
 
-``python -m bench.bench_soak [--minutes 10] [--rate 100] [--sample 10] [--compare-footer] [--json out.json]``;
+``python -m bench.bench_soak [--minutes 10] [--rate 100] [--sample 10] [--compare-footer] [--compare-allocator]
+[--json out.json]``;
 :func:`run` returns a dict. Set ROS_DOMAIN_ID to a domain of your own.
 """
 
@@ -69,22 +70,25 @@ class _Sampler(threading.Thread):
             self.sample()
 
 
+def _slope_kB_per_min(t: np.ndarray, rss: np.ndarray, samples: np.ndarray) -> float:
+    """Least-squares slope of RSS (B) over time (s) on the selected samples, kB/min."""
+    return np.polyfit(t[samples], rss[samples], 1)[0] * 60 / 1e3 if samples.sum() >= 3 else math.nan
+
+
 def _growth(series: list[tuple[float, int, int]]) -> dict:
     t = np.array([x[0] for x in series])
     rss = np.array([x[1] for x in series], dtype=float)
     anon = np.array([x[2] for x in series], dtype=float)
     half = t >= t[0] + (t[-1] - t[0]) / 2
-    slope = np.polyfit(t[half], rss[half], 1)[0] if half.sum() >= 3 else math.nan  # B/s, second half
     after = t >= t[0] + 60.0
     return {"rss_start_MB": rss[0] / MB, "rss_end_MB": rss[-1] / MB, "growth_MB": (rss[-1] - rss[0]) / MB,
             "anon_growth_MB": (anon[-1] - anon[0]) / MB,
             "growth_after_1_min_MB": (rss[-1] - rss[after][0]) / MB if after.any() else math.nan,
             # a least-squares slope: rerun_node's RSS swings +-1.5 MB as its allocator returns and
             # takes back pages, so two samples' difference can land anywhere in that swing
-            "slope_after_1_min_kB_per_min": (np.polyfit(t[after], rss[after], 1)[0] * 60 / 1e3
-                                             if after.sum() >= 3 else math.nan),
+            "slope_after_1_min_kB_per_min": _slope_kB_per_min(t, rss, after),
             "growth_second_half_MB": (rss[-1] - rss[half][0]) / MB,
-            "slope_second_half_kB_per_min": slope * 60 / 1e3, "rss_peak_MB": rss.max() / MB}
+            "slope_second_half_kB_per_min": _slope_kB_per_min(t, rss, half), "rss_peak_MB": rss.max() / MB}
 
 
 def _start_rerun_node(install: Path, rrd: Path, name: str = "rerun_node", *params: str, env: dict | None = None):
@@ -132,8 +136,7 @@ def run(minutes: float = 10.0, rate_hz: float = 100.0, sample_s: float = 10.0, i
             load_end = os.getloadavg()
             alive = {n: p.alive() for n, p in procs.items()}
         finally:
-            rerun_codes = {n: procs[n].stop(60) for n in ("rerun_node", "rerun_node_footer", "rerun_node_purge1000")
-                           if n in procs}
+            rerun_codes = {n: p.stop(60) for n, p in procs.items() if n.startswith("rerun_node")}
             codes = pipe.close()
         rrd_MB = rrd.stat().st_size / MB if rrd.exists() else 0.0
         rrd_footer_MB = rrd_footer.stat().st_size / MB if rrd_footer.exists() else None

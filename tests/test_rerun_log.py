@@ -6,7 +6,6 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +19,6 @@ from handgrasp_ros.viz import FORCE_SCALE_M_PER_N, GraspRecorder, Nanos, entity_
 from handgrasp_ros.viz.rerun_log import NORMAL_LENGTH_M, time_ns  # noqa: E402
 from handgrasp_ros.viz.rerun_sdk import PURGE_DELAY_MS  # noqa: E402
 from handgrasp_ros.viz.rrd_reader import text_rows  # noqa: E402
-
-REPO = Path(__file__).resolve().parents[1]
 
 T0_NS = 1_700_000_000_123_456_789  # a ROS-like epoch stamp, exact in ns
 DT_NS = 10_000_000
@@ -203,11 +200,11 @@ def test_footer_is_optional_and_a_file_without_it_reads_back(tmp_path, kin):
         np.testing.assert_allclose(tips[T0_NS], kin.fingertip_positions(a), atol=1e-6)
 
 
-def _rerun_purge_delay(module: str, **env: str) -> str:
+def _rerun_purge_delay(repo, module: str, **env: str) -> str:
     """The ``purge_delay`` Rerun's mimalloc reports when it loads (MIMALLOC_VERBOSE), in a fresh
     process whose first import is ``module``."""
     clean = {k: v for k, v in os.environ.items() if not k.startswith("MIMALLOC_")}
-    out = subprocess.run([sys.executable, "-c", f"import {module}"], cwd=REPO, capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-c", f"import {module}"], cwd=repo, capture_output=True, text=True,
                          timeout=120, env={**clean, "MIMALLOC_VERBOSE": "1", **env})
     assert out.returncode == 0, out.stderr[-2000:]
     m = re.search(r"^mimalloc: option 'purge_delay': (\S+)", out.stderr, re.M)  # Rerun's (pyarrow's has no prefix)
@@ -215,12 +212,12 @@ def _rerun_purge_delay(module: str, **env: str) -> str:
     return m.group(1)
 
 
-def test_rerun_node_loads_rerun_returning_freed_memory_at_once():
+def test_rerun_node_loads_rerun_returning_freed_memory_at_once(repo):
     # Rerun's default keeps freed pages 1 s, which a steady stream of chunks turns into growth (issue 20)
-    assert _rerun_purge_delay("rerun") == "1000"
-    assert _rerun_purge_delay("handgrasp_ros.nodes.rerun_node") == PURGE_DELAY_MS == "0"
-    assert _rerun_purge_delay("handgrasp_ros.viz") == "0"
+    assert _rerun_purge_delay(repo, "rerun") == "1000"
+    assert _rerun_purge_delay(repo, "handgrasp_ros.nodes.rerun_node") == PURGE_DELAY_MS == "0"
+    assert _rerun_purge_delay(repo, "handgrasp_ros.viz") == "0"
 
 
-def test_a_purge_delay_in_the_environment_wins():
-    assert _rerun_purge_delay("handgrasp_ros.viz.rerun_log", MIMALLOC_PURGE_DELAY="250") == "250"
+def test_a_purge_delay_in_the_environment_wins(repo):
+    assert _rerun_purge_delay(repo, "handgrasp_ros.viz.rerun_log", MIMALLOC_PURGE_DELAY="250") == "250"

@@ -465,7 +465,6 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None,
     CPUs, or every CPU of the cluster at ``address``); ``(start-up s, stop s)``: the start-up
     includes the actors' start, the stop a local Ray's shutdown."""
     t0 = time.perf_counter()
-    t_last = None
     ray, started, _ = start_ray(address, processes)
     try:
         from ray.util import ActorPool
