@@ -190,6 +190,48 @@ def test_local_processes_give_the_same_rows(reference, tasks, study_dir):
     assert read_rows(r.paths["dataset"]).equals(reference[1])
 
 
+# A fresh process (this one has loaded everything already): the engine's warm-up, then the tasks
+# through the local engine, each reporting what it found loaded and what it had to load itself.
+_WARM_PROBE = r"""
+import json, multiprocessing as mp, sys
+from handgrasp_ros.contacts import search
+from handgrasp_ros.hand.variants import load_variants
+from handgrasp_ros.study import make_tasks, run as study_run
+from tests.test_study import BUDGET, OBJECTS, OPTIONS, SETTINGS
+
+real = study_run.run_task
+
+def probe(task):
+    before = set(sys.modules)
+    kin = study_run._KIN_CACHE.get(f"{task.variant.name}|{task.variant.config!r}")
+    warm = kin is not None and kin._pin is not None and id(kin) in search._SOLVERS
+    real(task)
+    return task.index, sorted(m for m in set(sys.modules) - before if not m.startswith("encodings")), warm
+
+study_run.run_task = probe  # forked workers inherit the patched module
+tasks = make_tasks(load_variants(sys.argv[1]), OBJECTS, SETTINGS, BUDGET, OPTIONS)
+out = []
+start, _ = study_run._run_local(tasks, int(sys.argv[2]), out.append, mp.get_context("fork"))
+print(json.dumps({"start_s": start, "tasks": out}))
+"""
+
+
+@pytest.mark.parametrize("processes", [1, 2])
+def test_the_engine_warms_up_before_the_first_task(processes, study_dir):
+    """The imports and hand models a plan loads on first use are loaded once, by the engine before
+    any task (and inherited by the forked workers), not by every worker inside its first task."""
+    res = subprocess.run([sys.executable, "-c", _WARM_PROBE, str(_variants_file(study_dir)), str(processes)],
+                         cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["start_s"] > 0  # the warm-up is timed as the engine's start-up, not as a task
+    assert sorted(i for i, _, _ in out["tasks"]) == list(range(2 * len(OBJECTS)))
+    for index, loaded, warm in out["tasks"]:
+        assert warm, f"task {index}: its hand model, Pinocchio model or contact solver was not built beforehand"
+        assert loaded == [], f"task {index} imported {loaded}"
+
+
 def test_ray_engine_gives_the_same_rows(reference, tasks, study_dir):
     ray = pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
     r = run_study(tasks, study_dir / "ray", engine="ray", processes=2, progress=False, figure=False)

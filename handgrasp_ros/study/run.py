@@ -16,9 +16,10 @@ the engine, the number of workers or the order in which the tasks finish.
 
 Engines: ``local`` (``multiprocessing`` over ``processes`` cores; 1: in this process) and
 ``ray`` (an existing cluster at ``address``, or a local one of ``processes`` CPUs started for
-the run and stopped after it; Ray is an optional dependency, ``requirements-ray.txt``). On Ray
-the tasks go to one :class:`StudyWorker` actor per CPU, started (and the package imported in
-it) before the first task, as the local pool's forked workers are.
+the run and stopped after it; Ray is an optional dependency, ``requirements-ray.txt``). Before the
+first task the engine warms up (:func:`warm_up`: the solvers' libraries, every variant's hand
+and contact solver): the local engine in this process, whose forked workers inherit it; on Ray,
+each of the :class:`StudyWorker` actors (one per CPU) when it starts.
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ class StudyResult:
         rows: rows in ``grasps.parquet``.
         evaluations: grasp evaluations of the pairs run now (search + hold probabilities).
         wall_s: wall time of the tasks run now, s (the engine's start-up and stop excluded).
-        engine_start_s: time to start (or connect to) the engine, s.
+        engine_start_s: time to start (or connect to) the engine and warm it up (:func:`warm_up`), s.
         engine_stop_s: time to stop the engine after the last result, s (a local Ray's
             ``ray.shutdown()`` takes ~1.4 s on 2 cores; the pool's terminate, milliseconds).
         paths: name -> path of every file written.
@@ -200,6 +201,24 @@ def _object(task: StudyTask):
             _OBJ_CACHE.clear()
         obj = _OBJ_CACHE[key] = load_object(task.spec, base_dir=None if task.base_dir is None else Path(task.base_dir))
     return obj
+
+
+def warm_up(variants: Sequence[HandVariant]) -> None:
+    """Load in this process what a task would otherwise load on first use: the planner, the
+    libraries its solvers import when first needed (Pinocchio, coal, Clarabel) and, per variant,
+    the hand model with its Pinocchio model and first-contact solver (collision shapes, compiled
+    kernel). The engines call it before the first task: the local pool's workers, forked after
+    it, inherit all of it, and a Ray actor runs it when it starts. Without it every worker paid
+    ~0.1-0.15 s of imports and builds inside its first task, once per worker instead of once."""
+    import clarabel  # noqa: F401 - grasp.exact_cone's solver, imported there on first use
+
+    import handgrasp_ros.planning  # noqa: F401
+    from handgrasp_ros.contacts import solver_for
+
+    for v in variants:
+        kin = _kinematics(v)
+        kin.model  # noqa: B018 - builds the Pinocchio model (HandKinematics loads it on first use)
+        solver_for(kin)
 
 
 def run_task(task: StudyTask) -> tuple[int, list[dict[str, Any]], int]:
@@ -398,18 +417,33 @@ def _mp_context():
 
 
 def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> tuple[float, float]:
-    """``(start-up s, stop s)`` of a pool of ``processes`` (none for one process)."""
-    if processes <= 1 or len(tasks) <= 1:
-        for t in tasks:
-            on_done(run_task(t))
+    """``(start-up s, stop s)`` of a pool of ``processes`` (none for one process). The start-up
+    includes :func:`warm_up`: in this process when the workers fork (they inherit it) or run
+    here; a spawned worker runs it itself when it starts."""
+    if not tasks:
         return 0.0, 0.0
     t0 = time.perf_counter()
-    with ctx.Pool(processes) as pool:
+    variants = _variants_of(tasks)
+    inline = processes <= 1 or len(tasks) <= 1
+    forked = ctx.get_start_method() == "fork"
+    if inline or forked:
+        warm_up(variants)
+    if inline:
+        start = time.perf_counter() - t0
+        for t in tasks:
+            on_done(run_task(t))
+        return start, 0.0
+    with ctx.Pool(processes, initializer=None if forked else warm_up, initargs=() if forked else (variants,)) as pool:
         start = time.perf_counter() - t0
         for res in pool.imap_unordered(worker_task, tasks, chunksize=1):
             on_done(res)
         t_last = time.perf_counter()
     return start, time.perf_counter() - t_last
+
+
+def _variants_of(tasks: Sequence[StudyTask]) -> list[HandVariant]:
+    """The tasks' hand variants, each once, in task order."""
+    return list({t.variant.name: t.variant for t in tasks}.values())
 
 
 def start_ray(address: str | None, num_cpus: int) -> tuple[Any, bool, float]:
@@ -447,10 +481,7 @@ class StudyWorker:
     built; a plain Ray task imported and built them inside the first task each worker ran)."""
 
     def __init__(self, variants: Sequence[HandVariant] = ()) -> None:
-        import handgrasp_ros.planning  # noqa: F401 - the import is part of the warm-up
-
-        for v in variants:
-            _kinematics(v)
+        warm_up(variants)
 
     def ready(self) -> bool:
         return True
@@ -471,7 +502,7 @@ def _run_ray(tasks: list[StudyTask], processes: int, address: str | None,
 
         n = processes if started and not address else max(1, int(ray.cluster_resources().get("CPU", 1)))
         actor = ray.remote(num_cpus=1, max_restarts=0)(StudyWorker)
-        variants = list({t.variant.name: t.variant for t in tasks}.values())
+        variants = _variants_of(tasks)
         workers = [actor.remote(variants) for _ in range(min(n, len(tasks)))]
         ray.get([w.ready.remote() for w in workers])
         start_s = time.perf_counter() - t0
@@ -568,4 +599,4 @@ def versions() -> dict[str, str]:
 
 
 __all__ = ["ENGINES", "StudyResult", "StudyWorker", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
-           "run_study", "run_task", "start_ray", "versions"]
+           "run_study", "run_task", "start_ray", "versions", "warm_up"]
