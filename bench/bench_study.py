@@ -20,6 +20,14 @@ and end to end with both. The rows of every engine are checked equal to the 1-pr
 40 polyhedra (84 pairs, ~7 s of tasks on 2 cores): at 20 the round-to-round spread of this
 shared machine was larger than the difference measured.
 
+A control runs in every round: as many tasks of pure-Python integer arithmetic (no memory
+traffic, no I/O, nothing shared, ~50 ms each) on 1 process and on a pool of every core
+(fork). Its every core / 1 process is what this machine gives for work that cannot contend for
+anything but the cores themselves; the study's ratio is read against it (``study_over_control``,
+the study's scaling as a fraction of the machine's, per round), and its CPU time per task on
+every core over on 1 process (``control_cpu_inflation``) says how much slower the same
+instructions run when both cores are busy.
+
 ``python -m bench.bench_study [--quick] [--json-out FILE]``; :func:`run` returns a dict.
 """
 
@@ -30,6 +38,7 @@ import json
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -82,17 +91,59 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
                 per.setdefault(f"{name}_load", []).append(os.getloadavg()[0])
                 out["evaluations"], out["rows"] = r["evaluations"], r["rows"]
                 tables.setdefault(name, read_rows(r["dataset"]))
+            for name, procs in (("control_1proc", 1), ("control_all_cores", os.cpu_count() or 1)):
+                wall, cpu = control(procs, len(ts))
+                per.setdefault(f"{name}_s", []).append(wall)
+                per.setdefault(f"{name}_cpu_per_task_s", []).append(cpu)
     for key, vals in per.items():
         out[key] = statistics.median(vals)
         out[key + "_all"] = vals
     base = tables["1proc"]
     out["rows_equal"] = {k: bool(t.equals(base)) for k, t in tables.items() if k != "1proc"}
     g = {k: per[f"{k}_grasps_per_s"] for k, _ in engines}
-    out["all_cores_over_1proc"] = statistics.median(a / b for a, b in zip(g["all_cores"], g["1proc"]))
+    study_ratio = [a / b for a, b in zip(g["all_cores"], g["1proc"])]
+    control_ratio = [a / b for a, b in zip(per["control_1proc_s"], per["control_all_cores_s"])]
+    out["all_cores_over_1proc"] = statistics.median(study_ratio)
+    out["all_cores_over_1proc_all"] = study_ratio
+    out["control_all_cores_over_1proc"] = statistics.median(control_ratio)
+    out["control_all_cores_over_1proc_all"] = control_ratio
+    out["study_over_control"] = statistics.median(a / b for a, b in zip(study_ratio, control_ratio))
+    out["control_cpu_inflation"] = statistics.median(
+        a / b for a, b in zip(per["control_all_cores_cpu_per_task_s"], per["control_1proc_cpu_per_task_s"]))
     if "ray2" in g:
         out["ray2_over_all_cores"] = statistics.median(a / b for a, b in zip(g["ray2"], g["all_cores"]))
     out["load_end"] = os.getloadavg()[0]
     return out
+
+
+CONTROL_ITERATIONS = 600_000  # ~50 ms of one core per control task
+
+
+def control_task(n: int) -> float:
+    """The control's task: ``n`` steps of pure-Python integer arithmetic; its CPU time, s."""
+    c = time.process_time()
+    s = 0
+    for i in range(n):
+        s += i * i % 7
+    return time.process_time() - c
+
+
+def control(processes: int, n_tasks: int) -> tuple[float, float]:
+    """``(wall s, mean CPU s per task)`` of ``n_tasks`` control tasks on 1 process or a fork pool
+    (started before the clock, as the study's engines are)."""
+    import multiprocessing as mp
+    import statistics
+
+    work = [CONTROL_ITERATIONS] * n_tasks
+    if processes <= 1:
+        t0 = time.perf_counter()
+        cpu = [control_task(n) for n in work]
+        return time.perf_counter() - t0, statistics.mean(cpu)
+    with mp.get_context("fork").Pool(processes) as pool:
+        pool.map(control_task, [1] * processes)
+        t0 = time.perf_counter()
+        cpu = list(pool.imap_unordered(control_task, work, chunksize=1))
+        return time.perf_counter() - t0, statistics.mean(cpu)
 
 
 def _run_fresh(n_polyhedra: int, kw: dict, out_dir: Path) -> dict:

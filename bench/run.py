@@ -240,7 +240,12 @@ def _study(ctx) -> dict:
 def _study_figs(r):
     f = [(f"design study ({r['pairs']} pairs, budget {r['budget']}), 1 process", "grasps/s", r["1proc_grasps_per_s"]),
          (f"design study, every core ({r['cores']}, local)", "grasps/s", r["all_cores_grasps_per_s"])]
-    q = [("study every core / 1 process", r["all_cores_over_1proc"], "the same tasks in one process")]
+    q = [("study every core / 1 process", r["all_cores_over_1proc"], "the same tasks in one process"),
+         ("control (pure-Python arithmetic) every core / 1 process", r["control_all_cores_over_1proc"],
+          "the same control tasks in one process: what this machine gives"),
+         ("study scaling / control scaling", r["study_over_control"], "the control, same round"),
+         ("control CPU per task, every core / 1 process", r["control_cpu_inflation"],
+          "the same instructions with one core busy")]
     if "ray2_grasps_per_s" in r:
         f += [("design study, Ray 2 workers (local cluster)", "grasps/s", r["ray2_grasps_per_s"]),
               ("Ray start-up (ray.init, local 2-CPU cluster)", "s", r["ray2_engine_start_s"]),
