@@ -28,6 +28,14 @@ the study's scaling as a fraction of the machine's, per round), and its CPU time
 every core over on 1 process (``control_cpu_inflation``) says how much slower the same
 instructions run when both cores are busy.
 
+And the study's own tasks with no engine at all (``free_*``): one fresh process per core, each
+warmed up (``study.warm_up``) and given every 2nd task, run first one after the other (one core
+busy) and then at once, started together; no pool, no fork, no chunk writes, nothing shared.
+Their in-task CPU at once over one after the other (``free_cpu_inflation``) is how much slower
+the study's own computation runs when both cores are busy, and ``2 / free_cpu_inflation``
+(``free_ideal_speedup``) the most any engine could get out of 2 cores for these tasks, with
+perfect balance and no overhead; ``all_cores_over_free_ideal`` is the local engine's share of it.
+
 ``python -m bench.bench_study [--quick] [--json-out FILE]``; :func:`run` returns a dict.
 """
 
@@ -91,6 +99,8 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
                 per.setdefault(f"{name}_load", []).append(os.getloadavg()[0])
                 out["evaluations"], out["rows"] = r["evaluations"], r["rows"]
                 tables.setdefault(name, read_rows(r["dataset"]))
+            for key, value in engine_free(n, os.cpu_count() or 1).items():
+                per.setdefault(f"free_{key}", []).append(value)
             for name, procs in (("control_1proc", 1), ("control_all_cores", os.cpu_count() or 1)):
                 wall, cpu = control(procs, len(ts))
                 per.setdefault(f"{name}_s", []).append(wall)
@@ -110,6 +120,7 @@ def run(quick: bool = False, n_polyhedra: int | None = None, ray: bool = True, r
     out["study_over_control"] = statistics.median(a / b for a, b in zip(study_ratio, control_ratio))
     out["control_cpu_inflation"] = statistics.median(
         a / b for a, b in zip(per["control_all_cores_cpu_per_task_s"], per["control_1proc_cpu_per_task_s"]))
+    out["all_cores_over_free_ideal"] = statistics.median(a / b for a, b in zip(study_ratio, per["free_ideal_speedup"]))
     if "ray2" in g:
         out["ray2_over_all_cores"] = statistics.median(a / b for a, b in zip(g["ray2"], g["all_cores"]))
     out["load_end"] = os.getloadavg()[0]
@@ -146,6 +157,56 @@ def control(processes: int, n_tasks: int) -> tuple[float, float]:
         return time.perf_counter() - t0, statistics.mean(cpu)
 
 
+def _start_part(n_polyhedra: int, k: int, parts: int):
+    """A fresh process that warms up, runs every ``parts``-th task from ``k`` when told to, and
+    prints its in-task CPU and wall time (``--part``)."""
+    import subprocess
+
+    spec = json.dumps({"n": n_polyhedra, "k": k, "parts": parts})
+    p = subprocess.Popen([sys.executable, "-m", "bench.bench_study", "--part", spec], cwd=REPO, text=True,
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    if p.stdout.readline().strip() != "ready":
+        raise RuntimeError(f"--part {spec} did not start (exit {p.wait()})")
+    return p
+
+
+def _go(procs) -> list[dict]:
+    for p in procs:
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    return [json.loads(p.communicate(timeout=1800)[0].strip().splitlines()[-1]) for p in procs]
+
+
+def engine_free(n_polyhedra: int, parts: int) -> dict:
+    """The study's tasks split over ``parts`` fresh processes, run one after the other and then
+    at once (see the module docstring); CPU and wall times both ways."""
+    alone = [_go([_start_part(n_polyhedra, k, parts)])[0] for k in range(parts)]
+    together = _go([_start_part(n_polyhedra, k, parts) for k in range(parts)])
+    cpu_alone, cpu_together = sum(a["cpu_s"] for a in alone), sum(a["cpu_s"] for a in together)
+    return {"cpu_alone_s": cpu_alone, "cpu_together_s": cpu_together, "cpu_inflation": cpu_together / cpu_alone,
+            "ideal_speedup": parts * cpu_alone / cpu_together,
+            "speedup": sum(a["wall_s"] for a in alone) / max(a["wall_s"] for a in together)}
+
+
+def _part(spec: str) -> None:
+    from threadpoolctl import threadpool_limits
+
+    from handgrasp_ros.study import run_task, warm_up
+
+    a = json.loads(spec)
+    ts = tasks(a["n"])[a["k"]::a["parts"]]
+    threadpool_limits(limits=1)  # as the pool's workers
+    warm_up(list({t.variant.name: t.variant for t in ts}.values()))  # as the engines do, before the clock
+    print("ready", flush=True)
+    sys.stdin.readline()
+    cpu, t0 = 0.0, time.perf_counter()
+    for t in ts:
+        c = time.process_time()
+        run_task(t)
+        cpu += time.process_time() - c
+    print(json.dumps({"cpu_s": cpu, "wall_s": time.perf_counter() - t0}))
+
+
 def _run_fresh(n_polyhedra: int, kw: dict, out_dir: Path) -> dict:
     """One engine's study in a fresh Python process (``--one``); its figures as a dict."""
     import subprocess
@@ -169,8 +230,8 @@ def _one(spec: str) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--one":
-        _one(sys.argv[2])
+    if len(sys.argv) == 3 and sys.argv[1] in ("--one", "--part"):
+        (_one if sys.argv[1] == "--one" else _part)(sys.argv[2])
         sys.exit(0)
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")

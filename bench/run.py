@@ -245,7 +245,12 @@ def _study_figs(r):
           "the same control tasks in one process: what this machine gives"),
          ("study scaling / control scaling", r["study_over_control"], "the control, same round"),
          ("control CPU per task, every core / 1 process", r["control_cpu_inflation"],
-          "the same instructions with one core busy")]
+          "the same instructions with one core busy"),
+         ("study tasks with no engine, 2 processes at once: CPU / one after the other", r["free_cpu_inflation"],
+          "the same tasks with one core busy"),
+         ("study tasks with no engine: most any engine gets from 2 cores (2 / CPU ratio)", r["free_ideal_speedup"],
+          "1 process, perfect balance, no overhead"),
+         ("study every core / that most", r["all_cores_over_free_ideal"], "the tasks with no engine, same round")]
     if "ray2_grasps_per_s" in r:
         f += [("design study, Ray 2 workers (local cluster)", "grasps/s", r["ray2_grasps_per_s"]),
               ("Ray start-up (ray.init, local 2-CPU cluster)", "s", r["ray2_engine_start_s"]),
