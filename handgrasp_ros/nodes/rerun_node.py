@@ -198,8 +198,9 @@ class RerunNode(Node):
         """Subscription callback: thin to ``log_rate_hz`` per stream, queue for the writer thread.
 
         A message within ``1 / log_rate_hz`` of the last one taken of its stream replaces that
-        stream's pending message (the one before is counted as thinned); the writer takes the
-        pending one once the period has passed, so the newest message of a burst is logged."""
+        stream's pending message; the writer takes the pending one once the period has passed, so
+        the newest message of a burst is logged. Every message replaced, or pending when a newer
+        one is taken, is counted as thinned: logged + thinned = received, per stream."""
         now = time.monotonic_ns()
         self._callbacks += 1
         if kind in ("hand joint state", "grasp joint state"):
@@ -213,7 +214,8 @@ class RerunNode(Node):
                 self._pending[kind] = item
                 return
             self._last_taken[kind] = now
-            self._pending.pop(kind, None)
+            if self._pending.pop(kind, None) is not None:  # a newer one is taken: the pending one is skipped
+                self.thinned[kind] += 1
         self._put(kind, item)
 
     def _put(self, kind: str, item) -> None:

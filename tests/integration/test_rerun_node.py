@@ -179,3 +179,55 @@ def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
     (tv, text), = text_rows(df, "grasp/verdict")
     assert tv == t_ns and "WARN" in text and "no force closure" in text and "| contacts | 2 |" in text
     assert "grasp/cones" in entity_paths(df)
+
+
+def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, listener, tmp_path):
+    """At 10 Hz a 100 Hz stream is logged at most 10 times a second, the newest message of the
+    burst is logged, and every message not logged is counted (logged + thinned = sent); set to
+    1000 Hz at run time, every later message is logged."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    from handgrasp_ros.nodes.rerun_node import SAVE_WRITE_PERIOD_S
+    from handgrasp_ros.tools.service_call import call_until_answered
+
+    rrd = tmp_path / "thinned.rrd"
+    node = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=10.0")
+    pub = listener.publisher(topics.CABLE_TENSION, Float64)
+    listener.wait_for_subscribers(topics.CABLE_TENSION, timeout=20)
+    n_fast = 200
+    for i in range(1, n_fast + 1):
+        pub.publish(Float64(data=float(i)))
+        time.sleep(0.01)
+    # the last one waits out the period, then the writer logs it at its next pass (every
+    # SAVE_WRITE_PERIOD_S when only saving); a message taken before that would skip it
+    time.sleep(SAVE_WRITE_PERIOD_S + 0.5)
+    client = listener.create_client(SetParameters, "/rerun_node/set_parameters")
+    try:
+        assert client.wait_for_service(timeout_sec=30.0)
+        req = SetParameters.Request(parameters=[Parameter("log_rate_hz", value=1000.0).to_parameter_msg()])
+        assert call_until_answered(client, req, 30.0).results[0].successful
+    finally:
+        listener.destroy(client)
+    n_slow = 30
+    for i in range(n_slow):
+        pub.publish(Float64(data=1000.0 + i))
+        time.sleep(0.05)
+    time.sleep(0.5)
+    assert node.stop(timeout=30) == 0, node.log()[-3000:]
+
+    logged = rows(read_rrd(rrd), "plots/cable_tension", "Scalars", "scalars")
+    t = np.array([t for t, _ in logged], dtype=float) * 1e-9
+    v = [float(x[0]) for _, x in logged]
+    fast = [(ti, vi) for ti, vi in zip(t, v) if vi <= n_fast]
+    slow = [vi for vi in v if vi >= 1000.0]
+    m = re.search(r"thinned to log_rate_hz \{([^}]*)\}", node.log())
+    assert m, node.log()[-3000:]
+    thinned = dict(re.findall(r"'([^']+)': (\d+)", m.group(1)))
+    diag = f"{len(fast)} logged of {n_fast}, thinned {thinned}, values {v}"
+    assert [vi for _, vi in fast] == sorted({vi for _, vi in fast}), diag  # in order, none twice
+    assert fast[-1][1] == n_fast, diag  # the newest of the burst
+    span = fast[-1][0] - fast[0][0]
+    assert 3 <= len(fast) <= span / 0.1 + 2, (span, diag)  # ~2 s at 10 Hz, not 100 Hz
+    assert slow == [1000.0 + i for i in range(n_slow)], diag  # 1000 Hz from the change on: every one
+    assert len(fast) + len(slow) + int(thinned.get("cable tension", 0)) == n_fast + n_slow, diag
