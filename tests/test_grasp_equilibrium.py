@@ -107,6 +107,35 @@ def test_osqp_fallback_has_no_memory_and_nnls_is_linear_in_w():
     np.testing.assert_allclose(r1.forces.sum(axis=0), -w[:3], atol=1e-6)
 
 
+@pytest.mark.parametrize("broken, solver", [(("nnls",), "osqp"), (("nnls", "osqp"), "clarabel")])
+def test_each_fallback_gives_the_nnls_forces(monkeypatch, broken, solver):
+    """The min-norm QP's fallbacks, reached by making the solvers before them fail: each gives
+    the forces the exact NNLS path gives and names itself in ``solver``."""
+    from handgrasp_ros.grasp import equilibrium
+    from handgrasp_ros.grasp.ldp import ExactSolution
+    from handgrasp_ros.grasp.qp_cache import QPSolution
+
+    cone = HARD_FINGER.cone(0.5, 8)
+    cases = [setup(seed, 3 + seed % 3) for seed in range(16)]
+    ref = [min_norm_forces(G, B, HARD_FINGER, cone, w) for G, B, w in cases]
+    # "solved", with forces that do not balance the load: the verification must reject them
+    monkeypatch.setattr(equilibrium, "solve_qp",
+                        lambda G, b, H, *a, **kw: ExactSolution(np.zeros(G.shape[1]), "solved", 0, 0.0))
+    if "osqp" in broken:
+        monkeypatch.setattr(equilibrium, "solve_osqp",
+                            lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))
+    n = 0
+    for (G, B, w), r in zip(cases, ref):
+        if not r.feasible:
+            continue
+        n += 1
+        got = min_norm_forces(G, B, HARD_FINGER, cone, w)
+        assert r.solver == "nnls" and got.feasible and got.solver == solver, (got.solver, got.status)
+        np.testing.assert_allclose(got.f, r.f, atol=1e-5 * max(1.0, np.abs(r.f).max()))
+        np.testing.assert_allclose(G @ got.f, -w, atol=1e-6)
+    assert n >= 6
+
+
 def test_gravity_wrench():
     w = gravity_wrench(0.2, (0, 0, -2.0))
     np.testing.assert_allclose(w, [0, 0, -0.2 * 9.80665, 0, 0, 0])

@@ -104,3 +104,45 @@ def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
         ct._osqp_tension = orig
     assert not fallbacks and r.holds and r.tension.feasible
     assert exact.holds and r.tension.total_N == pytest.approx(exact.tension.total_N, rel=1e-4)
+
+
+@pytest.mark.parametrize("broken, solvers", [(("nnls",), ("osqp", "clarabel")), (("nnls", "osqp"), ("clarabel",))])
+def test_each_fallback_gives_the_least_tension(monkeypatch, broken, solvers):
+    """The least-tension QP's fallbacks, reached by making the solvers before them fail: the
+    verdict, the tensions and the forces are the exact NNLS path's, and ``solver`` names the
+    one that decided. OSQP decides some (its answer verified); on most it runs out of
+    iterations here (the cost is c / delta, delta ~5e-7) and Clarabel decides."""
+    from grasp_helpers import FINGERS, random_contacts
+
+    from handgrasp_ros.grasp import cable_tension
+    from handgrasp_ros.grasp.ldp import ExactSolution
+    from handgrasp_ros.grasp.qp_cache import QPSolution
+
+    rng = np.random.default_rng(4)
+    dx = {f: 0.02 for f in FINGERS}
+    cases = [(cs := equator_contacts(), _js(cs), DX)]
+    for _ in range(30):
+        cs = random_contacts(5, rng)
+        cases.append((cs, np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3)), dx))
+    ref = [analyse_grasp(cs, np.zeros(3), 0.3, j_s=js, dx_ds=d, compute_epsilon=False) for cs, js, d in cases]
+    monkeypatch.setattr(cable_tension, "solve_qp",
+                        lambda G, b, H, *a, **kw: ExactSolution(np.zeros(G.shape[1]), "solved", 0, 0.0))
+    if "osqp" in broken:
+        monkeypatch.setattr(cable_tension, "solve_osqp",
+                            lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))
+    n, decided = 0, {}
+    for (cs, js, d), r in zip(cases, ref):
+        if r.tension is None or not r.tension.feasible:
+            continue
+        n += 1
+        got = analyse_grasp(cs, np.zeros(3), 0.3, j_s=js, dx_ds=d, compute_epsilon=False)
+        t, t0 = got.tension, r.tension
+        assert t0.equilibrium.solver == "nnls" and t.feasible and t.equilibrium.solver in solvers
+        decided[t.equilibrium.solver] = decided.get(t.equilibrium.solver, 0) + 1
+        assert got.holds == r.holds and got.reason_code == r.reason_code
+        scale = max(1.0, t0.total_N)
+        assert t.total_N == pytest.approx(t0.total_N, abs=1e-5 * scale)
+        for f in t0.fingers:
+            assert t.tensions_N[f] == pytest.approx(t0.tensions_N[f], abs=1e-5 * scale)
+        np.testing.assert_allclose(t.equilibrium.f, t0.equilibrium.f, atol=1e-4 * max(1.0, np.abs(t0.equilibrium.f).max()))
+    assert n >= 6 and set(decided) == set(solvers), decided  # each solver of the chain decided some
