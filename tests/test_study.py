@@ -190,6 +190,14 @@ def test_local_processes_give_the_same_rows(reference, tasks, study_dir):
     assert read_rows(r.paths["dataset"]).equals(reference[1])
 
 
+def _python(code: str, *args) -> dict:
+    """Run ``code`` in a fresh Python process; the JSON of its last line of output."""
+    res = subprocess.run([sys.executable, "-c", code, *map(str, args)], cwd=REPO, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 # A fresh process (this one has loaded everything already): the engine's warm-up, then the tasks
 # through the local engine, each reporting what it found loaded and what it had to load itself.
 _WARM_PROBE = r"""
@@ -220,11 +228,7 @@ print(json.dumps({"start_s": start, "tasks": out}))
 def test_the_engine_warms_up_before_the_first_task(processes, study_dir):
     """The imports and hand models a plan loads on first use are loaded once, by the engine before
     any task (and inherited by the forked workers), not by every worker inside its first task."""
-    res = subprocess.run([sys.executable, "-c", _WARM_PROBE, str(_variants_file(study_dir)), str(processes)],
-                         cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, capture_output=True, text=True,
-                         timeout=300)
-    assert res.returncode == 0, res.stderr[-2000:]
-    out = json.loads(res.stdout.strip().splitlines()[-1])
+    out = _python(_WARM_PROBE, _variants_file(study_dir), processes)
     assert out["start_s"] > 0  # the warm-up is timed as the engine's start-up, not as a task
     assert sorted(i for i, _, _ in out["tasks"]) == list(range(2 * len(OBJECTS)))
     for index, loaded, warm in out["tasks"]:
@@ -232,26 +236,51 @@ def test_the_engine_warms_up_before_the_first_task(processes, study_dir):
         assert loaded == [], f"task {index} imported {loaded}"
 
 
-def test_ray_engine_gives_the_same_rows(reference, tasks, study_dir):
-    ray = pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
-    r = run_study(tasks, study_dir / "ray", engine="ray", processes=2, progress=False, figure=False)
-    assert r.engine_start_s > 0
-    assert r.engine_stop_s > 0 and not ray.is_initialized()  # the Ray started here is stopped, and timed apart
-    assert read_rows(r.paths["dataset"]).equals(reference[1])
+# Ray runs in a process of its own: its threads outlive ray.shutdown() (7 here), and a later
+# fork in this test process (the local engine, the batch tests on this worker) would copy a
+# multi-threaded process.
+_RAY_STUDY = r"""
+import json, sys
+import ray
+from handgrasp_ros.hand.variants import load_variants
+from handgrasp_ros.study import make_tasks, run_study
+from tests.test_study import BUDGET, OBJECTS, OPTIONS, SETTINGS
+
+tasks = make_tasks(load_variants(sys.argv[1]), OBJECTS, SETTINGS, BUDGET, OPTIONS)
+r = run_study(tasks, sys.argv[2], engine="ray", processes=2, progress=False, figure=False)
+print(json.dumps({"start_s": r.engine_start_s, "stop_s": r.engine_stop_s, "ray_running": ray.is_initialized(),
+                  "dataset": str(r.paths["dataset"])}))
+"""
+
+_RAY_CLUSTER = r"""
+import json, subprocess, sys
+import ray
+
+info = ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+try:
+    res = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "study", *sys.argv[1:], "--engine", "ray",
+                          "--address", info.address_info["gcs_address"]], capture_output=True, text=True, timeout=600)
+finally:
+    ray.shutdown()
+print(json.dumps({"returncode": res.returncode, "stderr": res.stderr[-3000:]}))
+"""
+
+
+def test_ray_engine_gives_the_same_rows(reference, study_dir):
+    pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
+    out = _python(_RAY_STUDY, _variants_file(study_dir), study_dir / "ray")
+    assert out["start_s"] > 0
+    assert out["stop_s"] > 0 and not out["ray_running"]  # the Ray started for the run is stopped, and timed apart
+    assert read_rows(out["dataset"]).equals(reference[1])
 
 
 def test_ray_address_runs_on_an_existing_cluster(reference, study_dir):
-    """--address: the CLI (its own process) joins a 2-CPU Ray cluster this test started."""
-    ray = pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
-    info = ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
-    try:
-        out = study_dir / "ray_address"
-        res = _cli(*OBJECTS, "--variants", str(_variants_file(study_dir)), "--out", str(out), "--engine", "ray",
-                   "--address", info.address_info["gcs_address"], *CLI_ARGS)
-        assert res.returncode == 0, res.stderr
-    finally:
-        ray.shutdown()
-    assert read_rows(out / "grasps.parquet").equals(reference[1])
+    """--address: the CLI (its own process) joins a 2-CPU Ray cluster started by another process."""
+    pytest.importorskip("ray", reason="Ray is an optional extra (requirements-ray.txt)")
+    out_dir = study_dir / "ray_address"
+    res = _python(_RAY_CLUSTER, *OBJECTS, "--variants", _variants_file(study_dir), "--out", out_dir, *CLI_ARGS)
+    assert res["returncode"] == 0, res["stderr"]
+    assert read_rows(out_dir / "grasps.parquet").equals(reference[1])
 
 
 def test_a_folder_of_another_study_is_refused(reference, tasks, study_dir):
