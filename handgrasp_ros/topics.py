@@ -63,7 +63,7 @@ TOPIC_TYPES: dict[str, str] = {
     PLAN_VERDICTS: "diagnostic_msgs/msg/DiagnosticArray",
     PLAN_JOINT_STATES: "sensor_msgs/msg/JointState",
     **{ik_target(f): "geometry_msgs/msg/PointStamped" for f in FINGERS},
-    **{finger_wrench(f): "geometry_msgs/msg/WrenchStamped" for f in FINGERS},
+    **{finger_wrench(f): "geometry_msgs/msg/WrenchStamped" for f in FINGERS + ("palm",)},  # palm: when it touches
 }
 
 #: Topics published with transient-local durability (late subscribers get the last one).

@@ -170,7 +170,7 @@ class RerunNode(Node):
         sub(PoseArray, topics.FINGERTIPS, "fingertips")
         sub(PoseArray, topics.GRASP_FINGERTIPS, "grasp fingertips")
         sub(PointCloud2, topics.CONTACTS, "contacts")
-        for f in config.finger_names:
+        for f in (*config.finger_names, "palm"):  # grasp_node publishes the palm's when it touches
             sub(WrenchStamped, topics.finger_wrench(f), f"wrench {f}")
         sub(WrenchStamped, topics.WRENCH_NET, "net wrench")
         sub(Float64, topics.CABLE_TENSION, "cable tension")

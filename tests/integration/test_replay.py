@@ -139,7 +139,8 @@ def test_examples_are_complete_and_parse(repo):
     covered = {e["topic"] for e in index.values()}
     # the planner's results are not part of the pipeline run the examples come from
     planner = {topics.PLAN_POSES, topics.PLAN_SCORES, topics.PLAN_VERDICTS, topics.PLAN_JOINT_STATES}
-    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION} - planner
+    # nor is the palm's wrench: the ramp's grasp has no palm contact
+    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION, topics.finger_wrench("palm")} - planner
               - {topics.ik_target(f) for f in topics.FINGERS if f != "index"})
     assert covered == wanted, covered ^ wanted
     for name, entry in index.items():

@@ -1,0 +1,81 @@
+"""The topic contract as the ROS graph shows it: every topic a suite node publishes or subscribes is
+in ``topics.TOPIC_TYPES`` with that type, and bag_recorder's default recording covers all of them.
+
+The nodes run as installed executables; what they offer is read from the graph (DDS discovery),
+as ``ros2 node info`` reads it, not from the code.
+"""
+
+from __future__ import annotations
+
+import time
+
+from handgrasp_ros import topics
+
+#: ROS's own topics every node has.
+ROS_INTERNAL = {"/rosout", "/parameter_events"}
+
+
+def _endpoints(listener, name: str, proc, want_publishers: int) -> tuple[dict, dict]:
+    """(published topic -> types, subscribed topic -> types) of node ``name`` once discovery has
+    shown at least ``want_publishers`` of its publishers and the lists stop changing for 1 s."""
+    node = listener.node
+    deadline, last, stable_since = time.monotonic() + 30, None, time.monotonic()
+    while name not in node.get_node_names():  # not discovered yet (asking about it would raise)
+        assert proc.alive(), proc.log()[-3000:]
+        assert time.monotonic() < deadline, f"{name} not in the graph"
+        time.sleep(0.1)
+    while True:
+        assert proc.alive(), proc.log()[-3000:]
+        pubs = dict(node.get_publisher_names_and_types_by_node(name, "/"))
+        subs = dict(node.get_subscriber_names_and_types_by_node(name, "/"))
+        now = (sorted(pubs), sorted(subs))
+        if now != last:
+            last, stable_since = now, time.monotonic()
+        elif len(set(pubs) - ROS_INTERNAL) >= want_publishers and time.monotonic() - stable_since > 1.0:
+            return pubs, subs
+        assert time.monotonic() < deadline, f"{name}: publishers {sorted(pubs)}, subscriptions {sorted(subs)}"
+        time.sleep(0.1)
+
+
+def _outside_the_contract(endpoints: dict) -> dict:
+    return {t: ty for t, ty in endpoints.items()
+            if t not in ROS_INTERNAL and (t not in topics.TOPIC_TYPES or ty != [topics.TOPIC_TYPES[t]])}
+
+
+def test_every_topic_of_the_suite_is_in_the_contract(start_node, listener, tmp_path):
+    nodes = {  # node -> (extra arguments, publishers it has at least)
+        "cable_node": ((), 3),
+        "kinematics_node": ((), 3),
+        "contact_node": (("shape:=sphere", "radius:=0.03"), 2),
+        "grasp_node": (("shape:=sphere", "radius:=0.03"), 11),
+        "grasp_planner_node": ((), 5),
+        "rerun_node": ((f"save:={tmp_path / 'contract.rrd'}",), 0),
+    }
+    seen: dict[str, tuple[dict, dict]] = {}
+    for name, (args, n_pub) in nodes.items():
+        proc = start_node(name, *args)
+        seen[name] = _endpoints(listener, name, proc, n_pub)
+    for name, (pubs, subs) in seen.items():
+        assert not _outside_the_contract(pubs), f"{name} publishes {_outside_the_contract(pubs)}"
+        assert not _outside_the_contract(subs), f"{name} subscribes {_outside_the_contract(subs)}"
+    grasp_pubs = set(seen["grasp_node"][0])
+    # every finger's wrench and the palm's (published when the palm touches)
+    assert {topics.finger_wrench(f) for f in (*topics.FINGERS, "palm")} <= grasp_pubs
+    assert topics.finger_wrench("palm") in seen["rerun_node"][1]  # drawn when it comes
+
+
+def test_bag_recorder_records_every_topic_of_the_contract_by_default(start_node, listener, tmp_path):
+    proc = start_node("bag_recorder", f"output:={tmp_path / 'all'}")
+    deadline = time.monotonic() + 30
+    while "bag_recorder" not in listener.node.get_node_names():
+        assert proc.alive() and time.monotonic() < deadline, proc.log()[-3000:]
+        time.sleep(0.1)
+    while True:
+        subs = dict(listener.node.get_subscriber_names_and_types_by_node("bag_recorder", "/"))
+        missing = {t: ty for t, ty in topics.TOPIC_TYPES.items() if subs.get(t) != [ty]}
+        if not missing:
+            break
+        assert proc.alive(), proc.log()[-3000:]
+        assert time.monotonic() < deadline, f"bag_recorder does not subscribe {missing}"
+        time.sleep(0.1)
+    assert topics.finger_wrench("palm") in subs
