@@ -66,13 +66,13 @@ def _record_session(tmp_path, start_node, listener, repo, n_value=200, n_js=100,
             m.header.stamp.sec, m.header.frame_id = i, "palm"
             pub_js.publish(m)
         time.sleep(0.001)
-    # cable_node's latched /robot_description reaches the recorder once those two have matched:
-    # wait until the graph shows both ends, then a little (seen missing after 0.3 s at load 7-11)
+    # cable_node's latched /robot_description reaches the recorder once its reader has matched
+    # cable_node's writer: wait for the recorder to say so, then a little. (The listener's view of
+    # the graph was not enough: it still showed the previous test's cable_node and recorder, of
+    # the same names, and under load the description was missing from the bag, 4 runs in 6.)
     deadline = time.monotonic() + 20
-    while not (listener.node.count_publishers(topics.ROBOT_DESCRIPTION)
-               and any(i.node_name == "bag_recorder"
-                       for i in listener.node.get_subscriptions_info_by_topic(topics.ROBOT_DESCRIPTION))):
-        assert time.monotonic() < deadline, rec.log()
+    while f"matched 1 publisher(s) on {topics.ROBOT_DESCRIPTION}" not in rec.log():
+        assert rec.alive() and time.monotonic() < deadline, rec.log()
         time.sleep(0.05)
     time.sleep(1.0)
     assert rec.alive(), rec.log()
