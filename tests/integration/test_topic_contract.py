@@ -15,19 +15,29 @@ from handgrasp_ros import topics
 ROS_INTERNAL = {"/rosout", "/parameter_events"}
 
 
-def _endpoints(listener, name: str, proc, want_publishers: int) -> tuple[dict, dict]:
-    """(published topic -> types, subscribed topic -> types) of node ``name`` once discovery has
-    shown at least ``want_publishers`` of its publishers and the lists stop changing for 1 s."""
+def _node_endpoints(listener, name: str) -> tuple[dict, dict]:
+    """(published topic -> types, subscribed topic -> types) of the nodes called ``name``, from
+    every topic's endpoint list. (Asked by node name, the graph answered with a stopped node of an
+    earlier test of the same name, with no endpoints, for 30 s under load.)"""
     node = listener.node
-    deadline, last, stable_since = time.monotonic() + 30, None, time.monotonic()
-    while name not in node.get_node_names():  # not discovered yet (asking about it would raise)
-        assert proc.alive(), proc.log()[-3000:]
-        assert time.monotonic() < deadline, f"{name} not in the graph"
-        time.sleep(0.1)
+    pubs: dict[str, list[str]] = {}
+    subs: dict[str, list[str]] = {}
+    for topic, _ in node.get_topic_names_and_types():
+        for out, infos in ((pubs, node.get_publishers_info_by_topic(topic)),
+                           (subs, node.get_subscriptions_info_by_topic(topic))):
+            for info in infos:
+                if info.node_name == name and info.topic_type not in out.setdefault(topic, []):
+                    out[topic].append(info.topic_type)
+    return {t: v for t, v in pubs.items() if v}, {t: v for t, v in subs.items() if v}
+
+
+def _endpoints(listener, name: str, proc, want_publishers: int) -> tuple[dict, dict]:
+    """:func:`_node_endpoints` once discovery has shown at least ``want_publishers`` of the
+    node's publishers and its endpoints stop changing for 1 s."""
+    deadline, last, stable_since = time.monotonic() + 60, None, time.monotonic()
     while True:
         assert proc.alive(), proc.log()[-3000:]
-        pubs = dict(node.get_publisher_names_and_types_by_node(name, "/"))
-        subs = dict(node.get_subscriber_names_and_types_by_node(name, "/"))
+        pubs, subs = _node_endpoints(listener, name)
         now = (sorted(pubs), sorted(subs))
         if now != last:
             last, stable_since = now, time.monotonic()
@@ -66,12 +76,9 @@ def test_every_topic_of_the_suite_is_in_the_contract(start_node, listener, tmp_p
 
 def test_bag_recorder_records_every_topic_of_the_contract_by_default(start_node, listener, tmp_path):
     proc = start_node("bag_recorder", f"output:={tmp_path / 'all'}")
-    deadline = time.monotonic() + 30
-    while "bag_recorder" not in listener.node.get_node_names():
-        assert proc.alive() and time.monotonic() < deadline, proc.log()[-3000:]
-        time.sleep(0.1)
+    deadline = time.monotonic() + 60
     while True:
-        subs = dict(listener.node.get_subscriber_names_and_types_by_node("bag_recorder", "/"))
+        _, subs = _node_endpoints(listener, "bag_recorder")
         missing = {t: ty for t, ty in topics.TOPIC_TYPES.items() if subs.get(t) != [ty]}
         if not missing:
             break
