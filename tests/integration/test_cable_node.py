@@ -78,8 +78,13 @@ def test_profile_and_rate(start_node, listener, cable):
     listener.subscribe(topics.FOLD, Float64)
     listener.wait_for(topics.FOLD, lambda m: len(m) > 0, procs=[node])
     listener.clear(topics.FOLD)
+    listener.clear(topics.JOINT_STATES)
     time.sleep(1.0)
     folds = [m.data for m in listener.get(topics.FOLD)]
-    assert 150 <= len(folds) <= 250  # ~200 Hz
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in listener.get(topics.JOINT_STATES)])
+    # 200 Hz by the node's own stamps (one per timer tick), not by how many arrived in a second
+    # of the test's wall time: with the machine overloaded (load 11) only 139 of ~200 did
+    assert len(stamps) >= 50 and len(folds) >= 50
+    assert np.median(np.diff(stamps)) == pytest.approx(1 / 200.0, rel=0.2)
     assert max(folds) - min(folds) > 0.3  # the sine moves the hand
     assert all(0.0 <= s <= 1.0 for s in folds)
