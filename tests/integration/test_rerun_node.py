@@ -230,4 +230,9 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     span = fast[-1][0] - fast[0][0]
     assert 3 <= len(fast) <= span / 0.1 + 2, (span, diag)  # ~2 s at 10 Hz, not 100 Hz
     assert slow == [1000.0 + i for i in range(n_slow)], diag  # 1000 Hz from the change on: every one
-    assert len(fast) + len(slow) + int(thinned.get("cable tension", 0)) == n_fast + n_slow, diag
+    # The first message the node receives is always logged. Those published before its reader had
+    # matched ours are lost (a prefix: 18 once, in a fresh-clone run), so it received from there on.
+    first = int(fast[0][1])
+    assert first <= n_fast // 4, diag
+    received = (n_fast - first + 1) + n_slow
+    assert len(fast) + len(slow) + int(thinned.get("cable tension", 0)) == received, diag
