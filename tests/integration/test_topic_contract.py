@@ -54,7 +54,9 @@ def _outside_the_contract(endpoints: dict) -> dict:
 
 def test_every_topic_of_the_suite_is_in_the_contract(start_node, listener, tmp_path):
     nodes = {  # node -> (extra arguments, publishers it has at least)
-        "cable_node": ((), 3),
+        # 1 Hz: the pipeline idles (at the default rate it would analyse a grasp per joint state
+        # for the whole test, beside whatever the other test worker is timing)
+        "cable_node": (("rate_hz:=1.0",), 3),
         "kinematics_node": ((), 3),
         "contact_node": (("shape:=sphere", "radius:=0.03"), 2),
         "grasp_node": (("shape:=sphere", "radius:=0.03"), 11),
