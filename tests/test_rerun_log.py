@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -221,3 +222,28 @@ def test_rerun_node_loads_rerun_returning_freed_memory_at_once(repo):
 
 def test_a_purge_delay_in_the_environment_wins(repo):
     assert _rerun_purge_delay(repo, "handgrasp_ros.viz.rerun_log", MIMALLOC_PURGE_DELAY="250") == "250"
+
+
+def _process_group(pgid: int) -> list[int]:
+    """PIDs of the live processes whose process group is ``pgid`` (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                fields = Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                out.append(int(d))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process groups from /proc")
+def test_closing_a_served_recorder_stops_the_whole_viewer():
+    """The ``rerun`` command runs the viewer binary as a child: closing the recorder stops both
+    (a SIGTERM to the command alone left the viewer running, one per rerun_node run)."""
+    rec = GraspRecorder(serve=True, grpc_port=0, web_port=0)
+    pgid = rec._server.pid
+    assert len(_process_group(pgid)) >= 2  # the command and the viewer it started
+    rec.close()
+    assert _process_group(pgid) == []

@@ -79,7 +79,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -200,10 +202,38 @@ def start_local_server(grpc_port: int = 0, web_port: int = 0, *, web: bool = Tru
             if proc.poll() is not None:
                 raise RuntimeError(f"'rerun' server exited with {proc.returncode}") from None
             if time.monotonic() > deadline:
-                proc.terminate()
+                stop_local_server(proc)
                 raise RuntimeError(f"'rerun' server did not listen on 127.0.0.1:{grpc_port} in {timeout} s") from None
             time.sleep(0.05)
     return f"rerun+http://127.0.0.1:{grpc_port}/proxy", web_url, proc
+
+
+def stop_local_server(proc: subprocess.Popen, timeout: float = 5.0) -> None:
+    """Stop a server of :func:`start_local_server` and every process of its session: the
+    ``rerun`` command is a Python wrapper that runs the viewer binary as a child, which a
+    SIGTERM to the wrapper alone left running after its node had exited."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)  # its own process group (start_new_session)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            continue
+        deadline = time.monotonic() + timeout  # the wrapper is gone; wait for the rest of the group
+        while _group_alive(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if not _group_alive(proc.pid):
+            break
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except ProcessLookupError:
+        return False
 
 
 class GraspRecorder:
@@ -562,11 +592,7 @@ class GraspRecorder:
             self.rec.disconnect()
         finally:
             if self._server is not None:
-                self._server.terminate()
-                try:
-                    self._server.wait(5)
-                except subprocess.TimeoutExpired:
-                    self._server.kill()
+                stop_local_server(self._server)
                 self._server = None
 
     def __enter__(self) -> GraspRecorder:

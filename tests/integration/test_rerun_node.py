@@ -103,6 +103,9 @@ def test_rerun_node_serves_a_local_web_viewer(start_node):
         with pytest.raises(OSError):
             socket.create_connection((other, port), timeout=1).close()
     assert node.stop(timeout=30) == 0
+    # the viewer stops with the node (its binary, a child of the rerun command, had outlived it)
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", port), timeout=1).close()
 
 
 def test_rerun_node_logs_grasp_topics(start_node, listener, kin, tmp_path):
