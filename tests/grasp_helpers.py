@@ -33,3 +33,19 @@ def equator_contacts(radius=0.03, z=0.0):
         p = radius * np.array([np.cos(a), np.sin(a), z])
         out.append(contact(p, -p, f))
     return out
+
+
+def break_solvers(monkeypatch, module, broken) -> None:
+    """Make the force QPs' solvers named in ``broken`` fail where ``module`` (equilibrium or
+    cable_tension) calls them, to reach the fallbacks after them: ``nnls`` returns "solved" with
+    forces that do not balance the load (its verification must reject them), ``osqp`` runs out
+    of iterations."""
+    from handgrasp_ros.grasp.ldp import ExactSolution
+    from handgrasp_ros.grasp.qp_cache import QPSolution
+
+    if "nnls" in broken:
+        monkeypatch.setattr(module, "solve_qp",
+                            lambda G, b, H, *a, **kw: ExactSolution(np.zeros(G.shape[1]), "solved", 0, 0.0))
+    if "osqp" in broken:
+        monkeypatch.setattr(module, "solve_osqp",
+                            lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))

@@ -111,19 +111,14 @@ def test_osqp_fallback_has_no_memory_and_nnls_is_linear_in_w():
 def test_each_fallback_gives_the_nnls_forces(monkeypatch, broken, solver):
     """The min-norm QP's fallbacks, reached by making the solvers before them fail: each gives
     the forces the exact NNLS path gives and names itself in ``solver``."""
+    from grasp_helpers import break_solvers
+
     from handgrasp_ros.grasp import equilibrium
-    from handgrasp_ros.grasp.ldp import ExactSolution
-    from handgrasp_ros.grasp.qp_cache import QPSolution
 
     cone = HARD_FINGER.cone(0.5, 8)
     cases = [setup(seed, 3 + seed % 3) for seed in range(16)]
     ref = [min_norm_forces(G, B, HARD_FINGER, cone, w) for G, B, w in cases]
-    # "solved", with forces that do not balance the load: the verification must reject them
-    monkeypatch.setattr(equilibrium, "solve_qp",
-                        lambda G, b, H, *a, **kw: ExactSolution(np.zeros(G.shape[1]), "solved", 0, 0.0))
-    if "osqp" in broken:
-        monkeypatch.setattr(equilibrium, "solve_osqp",
-                            lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))
+    break_solvers(monkeypatch, equilibrium, broken)
     n = 0
     for (G, B, w), r in zip(cases, ref):
         if not r.feasible:

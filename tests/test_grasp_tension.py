@@ -112,11 +112,9 @@ def test_each_fallback_gives_the_least_tension(monkeypatch, broken, solvers):
     verdict, the tensions and the forces are the exact NNLS path's, and ``solver`` names the
     one that decided. OSQP decides some (its answer verified); on most it runs out of
     iterations here (the cost is c / delta, delta ~5e-7) and Clarabel decides."""
-    from grasp_helpers import FINGERS, random_contacts
+    from grasp_helpers import FINGERS, break_solvers, random_contacts
 
     from handgrasp_ros.grasp import cable_tension
-    from handgrasp_ros.grasp.ldp import ExactSolution
-    from handgrasp_ros.grasp.qp_cache import QPSolution
 
     rng = np.random.default_rng(4)
     dx = {f: 0.02 for f in FINGERS}
@@ -125,11 +123,7 @@ def test_each_fallback_gives_the_least_tension(monkeypatch, broken, solvers):
         cs = random_contacts(5, rng)
         cases.append((cs, np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3)), dx))
     ref = [analyse_grasp(cs, np.zeros(3), 0.3, j_s=js, dx_ds=d, compute_epsilon=False) for cs, js, d in cases]
-    monkeypatch.setattr(cable_tension, "solve_qp",
-                        lambda G, b, H, *a, **kw: ExactSolution(np.zeros(G.shape[1]), "solved", 0, 0.0))
-    if "osqp" in broken:
-        monkeypatch.setattr(cable_tension, "solve_osqp",
-                            lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))
+    break_solvers(monkeypatch, cable_tension, broken)
     n, decided = 0, {}
     for (cs, js, d), r in zip(cases, ref):
         if r.tension is None or not r.tension.feasible:
