@@ -192,11 +192,12 @@ def _part(spec: str) -> None:
     from threadpoolctl import threadpool_limits
 
     from handgrasp_ros.study import run_task, warm_up
+    from handgrasp_ros.study.run import _variants_of
 
     a = json.loads(spec)
     ts = tasks(a["n"])[a["k"]::a["parts"]]
     threadpool_limits(limits=1)  # as the pool's workers
-    warm_up(list({t.variant.name: t.variant for t in ts}.values()))  # as the engines do, before the clock
+    warm_up(_variants_of(ts))  # as the engines do, before the clock
     print("ready", flush=True)
     sys.stdin.readline()
     cpu, t0 = 0.0, time.perf_counter()

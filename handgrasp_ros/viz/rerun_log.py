@@ -213,27 +213,15 @@ def stop_local_server(proc: subprocess.Popen, timeout: float = 5.0) -> None:
     ``rerun`` command is a Python wrapper that runs the viewer binary as a child, which a
     SIGTERM to the wrapper alone left running after its node had exited."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
+        deadline = time.monotonic() + timeout
         try:
             os.killpg(proc.pid, sig)  # its own process group (start_new_session)
+            while time.monotonic() < deadline:
+                proc.poll()  # reaps the wrapper, whose zombie would keep the group alive
+                os.killpg(proc.pid, 0)  # raises once no process of the group is left
+                time.sleep(0.05)
         except ProcessLookupError:
-            break
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            continue
-        deadline = time.monotonic() + timeout  # the wrapper is gone; wait for the rest of the group
-        while _group_alive(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        if not _group_alive(proc.pid):
-            break
-
-
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-        return True
-    except ProcessLookupError:
-        return False
+            return
 
 
 class GraspRecorder:
