@@ -66,3 +66,9 @@ fingers:
     # meshes:
     #   pinky_distal: {path: ../../shared/data/raptor_hand/RaptorFingerTipShort_2.11.stl, scale: 0.001,
     #                  xyz: [0, 0, 0], rpy: [0, 0, 0]}
+
+# How the wearer's one pull reaches the fingers (handgrasp_ros.grasp.transmission): a printed
+# Raptor ties every finger's string to one tensioner block that the wrist pulls; modelled as a
+# whippletree with equal shares (T_i = P / 5). `independent` (every tension free) is a lower bound.
+transmission:
+  kind: whippletree

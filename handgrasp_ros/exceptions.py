@@ -48,3 +48,7 @@ class PlanningError(HandgraspError):
 
 class StudyError(HandgraspError):
     """A design study that cannot run: bad variants, objects, engine or output folder."""
+
+
+class SimulationError(HandgraspError):
+    """A grasp that cannot be simulated (a link or object kind the simulator does not model, a bad option)."""

@@ -89,6 +89,18 @@ def object_spec(args: argparse.Namespace) -> dict:
     return spec
 
 
+def settings_from_args(args: argparse.Namespace):
+    """The GraspSettings of ``evaluate``'s (and ``simulate``'s) options."""
+    from handgrasp_ros.evaluation import GraspSettings
+
+    return GraspSettings(
+        fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
+        cone=args.cone,
+        gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon, compute_volume=args.volume,
+        wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
+    )
+
+
 def format_table(d: dict) -> str:
     """A readable report of one evaluation (the dict of GraspEvaluation.to_dict())."""
     o = d["object"]
@@ -118,20 +130,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         _check(args)
-        from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+        from handgrasp_ros.evaluation import evaluate_grasp
         from handgrasp_ros.hand.config import load_hand_config
         from handgrasp_ros.kinematics.model import HandKinematics
         from handgrasp_ros.objects.spec import load_object
 
         kin = HandKinematics(load_hand_config(args.hand_config))
         obj = load_object(object_spec(args), base_dir=Path.cwd())
-        settings = GraspSettings(
-            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            cone=args.cone,
-            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon, compute_volume=args.volume,
-            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
-        )
-        d = evaluate_grasp(kin, obj, settings).to_dict()
+        d = evaluate_grasp(kin, obj, settings_from_args(args)).to_dict()
     except HandgraspError as e:
         print(f"handgrasp evaluate: error: {e}", file=sys.stderr)
         return 2

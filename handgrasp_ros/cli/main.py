@@ -1,4 +1,4 @@
-"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ``handgrasp batch``, ``handgrasp plan``, ``handgrasp study``)."""
+"""``handgrasp``: the suite's command line (``handgrasp urdf``, ``handgrasp evaluate``, ``handgrasp batch``, ``handgrasp plan``, ``handgrasp study``, ``handgrasp simulate``)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ from collections.abc import Callable, Sequence
 
 
 def _commands() -> dict[str, Callable[[Sequence[str]], int]]:
-    from handgrasp_ros.cli import evaluate, plan, study
+    from handgrasp_ros.cli import evaluate, plan, simulate, study
     from handgrasp_ros.hand import urdf
 
-    return {"urdf": urdf.main, "evaluate": evaluate.main, "batch": evaluate.batch_main, "plan": plan.main, "study": study.main}
+    return {"urdf": urdf.main, "evaluate": evaluate.main, "batch": evaluate.batch_main, "plan": plan.main, "study": study.main,
+            "simulate": simulate.main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -113,6 +113,11 @@ class HandConfig:
     material_density: float
     fingers: tuple[FingerConfig, ...]
     source: Path | None = None
+    #: how the wearer's one pull reaches the fingers: ``whippletree`` (fixed shares) or
+    #: ``independent`` (each finger's tension free: today's lower bound); see grasp.transmission
+    transmission: str = "whippletree"
+    #: whippletree shares ``((finger, fraction of the pull), ...)``, summing to 1; empty = equal
+    transmission_shares: tuple[tuple[str, float], ...] = ()
 
     def finger(self, name: str) -> FingerConfig:
         for f in self.fingers:
@@ -264,6 +269,7 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
                     f"field '{ctx}joint_limits[{k}]' = [{lo}, {hi}] does not contain the cam range "
                     f"[0, {ratio:.6g}] rad of s in [0, 1]"
                 )
+    transmission, shares = _transmission(data.get("transmission", {}), [f.name for f in fingers], fail, number)
     return HandConfig(
         name=name,
         palm_size=palm_size,
@@ -274,4 +280,37 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
         material_density=density,
         fingers=tuple(fingers),
         source=source,
+        transmission=transmission,
+        transmission_shares=shares,
     )
+
+
+#: the transmissions a hand config may name
+TRANSMISSIONS: tuple[str, ...] = ("whippletree", "independent")
+
+
+def _transmission(raw: Any, fingers: list[str], fail, number) -> tuple[str, tuple[tuple[str, float], ...]]:
+    """``transmission: {kind: whippletree|independent, shares: {finger: fraction}}``, validated."""
+    if not isinstance(raw, Mapping):
+        raise fail(f"field 'transmission' must be a mapping with 'kind' (and 'shares'), got {raw!r}")
+    for key in raw:
+        if key not in ("kind", "shares"):
+            raise fail(f"unknown field 'transmission.{key}' (allowed: kind, shares)")
+    kind = raw.get("kind", "whippletree")
+    if kind not in TRANSMISSIONS:
+        raise fail(f"field 'transmission.kind' must be one of {', '.join(TRANSMISSIONS)}, got {kind!r}")
+    shares_raw = raw.get("shares") or {}
+    if not isinstance(shares_raw, Mapping):
+        raise fail(f"field 'transmission.shares' must map finger names to fractions, got {shares_raw!r}")
+    shares = {}
+    for fname, v in shares_raw.items():
+        if fname not in fingers:
+            raise fail(f"field 'transmission.shares.{fname}' names no finger of the hand ({', '.join(fingers)})")
+        shares[fname] = number(v, f"transmission.shares.{fname}", nonneg=True)
+    if shares:
+        if set(shares) != set(fingers):
+            missing = [f for f in fingers if f not in shares]
+            raise fail(f"field 'transmission.shares' must give every finger a share; missing {', '.join(missing)}")
+        if abs(sum(shares.values()) - 1.0) > 1e-9:
+            raise fail(f"field 'transmission.shares' must sum to 1, got {sum(shares.values()):.9g}")
+    return str(kind), tuple((f, shares[f]) for f in fingers if f in shares)

@@ -1,0 +1,304 @@
+"""The contact forces the hand produces at one pull: a compliant quasi-static grasp.
+
+The friction-cone problems of :mod:`~handgrasp_ros.grasp.equilibrium` and
+:mod:`~handgrasp_ros.grasp.cable_tension` ask whether *some* forces inside the cones balance the
+load (weak stability, Pang & Trinkle). A hand applies one particular set: the one its mechanism
+settles into under the cable tensions it is pulled with. The grasp is statically indeterminate,
+so the forces follow from a stated compliance (Prattichizzo, Malvezzi & Bicchi's compliant-grasp
+analysis; Ciocarlie & Allen 2009 for underactuated hands):
+
+* each finger ``i`` is rigid but for its fold ``s_i``, which its cable drives with the constant
+  generalised force ``Q_i = T_i dx_i/ds`` (a tension source: the cable adds no stiffness), between
+  the fold's joint limits (a finger pushed open to its stop is held there rigidly);
+* each contact ``c`` is an elastic-plastic Coulomb contact between the finger (or the palm) and
+  the object: normal force ``f_n = k_n max(d_n, 0)`` (it opens when the bodies separate),
+  tangential force ``f_t = kappa k_n (d_t - s_c)`` while ``|f_t| <= mu f_n`` and sliding
+  (``s_c``, the accumulated slip, grows) at ``|f_t| = mu f_n`` (:data:`CONTACT_STIFFNESS_N_PER_M`,
+  :data:`TANGENTIAL_STIFFNESS_RATIO`);
+* the object moves by a small twist ``u = (dx, dtheta)``; the relative displacement at a contact
+  is ``d_c = j_c ds_i - A_c u`` with ``A_c = [I, -[r_c]x]`` (``r_c = p_c - centroid``).
+
+Equilibrium of every free finger (``sum_{c on i} j_c . f_c = Q_i``) and of the object
+(``sum_c A_c^T f_c = -w_ext``) is ``B^T f(B z) = [Q; w_ext]`` with ``z = (ds, u)`` and
+``B_c = [.. j_c .. | -A_c]``. The load follows the dynamic check's protocol
+(:mod:`~handgrasp_ros.simulation.protocol`): the fingers squeeze the held object (``u = 0``) at the
+pull, then the holder lets go: its force is taken away in :data:`LOAD_STEPS` increments, each
+solved by Newton's method with the contacts' return mapping (the slip depends on the path). The
+grasp **holds at that pull** when every step balances and the object stays within
+:data:`MAX_DISPLACEMENT_M` and :data:`MAX_ROTATION_RAD` (the small-motion model ends there:
+beyond, it is reported as moving away). With a transmission's tensions ``T = sigma P`` (shares
+``sigma`` of one wearer's pull ``P``) it holds on a range of pulls: :func:`pull_range`
+(squeezing harder can eject: the range may end below the wearer's maximum).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from handgrasp_ros.contacts.contact import Contact
+
+#: Tangential over normal contact stiffness (Mindlin: 2(1 - nu) / (2 - nu) ~ 0.8 for nu ~ 0.35).
+TANGENTIAL_STIFFNESS_RATIO: float = 0.8
+#: Normal contact stiffness, N/m: a PLA fingertip on a rigid object (1 N compresses it 0.1 mm).
+#: Only ratios of stiffnesses change the forces, except where a finger is pushed to a joint limit.
+CONTACT_STIFFNESS_N_PER_M: float = 1e4
+#: Fold stiffness of a cable-held finger relative to its contacts' (a tension source has none: this
+#: only makes the direction of a mechanism's free motion computable).
+_FOLD_REGULARISATION: float = 1e-12
+#: Increments in which the holder's force is taken away at release.
+LOAD_STEPS: int = 4
+#: Newton iterations per increment, and the largest object motion of one iteration (m, rad).
+_MAX_NEWTON: int = 80
+_STEP_M: float = 1e-3
+_STEP_RAD: float = 0.02
+#: Object displacement (m) and rotation (rad) beyond which the object is moving away (the dynamic
+#: check's thresholds).
+MAX_DISPLACEMENT_M: float = 0.01
+MAX_ROTATION_RAD: float = 0.1
+#: Finger that carries no cable (palm contacts).
+PALM = "palm"
+
+
+@dataclass(frozen=True)
+class ProducedForces:
+    """The forces the hand applies at one set of cable tensions, after release.
+
+    Attributes:
+        holds: every load step balanced and the object stayed in place.
+        forces: (k, 3) force each contact applies to the object, N, palm frame (0 for an open one).
+        normal_N: (k,) their normal components, N.
+        open_contacts: indices of contacts that separated.
+        slipping: indices of contacts at their friction limit (sliding).
+        at_limit: fingers held by a joint stop (pushed open or closed to it).
+        displacement_m, rotation_rad: how far the object moved from where it was held.
+        reason: one line saying what happens.
+    """
+
+    holds: bool
+    forces: np.ndarray
+    normal_N: np.ndarray
+    open_contacts: tuple[int, ...]
+    slipping: tuple[int, ...]
+    at_limit: tuple[str, ...]
+    displacement_m: float
+    rotation_rad: float
+    reason: str
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+class CompliantGrasp:
+    """The compliant system of one grasp (module doc), built once and solved for many pulls.
+
+    Args:
+        contacts: the contacts (point on the object, inward normal, finger).
+        centroid: the object's centre of mass, m, palm frame.
+        j_s: (k, 3) per contact its point's velocity per unit fold of its finger, m (0 on the palm).
+        dx_ds: per finger the cable excursion per unit fold, m.
+        w_ext: (6,) the external wrench on the object (gravity), N and N m about the centroid.
+        mu: Coulomb friction coefficient.
+        fold_room: per finger how far it may open (< 0) and close (> 0) from where it touches,
+            unit fold (its joint limits); absent: unlimited.
+        kappa: tangential / normal contact stiffness.
+        k_n: normal contact stiffness, N/m.
+    """
+
+    def __init__(self, contacts: Sequence[Contact], centroid: np.ndarray, j_s: np.ndarray,
+                 dx_ds: Mapping[str, float], w_ext: np.ndarray, mu: float,
+                 fold_room: Mapping[str, tuple[float, float]] | None = None,
+                 kappa: float = TANGENTIAL_STIFFNESS_RATIO, k_n: float = CONTACT_STIFFNESS_N_PER_M) -> None:
+        self.k = len(contacts)
+        self.mu = float(mu)
+        self.kappa = float(kappa)
+        self.k_n = float(k_n)
+        self.w_ext = np.asarray(w_ext, dtype=float)
+        self.fingers = tuple(dict.fromkeys(c.finger for c in contacts if c.finger != PALM))
+        nf = self.nf = len(self.fingers)
+        self.dx_ds = np.array([float(dx_ds[f]) for f in self.fingers])
+        self.n = np.array([c.normal for c in contacts], dtype=float).reshape(self.k, 3)
+        B = np.zeros((self.k, 3, nf + 6))
+        c_pt = np.asarray(centroid, dtype=float)
+        for i, c in enumerate(contacts):
+            if c.finger != PALM:
+                B[i, :, self.fingers.index(c.finger)] = j_s[i]
+            B[i, :, nf:nf + 3] = -np.eye(3)
+            B[i, :, nf + 3:] = _skew(np.asarray(c.point, dtype=float) - c_pt)  # -A_c = [-I, [r]x]
+        self.B = B
+        room = fold_room or {}
+        self.room = np.array([room.get(f, (-np.inf, np.inf)) for f in self.fingers], dtype=float).reshape(nf, 2)
+        self._P_t = np.eye(3)[None] - np.einsum("ki,kj->kij", self.n, self.n)  # tangent-plane projectors
+
+    # ------------------------------------------------------------------ contact law
+    def _contact_forces(self, z: np.ndarray, slip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Forces (k, 3) at displacement ``z`` with accumulated slips ``slip`` (k, 3), the slips
+        they imply (return mapping), each contact's state (0 stick, 1 slide, 2 open) and its
+        tangent stiffness (k, 3, 3)."""
+        d = np.einsum("kim,m->ki", self.B, z)
+        dn = np.einsum("ki,ki->k", d, self.n)
+        fn = self.k_n * np.maximum(dn, 0.0)
+        et = np.einsum("kij,kj->ki", self._P_t, d - slip)  # elastic tangential displacement
+        ft_trial = self.kappa * self.k_n * et
+        ft_norm = np.linalg.norm(ft_trial, axis=1)
+        cap = self.mu * fn
+        slide = ft_norm > cap
+        scale = np.where(slide, cap / np.maximum(ft_norm, 1e-300), 1.0)
+        ft = ft_trial * scale[:, None]
+        new_slip = slip + np.where(slide[:, None], et * (1.0 - scale)[:, None], 0.0)
+        F = fn[:, None] * self.n + ft
+        state = np.where(dn < 0, 2, np.where(slide, 1, 0))  # touching (d_n = 0) is closed
+        F[state == 2] = 0.0
+        # tangent stiffness: stick K; slide: the normal row drives mu t, the tangential spring softened
+        nn = np.einsum("ki,kj->kij", self.n, self.n)
+        D = self.k_n * (nn + self.kappa * self._P_t)
+        if slide.any():
+            t = ft[slide] / np.maximum(np.linalg.norm(ft[slide], axis=1), 1e-300)[:, None]
+            soft = (self.kappa * scale[slide])[:, None, None] * (self._P_t[slide] - np.einsum("ki,kj->kij", t, t))
+            D[slide] = self.k_n * (nn[slide] + self.mu * np.einsum("ki,kj->kij", t, self.n[slide]) + soft)
+        D[state == 2] = 0.0
+        return F, new_slip, state, D
+
+    # ------------------------------------------------------------------ one load state
+    def _balance(self, z: np.ndarray, slip: np.ndarray, b: np.ndarray, released: bool, limit: np.ndarray):
+        """Newton's method on ``B^T f(B z) = b`` (the object's twist free once ``released``).
+
+        Each step is cut so that the object moves at most :data:`_STEP_M` / :data:`_STEP_RAD` (the
+        contacts change state along the way) and so that a finger stops exactly at the joint limit it
+        reaches (it is then held there, ``limit`` -1 / +1, until its stop would have to pull). Returns
+        ``(z, slip, converged)``; not converged once the object has moved far beyond the thresholds."""
+        nf = self.nf
+        for _ in range(_MAX_NEWTON):
+            F, new_slip, state, D = self._contact_forces(z, slip)
+            r = b - np.einsum("kim,ki->m", self.B, F)
+            free = np.concatenate([limit == 0, np.full(6, released)])
+            if float(np.linalg.norm(r[free])) <= 1e-9 * max(float(np.linalg.norm(b)), 1e-9):
+                R = -r[:nf]  # at a stop: the load its contacts put on it beyond the cable's
+                leaves = ((limit < 0) & (R < -1e-12)) | ((limit > 0) & (R > 1e-12))
+                if not leaves.any():
+                    return z, new_slip, True
+                limit[int(np.argmax(np.where(leaves, np.abs(R), -np.inf)))] = 0
+                continue
+            H = np.einsum("kim,kij,kjn->mn", self.B, D, self.B)
+            reg = _FOLD_REGULARISATION * max(float(np.abs(H).max(initial=0.0)), self.k_n * 1e-6)
+            H[np.arange(nf), np.arange(nf)] += reg
+            dz = np.zeros(nf + 6)
+            dz[free], *_ = np.linalg.lstsq(H[np.ix_(free, free)], r[free], rcond=None)
+            t = 1.0
+            du, dth = float(np.linalg.norm(dz[nf:nf + 3])), float(np.linalg.norm(dz[nf + 3:]))
+            if du > _STEP_M:
+                t = _STEP_M / du
+            if dth * t > _STEP_RAD:
+                t = _STEP_RAD / dth
+            stop, stop_at = -1, 0.0
+            for i in np.flatnonzero((limit == 0) & (dz[:nf] != 0.0)):
+                bound = self.room[i, 0] if dz[i] < 0 else self.room[i, 1]
+                ti = (bound - z[i]) / dz[i]
+                if ti < t:
+                    t, stop, stop_at = max(ti, 0.0), int(i), bound
+            z = z + t * dz
+            if stop >= 0:
+                z[stop] = stop_at
+                limit[stop] = -1 if stop_at == self.room[stop, 0] else 1
+            if not np.isfinite(z).all() or (float(np.linalg.norm(z[nf:nf + 3])) > 3 * MAX_DISPLACEMENT_M
+                                            or float(np.linalg.norm(z[nf + 3:])) > 3 * MAX_ROTATION_RAD):
+                return z, new_slip, False
+        return z, slip, False
+
+    def _moved(self, z: np.ndarray) -> bool:
+        return (float(np.linalg.norm(z[self.nf:self.nf + 3])) > MAX_DISPLACEMENT_M
+                or float(np.linalg.norm(z[self.nf + 3:])) > MAX_ROTATION_RAD)
+
+    def forces_at(self, tensions_N: Mapping[str, float]) -> ProducedForces:
+        """The forces the hand produces with cable tensions ``tensions_N`` (N per finger), after the
+        squeeze of the held object and its release under gravity (module doc)."""
+        nf = self.nf
+        Q = np.array([float(tensions_N.get(f, 0.0)) for f in self.fingers]) * self.dx_ds
+        z = np.zeros(nf + 6)
+        slip = np.zeros((self.k, 3))
+        limit = np.zeros(nf, dtype=int)  # 0 free, -1 at the open stop, +1 at the closed stop
+        ok = True
+        # squeeze the object while it is held, then take the holder's force away in increments
+        b = np.concatenate([Q, self.w_ext])
+        z, slip, ok = self._balance(z, slip, b, False, limit)
+        F = self._contact_forces(z, slip)[0]
+        held = b[nf:] - np.einsum("kim,ki->m", self.B[:, :, nf:], F)  # what the holder does
+        for s in range(LOAD_STEPS):
+            if not ok:
+                break
+            b_s = np.concatenate([Q, self.w_ext - (1.0 - (s + 1) / LOAD_STEPS) * held])
+            z, slip, ok = self._balance(z, slip, b_s, True, limit)
+        F, _, state, _ = self._contact_forces(z, slip)
+        fn = np.einsum("ki,ki->k", F, self.n)
+        disp = float(np.linalg.norm(z[nf:nf + 3]))
+        rot = float(np.linalg.norm(z[nf + 3:]))
+        sliding = tuple(int(i) for i in np.flatnonzero(state == 1))
+        opened = tuple(int(i) for i in np.flatnonzero(state == 2))
+        stops = tuple(f for f, l in zip(self.fingers, limit) if l != 0)
+        if self.k == 0 or (state == 2).all():
+            holds, reason = False, "no contact presses on the object"
+        elif not ok or self._moved(z):
+            holds, reason = False, "the contact forces cannot balance the load: the object moves away"
+            if sliding:
+                reason += f" ({len(sliding)} contact(s) sliding)"
+        else:
+            holds = True
+            reason = (f"holds with {len(sliding)} contact(s) at their friction limit" if sliding
+                      else "holds: every contact force is inside its friction cone")
+        return ProducedForces(holds=holds, forces=F, normal_N=fn, open_contacts=opened, slipping=sliding,
+                              at_limit=stops, displacement_m=disp, rotation_rad=rot, reason=reason)
+
+
+@dataclass(frozen=True)
+class PullRange:
+    """Where, in pull, a grasp holds with tensions ``shares x pull``.
+
+    Attributes:
+        least_pull_N: the least wearer's pull at which it holds, N (None: nowhere up to ``max_pull_N``).
+        most_pull_N: the largest pull at which it still holds, N (``max_pull_N`` when it holds to the end).
+        max_pull_N: the top of the range searched (the wearer's maximum), N.
+        at_least: the forces at ``least_pull_N`` (or at ``max_pull_N`` when it holds nowhere).
+        ejects_above: it holds, then stops holding below ``max_pull_N`` (squeezing harder ejects).
+    """
+
+    least_pull_N: float | None
+    most_pull_N: float | None
+    max_pull_N: float
+    at_least: ProducedForces
+    ejects_above: bool
+
+
+def pull_range(grasp: CompliantGrasp, shares: Mapping[str, float], max_pull_N: float,
+               n_grid: int = 12, rel_tol: float = 1e-3) -> PullRange:
+    """The pulls ``P`` in ``[0, max_pull_N]`` at which the grasp holds with ``T_i = shares_i P``.
+
+    A log-spaced scan (0, then ``n_grid`` pulls from ``1e-3 max_pull_N``) finds the first and the
+    last holding pull; each edge is refined by bisection to ``rel_tol`` (relative). Where the
+    holding pulls are not one interval (contacts that open or slide along the way), the range is
+    the span from the first to the last holding pull found.
+    """
+
+    def at(P: float) -> ProducedForces:
+        return grasp.forces_at({f: s * P for f, s in shares.items()})
+
+    grid = np.concatenate([[0.0], max_pull_N * np.logspace(-3, 0, n_grid)])
+    ok = [at(float(P)).holds for P in grid]
+    if not any(ok):
+        return PullRange(None, None, max_pull_N, at(max_pull_N), False)
+
+    def edge(good: float, bad: float) -> float:
+        """The last holding pull between ``good`` (holds) and ``bad`` (does not)."""
+        while abs(bad - good) > rel_tol * max(abs(bad), abs(good)):
+            mid = 0.5 * (good + bad)
+            good, bad = (mid, bad) if at(mid).holds else (good, mid)
+        return good
+
+    i0 = ok.index(True)
+    i1 = len(ok) - 1 - ok[::-1].index(True)
+    least = 0.0 if i0 == 0 else edge(float(grid[i0]), float(grid[i0 - 1]))
+    ejects = i1 < len(grid) - 1
+    most = edge(float(grid[i1]), float(grid[i1 + 1])) if ejects else max_pull_N
+    return PullRange(least, most, max_pull_N, at(least), ejects)
