@@ -70,3 +70,26 @@ def test_a_finger_without_tension_carries_only_what_its_stop_allows():
     # the thumb at its stop pushes back as hard as the index presses
     np.testing.assert_allclose(res.normal_N, [10.0 * X / L] * 2, rtol=1e-6)
     assert res.holds and res.at_limit == ("thumb",)
+
+
+def test_an_object_that_slips_settles_onto_a_link_a_gap_away():
+    # the pinch below its least pull slides; 1 mm below the object the palm catches it
+    T, gap = 0.49 * W * L / (MU * X) / 2, 1e-3
+    n1, n2 = np.array([-1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    contacts = [Contact(np.array([0.02, 0.0, 0.0]), n1, "index", "index_distal"),
+                Contact(np.array([-0.02, 0.0, 0.0]), n2, "thumb", "thumb_distal"),
+                Contact(np.array([0.0, 0.0, -0.02]), np.array([0.0, 0.0, 1.0]), "palm", "palm")]
+    j_s = np.array([L * n1, L * n2, np.zeros(3)])
+    w_ext = np.array([0.0, 0.0, -W, 0.0, 0.0, 0.0])
+    grasp = CompliantGrasp(contacts, np.zeros(3), j_s, {"index": X, "thumb": X}, w_ext, MU, gaps=[0.0, 0.0, gap])
+    res = grasp.forces_at({"index": T, "thumb": T})
+    assert res.holds
+    # the pinch slides at its friction limit, the palm carries the rest of the weight
+    f_pinch = MU * T * X / L
+    assert res.normal_N[2] == pytest.approx(W - 2 * f_pinch, rel=1e-6)
+    np.testing.assert_allclose(res.normal_N[:2], [T * X / L] * 2, rtol=1e-6)
+    np.testing.assert_allclose(res.forces[:2, 2], [f_pinch] * 2, rtol=1e-6)  # at the friction limit
+    assert res.displacement_m == pytest.approx(gap + (W - 2 * f_pinch) / grasp.k_n, rel=1e-2)
+    # without the palm below it the same pinch lets the object go
+    alone = CompliantGrasp(contacts[:2], np.zeros(3), j_s[:2], {"index": X, "thumb": X}, w_ext, MU)
+    assert not alone.forces_at({"index": T, "thumb": T}).holds

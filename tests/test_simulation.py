@@ -55,6 +55,10 @@ def test_the_simulated_hand_is_the_suites_hand(kin):
             mujoco.mj_forward(sim.model, d)
             lengths.append(float(d.ten_length[tid]))
         assert (lengths[1] - lengths[0]) / 0.5 == pytest.approx(f.cable_excursion, rel=1e-12)
+    # every geom carries the suite's mu (MuJoCo takes the larger of a pair's frictions: its
+    # default of 1 on the hand would double the friction the suite judges with)
+    np.testing.assert_array_equal(sim.model.geom_friction[:, 0], 0.5)
+    assert (build_model(kin, _cup(), SimOptions(mu=0.3)).model.geom_friction[:, 0] == 0.3).all()
     # link masses and the object's mass are the URDF's and the object's
     assert sim.model.body_mass[sim.object_body] == pytest.approx(0.2)
 

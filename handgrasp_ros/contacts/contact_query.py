@@ -640,9 +640,14 @@ class ContactScene:
 
     def link_contacts(self, link: str, margin: float = DEFAULT_MARGIN) -> list[Contact]:
         """Contacts of one placed link with every object part within ``margin`` (m)."""
+        return [c for c, _ in self.link_gaps(link, margin)]
+
+    def link_gaps(self, link: str, margin: float) -> list[tuple[Contact, float]]:
+        """Per object part within ``margin`` (m) of one placed link: its contact and the signed
+        distance between the two, m (> 0: a gap; < 0: they overlap)."""
         lo = self.links[link]
         c = lo.world_centre
-        out: list[Contact] = []
+        out: list[tuple[Contact, float]] = []
         for part in self.parts:
             lb = math.sqrt((c[0] - part.cx) ** 2 + (c[1] - part.cy) ** 2 + (c[2] - part.cz) ** 2) - lo.radius - part.radius
             if lb > margin:  # a lower bound of the distance: no contact with this part
@@ -697,7 +702,7 @@ class ContactScene:
                 (cx, cy, cz), qs = lo.poses[k]
                 hx, hy, hz = quat_rotate(qs, (0.0, 0.0, sh.half_length))
                 axis = ((cx - hx, cy - hy, cz - hz), (cx + hx, cy + hy, cz + hz))
-            out.append(self.surface_contact(link, part.index, point, sd, nl, axis))
+            out.append((self.surface_contact(link, part.index, point, sd, nl, axis), sd))
         return out
 
     def surface_contact(self, link: str, part: int, point, sd: float = 0.0, link_normal=None,

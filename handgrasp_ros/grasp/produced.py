@@ -45,9 +45,11 @@ TANGENTIAL_STIFFNESS_RATIO: float = 0.8
 #: Normal contact stiffness, N/m: a PLA fingertip on a rigid object (1 N compresses it 0.1 mm).
 #: Only ratios of stiffnesses change the forces, except where a finger is pushed to a joint limit.
 CONTACT_STIFFNESS_N_PER_M: float = 1e4
-#: Fold stiffness of a cable-held finger relative to its contacts' (a tension source has none: this
-#: only makes the direction of a mechanism's free motion computable).
-_FOLD_REGULARISATION: float = 1e-12
+#: Singular values of the tangent stiffness below this fraction of the largest are free motions
+#: of the mechanism (a finger held by a tension source has no stiffness of its own).
+_FREE_MOTION: float = 1e-9
+#: A free motion the load drives is taken as this long a step (then cut to the step limits).
+_FREE_STEP: float = 1.0
 #: Increments in which the holder's force is taken away at release.
 LOAD_STEPS: int = 4
 #: Newton iterations per increment, and the largest object motion of one iteration (m, rad).
@@ -88,6 +90,24 @@ class ProducedForces:
     reason: str
 
 
+def _newton_step(H: np.ndarray, r: np.ndarray, tol_r: float) -> np.ndarray:
+    """The step ``dz`` with ``H dz = r`` where the grasp is stiff, and along each free motion of
+    the mechanism (a null direction ``v`` of ``H``) a long step where the load does work on it (the object
+    moves until a contact stops it; the caller cuts the step), none where it does not (a neutral
+    motion, e.g. two tension sources pinching, stays where it is)."""
+    U, sv, Vt = np.linalg.svd(H)
+    stiff = sv > _FREE_MOTION * max(float(sv[0]) if sv.size else 0.0, 1e-300)
+    rU = U.T @ r
+    dz = Vt[stiff].T @ (rU[stiff] / sv[stiff])
+    # along a free motion v the unbalanced load does the work v . r: move the way it pushes, once
+    # the stiff part of the grasp is balanced (before, the contacts' states are still settling)
+    rV = Vt @ r
+    driven = ~stiff & (np.abs(rV) > tol_r)
+    if driven.any() and float(np.linalg.norm(rU[stiff])) <= 1e-3 * float(np.linalg.norm(r)):
+        dz = dz + _FREE_STEP * (Vt[driven].T @ np.sign(rV[driven]))
+    return dz
+
+
 def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
@@ -106,13 +126,17 @@ class CompliantGrasp:
             unit fold (its joint limits); absent: unlimited.
         kappa: tangential / normal contact stiffness.
         k_n: normal contact stiffness, N/m.
+        gaps: (k,) per contact the gap that must close before it presses, m (0 for a touching
+            contact; > 0 for a link near the object, which the object may roll onto as it settles).
     """
 
     def __init__(self, contacts: Sequence[Contact], centroid: np.ndarray, j_s: np.ndarray,
                  dx_ds: Mapping[str, float], w_ext: np.ndarray, mu: float,
                  fold_room: Mapping[str, tuple[float, float]] | None = None,
-                 kappa: float = TANGENTIAL_STIFFNESS_RATIO, k_n: float = CONTACT_STIFFNESS_N_PER_M) -> None:
+                 kappa: float = TANGENTIAL_STIFFNESS_RATIO, k_n: float = CONTACT_STIFFNESS_N_PER_M,
+                 gaps: Sequence[float] | None = None) -> None:
         self.k = len(contacts)
+        self.gaps = np.zeros(self.k) if gaps is None else np.maximum(np.asarray(gaps, dtype=float).reshape(self.k), 0.0)
         self.mu = float(mu)
         self.kappa = float(kappa)
         self.k_n = float(k_n)
@@ -139,7 +163,7 @@ class CompliantGrasp:
         they imply (return mapping), each contact's state (0 stick, 1 slide, 2 open) and its
         tangent stiffness (k, 3, 3)."""
         d = np.einsum("kim,m->ki", self.B, z)
-        dn = np.einsum("ki,ki->k", d, self.n)
+        dn = np.einsum("ki,ki->k", d, self.n) - self.gaps
         fn = self.k_n * np.maximum(dn, 0.0)
         et = np.einsum("kij,kj->ki", self._P_t, d - slip)  # elastic tangential displacement
         ft_trial = self.kappa * self.k_n * et
@@ -152,6 +176,8 @@ class CompliantGrasp:
         F = fn[:, None] * self.n + ft
         state = np.where(dn < 0, 2, np.where(slide, 1, 0))  # touching (d_n = 0) is closed
         F[state == 2] = 0.0
+        # an open contact has no tangential spring: it starts unstretched where the contact closes
+        new_slip[state == 2] = d[state == 2]
         # tangent stiffness: stick K; slide: the normal row drives mu t, the tangential spring softened
         nn = np.einsum("ki,kj->kij", self.n, self.n)
         D = self.k_n * (nn + self.kappa * self._P_t)
@@ -171,11 +197,12 @@ class CompliantGrasp:
         reaches (it is then held there, ``limit`` -1 / +1, until its stop would have to pull). Returns
         ``(z, slip, converged)``; not converged once the object has moved far beyond the thresholds."""
         nf = self.nf
+        tol_r = 1e-9 * max(float(np.linalg.norm(b)), 1e-9)
         for _ in range(_MAX_NEWTON):
             F, new_slip, state, D = self._contact_forces(z, slip)
             r = b - np.einsum("kim,ki->m", self.B, F)
             free = np.concatenate([limit == 0, np.full(6, released)])
-            if float(np.linalg.norm(r[free])) <= 1e-9 * max(float(np.linalg.norm(b)), 1e-9):
+            if float(np.linalg.norm(r[free])) <= tol_r:
                 R = -r[:nf]  # at a stop: the load its contacts put on it beyond the cable's
                 leaves = ((limit < 0) & (R < -1e-12)) | ((limit > 0) & (R > 1e-12))
                 if not leaves.any():
@@ -183,10 +210,8 @@ class CompliantGrasp:
                 limit[int(np.argmax(np.where(leaves, np.abs(R), -np.inf)))] = 0
                 continue
             H = np.einsum("kim,kij,kjn->mn", self.B, D, self.B)
-            reg = _FOLD_REGULARISATION * max(float(np.abs(H).max(initial=0.0)), self.k_n * 1e-6)
-            H[np.arange(nf), np.arange(nf)] += reg
             dz = np.zeros(nf + 6)
-            dz[free], *_ = np.linalg.lstsq(H[np.ix_(free, free)], r[free], rcond=None)
+            dz[free] = _newton_step(H[np.ix_(free, free)], r[free], tol_r)
             t = 1.0
             du, dth = float(np.linalg.norm(dz[nf:nf + 3])), float(np.linalg.norm(dz[nf + 3:]))
             if du > _STEP_M:

@@ -168,8 +168,7 @@ def _object_body(world: ET.Element, asset: ET.Element, obj: GraspObject, opts: S
     body = ET.SubElement(world, "body", name="object", pos=_s(pose[:3, 3]), quat=_s(quat_from_matrix(pose[:3, :3])))
     ET.SubElement(body, "freejoint", name="object_free")
     _inertial(body, obj.mass, obj.centroid, _object_inertia(obj))
-    common = {"contype": _OBJECT_BITS[0], "conaffinity": _OBJECT_BITS[1], "condim": str(opts.condim),
-              "friction": _s([opts.mu, opts.torsional_friction, 1e-4]), "group": "2"}
+    common = {"contype": _OBJECT_BITS[0], "conaffinity": _OBJECT_BITS[1], "group": "2"}
     p = obj.params
     if obj.kind == "sphere" and len(obj.collision_parts) == 1:
         ET.SubElement(body, "geom", name="object_0", type="sphere", size=repr(float(p["radius"])), **common)
@@ -210,7 +209,10 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
     ET.SubElement(root, "option", timestep=repr(opts.timestep), gravity=_s(g), cone="elliptic",
                   impratio=repr(opts.impratio), integrator="implicitfast")
     default = ET.SubElement(root, "default")
-    ET.SubElement(default, "geom", solref=_s([opts.contact_timeconst, 1.0]), solimp="0.95 0.99 0.0005")
+    # every geom, hand and object, carries mu: MuJoCo takes the larger of a pair's frictions, and
+    # its default of 1 on the hand would make every grasp twice as grippy as the suite judges it
+    ET.SubElement(default, "geom", solref=_s([opts.contact_timeconst, 1.0]), solimp="0.95 0.99 0.0005",
+                  condim=str(opts.condim), friction=_s([opts.mu, opts.torsional_friction, 1e-4]))
     ET.SubElement(default, "joint", damping=repr(opts.joint_damping), armature=repr(opts.joint_armature))
     asset = ET.SubElement(root, "asset")
     world = ET.SubElement(root, "worldbody")
