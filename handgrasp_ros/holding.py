@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handgrasp_ros.contacts.search import solver_for
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.contacts.search import solver_for
 from handgrasp_ros.evaluation import GraspEvaluation, cable_excursion_per_fold, fold_jacobians
 from handgrasp_ros.grasp.produced import CompliantGrasp, ProducedForces, pull_range
 from handgrasp_ros.grasp.transmission import finger_tensions, transmission_shares
