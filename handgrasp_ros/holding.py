@@ -102,6 +102,29 @@ def near_links(kin: HandKinematics, evaluation: GraspEvaluation, margin: float =
     return out
 
 
+def compliant_grasp(kin: HandKinematics, evaluation: GraspEvaluation) -> tuple[CompliantGrasp, list[Contact]]:
+    """The compliant system of ``evaluation``'s grasp: its contacts, and the links within
+    :data:`NEAR_GAP_M` of the object as gap elements; with every contact of it, in its order."""
+    contacts = list(evaluation.result.contacts)
+    near = near_links(kin, evaluation)
+    every = contacts + [c for c, _ in near]
+    grasp = CompliantGrasp(every, evaluation.object.centroid_palm, fold_jacobians(kin, every, evaluation.angles),
+                           cable_excursion_per_fold(kin), evaluation.result.w_ext, evaluation.settings.mu,
+                           fold_room(kin, evaluation.folds), gaps=[0.0] * len(contacts) + [g for _, g in near])
+    return grasp, every
+
+
+def forces_at_pull(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float,
+                   transmission: str | None = None) -> ProducedForces:
+    """The forces the hand produces on ``evaluation``'s grasp at one wearer's pull ``pull_N`` (N)
+    through the transmission (the hand config's unless given); ``holds`` says whether they hold it."""
+    least = evaluation.result.tension
+    shares = transmission_shares(kin.config, transmission or kin.config.transmission,
+                                 least.tensions_N if least is not None and least.feasible else {})
+    grasp, _ = compliant_grasp(kin, evaluation)
+    return grasp.forces_at(finger_tensions(shares, pull_N))
+
+
 def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmission: str | None = None) -> HoldingVerdict:
     """Judge ``evaluation``'s grasp by the forces the hand produces (module doc).
 
@@ -117,11 +140,7 @@ def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmiss
     if not contacts:
         return HoldingVerdict(False, NO_CONTACT, "no contact between the hand and the object", kind, shares,
                               None, None, False, limit, finger_tensions(shares, p_max), None)
-    near = near_links(kin, evaluation)
-    every = list(contacts) + [c for c, _ in near]
-    grasp = CompliantGrasp(every, evaluation.object.centroid_palm, fold_jacobians(kin, every, evaluation.angles),
-                           cable_excursion_per_fold(kin), r.w_ext, s.mu, fold_room(kin, evaluation.folds),
-                           gaps=[0.0] * len(contacts) + [g for _, g in near])
+    grasp, every = compliant_grasp(kin, evaluation)
     pr = pull_range(grasp, shares, p_max)
     names = [c.link for c in every]
     if pr.least_pull_N is None:

@@ -60,6 +60,8 @@ _STEP_RAD: float = 0.02
 #: check's thresholds).
 MAX_DISPLACEMENT_M: float = 0.01
 MAX_ROTATION_RAD: float = 0.1
+#: Past this multiple of those thresholds the object is gone: the search along its path stops.
+_GONE: float = 1.5
 #: Finger that carries no cable (palm contacts).
 PALM = "palm"
 
@@ -228,8 +230,8 @@ class CompliantGrasp:
             if stop >= 0:
                 z[stop] = stop_at
                 limit[stop] = -1 if stop_at == self.room[stop, 0] else 1
-            if not np.isfinite(z).all() or (float(np.linalg.norm(z[nf:nf + 3])) > 3 * MAX_DISPLACEMENT_M
-                                            or float(np.linalg.norm(z[nf + 3:])) > 3 * MAX_ROTATION_RAD):
+            if not np.isfinite(z).all() or (float(np.linalg.norm(z[nf:nf + 3])) > _GONE * MAX_DISPLACEMENT_M
+                                            or float(np.linalg.norm(z[nf + 3:])) > _GONE * MAX_ROTATION_RAD):
                 return z, new_slip, False
         return z, slip, False
 

@@ -58,6 +58,10 @@ class SimOptions:
         impratio: MuJoCo's ratio of frictional to normal constraint impedance; > 1 makes static
             friction stiffer (less creep under a steady load), as grasping models commonly use.
         contact_timeconst: the contact's soft-constraint time constant, s (MuJoCo ``solref``).
+        coupling_timeconst: time constant of the cam coupling's joint equalities, s: a printed
+            cam and its strings are stiff (MuJoCo's default 0.02 s lets a hard squeeze bend the
+            distal joints away from the cam ratios, and moves the pull at which an object is
+            squeezed out of the hand from 40-60 N to 30-40 N on poly seed 9003).
         joint_damping: viscous damping of every finger joint, N m s / rad.
         joint_armature: rotor inertia added to every finger joint, kg m^2 (numerical stability of
             the light links).
@@ -70,6 +74,7 @@ class SimOptions:
     torsional_friction: float = 0.005
     impratio: float = 10.0
     contact_timeconst: float = 0.004
+    coupling_timeconst: float = 0.002
     joint_damping: float = 2e-3
     joint_armature: float = 2e-5
     gravity_direction: tuple[float, float, float] = (0.0, -1.0, 0.0)
@@ -243,7 +248,7 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
         r = np.asarray(finger.joint_per_fold, dtype=float)
         for name, rj in zip(finger.joint_names[1:], r[1:]):
             ET.SubElement(equality, "joint", joint1=name, joint2=finger.joint_names[0],
-                          polycoef=_s([0.0, rj / r[0], 0.0, 0.0, 0.0]))
+                          polycoef=_s([0.0, rj / r[0], 0.0, 0.0, 0.0]), solref=_s([opts.coupling_timeconst, 1.0]))
         fixed = ET.SubElement(tendon, "fixed", name=f"{finger.name}_cable")
         c = finger.cable_excursion * r / float(r @ r)
         for name, cj in zip(finger.joint_names, c):

@@ -335,6 +335,28 @@ def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
     return rows
 
 
+def simulate_rows(runs: list[ObjectRun], rows: list[dict[str, Any]], cfg: dict) -> None:
+    """The dynamic check of every demo grasp (:mod:`handgrasp_ros.simulation`), as a column: a
+    grasp the verdict says holds is simulated at the pull the verdict reports, one it says cannot
+    hold at the wearer's maximum pull; ``row["simulation"]`` is ``held`` or ``dropped``."""
+    from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+    from handgrasp_ros.kinematics import HandKinematics
+    from handgrasp_ros.objects.spec import load_object
+    from handgrasp_ros.simulation.grasp_check import simulate_evaluation
+
+    kin = HandKinematics()
+    settings = GraspSettings(gravity_direction=tuple(float(x) for x in cfg["gravity_direction"]), mu=float(cfg["mu"]),
+                             wearer_max_cable_force_N=float(cfg["wearer_max_cable_force_N"]),
+                             fatigue_free_fraction=float(cfg["fatigue_free_fraction"]))
+    for run, row in zip(runs, rows):
+        ev = evaluate_grasp(kin, load_object(run.spec), settings)
+        pull = None if row["holds"] else settings.wearer_max_cable_force_N
+        pull_N, sim = simulate_evaluation(kin, ev, pull)
+        row["simulation"] = "held" if sim.held else "dropped"
+        row["simulation_pull_N"] = pull_N
+        row["simulation_displacement_m"] = sim.displacement_m
+
+
 def _per_finger(values: dict[str, str], prefix: str) -> dict[str, float]:
     """finger -> the verdict's ``<prefix><finger>_N`` (N): the per-finger normal forces and
     tensions grasp_node published (:func:`handgrasp_ros.grasp.finger_wrenches.finger_loads`)."""
@@ -349,7 +371,7 @@ def _per_finger(values: dict[str, str], prefix: str) -> dict[str, float]:
 
 def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
     head = (f"{'object':<14} {'mass kg':>7} {'contacts':>8} {'holds':>5} {'closure':>7} {'epsilon':>8} {'tension N':>9} "
-            f"{'% limit':>7} {'pose':>7} {'P(hold)':>7}  position m (palm frame)")
+            f"{'% limit':>7} {'pose':>7} {'P(hold)':>7} {'simulated':>9}  position m (palm frame)")
     lines = [head, "-" * len(head)]
     for r in rows:
         eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.4f}"
@@ -359,9 +381,11 @@ def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
         pos = " ".join(f"{x:+.4f}" for x in r.get("position_m", ()))
         lines.append(f"{r['object']:<14} {r['mass_kg']:7.3f} {r['contacts']:8d} {'yes' if r['holds'] else 'no':>5} "
                      f"{'yes' if r['force_closure'] else 'no':>7} {eps:>8} {t:>9} {pct:>7} {r.get('pose', 'given'):>7} "
-                     f"{hp:>7}  {pos}")
+                     f"{hp:>7} {r.get('simulation', '-'):>9}  {pos}")
     lines.append(f"(% limit: of the wearer's fatigue-free cable force, {limit_N:.0f} N; pose planned by "
-                 "handgrasp_ros.planning where config/demo.yaml gives none; P(hold): its hold probability)")
+                 "handgrasp_ros.planning where config/demo.yaml gives none; P(hold): its hold probability;\n"
+                 " simulated: the dynamic check (MuJoCo) at the reported pull, or at the wearer's maximum where it "
+                 "cannot hold)")
     for r in rows:
         lines.append(f"  {r['object']}: {r['reason']}")
         normal, tension = r.get("normal_force_N") or {}, r.get("finger_tension_N") or {}
@@ -432,6 +456,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     limit = cfg["wearer_max_cable_force_N"] * cfg["fatigue_free_fraction"]
     rows = table_rows(runs, limit)
+    simulate_rows(runs, rows, cfg)
     print(format_rows(rows, limit))
     plans_rrd = write_plan_recording(OUT / "handgrasp_plans.rrd", runs, limit)
     png = OUT / "handgrasp_demo.png"

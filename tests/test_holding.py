@@ -1,0 +1,71 @@
+"""The verdict on the forces the hand produces (handgrasp_ros.holding) on the real hand, checked
+against the weak verdict it replaces and against the dynamic check."""
+
+import pytest
+
+from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.holding import SLIPS_AT_EVERY_PULL, forces_at_pull, near_links, produced_holding
+from handgrasp_ros.kinematics.model import HandKinematics
+from handgrasp_ros.objects.spec import load_object, parse_object_string, pose_from_position_rpy
+from handgrasp_ros.simulation.grasp_check import simulate_evaluation
+
+THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+
+#: Grasps the weak verdict says hold (with < 0.3 N of cable) that drop in the dynamic check at every
+#: pull: the three reproducers of the "holds means holds" issue.
+WEAK_ONLY = [
+    ("sphere:radius=0.03", (0.04006, 0.00747, -0.04279), (0.36655, -0.28463, -1.22265)),
+    ("polyhedron:seed=7,scale=0.03x0.045x0.03", (0.04604, 0.00368, -0.06585), (-1.38909, 0.82997, 0.54679)),
+    ("capsule:radius=0.02,length=0.06", (0.05593, 0.00671, -0.04832), (2.72298, -1.25998, -2.27188)),
+]
+#: A grasp of a held-out polyhedron (the agreement benchmark's seed 9003, the planner's #2) that the
+#: produced forces hold from ~1 N.
+HELD = ("polyhedron:seed=9003,scale=0.0427x0.0375x0.0245", (0.038461978179916825, 0.015133847718558191, -0.036135288157463266),
+        (2.5589723847109216, 0.9134421838989707, -1.0790321442783988))
+
+
+@pytest.fixture(scope="module")
+def kin():
+    return HandKinematics()
+
+
+def _evaluate(kin, text, position, rpy):
+    obj = load_object(parse_object_string(text)).with_pose(pose_from_position_rpy(position, rpy))
+    return evaluate_grasp(kin, obj, THUMB_UP)
+
+
+@pytest.mark.parametrize("text, position, rpy", WEAK_ONLY, ids=["sphere", "polyhedron_7", "capsule"])
+def test_the_reproducers_no_longer_hold(kin, text, position, rpy):
+    ev = _evaluate(kin, text, position, rpy)
+    assert ev.result.holds and ev.result.tension.total_N < 0.3  # what the weak verdict said
+    verdict = produced_holding(kin, ev)
+    assert not verdict.holds and verdict.reason_code == SLIPS_AT_EVERY_PULL
+    assert verdict.least_pull_N is None and "friction limit" in verdict.reason
+    # and the dynamic check drops it at the wearer's maximum pull, through the same transmission
+    _, sim = simulate_evaluation(kin, ev, 200.0, "whippletree")
+    assert not sim.held
+
+
+def test_a_grasp_the_produced_forces_hold_is_held_in_simulation_at_its_least_pull(kin):
+    ev = _evaluate(kin, *HELD)
+    verdict = produced_holding(kin, ev)
+    assert verdict.holds and verdict.reason_code == "ok"
+    assert 0.5 < verdict.least_pull_N < 5.0
+    assert verdict.most_pull_N > verdict.least_pull_N
+    assert sum(verdict.tensions_N.values()) == pytest.approx(verdict.least_pull_N)  # equal shares of one pull
+    assert len(set(round(t, 12) for t in verdict.tensions_N.values())) == 1
+    pull, sim = simulate_evaluation(kin, ev, verdict.least_pull_N, "whippletree")
+    assert sim.held and pull == pytest.approx(verdict.least_pull_N)
+    # unpulled, nothing squeezes it; at twice its least pull it still holds
+    assert not forces_at_pull(kin, ev, 0.0).holds
+    assert forces_at_pull(kin, ev, 2.0 * verdict.least_pull_N).holds
+
+
+def test_near_links_are_the_links_a_few_millimetres_from_the_object(kin):
+    ev = _evaluate(kin, "cylinder:radius=0.035,length=0.1", (0.045, 0.0, -0.06), (1.5708, 0.0, 0.0))
+    touching = {c.link for c in ev.result.contacts}
+    near = near_links(kin, ev)
+    assert near and all(0.0 <= gap <= 0.005 for _, gap in near)
+    assert not touching & {c.link for c, _ in near}
+    # the cup's thumb proximal link is 0.3 mm away where the thumb stopped on it
+    assert dict((c.link, g) for c, g in near)["thumb_proximal"] == pytest.approx(3e-4, abs=2e-4)
