@@ -103,3 +103,39 @@ def test_the_cli_simulates_records_and_rejects_bad_input(tmp_path, repo):
     assert rrd.stat().st_size > 10_000
     bad = subprocess.run(cmd[:5] + ["--pull", "nan"], capture_output=True, text=True, cwd=repo, timeout=120)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--pull" in bad.stderr
+
+
+def _l_prism() -> "trimesh.Trimesh":
+    """An L-shaped prism (two 0.04 x 0.02 x 0.02 m arms and their 0.02 m corner), one watertight mesh."""
+    import trimesh
+
+    P = [(0, 0), (0.06, 0), (0.06, 0.02), (0.02, 0.02), (0.02, 0.06), (0, 0.06)]
+    v = [(x, y, 0.0) for x, y in P] + [(x, y, 0.02) for x, y in P]
+    n = len(P)
+    f = [t for i in range(n) for t in ((i, (i + 1) % n, n + (i + 1) % n), (i, n + (i + 1) % n, n + i))]
+    f += [(0, 2, 1), (0, 3, 2), (0, 4, 3), (0, 5, 4), (n, n + 1, n + 2), (n, n + 2, n + 3), (n, n + 3, n + 4), (n, n + 4, n + 5)]
+    m = trimesh.Trimesh(v, f, process=True)
+    m.fix_normals()
+    return m
+
+
+def test_a_non_convex_mesh_is_simulated_as_convex_pieces_of_its_volume(kin):
+    from handgrasp_ros.objects.body import GraspObject
+    from handgrasp_ros.simulation.mjcf import convex_parts
+
+    L = _l_prism()
+    assert L.is_watertight and L.volume == pytest.approx(4.0e-5) and L.convex_hull.volume == pytest.approx(5.6e-5)
+    pieces = convex_parts(L)
+    assert len(pieces) >= 2
+    import trimesh
+
+    volumes = [trimesh.convex.convex_hull(p).volume for p in pieces]
+    # the pieces cover the L, not its hull (CoACD's pieces overlap a little at their seams)
+    assert sum(volumes) == pytest.approx(L.volume, rel=0.1)
+    obj = GraspObject.from_parts("l_prism", [L], mass=0.05).with_pose(pose_from_position_rpy((0.5, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    sim = build_model(kin, obj)
+    assert sum(1 for g in range(sim.model.ngeom) if g in sim.object_geoms) == len(pieces)
+    assert any("CoACD" in n for n in sim.notes)
+    # a convex part stays one hull, with no note
+    box = load_object(parse_object_string("box:size=0.05x0.03x0.02"))
+    assert len(convex_parts(box.collision_parts[0])) == 1

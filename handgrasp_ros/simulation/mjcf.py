@@ -17,8 +17,10 @@ mechanism:
 * **the object**: a free body at its pose with its mass, centre of mass and inertia; spheres,
   capsules, cylinders and boxes are MuJoCo's exact primitives, polyhedra and mesh parts are
   MuJoCo meshes (MuJoCo collides a mesh as its convex hull, so each part must be convex: a
-  decomposition such as the YCB ``collision_vhacd.obj`` is; a non-convex single part is
-  simulated as its hull, which :func:`build_model` reports in ``SimModel.notes``).
+  decomposition such as the YCB ``collision_vhacd.obj`` is; a watertight part whose hull is more
+  than :data:`NONCONVEX_HULL_EXCESS` larger is decomposed into convex parts by CoACD (Wei et al.
+  2022, approximate convex decomposition), the others are simulated as their hulls; both are
+  reported in ``SimModel.notes``).
 * **contacts**: hand against object only (hand links do not collide with each other), Coulomb
   friction ``mu`` on MuJoCo's elliptic cones, ``condim`` 3 (hard finger) or 4 (soft finger:
   torsional friction).
@@ -26,6 +28,7 @@ mechanism:
 
 from __future__ import annotations
 
+import hashlib
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -167,6 +170,32 @@ def _object_inertia(obj: GraspObject) -> np.ndarray:
     return inertia * (obj.mass / volume)
 
 
+#: A part whose convex hull exceeds its volume by more than this fraction is decomposed.
+NONCONVEX_HULL_EXCESS: float = 0.10
+#: CoACD's concavity threshold (its default): the largest distance, over the part's size, between
+#: a convex piece and the surface it stands for.
+COACD_THRESHOLD: float = 0.05
+_CONVEX_PARTS: dict[str, list[np.ndarray]] = {}
+
+
+def convex_parts(part: trimesh.Trimesh) -> list[np.ndarray]:
+    """The vertices of each convex piece MuJoCo simulates ``part`` as: its hull when it is
+    convex enough (or not watertight: no volume to compare), else its CoACD pieces (kept per
+    process by the mesh's digest: a decomposition takes about a second)."""
+    hull = part.convex_hull
+    if not part.is_watertight or float(hull.volume) <= (1.0 + NONCONVEX_HULL_EXCESS) * abs(float(part.volume)):
+        return [np.asarray(hull.vertices, dtype=float)]
+    key = hashlib.sha1(np.ascontiguousarray(part.vertices, dtype=float).tobytes()
+                       + np.ascontiguousarray(part.faces, dtype=np.int64).tobytes()).hexdigest()
+    if key not in _CONVEX_PARTS:
+        import coacd
+
+        coacd.set_log_level("error")
+        pieces = coacd.run_coacd(coacd.Mesh(np.asarray(part.vertices), np.asarray(part.faces)), threshold=COACD_THRESHOLD)
+        _CONVEX_PARTS[key] = [np.asarray(v, dtype=float) for v, _ in pieces]
+    return _CONVEX_PARTS[key]
+
+
 def _object_body(world: ET.Element, asset: ET.Element, obj: GraspObject, opts: SimOptions) -> list[str]:
     notes: list[str] = []
     pose = obj.pose
@@ -184,12 +213,17 @@ def _object_body(world: ET.Element, asset: ET.Element, obj: GraspObject, opts: S
         ET.SubElement(body, "geom", name="object_0", type="box", size=_s([s / 2 for s in p["size"]]), **common)
     else:
         for k, part in enumerate(obj.collision_parts):
-            hull = part.convex_hull
-            if abs(float(hull.volume) - abs(float(part.volume))) > 1e-3 * float(hull.volume) and part.is_watertight:
-                notes.append(f"object part {k} is not convex: simulated as its convex hull "
-                             f"({float(hull.volume) / abs(float(part.volume)):.2f}x its volume)")
-            ET.SubElement(asset, "mesh", name=f"object_mesh_{k}", vertex=_s(np.asarray(hull.vertices).ravel()))
-            ET.SubElement(body, "geom", name=f"object_{k}", type="mesh", mesh=f"object_mesh_{k}", **common)
+            pieces = convex_parts(part)
+            excess = float(part.convex_hull.volume) / abs(float(part.volume)) if part.is_watertight else 1.0
+            if len(pieces) > 1:
+                notes.append(f"object part {k} is not convex ({excess:.2f}x its volume in its hull): "
+                             f"simulated as {len(pieces)} convex pieces (CoACD)")
+            elif excess > 1.0 + 1e-2:
+                notes.append(f"object part {k} is simulated as its convex hull ({excess:.2f}x its volume)")
+            for j, vertices in enumerate(pieces):
+                name = f"object_{k}" if len(pieces) == 1 else f"object_{k}_{j}"
+                ET.SubElement(asset, "mesh", name=f"{name}_mesh", vertex=_s(vertices.ravel()))
+                ET.SubElement(body, "geom", name=name, type="mesh", mesh=f"{name}_mesh", **common)
     return notes
 
 
