@@ -7,6 +7,7 @@ import sys
 import mujoco
 import numpy as np
 import pytest
+import trimesh
 
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import SimulationError
@@ -105,10 +106,8 @@ def test_the_cli_simulates_records_and_rejects_bad_input(tmp_path, repo):
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--pull" in bad.stderr
 
 
-def _l_prism() -> "trimesh.Trimesh":
+def _l_prism() -> trimesh.Trimesh:
     """An L-shaped prism (two 0.04 x 0.02 x 0.02 m arms and their 0.02 m corner), one watertight mesh."""
-    import trimesh
-
     P = [(0, 0), (0.06, 0), (0.06, 0.02), (0.02, 0.02), (0.02, 0.06), (0, 0.06)]
     v = [(x, y, 0.0) for x, y in P] + [(x, y, 0.02) for x, y in P]
     n = len(P)
@@ -127,8 +126,6 @@ def test_a_non_convex_mesh_is_simulated_as_convex_pieces_of_its_volume(kin):
     assert L.is_watertight and L.volume == pytest.approx(4.0e-5) and L.convex_hull.volume == pytest.approx(5.6e-5)
     pieces = convex_parts(L)
     assert len(pieces) >= 2
-    import trimesh
-
     volumes = [trimesh.convex.convex_hull(p).volume for p in pieces]
     # the pieces cover the L, not its hull (CoACD's pieces overlap a little at their seams)
     assert sum(volumes) == pytest.approx(L.volume, rel=0.1)
