@@ -2,11 +2,16 @@
 
 ``python -m bench.bench_holds [--quick] [--processes N] [--out out/bench_holds.json]``
 
-The grasps (none of them used to choose the model's constants; seeds of this benchmark only):
+The grasps, from one seed base ``B`` (``--seed-base``; seeds of this benchmark only):
 
-* the planner's top 5 (``handgrasp plan`` defaults, thumb up: gravity ``(0, -1, 0)``) for the 16
-  YCB objects of ``data/ycb`` and 30 seeded polyhedra (seeds 9001-9030, sizes drawn per seed);
-* 100 random presentations of polyhedra (seeds 9101-9125, 4 poses each, ``random_polyhedron_jobs``).
+* the planner's top 5 (``handgrasp plan`` defaults, thumb up: gravity ``(0, -1, 0)``, planner seed
+  ``B``) for the 16 YCB objects of ``data/ycb`` and 30 seeded polyhedra (seeds ``B+1 .. B+30``,
+  sizes drawn per seed);
+* 100 random presentations of polyhedra (seeds ``B+101 .. B+125``, 4 poses each,
+  ``random_polyhedron_jobs``).
+
+``B = 9000`` is the **tuning set**: the produced-force verdict's pull margin was chosen on it.
+``B = 9500`` is **held out**: the figures in BENCHMARKS.md come from it, run after the choice.
 
 Each grasp is judged three ways, in the same run:
 
@@ -39,7 +44,7 @@ sys.path.insert(0, str(REPO))
 GRAVITY = (0.0, -1.0, 0.0)
 
 
-def _grasp_set(quick: bool) -> list[dict]:
+def _grasp_set(quick: bool, base: int) -> list[dict]:
     """Object specs with poses: planner top 5 (YCB, polyhedra) and random presentations."""
     from handgrasp_ros.batch import random_polyhedron_jobs
     from handgrasp_ros.evaluation import GraspSettings
@@ -51,9 +56,11 @@ def _grasp_set(quick: bool) -> list[dict]:
 
     kin = HandKinematics()
     settings = GraspSettings(gravity_direction=GRAVITY)
-    rng = np.random.default_rng(9000)
+    from handgrasp_ros.planning import PlanOptions
+
+    rng = np.random.default_rng(base)
     objects = [f"ycb:{p.name}" for p in sorted(ycb_dir().iterdir()) if p.is_dir()]
-    for seed in range(9001, 9031):
+    for seed in range(base + 1, base + 31):
         sx, sy, sz = rng.uniform(0.02, 0.05, 3)
         objects.append(f"polyhedron:seed={seed},scale={sx:.4f}x{sy:.4f}x{sz:.4f}")
     if quick:
@@ -61,13 +68,13 @@ def _grasp_set(quick: bool) -> list[dict]:
     grasps = []
     for k, text in enumerate(objects):
         obj = load_object(parse_object_string(text, ycb_root=ycb_dir()))
-        plan = plan_grasps(kin, obj, settings, budget=250)
+        plan = plan_grasps(kin, obj, settings, budget=250, options=PlanOptions(seed=base))
         for rank, c in enumerate(plan.candidates[:5]):
             grasps.append({"source": "plan", "object": text, "rank": rank + 1,
                            "position": [float(v) for v in c.pose[:3, 3]],
                            "rpy": [float(v) for v in rpy_from_matrix(c.pose[:3, :3])]})
         print(f"  planned {k + 1}/{len(objects)} {text}: {len(plan.candidates[:5])} candidates", file=sys.stderr)
-    jobs = random_polyhedron_jobs(range(9101, 9101 + (5 if quick else 25)), 4, rng_seed=9100)
+    jobs = random_polyhedron_jobs(range(base + 101, base + 101 + (5 if quick else 25)), 4, rng_seed=base + 100)
     for j in jobs:
         sc = "x".join(f"{v:g}" for v in j["scale"])
         grasps.append({"source": "random", "object": f"polyhedron:seed={j['seed']},scale={sc}", "rank": None,
@@ -97,13 +104,13 @@ def _judge(g: dict) -> dict:
     out = dict(g, weak_holds=bool(r.holds), weak_code=r.reason_code.value,
                weak_pull_N=float(r.tension.total_N) if r.tension is not None and r.tension.feasible else None,
                produced_holds=hold.holds, produced_code=hold.reason_code, least_pull_N=hold.least_pull_N,
-               most_pull_N=hold.most_pull_N, produced_s=produced_s, contacts=len(r.contacts))
+               most_pull_N=hold.most_pull_N, pull_N=hold.pull_N, produced_s=produced_s, contacts=len(r.contacts))
     sims = {}
     if r.holds and out["weak_pull_N"] is not None:
         _, s = simulate_evaluation(kin, ev, transmission="independent")
         sims["weak_at_pull"] = s
     if hold.holds:
-        _, s = simulate_evaluation(kin, ev, pull_N=hold.least_pull_N, transmission="whippletree")
+        _, s = simulate_evaluation(kin, ev, pull_N=hold.pull_N, transmission="whippletree")
         sims["produced_at_pull"] = s
     if not (r.holds and hold.holds):
         _, s = simulate_evaluation(kin, ev, pull_N=settings.wearer_max_cable_force_N, transmission="whippletree")
@@ -136,9 +143,9 @@ def _table(rows: list[dict], verdict: str) -> dict:
     return t
 
 
-def run(quick: bool = False, processes: int = 2) -> dict:
+def run(quick: bool = False, processes: int = 2, base: int = 9500) -> dict:
     t0 = time.perf_counter()
-    grasps = _grasp_set(quick)
+    grasps = _grasp_set(quick, base)
     t_plan = time.perf_counter() - t0
     ctx = mp.get_context("fork")
     with ctx.Pool(processes) as pool:
@@ -149,7 +156,7 @@ def run(quick: bool = False, processes: int = 2) -> dict:
                 print(f"  judged {k + 1}/{len(grasps)}", file=sys.stderr)
     sim_times = [row[key]["wall_s"] for row in rows for key in ("weak_at_pull", "produced_at_pull", "at_max_pull") if key in row]
     return {
-        "grasps": len(rows), "plan_s": t_plan, "total_s": time.perf_counter() - t0,
+        "seed_base": base, "grasps": len(rows), "plan_s": t_plan, "total_s": time.perf_counter() - t0,
         "weak": _table(rows, "weak"), "produced": _table(rows, "produced"),
         "sim_median_s": statistics.median(sim_times), "sim_runs": len(sim_times),
         "produced_median_ms": 1e3 * statistics.median(r["produced_s"] for r in rows),
@@ -173,10 +180,11 @@ def _print(res: dict) -> None:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
+    p.add_argument("--seed-base", type=int, default=9500, help="9500: held out (default); 9000: the tuning set")
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--out", type=Path, default=REPO / "out" / "bench_holds.json")
     a = p.parse_args(argv)
-    res = run(a.quick, a.processes)
+    res = run(a.quick, a.processes, a.seed_base)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=1, default=float))
     _print(res)

@@ -6,7 +6,9 @@ fingers through the hand's transmission (:mod:`~handgrasp_ros.grasp.transmission
 mechanism's compliance decides the contact forces, and the grasp holds at ``P`` when those
 forces keep the object in place. It reports the least pull at which it holds, the range of pulls
 over which it holds (a harder squeeze can eject), and, when it holds nowhere up to the wearer's
-maximum, what happens there. Palm frame, SI units; core (no rclpy).
+maximum, what happens there. It says "holds" only when the grasp also holds at
+:data:`PULL_MARGIN` times its least pull, the pull it tells the wearer. Palm frame, SI units;
+core (no rclpy).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.search import solver_for
 from handgrasp_ros.evaluation import GraspEvaluation, cable_excursion_per_fold, fold_jacobians
-from handgrasp_ros.grasp.produced import CompliantGrasp, ProducedForces, pull_range
+from handgrasp_ros.grasp.produced import CompliantGrasp, ProducedForces, PullRange, pull_range
 from handgrasp_ros.grasp.transmission import finger_tensions, transmission_shares
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS
 from handgrasp_ros.kinematics.model import HandKinematics
@@ -27,6 +29,13 @@ from handgrasp_ros.kinematics.model import HandKinematics
 OK, NO_CONTACT, TOO_FEW_CONTACTS, TENSION_OVER_LIMIT = "ok", "no_contact", "too_few_contacts", "tension_over_limit"
 #: no pull up to the wearer's maximum makes the produced forces hold the object
 SLIPS_AT_EVERY_PULL = "slips_at_every_pull"
+#: The verdict holds only when the grasp also holds at this multiple of its least pull, and tells
+#: the wearer that pull: no one sets a cable force to better than a few tens of percent, and a
+#: grasp that holds only in a sliver of pulls is one the dynamic check drops (the agreement
+#: benchmark's tuning set: 8 of the 10 produced-force holds narrower than 1.5x dropped).
+PULL_MARGIN: float = 1.5
+#: holds somewhere, but not over [least pull, PULL_MARGIN x least pull]
+NARROW_PULL_RANGE = "narrow_pull_range"
 #: Links this close to the object (m) where the hand stopped are gap elements: the object may
 #: settle onto them (a cup rolls onto the thumb's proximal link as it is let go); half the
 #: displacement at which the object counts as moved away.
@@ -44,9 +53,12 @@ class HoldingVerdict:
         least_pull_N: the least wearer's pull at which it holds, N (None: none up to the maximum).
         most_pull_N: the largest pull at which it still holds, N.
         ejects_above: it stops holding above ``most_pull_N`` (below the wearer's maximum).
+        pull_N: the pull the wearer is told, :data:`PULL_MARGIN` x ``least_pull_N``, N (None when
+            it does not hold there).
         limit_N: the wearer's fatigue-free limit, N.
-        tensions_N: per finger the cable tension at ``least_pull_N`` (or at the maximum), N.
-        forces: what the contacts do at that pull (:class:`ProducedForces`).
+        tensions_N: per finger the cable tension at ``pull_N`` (or at the maximum), N.
+        forces: what the contacts do at that pull (:class:`ProducedForces`; at the least pull when
+            the range is too narrow, at the maximum when it holds nowhere).
     """
 
     holds: bool
@@ -57,6 +69,7 @@ class HoldingVerdict:
     least_pull_N: float | None
     most_pull_N: float | None
     ejects_above: bool
+    pull_N: float | None
     limit_N: float
     tensions_N: dict[str, float]
     forces: ProducedForces | None
@@ -67,7 +80,8 @@ class HoldingVerdict:
         return {
             "holds": self.holds, "reason_code": self.reason_code, "reason": self.reason,
             "transmission": self.transmission, "shares": self.shares, "least_pull_N": self.least_pull_N,
-            "most_pull_N": self.most_pull_N, "ejects_above": self.ejects_above, "limit_N": self.limit_N,
+            "most_pull_N": self.most_pull_N, "ejects_above": self.ejects_above, "pull_N": self.pull_N,
+            "limit_N": self.limit_N,
             "tensions_N": self.tensions_N,
             "forces_N": None if f is None else [[float(v) for v in row] for row in f.forces],
             "sliding_contacts": None if f is None else list(f.slipping),
@@ -137,9 +151,16 @@ def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmiss
     limit = s.fatigue_free_fraction * s.wearer_max_cable_force_N
     p_max = s.wearer_max_cable_force_N
     contacts = r.contacts
+
+    def verdict(holds: bool, code: str, reason: str, pr: PullRange | None = None, pull: float = p_max,
+                forces: ProducedForces | None = None) -> HoldingVerdict:
+        return HoldingVerdict(holds, code, reason, kind, shares, None if pr is None else pr.least_pull_N,
+                              None if pr is None else pr.most_pull_N, bool(pr is not None and pr.ejects_above),
+                              pull if holds or code == TENSION_OVER_LIMIT else None, limit,
+                              finger_tensions(shares, pull), forces)
+
     if not contacts:
-        return HoldingVerdict(False, NO_CONTACT, "no contact between the hand and the object", kind, shares,
-                              None, None, False, limit, finger_tensions(shares, p_max), None)
+        return verdict(False, NO_CONTACT, "no contact between the hand and the object")
     grasp, every = compliant_grasp(kin, evaluation)
     pr = pull_range(grasp, shares, p_max)
     names = [c.link for c in every]
@@ -150,17 +171,21 @@ def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmiss
             what += ": " + ", ".join(names[i] for i in f.slipping) + " at the friction limit"
         if f.at_limit:
             what += "; pushed to its joint stop: " + ", ".join(f.at_limit)
-        return HoldingVerdict(False, SLIPS_AT_EVERY_PULL, f"at no pull up to {p_max:.0f} N does the hand hold it ({what})",
-                              kind, shares, None, None, False, limit, finger_tensions(shares, p_max), f)
-    tensions = finger_tensions(shares, pr.least_pull_N)
+        return verdict(False, SLIPS_AT_EVERY_PULL, f"at no pull up to {p_max:.0f} N does the hand hold it ({what})",
+                       forces=f)
     span = f"holds for pulls {pr.least_pull_N:.2f}-{pr.most_pull_N:.1f} N" + (
         " (a harder squeeze ejects it)" if pr.ejects_above else "")
-    if pr.least_pull_N > limit:
-        return HoldingVerdict(False, TENSION_OVER_LIMIT,
-                              f"{span}: the least pull {pr.least_pull_N:.1f} N exceeds the wearer's fatigue-free limit {limit:.1f} N",
-                              kind, shares, pr.least_pull_N, pr.most_pull_N, pr.ejects_above, limit, tensions, pr.at_least)
+    pull = PULL_MARGIN * pr.least_pull_N
+    at_pull = grasp.forces_at(finger_tensions(shares, pull)) if pull <= p_max else None
+    if at_pull is None or not at_pull.holds:
+        return verdict(False, NARROW_PULL_RANGE,
+                       f"{span}, but not at {PULL_MARGIN:g}x its least pull ({pull:.2f} N): a wearer cannot keep "
+                       "the pull that close to its edge", pr, forces=pr.at_least)
+    if pull > limit:
+        return verdict(False, TENSION_OVER_LIMIT,
+                       f"{span}: the wearer's pull {pull:.1f} N ({PULL_MARGIN:g}x the least) exceeds the "
+                       f"fatigue-free limit {limit:.1f} N", pr, pull, at_pull)
     if len(contacts) < MIN_GRASP_CONTACTS:
-        return HoldingVerdict(True, TOO_FEW_CONTACTS, f"{span}, resting on one contact ({names[0]})", kind, shares,
-                              pr.least_pull_N, pr.most_pull_N, pr.ejects_above, limit, tensions, pr.at_least)
-    return HoldingVerdict(True, OK, f"{span} ({kind}, {len(contacts)} contacts)", kind, shares,
-                          pr.least_pull_N, pr.most_pull_N, pr.ejects_above, limit, tensions, pr.at_least)
+        return verdict(True, TOO_FEW_CONTACTS, f"{span}, resting on one contact ({names[0]}); pull {pull:.2f} N",
+                       pr, pull, at_pull)
+    return verdict(True, OK, f"{span}; pull {pull:.2f} N ({kind}, {len(contacts)} contacts)", pr, pull, at_pull)

@@ -4,7 +4,7 @@ against the weak verdict it replaces and against the dynamic check."""
 import pytest
 
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
-from handgrasp_ros.holding import SLIPS_AT_EVERY_PULL, forces_at_pull, near_links, produced_holding
+from handgrasp_ros.holding import NARROW_PULL_RANGE, SLIPS_AT_EVERY_PULL, forces_at_pull, near_links, produced_holding
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object, parse_object_string, pose_from_position_rpy
 from handgrasp_ros.simulation.grasp_check import simulate_evaluation
@@ -22,6 +22,11 @@ WEAK_ONLY = [
 #: produced forces hold from ~1 N.
 HELD = ("polyhedron:seed=9003,scale=0.0427x0.0375x0.0245", (0.038461978179916825, 0.015133847718558191, -0.036135288157463266),
         (2.5589723847109216, 0.9134421838989707, -1.0790321442783988))
+
+#: The planner's #5 for the tuning set's polyhedron 9002: the produced forces hold it only between
+#: ~1.22 and ~1.32 N; the dynamic check drops it at every pull.
+SLIVER = ("polyhedron:seed=9002,scale=0.0383x0.0345x0.0343", (0.04097746142671802, -0.001798807657647208, -0.04916632733704018),
+          (1.3331309691758648, 0.9357625735915495, -2.534823149129126))
 
 
 @pytest.fixture(scope="module")
@@ -46,16 +51,17 @@ def test_the_reproducers_no_longer_hold(kin, text, position, rpy):
     assert not sim.held
 
 
-def test_a_grasp_the_produced_forces_hold_is_held_in_simulation_at_its_least_pull(kin):
+def test_a_grasp_the_produced_forces_hold_is_held_in_simulation_at_the_pull_it_reports(kin):
     ev = _evaluate(kin, *HELD)
     verdict = produced_holding(kin, ev)
     assert verdict.holds and verdict.reason_code == "ok"
     assert 0.5 < verdict.least_pull_N < 5.0
     assert verdict.most_pull_N > verdict.least_pull_N
-    assert sum(verdict.tensions_N.values()) == pytest.approx(verdict.least_pull_N)  # equal shares of one pull
+    assert verdict.pull_N == pytest.approx(1.5 * verdict.least_pull_N)  # the pull the wearer is told
+    assert sum(verdict.tensions_N.values()) == pytest.approx(verdict.pull_N)  # equal shares of one pull
     assert len(set(round(t, 12) for t in verdict.tensions_N.values())) == 1
-    pull, sim = simulate_evaluation(kin, ev, verdict.least_pull_N, "whippletree")
-    assert sim.held and pull == pytest.approx(verdict.least_pull_N)
+    pull, sim = simulate_evaluation(kin, ev, verdict.pull_N, "whippletree")
+    assert sim.held and pull == pytest.approx(verdict.pull_N)
     # unpulled, nothing squeezes it; at twice its least pull it still holds
     assert not forces_at_pull(kin, ev, 0.0).holds
     assert forces_at_pull(kin, ev, 2.0 * verdict.least_pull_N).holds
@@ -69,3 +75,15 @@ def test_near_links_are_the_links_a_few_millimetres_from_the_object(kin):
     assert not touching & {c.link for c, _ in near}
     # the cup's thumb proximal link is 0.3 mm away where the thumb stopped on it
     assert dict((c.link, g) for c, g in near)["thumb_proximal"] == pytest.approx(3e-4, abs=2e-4)
+
+
+def test_a_grasp_that_holds_only_in_a_sliver_of_pulls_does_not_hold(kin):
+    ev = _evaluate(kin, *SLIVER)
+    verdict = produced_holding(kin, ev)
+    assert not verdict.holds and verdict.reason_code == NARROW_PULL_RANGE
+    assert verdict.least_pull_N == pytest.approx(1.22, abs=0.05) and verdict.most_pull_N < 1.5 * verdict.least_pull_N
+    assert verdict.pull_N is None and "1.5x its least pull" in verdict.reason
+    assert forces_at_pull(kin, ev, verdict.least_pull_N).holds
+    assert not forces_at_pull(kin, ev, 1.5 * verdict.least_pull_N).holds
+    for pull in (verdict.least_pull_N, 1.5 * verdict.least_pull_N):
+        assert not simulate_evaluation(kin, ev, pull, "whippletree")[1].held

@@ -26,7 +26,7 @@ def tensions_for(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float
         if kind == "independent" and least:
             return float(sum(least.values())), {f: float(least.get(f, 0.0)) for f in kin.config.finger_names}
         produced = getattr(result, "produced", None)
-        pull_N = (produced.least_pull_N if produced is not None and produced.least_pull_N is not None
+        pull_N = (produced.pull_N if produced is not None and produced.pull_N is not None
                   else evaluation.settings.wearer_max_cable_force_N)
     return float(pull_N), finger_tensions(shares, pull_N)
 
