@@ -24,7 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from handgrasp_ros.batch import COLUMNS, TIMING_COLUMNS, evaluate_jobs, polyhedron_jobs, write_csv  # noqa: E402
-from handgrasp_ros.evaluation import GraspSettings  # noqa: E402
+from handgrasp_ros.settings import GraspSettings  # noqa: E402
 
 SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
 

@@ -22,9 +22,10 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp  # noqa: E402
+from handgrasp_ros.evaluation import evaluate_grasp  # noqa: E402
 from handgrasp_ros.kinematics import HandKinematics  # noqa: E402
 from handgrasp_ros.objects.spec import load_object  # noqa: E402
+from handgrasp_ros.settings import GraspSettings  # noqa: E402
 
 YCB = REPO / "data" / "ycb"  # shipped, CC BY 4.0
 

@@ -110,11 +110,12 @@ DEMO_TUNED = (
 
 def demo_plans(log=None) -> dict:
     """A full plan of each demo object; planned best tension vs the hand-tuned pose's."""
-    from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+    from handgrasp_ros.evaluation import evaluate_grasp
     from handgrasp_ros.hand.config import load_hand_config
     from handgrasp_ros.kinematics.model import HandKinematics
     from handgrasp_ros.objects.spec import load_object
     from handgrasp_ros.planning import PlanOptions, plan_grasps
+    from handgrasp_ros.settings import GraspSettings
 
     settings = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), mu=0.5, wearer_max_cable_force_N=200.0,
                              fatigue_free_fraction=0.2)
@@ -144,7 +145,7 @@ def demo_plans(log=None) -> dict:
 
 
 def run(quick: bool = False, budget: int = 250, log=None) -> dict:
-    from handgrasp_ros.evaluation import GraspSettings
+    from handgrasp_ros.settings import GraspSettings
 
     settings = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
     load0 = os.getloadavg()[0]

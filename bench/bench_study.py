@@ -52,9 +52,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from handgrasp_ros.evaluation import GraspSettings  # noqa: E402
 from handgrasp_ros.hand.variants import load_variants  # noqa: E402
 from handgrasp_ros.planning import PlanOptions  # noqa: E402
+from handgrasp_ros.settings import GraspSettings  # noqa: E402
 from handgrasp_ros.study import make_tasks, read_rows, run_study  # noqa: E402
 
 SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))

@@ -8,11 +8,14 @@
 /**:
   ros__parameters:
     hand_config: ""                      # empty: the package's config/raptor_hand.yaml
-    # Analysis (grasp_node and grasp_planner_node; mu and cone_facets also draw rerun_node's cones).
+    # Analysis (grasp_node and grasp_planner_node: handgrasp_ros/settings.py; mu and cone_facets also draw
+    # rerun_node's cones).
     gravity_direction: [0.0, -1.0, 0.0]  # palm frame: the hand held thumb up, the cup's axis vertical
     mu: 0.5                              # Coulomb friction coefficient
     contact_model: hard_finger           # frictionless | hard_finger | soft_finger
     cone_facets: 8                       # facets of the inscribed friction pyramid
+    cone: pyramid                        # grasp_node, grasp_planner_node: pyramid (every "cannot hold" confirmed on the exact cone) | exact
+    epsilon: auto                        # grasp_node, grasp_planner_node: auto (when force closure) | always | never
     mode: any_link                       # contact_node, grasp_planner_node: any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
     wearer_max_cable_force_N: 200.0      # N (grasp_node, grasp_planner_node)
     fatigue_free_fraction: 0.2           # limit = 20% of the wearer's maximum
@@ -56,8 +59,6 @@ contact_node:
 
 grasp_node:
   ros__parameters:
-    cone: pyramid                    # pyramid (every "cannot hold" confirmed on the exact cone) | exact
-    epsilon: auto                    # auto (when force closure) | always | never
     marker_force_scale: 0.01         # m of arrow per N in /grasp/markers
 
 grasp_planner_node:

@@ -23,9 +23,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import GraspEvaluation, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.settings import DEFAULTS, GraspSettings
 from handgrasp_ros.spatial import quat_from_xyzw, quat_to_matrix, rpy_from_matrix
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
@@ -182,7 +183,7 @@ def _evaluate_one(item: tuple[int, Mapping[str, Any]]) -> dict[str, Any]:
         return row
 
 
-def evaluate_jobs(jobs: Iterable[Mapping[str, Any]], settings: GraspSettings = GraspSettings(), processes: int | None = None,
+def evaluate_jobs(jobs: Iterable[Mapping[str, Any]], settings: GraspSettings = DEFAULTS, processes: int | None = None,
                   hand_config: str | Path | None = None, base_dir: str | Path | None = None,
                   chunksize: int | None = None) -> list[dict[str, Any]]:
     """Evaluate every job (object spec) with ``settings``; one row per job, in job order.

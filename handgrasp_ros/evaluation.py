@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,47 +18,11 @@ from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 if TYPE_CHECKING:  # imported where used: grasp_node needs only analyse_contacts, and the
     # first-contact solver loads coal (~30 MB resident)
     from handgrasp_ros.contacts import HandClosure
-
-
-@dataclass(frozen=True)
-class GraspSettings:
-    """How a grasp is closed and analysed.
-
-    Attributes:
-        fold: the commanded fold s in [0, 1] (each finger stops at its first contact).
-        mode: first-contact rule, ``any_link`` or ``tip_first`` (Hwang 2025's).
-        mu: Coulomb friction coefficient.
-        model: contact model: ``frictionless``, ``hard_finger`` or ``soft_finger``.
-        cone_facets: facets of the inscribed friction pyramid.
-        cone: ``pyramid`` (the linearised cone; a "cannot hold" / "over the limit" is
-            confirmed on the exact cone before it is reported) or ``exact`` (the exact
-            Coulomb cone, SOCP, throughout); see ``grasp.analysis.analyse_grasp``.
-        gravity_direction: unit gravity direction in the palm frame (the hand can be
-            held in any orientation; (0, 0, -1) is palm down).
-        compute_epsilon: True / False / None (only when force closure).
-        compute_volume: also the wrench-hull volume (the whole 6-D hull; slower).
-        wearer_max_cable_force_N: the wearer's maximum cable force, N.
-        fatigue_free_fraction: the fraction of it sustainable without fatigue.
-    """
-
-    fold: float = 1.0
-    mode: str = "any_link"
-    mu: float = 0.5
-    model: str = "hard_finger"
-    cone_facets: int = 8
-    gravity_direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
-    compute_epsilon: bool | None = None
-    compute_volume: bool = False
-    wearer_max_cable_force_N: float = 200.0
-    fatigue_free_fraction: float = 0.2
-    cone: str = "pyramid"
-
-    def with_(self, **changes) -> GraspSettings:
-        return replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -122,30 +86,22 @@ def cable_excursion_per_fold(kin: HandKinematics) -> dict[str, float]:
 
 
 def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[Contact], angles: np.ndarray,
-                     settings: GraspSettings = GraspSettings()) -> GraspResult:
+                     settings: GraspSettings = DEFAULTS) -> GraspResult:
     """Analyse contacts found at joint angles ``angles`` on ``obj`` (forces, tension, verdict)."""
     omega = fold_angular_jacobians(kin, contacts, angles) if settings.model == "soft_finger" else None
     return analyse_grasp(
         contacts,
         obj.centroid_palm,
         obj.mass,
+        settings,
         j_s=fold_jacobians(kin, contacts, angles),
         dx_ds=cable_excursion_per_fold(kin),
-        gravity_direction=settings.gravity_direction,
-        mu=settings.mu,
-        model=settings.model,
-        cone_facets=settings.cone_facets,
         characteristic_length=obj.characteristic_length,
-        compute_epsilon=settings.compute_epsilon,
-        compute_volume=settings.compute_volume,
-        wearer_max_cable_force_N=settings.wearer_max_cable_force_N,
-        fatigue_free_fraction=settings.fatigue_free_fraction,
         omega_s=omega,
-        cone=settings.cone,
     )
 
 
-def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = GraspSettings()) -> GraspEvaluation:
+def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = DEFAULTS) -> GraspEvaluation:
     """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp."""
     t0 = time.perf_counter()
     from handgrasp_ros.contacts import close_hand

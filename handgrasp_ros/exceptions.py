@@ -48,3 +48,8 @@ class PlanningError(HandgraspError):
 
 class StudyError(HandgraspError):
     """A design study that cannot run: bad variants, objects, engine or output folder."""
+
+
+class SettingsError(GraspInputError):
+    """A grasp setting (friction, contact model, cone, gravity, cable limit, fold) out of its
+    range: names the field, option or parameter (:mod:`handgrasp_ros.settings`)."""

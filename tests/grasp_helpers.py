@@ -5,8 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.settings import GraspSettings
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+#: The settings the analysis tests were written for: the defaults, palm down (gravity -z; the
+#: suite's default is thumb up, -y).
+PALM_DOWN = GraspSettings(gravity_direction=(0.0, 0.0, -1.0))
 
 
 def random_contacts(k: int, rng: np.random.Generator, radius: float = 0.03, spread: float = 0.3):

@@ -8,9 +8,10 @@ import math
 import pytest
 
 from handgrasp_ros.batch import COLUMNS, TIMING_COLUMNS, evaluate_jobs, polyhedron_jobs, row_from_evaluation, write_csv
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object
+from handgrasp_ros.settings import GraspSettings
 
 SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
 

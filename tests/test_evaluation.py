@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp, fold_jacobians
+from handgrasp_ros.evaluation import evaluate_grasp, fold_jacobians
 from handgrasp_ros.objects import load_object
+from handgrasp_ros.settings import GraspSettings
 
 CUP = {"shape": "cylinder", "radius": 0.035, "length": 0.10, "position": [0.065, 0.0, -0.052],
        "orientation_rpy": [np.pi / 2, 0.0, 0.0]}

@@ -16,9 +16,10 @@ import pytest
 from handgrasp_ros.batch import row_from_evaluation
 from handgrasp_ros.cli.evaluate import format_table
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.grasp.finger_wrenches import finger_loads, finger_normal_forces
 from handgrasp_ros.objects.spec import load_object
+from handgrasp_ros.settings import GraspSettings
 
 #: A box the ring finger touches with its middle and distal links (normals ~33 deg apart),
 #: found by a random search of presentations; it holds within the limit.

@@ -88,7 +88,8 @@ def test_exact_least_tension_between_the_pyramids():
         cs, G, B, w = _problem(400 + seed, 5)
         J = np.array([0.01 * c.normal for c in cs])
         fo = [c.finger for c in cs]
-        ex = min_tension_forces(G, B, HARD_FINGER, HARD_FINGER.cone(mu, 8), w, J, fo, dx, exact_mu=mu)
+        ex = min_tension_forces(G, B, HARD_FINGER, HARD_FINGER.cone(mu, 8), w, J, fo, dx, exact_mu=mu,
+                                wearer_max_cable_force_N=200.0, fatigue_free_fraction=0.2)
         fingers = tuple(dict.fromkeys(fo))
         R = tension_rows(B, 3, J, fo, fingers, dx)
         c = R.sum(axis=0)
@@ -132,7 +133,7 @@ def test_issue_sphere_least_tension_pyramid_over_limit_exact_holds():
     # cone 32.35 N) were taken on the icosphere the sphere used to be; on the analytic sphere the
     # contacts move and the figures are 60.70 / 31.56 N. The exact value is checked independently
     # below: the 1024-facet pyramid's least tension converges to it from above.
-    pyr = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "pyramid", wearer_max_cable_force_N=1e4)
+    pyr = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "pyramid", wearer_max_cable_force_N=5000.0)
     assert pyr.cone_decided == "pyramid" and pyr.tension.total_N == pytest.approx(60.70, abs=0.01)
     ex = _evaluate("sphere:radius=0.03", 0.3, 4, (0, 0, -1), "exact")
     assert ex.cone_decided == "exact" and ex.tension.total_N == pytest.approx(31.56, abs=0.01)
@@ -142,7 +143,7 @@ def test_issue_sphere_least_tension_pyramid_over_limit_exact_holds():
     assert r.holds and r.reason_code.value == "ok" and r.cone_decided == "exact" and r.solver == "clarabel"
     assert r.tension.total_N == pytest.approx(ex.tension.total_N, rel=1e-6)
     # and the least tension converges to the exact one as the pyramid's facets grow
-    fine = _evaluate("sphere:radius=0.03", 0.3, 1024, (0, 0, -1), "pyramid", wearer_max_cable_force_N=1e4)
+    fine = _evaluate("sphere:radius=0.03", 0.3, 1024, (0, 0, -1), "pyramid", wearer_max_cable_force_N=5000.0)
     assert fine.cone_decided == "pyramid"
     assert 0 <= fine.tension.total_N - ex.tension.total_N <= 1e-3 * ex.tension.total_N
 
@@ -186,7 +187,8 @@ def test_bad_cone_is_refused_and_cli_option():
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "--cone" in out.stderr
     out = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.evaluate", "sphere:radius=0.03", "--position", "0.065",
-                          "0", "-0.055", "--mu", "0.3", "--cone-facets", "4", "--cone", "exact", "--json"],
+                          "0", "-0.055", "--gravity", "0", "0", "-1", "--mu", "0.3", "--cone-facets", "4", "--cone", "exact",
+                          "--json"],
                          capture_output=True, text=True, timeout=120, check=True)
     import json
 

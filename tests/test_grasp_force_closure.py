@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from grasp_helpers import contact, equator_contacts
+from grasp_helpers import PALM_DOWN, contact, equator_contacts
 
 from handgrasp_ros.grasp import analyse_grasp, grasp_map
 from handgrasp_ros.grasp.contact_model import FRICTIONLESS, HARD_FINGER, SOFT_FINGER
@@ -15,7 +15,7 @@ def _rot_normal(alpha, azimuth):
 def _antipodal(alpha, azimuth, mu, m, model):
     h = 0.02
     cs = [contact([0, 0, h], [0, 0, -1], "index"), contact([0, 0, -h], _rot_normal(alpha, azimuth), "thumb")]
-    return analyse_grasp(cs, np.zeros(3), 0.1, mu=mu, cone_facets=m, model=model, compute_epsilon=False)
+    return analyse_grasp(cs, np.zeros(3), 0.1, PALM_DOWN, mu=mu, cone_facets=m, model=model, compute_epsilon=False)
 
 
 @pytest.mark.parametrize("azimuth", [0.0, 0.3, 1.0, 2.5])
@@ -71,13 +71,13 @@ def test_frictionless_can_be_closure_with_many_contacts():
 
 
 def test_three_contacts_on_equator_closure_and_equilibrium():
-    r = analyse_grasp(equator_contacts(), np.zeros(3), 0.2, mu=0.5)
+    r = analyse_grasp(equator_contacts(), np.zeros(3), 0.2, PALM_DOWN, mu=0.5)
     assert r.force_closure and 0 < r.force_closure_margin <= 1
     assert r.holds and r.equilibrium.residual_N <= 1e-6
     np.testing.assert_allclose(r.equilibrium.forces.sum(axis=0), [0, 0, 0.2 * 9.80665], atol=1e-6)
     assert r.epsilon is not None and r.epsilon > 0  # computed because force closure
     # mu = 0: frictionless on a sphere, never closure
-    assert not analyse_grasp(equator_contacts(), np.zeros(3), 0.2, mu=0.0).force_closure
+    assert not analyse_grasp(equator_contacts(), np.zeros(3), 0.2, PALM_DOWN, mu=0.0).force_closure
 
 
 def test_margin_invariant_under_torque_scaling():

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from grasp_helpers import equator_contacts
+from grasp_helpers import PALM_DOWN, equator_contacts
 
 from handgrasp_ros.grasp import analyse_grasp
 from handgrasp_ros.grasp.cable_tension import finger_tensions
@@ -16,7 +16,7 @@ def _js(cs):
 
 def test_min_tension_not_above_min_norm_and_nonnegative():
     cs = equator_contacts()
-    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX)
+    r = analyse_grasp(cs, np.zeros(3), 0.3, PALM_DOWN, j_s=_js(cs), dx_ds=DX)
     t = r.tension
     assert t is not None and t.feasible and r.holds
     assert all(v >= -1e-9 for v in t.tensions_N.values())
@@ -32,7 +32,7 @@ def test_min_tension_not_above_min_norm_and_nonnegative():
 
 def test_tension_over_limit_when_wearer_weaker():
     cs = equator_contacts()
-    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX, wearer_max_cable_force_N=0.5)
+    r = analyse_grasp(cs, np.zeros(3), 0.3, PALM_DOWN, j_s=_js(cs), dx_ds=DX, wearer_max_cable_force_N=0.5)
     assert not r.holds and r.reason_code.value == "tension_over_limit"
     assert "exceeds the wearer's fatigue-free limit 0.1 N (20% of 0 N)" in r.reason or "fatigue-free" in r.reason
     assert r.tension.ratio > 1
@@ -42,7 +42,7 @@ def test_palm_contact_carries_no_cable():
     cs = equator_contacts()
     from dataclasses import replace
     cs[2] = replace(cs[2], finger="palm", link="palm")
-    r = analyse_grasp(cs, np.zeros(3), 0.3, j_s=_js(cs), dx_ds=DX)
+    r = analyse_grasp(cs, np.zeros(3), 0.3, PALM_DOWN, j_s=_js(cs), dx_ds=DX)
     assert set(r.tension.fingers) == {"thumb", "index"}
 
 
@@ -54,7 +54,7 @@ def test_min_tension_random_five_contacts():
     for _ in range(60):
         cs = random_contacts(5, rng)
         js = np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3))
-        r = analyse_grasp(cs, np.zeros(3), 0.2, j_s=js, dx_ds=dx, compute_epsilon=False)
+        r = analyse_grasp(cs, np.zeros(3), 0.2, PALM_DOWN, j_s=js, dx_ds=dx, compute_epsilon=False)
         t = r.tension
         if t is None or not t.feasible or not np.isfinite(t.min_norm_total_N) or min(t.min_norm_tensions_N.values()) < 0:
             continue
@@ -76,8 +76,9 @@ def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
     import yaml
 
     import handgrasp_ros.grasp.cable_tension as ct
-    from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
+    from handgrasp_ros.evaluation import analyse_contacts, evaluate_grasp
     from handgrasp_ros.objects.spec import load_object
+    from handgrasp_ros.settings import GraspSettings
 
     demo = yaml.safe_load((Path(repo) / "config" / "demo.yaml").read_text())
     settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"])
@@ -122,14 +123,14 @@ def test_each_fallback_gives_the_least_tension(monkeypatch, broken, solvers):
     for _ in range(30):
         cs = random_contacts(5, rng)
         cases.append((cs, np.array([0.01 * c.normal for c in cs]) + 0.003 * rng.normal(size=(5, 3)), dx))
-    ref = [analyse_grasp(cs, np.zeros(3), 0.3, j_s=js, dx_ds=d, compute_epsilon=False) for cs, js, d in cases]
+    ref = [analyse_grasp(cs, np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=d, compute_epsilon=False) for cs, js, d in cases]
     break_solvers(monkeypatch, cable_tension, broken)
     n, decided = 0, {}
     for (cs, js, d), r in zip(cases, ref):
         if r.tension is None or not r.tension.feasible:
             continue
         n += 1
-        got = analyse_grasp(cs, np.zeros(3), 0.3, j_s=js, dx_ds=d, compute_epsilon=False)
+        got = analyse_grasp(cs, np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=d, compute_epsilon=False)
         t, t0 = got.tension, r.tension
         assert t0.equilibrium.solver == "nnls" and t.feasible and t.equilibrium.solver in solvers
         decided[t.equilibrium.solver] = decided.get(t.equilibrium.solver, 0) + 1

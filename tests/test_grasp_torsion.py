@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from handgrasp_ros.evaluation import GraspSettings, cable_excursion_per_fold, evaluate_grasp
+from handgrasp_ros.evaluation import cable_excursion_per_fold, evaluate_grasp
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object, parse_object_string
+from handgrasp_ros.settings import GraspSettings
 
 H = 1e-6
 

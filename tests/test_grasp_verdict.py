@@ -2,21 +2,21 @@ import json
 
 import numpy as np
 import pytest
-from grasp_helpers import contact, equator_contacts, random_contacts
+from grasp_helpers import PALM_DOWN, contact, equator_contacts, random_contacts
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp import ReasonCode, analyse_grasp
 
 
 def test_no_contacts():
-    r = analyse_grasp([], np.zeros(3), 0.1)
+    r = analyse_grasp([], np.zeros(3), 0.1, PALM_DOWN)
     assert not r.holds and r.reason_code is ReasonCode.NO_CONTACT and r.reason
     json.dumps(r.to_dict())
 
 
 def test_cube_from_below_holds_not_closure_then_flipped_gravity():
     below = [contact([0, 0, -0.02], [0, 0, 1], "palm", "palm")]
-    r = analyse_grasp(below, np.zeros(3), 0.1)
+    r = analyse_grasp(below, np.zeros(3), 0.1, PALM_DOWN)
     assert r.holds and not r.force_closure
     assert r.reason_code is ReasonCode.TOO_FEW_CONTACTS  # one contact: it rests, no grasp
     assert r.reason.startswith("holds against gravity but is not force closure")
@@ -27,11 +27,11 @@ def test_cube_from_below_holds_not_closure_then_flipped_gravity():
 
 
 def test_one_side_contact_and_infeasible_two():
-    r = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1)
+    r = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1, PALM_DOWN)
     assert not r.holds and r.reason_code is ReasonCode.GRAVITY_NOT_RESISTIBLE
     # two contacts pushing the same way can't hold it
     cs = [contact([0.02, 0, 0.01], [-1, 0, 0], "index"), contact([0.02, 0, -0.01], [-1, 0, 0], "thumb", "thumb_distal")]
-    r = analyse_grasp(cs, np.zeros(3), 0.1, mu=0.3)
+    r = analyse_grasp(cs, np.zeros(3), 0.1, PALM_DOWN, mu=0.3)
     assert not r.holds and r.reason_code is ReasonCode.GRAVITY_NOT_RESISTIBLE
     assert "2 contacts (index_distal, thumb_distal)" in r.reason
 
@@ -51,7 +51,7 @@ def test_ok_closure_and_residual_on_random():
     rng = np.random.default_rng(11)
     n_hold = 0
     for _ in range(30):
-        r = analyse_grasp(random_contacts(5, rng), np.zeros(3), 0.2)
+        r = analyse_grasp(random_contacts(5, rng), np.zeros(3), 0.2, PALM_DOWN)
         assert r.reason
         if r.holds:
             n_hold += 1
@@ -62,8 +62,8 @@ def test_ok_closure_and_residual_on_random():
 
 def test_malformed_input_raises():
     with pytest.raises(GraspInputError):
-        analyse_grasp([contact([0, 0, 0], [0, 0, 1])], np.zeros(3), -1.0)
+        analyse_grasp([contact([0, 0, 0], [0, 0, 1])], np.zeros(3), -1.0, PALM_DOWN)
     with pytest.raises(GraspInputError):
-        analyse_grasp(equator_contacts(), [0, 0], 0.1)
+        analyse_grasp(equator_contacts(), [0, 0], 0.1, PALM_DOWN)
     with pytest.raises(GraspInputError):
-        analyse_grasp(equator_contacts(), np.zeros(3), 0.1, j_s=np.zeros((3, 3)))
+        analyse_grasp(equator_contacts(), np.zeros(3), 0.1, PALM_DOWN, j_s=np.zeros((3, 3)))

@@ -13,11 +13,12 @@ import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.objects.spec import load_object
 from handgrasp_ros.planning import PlanOptions, hold_probability, plan_grasps, pose_distance
+from handgrasp_ros.settings import GraspSettings
 from tests.conftest import REPO
 
 THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))  # the demo's hand orientation

@@ -21,7 +21,7 @@ import pytest
 
 from handgrasp_ros import batch
 from handgrasp_ros.batch import TIMING_COLUMNS, evaluate_jobs, random_polyhedron_jobs
-from handgrasp_ros.evaluation import GraspSettings
+from handgrasp_ros.settings import GraspSettings
 
 SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
 #: The issue's job (seed 522 in a random presentation): solver_failure, then gravity_not_resistible.

@@ -20,12 +20,13 @@ import pytest
 import yaml
 
 from handgrasp_ros.cli.study import main as study_main
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.exceptions import ConfigError, StudyError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.variants import load_variants, parse_variants
 from handgrasp_ros.objects.spec import load_object
 from handgrasp_ros.planning import PlanOptions
+from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.study import COLUMN_NAMES, make_tasks, pair_seed, read_rows, run_study
 
 REPO = Path(__file__).resolve().parents[1]

@@ -4,7 +4,7 @@ Examples::
 
     handgrasp evaluate cylinder:radius=0.035,length=0.1 --position 0.065 0 -0.052 --rpy 1.5708 0 0
     handgrasp evaluate polyhedron:seed=7 --position 0.07 0 -0.045 --json
-    handgrasp evaluate ycb:YcbTennisBall --gravity 0 -1 0
+    handgrasp evaluate ycb:YcbTennisBall --gravity 0 0 -1
 
 Exit code 0 for every analysed grasp (even one that does not hold); 2 with one line on
 stderr for bad input (a bad object, file or parameter).
@@ -14,39 +14,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.resources import ycb_dir
+from handgrasp_ros.settings import add_arguments, from_args
 
 DEFAULT_YCB_ROOT = ycb_dir()  # the objects shipped in data/ycb/
 
 
 def add_grasp_options(p: argparse.ArgumentParser) -> None:
-    """The object and analysis options every grasp command takes (``evaluate``, ``plan``)."""
+    """The object and analysis options every grasp command takes (``evaluate``, ``plan``, ``study``)."""
     p.add_argument("--mass", type=float, help="object mass, kg (default: density x volume; YCB: its model.urdf)")
     p.add_argument("--density", type=float, help="object density, kg/m^3 (default 1000)")
     p.add_argument("--mesh-scale", type=float, help="mesh file units -> m (0.001 for a millimetre STL)")
     p.add_argument("--ycb-root", type=Path, default=DEFAULT_YCB_ROOT, help="folder of YCB objects for ycb:<Folder>")
     p.add_argument("--hand-config", type=Path, help="hand description YAML (default: the package's raptor_hand.yaml)")
-    p.add_argument("--fold", type=float, default=1.0, help="commanded fold s in [0, 1] (default 1: close fully)")
-    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link", help="first-contact rule")
-    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, 0.0, -1.0),
-                   help="gravity direction in the palm frame (default 0 0 -1: palm down)")
-    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
-    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
-    p.add_argument("--cone-facets", type=int, default=8, help="facets of the linearised friction cone (default 8)")
-    p.add_argument("--cone", choices=("pyramid", "exact"), default="pyramid",
-                   help="friction cone of the force problems: pyramid (linearised; every 'cannot hold' or "
-                        "'over the limit' is confirmed on the exact cone) or exact (Coulomb cone, SOCP) (default pyramid)")
-    eps = p.add_mutually_exclusive_group()
-    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None, help="always compute epsilon")
-    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false", help="never compute epsilon")
-    p.add_argument("--wearer-max-force", type=float, default=200.0, help="wearer's maximum cable force, N (default 200)")
-    p.add_argument("--fatigue-fraction", type=float, default=0.2, help="fatigue-free fraction of it (default 0.2)")
+    add_arguments(p)  # every setting of handgrasp_ros.settings, its default and its check
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -58,23 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rpy", nargs=3, type=float, metavar=("R", "P", "Y"), default=(0.0, 0.0, 0.0),
                    help="object orientation in the palm frame, rad (URDF roll-pitch-yaw)")
     add_grasp_options(p)
-    p.add_argument("--volume", action="store_true", help="also the wrench-hull volume (the whole 6-D hull; slower)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     return p
-
-
-def _check(args: argparse.Namespace) -> None:
-    if not 0.0 <= args.fold <= 1.0:
-        raise HandgraspError(f"--fold must be in [0, 1], got {args.fold}")
-    g = args.gravity
-    if not all(math.isfinite(x) for x in g) or math.hypot(*g) < 1e-9:
-        raise HandgraspError(f"--gravity must be a finite non-zero direction, got {list(g)}")
-    if not (math.isfinite(args.mu) and args.mu >= 0):
-        raise HandgraspError(f"--mu must be >= 0, got {args.mu}")
-    if args.cone_facets < 3:
-        raise HandgraspError(f"--cone-facets must be >= 3, got {args.cone_facets}")
-    if not (args.wearer_max_force > 0 and 0 < args.fatigue_fraction <= 1):
-        raise HandgraspError("--wearer-max-force must be > 0 N and --fatigue-fraction in (0, 1]")
 
 
 def object_spec(args: argparse.Namespace) -> dict:
@@ -117,20 +88,14 @@ def format_table(d: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        _check(args)
-        from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+        settings = from_args(args)
+        from handgrasp_ros.evaluation import evaluate_grasp
         from handgrasp_ros.hand.config import load_hand_config
         from handgrasp_ros.kinematics.model import HandKinematics
         from handgrasp_ros.objects.spec import load_object
 
         kin = HandKinematics(load_hand_config(args.hand_config))
         obj = load_object(object_spec(args), base_dir=Path.cwd())
-        settings = GraspSettings(
-            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            cone=args.cone,
-            gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon, compute_volume=args.volume,
-            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
-        )
         d = evaluate_grasp(kin, obj, settings).to_dict()
     except HandgraspError as e:
         print(f"handgrasp evaluate: error: {e}", file=sys.stderr)
@@ -150,19 +115,7 @@ def build_batch_parser() -> argparse.ArgumentParser:
     p.add_argument("--poses", type=int, default=None,
                    help="use the first K of the built-in poses (default all 4: the demo placements + one turned)")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: every core)")
-    p.add_argument("--gravity", nargs=3, type=float, metavar=("GX", "GY", "GZ"), default=(0.0, -1.0, 0.0),
-                   help="gravity direction in the palm frame (default 0 -1 0: thumb up, as the demo)")
-    p.add_argument("--mu", type=float, default=0.5)
-    p.add_argument("--contact-model", choices=("frictionless", "hard_finger", "soft_finger"), default="hard_finger")
-    p.add_argument("--cone-facets", type=int, default=8)
-    p.add_argument("--cone", choices=("pyramid", "exact"), default="pyramid")
-    p.add_argument("--mode", choices=("any_link", "tip_first"), default="any_link")
-    p.add_argument("--fold", type=float, default=1.0)
-    eps = p.add_mutually_exclusive_group()
-    eps.add_argument("--epsilon", dest="epsilon", action="store_true", default=None)
-    eps.add_argument("--no-epsilon", dest="epsilon", action="store_false")
-    p.add_argument("--wearer-max-force", type=float, default=200.0)
-    p.add_argument("--fatigue-fraction", type=float, default=0.2)
+    add_arguments(p)
     p.add_argument("--hand-config", type=Path)
     p.add_argument("-o", "--output", type=Path, default=Path("out/batch.csv"), help="CSV file (default out/batch.csv)")
     return p
@@ -175,20 +128,14 @@ def batch_main(argv: Sequence[str] | None = None) -> int:
 
     args = build_batch_parser().parse_args(argv)
     try:
-        _check(args)
+        settings = from_args(args)
         if args.polyhedra < 1:
             raise HandgraspError(f"--polyhedra must be >= 1, got {args.polyhedra}")
         from handgrasp_ros.batch import DEFAULT_POSES, evaluate_jobs, polyhedron_jobs, write_csv
-        from handgrasp_ros.evaluation import GraspSettings
 
         poses = DEFAULT_POSES[: args.poses] if args.poses else DEFAULT_POSES
         if not poses:
             raise HandgraspError("--poses must be >= 1")
-        settings = GraspSettings(
-            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            cone=args.cone, gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
-            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
-        )
         jobs = polyhedron_jobs(args.polyhedra, poses, args.seed0, args.n_points, args.scale)
         t0 = time.perf_counter()
         rows = evaluate_jobs(jobs, settings, processes=args.processes, hand_config=args.hand_config)

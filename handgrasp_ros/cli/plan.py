@@ -21,8 +21,9 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from handgrasp_ros.cli.evaluate import _check, add_grasp_options
+from handgrasp_ros.cli.evaluate import add_grasp_options
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.settings import from_args
 
 #: Default search budget (grasp evaluations).
 DEFAULT_BUDGET = 250
@@ -101,11 +102,10 @@ def check_robustness_args(args: argparse.Namespace) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        _check(args)
+        settings = from_args(args)
         check_robustness_args(args)
         if args.budget < 1:
             raise HandgraspError(f"--budget must be >= 1 evaluation, got {args.budget}")
-        from handgrasp_ros.evaluation import GraspSettings
         from handgrasp_ros.hand.config import load_hand_config
         from handgrasp_ros.kinematics.model import HandKinematics
         from handgrasp_ros.objects.spec import load_object, parse_object_string
@@ -117,11 +117,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                 spec[key] = value
         kin = HandKinematics(load_hand_config(args.hand_config))
         obj = load_object(spec, base_dir=Path.cwd())
-        settings = GraspSettings(
-            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            cone=args.cone, gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
-            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
-        )
         options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
                               sigma_position_m=args.sigma_position, sigma_rotation_rad=args.sigma_rotation,
                               sigma_mu=args.sigma_mu, rank=args.rank, strategy=args.strategy, seed=args.seed)

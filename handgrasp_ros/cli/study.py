@@ -24,9 +24,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from handgrasp_ros.cli.evaluate import _check, add_grasp_options
+from handgrasp_ros.cli.evaluate import add_grasp_options
 from handgrasp_ros.cli.plan import check_robustness_args
 from handgrasp_ros.exceptions import HandgraspError, StudyError
+from handgrasp_ros.settings import from_args
 
 #: Default search budget per pair (grasp evaluations).
 DEFAULT_BUDGET = 100
@@ -59,7 +60,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rank", choices=("tension", "robust", "epsilon"), default="tension", help="ranking (as plan)")
     p.add_argument("--seed", type=int, default=0, help="study seed; each pair's seed is derived from it (default 0)")
     add_grasp_options(p)
-    p.set_defaults(gravity=(0.0, -1.0, 0.0))
     bar = p.add_mutually_exclusive_group()
     bar.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show a progress bar")
     bar.add_argument("--no-progress", dest="progress", action="store_false", help="never show a progress bar")
@@ -84,7 +84,7 @@ def expand_objects(objects: Sequence[str], ycb_root: Path) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        _check(args)
+        settings = from_args(args)
         check_robustness_args(args)
         for name, least in (("budget", 1), ("top", 1), ("robust_top", 0), ("robust_samples", 1)):
             if getattr(args, name) < least:
@@ -93,7 +93,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise StudyError(f"--processes must be >= 1, got {args.processes}")
         if args.address and args.engine != "ray":
             raise StudyError("--address needs --engine ray")
-        from handgrasp_ros.evaluation import GraspSettings
         from handgrasp_ros.hand.variants import load_variants, make_variant
         from handgrasp_ros.planning import PlanOptions
         from handgrasp_ros.study import make_tasks, run_study
@@ -118,11 +117,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise StudyError(f"--variant {unknown[0]!r} is not in the variants file (known: {', '.join(known)})")
             variants = [v for v in variants if v.name in args.variant]
         objects = expand_objects(args.objects, args.ycb_root)
-        settings = GraspSettings(
-            fold=args.fold, mode=args.mode, mu=args.mu, model=args.contact_model, cone_facets=args.cone_facets,
-            cone=args.cone, gravity_direction=tuple(args.gravity), compute_epsilon=args.epsilon,
-            wearer_max_cable_force_N=args.wearer_max_force, fatigue_free_fraction=args.fatigue_fraction,
-        )
         options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top),
                               robust_samples=args.robust_samples, sigma_position_m=args.sigma_position,
                               sigma_rotation_rad=args.sigma_rotation, sigma_mu=args.sigma_mu, rank=args.rank)

@@ -23,11 +23,10 @@ from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wren
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
 from handgrasp_ros.grasp.verdict import ReasonCode, decide
+from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 #: Tolerance on |n| - 1 for contact normals (they are re-normalised within it).
 NORMAL_TOL: float = 1e-3
-#: Friction cones the force problems can be solved on (``cone`` of :func:`analyse_grasp`).
-CONES: tuple[str, ...] = ("pyramid", "exact")
 
 
 @dataclass(frozen=True)
@@ -232,22 +231,15 @@ def analyse_grasp(
     contacts: Sequence[Contact],
     centroid,
     mass: float,
+    settings: GraspSettings | None = None,
     *,
     j_s=None,
     dx_ds: Mapping[str, float] | None = None,
-    gravity_direction=(0.0, 0.0, -1.0),
-    mu: float = 0.5,
-    model: str = "hard_finger",
-    cone_facets: int = 8,
     extra_wrench=None,
     characteristic_length: float | None = None,
-    compute_epsilon: bool | None = None,
-    compute_volume: bool = False,
-    wearer_max_cable_force_N: float = 200.0,
-    fatigue_free_fraction: float = 0.2,
     torsion_gamma_m: float | None = None,
     omega_s=None,
-    cone: str = "pyramid",
+    **changes,
 ) -> GraspResult:
     """Analyse a grasp: min-norm forces, cable tensions, force closure, quality, verdict.
 
@@ -258,26 +250,22 @@ def analyse_grasp(
         j_s: (k, 3) per contact: contact-point velocity per unit fold, palm frame, m
             (rows of palm contacts are ignored). Enables the cable analysis.
         dx_ds: per finger: cable excursion per unit fold, m (> 0). Required with j_s.
-        gravity_direction: gravity direction in the palm frame (normalised).
-        mu: Coulomb friction coefficient.
-        model: ``frictionless``, ``hard_finger`` (default) or ``soft_finger``.
-        cone_facets: facets m of the inscribed friction pyramid.
+        settings: the :class:`~handgrasp_ros.settings.GraspSettings` used (default: its
+            defaults): ``gravity_direction``, ``mu``, ``model``, ``cone_facets``, ``cone``,
+            ``compute_epsilon``, ``compute_volume``, ``wearer_max_cable_force_N``,
+            ``fatigue_free_fraction`` (``fold`` and ``mode`` close the hand, not read here).
+            ``cone``: ``pyramid`` (the linearised cone, fast; a "cannot hold" or "over the
+            limit" is confirmed on the exact cone before it is reported, since the inscribed
+            pyramid admits fewer forces) or ``exact`` (the exact Coulomb cone, SOCP, for both
+            force problems); force closure and epsilon use the pyramid's primitive wrenches.
         extra_wrench: optional (6,) extra external wrench on the object [N; N m about
             the centroid], added to gravity.
         characteristic_length: torque scale L, m (default: the largest contact
             distance from the centroid, i.e. the object radius seen by the hand).
-        compute_epsilon: True always, False never, None (default) only when force closure.
-        compute_volume: also the wrench-hull volume (the whole 6-D hull: ~3 ms for 5
-            contacts x 8 cone edges, against ~1 ms for epsilon alone).
-        wearer_max_cable_force_N: the wearer's maximum cable force, N.
-        fatigue_free_fraction: sustainable fraction of it (limit = product).
         torsion_gamma_m: soft-finger torsional coefficient, m (default 0.005).
         omega_s: (k, 3) per contact: angular velocity of its link per unit fold, rad, palm
             frame; the soft-finger torsion then enters the cable balance (cable_tension).
-        cone: ``pyramid`` (default: the linearised cone, fast; a "cannot hold" or "over the
-            limit" is confirmed on the exact cone before it is reported, since the inscribed
-            pyramid admits fewer forces) or ``exact`` (the exact Coulomb cone, SOCP, for both
-            force problems). Force closure and epsilon use the pyramid's primitive wrenches.
+        changes: settings fields to change (``mu=0.3``): ``settings.with_(**changes)``.
 
     Returns:
         :class:`GraspResult`. Raises GraspInputError only for malformed input; an
@@ -286,13 +274,11 @@ def analyse_grasp(
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     contacts = tuple(contacts)
+    s = (settings or DEFAULTS).with_(**changes) if changes else (settings or DEFAULTS)
+    mu, cone_facets, cone, compute_epsilon = s.mu, s.cone_facets, s.cone, s.compute_epsilon
     c = _vec3(centroid, "object centroid")
-    if not np.isfinite(mu) or mu < 0:
-        raise GraspInputError(f"friction coefficient mu must be finite and >= 0, got {mu}")
-    mdl = get_model(model, torsion_gamma_m)
-    if cone not in CONES:
-        raise GraspInputError(f"cone must be one of {', '.join(CONES)}, got {cone!r}")
-    w_ext = gravity_wrench(mass, gravity_direction)
+    mdl = get_model(s.model, torsion_gamma_m)
+    w_ext = gravity_wrench(mass, s.gravity_direction)
     if extra_wrench is not None:
         ew = np.asarray(extra_wrench, dtype=float).reshape(-1)
         if ew.shape != (6,) or not np.all(np.isfinite(ew)):
@@ -346,8 +332,8 @@ def analyse_grasp(
 
     tension = None
     if j_s is not None and eq.feasible:
-        targs = dict(min_norm=eq, wearer_max_cable_force_N=wearer_max_cable_force_N,
-                     fatigue_free_fraction=fatigue_free_fraction, omega_s=omega_s)
+        targs = dict(min_norm=eq, wearer_max_cable_force_N=s.wearer_max_cable_force_N,
+                     fatigue_free_fraction=s.fatigue_free_fraction, omega_s=omega_s)
         fingers_of = [ct.finger for ct in contacts]
         on_exact = cone == "exact" or eq.cone == "exact"
         tension = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds,
@@ -370,7 +356,7 @@ def analyse_grasp(
 
     want_eps = fc if compute_epsilon is None else bool(compute_epsilon)
     eps = (ferrari_canny_epsilon(W, L) if fc else 0.0) if want_eps else None
-    vol = wrench_hull_volume(W, L) if compute_volume else None
+    vol = wrench_hull_volume(W, L) if s.compute_volume else None
     smin = sigma_min(G, L)
     t6 = time.perf_counter()
     timings["quality"] = t6 - t5

@@ -169,8 +169,8 @@ def min_tension_forces(
     dx_ds: Mapping[str, float],
     *,
     min_norm: EquilibriumResult | None = None,
-    wearer_max_cable_force_N: float = 200.0,
-    fatigue_free_fraction: float = 0.2,
+    wearer_max_cable_force_N: float,
+    fatigue_free_fraction: float,
     omega_s: np.ndarray | None = None,
     exact_mu: float | None = None,
 ) -> TensionResult:

@@ -47,7 +47,7 @@ CONE_TOL_REL: float = 1e-8
 
 def gravity_wrench(
     mass: float,
-    direction=(0.0, 0.0, -1.0),
+    direction,
     g: float = STANDARD_GRAVITY,
     com_offset=None,
 ) -> np.ndarray:
@@ -56,7 +56,7 @@ def gravity_wrench(
     Args:
         mass: object mass, kg (finite, >= 0).
         direction: gravity direction d in the palm frame (normalised here; the hand
-            can be held in any orientation). Default (0, 0, -1).
+            can be held in any orientation).
         g: gravitational acceleration, m/s^2.
         com_offset: centre of mass minus the torque reference, palm frame, m
             (default zero: the reference is the centroid = centre of mass).

@@ -36,7 +36,7 @@ from std_msgs.msg import Bool, Float64, Header
 from visualization_msgs.msg import MarkerArray
 
 from handgrasp_ros import topics
-from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
+from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
 from handgrasp_ros.hand.config import load_hand_config
@@ -46,8 +46,10 @@ from handgrasp_ros.nodes.input_queue import InputQueue
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import (
+    CONE,
     CONE_FACETS,
     CONTACT_MODEL,
+    EPSILON,
     FATIGUE_FREE_FRACTION,
     GRAVITY_DIRECTION,
     HAND_CONFIG,
@@ -68,8 +70,7 @@ from handgrasp_ros.ros.grasp_msgs import (
 from handgrasp_ros.ros.joint_state_msg import JointLimits
 from handgrasp_ros.ros.markers import markers_msg
 from handgrasp_ros.ros.output_check import refuse_reason
-
-EPSILON_CHOICES = {"auto": None, "always": True, "never": False}
+from handgrasp_ros.settings import GraspSettings, from_parameters
 
 #: grasp_node's parameters (code defaults = config/handgrasp.yaml). All but hand_config are
 #: applied at run time (the next contact cloud is analysed with them); the object parameters
@@ -79,10 +80,9 @@ PARAMETERS = (
     MU,
     CONTACT_MODEL,
     CONE_FACETS,
-    Param("cone", "pyramid", "friction cone of the force problems: the inscribed pyramid (every 'cannot hold' "
-          "confirmed on the exact cone) or the exact Coulomb cone throughout", choices=("pyramid", "exact")),
+    CONE,
     GRAVITY_DIRECTION,
-    Param("epsilon", "auto", "epsilon quality: when force closure, always or never", choices=tuple(EPSILON_CHOICES)),
+    EPSILON,
     WEARER_MAX_CABLE_FORCE,
     FATIGUE_FREE_FRACTION,
     Param("marker_force_scale", 0.01, "m of arrow per N in /grasp/markers", low=0.0, high=1.0, low_open=True),
@@ -92,12 +92,9 @@ SETTINGS_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
 
 def settings_from_values(values) -> GraspSettings:
     """The analysis settings of grasp_node's (already validated) parameter values."""
-    return GraspSettings(mu=float(values["mu"]), model=str(values["contact_model"]),
-                         cone_facets=int(values["cone_facets"]), cone=str(values["cone"]),
-                         gravity_direction=tuple(float(x) for x in values["gravity_direction"]),
-                         compute_epsilon=EPSILON_CHOICES[str(values["epsilon"])],
-                         wearer_max_cable_force_N=float(values["wearer_max_cable_force_N"]),
-                         fatigue_free_fraction=float(values["fatigue_free_fraction"]))
+    return from_parameters(values)
+
+
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
 JOINT_STATE_HISTORY = 200
 #: A contact this deep (m) means the object overlaps the hand (a touching contact has depth ~0:

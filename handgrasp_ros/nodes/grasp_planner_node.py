@@ -17,8 +17,9 @@ candidate's stopped hand). With ``apply_best`` the best pose is also published o
 
 Parameters (declared through :mod:`handgrasp_ros.nodes.parameters`, code defaults =
 ``config/handgrasp.yaml``): the shared ``hand_config`` (read-only), ``mu``, ``contact_model``,
-``cone_facets``, ``gravity_direction``, ``mode``, ``wearer_max_cable_force_N``,
-``fatigue_free_fraction`` (the values contact_node and grasp_node use, so a planned grasp is
+``cone_facets``, ``cone``, ``gravity_direction``, ``epsilon``, ``mode``,
+``wearer_max_cable_force_N``, ``fatigue_free_fraction`` (the grasp settings of
+:mod:`handgrasp_ros.settings`, the values contact_node and grasp_node use, so a planned grasp is
 judged as grasp_node will judge it), and its own ``budget`` (evaluations), ``top``,
 ``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
 ``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws),
@@ -48,7 +49,6 @@ from std_msgs.msg import Float64MultiArray, Header
 from std_srvs.srv import Trigger
 
 from handgrasp_ros import topics
-from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -56,8 +56,10 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import (
+    CONE,
     CONE_FACETS,
     CONTACT_MODEL,
+    EPSILON,
     FATIGUE_FREE_FRACTION,
     GRAVITY_DIRECTION,
     HAND_CONFIG,
@@ -72,6 +74,7 @@ from handgrasp_ros.planning import PlanOptions
 from handgrasp_ros.planning.planner import RANKS
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
 from handgrasp_ros.ros.plan_msgs import pose_stamped_msg, poses_msg, scores_msg, summary, verdicts_msg
+from handgrasp_ros.settings import GraspSettings, from_parameters
 
 #: grasp_planner_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
 #: and ``object_source`` are added by :class:`ObjectInput` (the planner follows contact_node).
@@ -80,7 +83,9 @@ PARAMETERS = (
     MU,
     CONTACT_MODEL,
     CONE_FACETS,
+    CONE,
     GRAVITY_DIRECTION,
+    EPSILON,
     MODE,
     WEARER_MAX_CABLE_FORCE,
     FATIGUE_FREE_FRACTION,
@@ -105,12 +110,7 @@ def request_from_values(values) -> tuple[GraspSettings, int, PlanOptions]:
     """(settings, budget, options) of the planner's (already range-checked) parameter values.
 
     Raises :class:`~handgrasp_ros.exceptions.HandgraspError` for a combination the planner refuses."""
-    settings = GraspSettings(mu=float(values["mu"]), model=str(values["contact_model"]),
-                             cone_facets=int(values["cone_facets"]),
-                             gravity_direction=tuple(float(x) for x in values["gravity_direction"]),
-                             mode=str(values["mode"]),
-                             wearer_max_cable_force_N=float(values["wearer_max_cable_force_N"]),
-                             fatigue_free_fraction=float(values["fatigue_free_fraction"]))
+    settings = from_parameters(values)
     top = int(values["top"])
     options = PlanOptions(top=top, robust_top=min(int(values["robust_top"]), top),
                           robust_samples=int(values["robust_samples"]),

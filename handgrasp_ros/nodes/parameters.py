@@ -32,6 +32,7 @@ from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializ
 from rclpy.parameter import Parameter
 
 from handgrasp_ros.exceptions import ConfigError, HandgraspError
+from handgrasp_ros.settings import SPECS, parameter_choices, parameter_default
 
 Prepare = Callable[[dict[str, Any], set[str]], Callable[[], None] | None]
 
@@ -241,21 +242,28 @@ HAND_CONFIG_READ_ONLY = "the hand model (URDF, kinematics) is built at start-up:
 
 HAND_CONFIG = Param("hand_config", "", "path of the hand config YAML; empty: the package's config/raptor_hand.yaml",
                     read_only=HAND_CONFIG_READ_ONLY)
-MU = Param("mu", 0.5, "Coulomb friction coefficient at every contact (dimensionless)", low=0.0, high=10.0)
-CONE_FACETS = Param("cone_facets", 8, "facets of the inscribed friction pyramid", low=3, high=64)
-CONTACT_MODELS = ("frictionless", "hard_finger", "soft_finger")
-CONTACT_MODEL = Param("contact_model", "hard_finger", "contact model of every contact", choices=CONTACT_MODELS)
-GRAVITY_DIRECTION = Param("gravity_direction", [0.0, -1.0, 0.0],
-                          "direction of gravity in the palm frame (normalised; magnitude 9.80665 m/s^2)",
-                          length=3, nonzero=True)
-# = handgrasp_ros.contacts.closure.MODES (a unit test keeps the two equal)
-MODES = ("any_link", "tip_first")
-MODE = Param("mode", "any_link", "first-contact rule: any link may touch first, or the fingertip link must (the "
-             "rule of Hwang 2025)", choices=MODES)
-WEARER_MAX_CABLE_FORCE = Param("wearer_max_cable_force_N", 200.0, "the wearer's maximum cable force, N", low=0.0,
-                               high=5000.0, low_open=True)
-FATIGUE_FREE_FRACTION = Param("fatigue_free_fraction", 0.2, "fraction of the maximum the wearer sustains without "
-                              "fatigue (limit = fraction x maximum)", low=0.0, high=1.0, low_open=True)
+
+
+def setting_param(name: str) -> Param:
+    """The node parameter of the grasp setting ``name`` (a field of
+    :class:`~handgrasp_ros.settings.GraspSettings`): its ROS name, default, description and
+    range or choices all come from :data:`handgrasp_ros.settings.SPECS`."""
+    spec = SPECS[name]
+    return Param(spec.param, parameter_default(name), spec.description, low=spec.low, high=spec.high,
+                 low_open=spec.low_open, high_open=spec.high_open, choices=parameter_choices(name),
+                 length=spec.length, nonzero=spec.length is not None)
+
+
+# The grasp settings the nodes share (grasp_node, grasp_planner_node; mode also contact_node).
+MU = setting_param("mu")
+CONE_FACETS = setting_param("cone_facets")
+CONTACT_MODEL = setting_param("model")
+CONE = setting_param("cone")
+GRAVITY_DIRECTION = setting_param("gravity_direction")
+EPSILON = setting_param("compute_epsilon")
+MODE = setting_param("mode")
+WEARER_MAX_CABLE_FORCE = setting_param("wearer_max_cable_force_N")
+FATIGUE_FREE_FRACTION = setting_param("fatigue_free_fraction")
 OBJECT_SOURCE = Param(
     "object_source", "/contact_node",
     "node whose object parameters this node follows (the one place to change the object at run time); "

@@ -43,11 +43,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
+from handgrasp_ros.evaluation import analyse_contacts, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError, PlanningError
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
+from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("tension", "robust", "epsilon")
@@ -382,7 +383,7 @@ def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: flo
             + "); add friction, turn the hand or change the object", None)
 
 
-def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings(), budget: int = 500,
+def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budget: int = 500,
                 options: PlanOptions = PlanOptions(),
                 progress: Callable[[int, int], None] | None = None) -> GraspPlan:
     """Plan how to present ``obj`` to the hand ``kin`` (see the module docstring).

@@ -7,7 +7,8 @@ quality = probability of success under pose and friction noise):
 
 * ``c' = c + dp``, ``dp ~ N(0, sigma_p^2 I)`` (m, palm frame);
 * ``R' = exp([w]x) R``, ``w ~ N(0, sigma_r^2 I)`` (rad, palm frame, about the centre of mass);
-* ``mu' = max(0, mu + dmu)``, ``dmu ~ N(0, sigma_mu^2)``.
+* ``mu' = mu + dmu`` clipped to mu's range [0, 10] (:mod:`handgrasp_ros.settings`),
+  ``dmu ~ N(0, sigma_mu^2)``.
 
 A perturbed presentation that would overlap the palm or the thumb is first pushed out of them
 (:func:`~handgrasp_ros.planning.geometry.repair`: a palm pushes an object back), then judged;
@@ -24,11 +25,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.planning.candidate import Candidate
 from handgrasp_ros.planning.geometry import grasp_region, object_shape, repair
+from handgrasp_ros.settings import DEFAULTS, SPECS, GraspSettings
+
+#: Largest friction coefficient a perturbed presentation is judged with (mu's range).
+MU_HIGH: float = float(SPECS["mu"].high)
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,7 @@ def _check_sigma(name: str, v: float) -> float:
     return float(v)
 
 
-def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: GraspSettings = GraspSettings(),
+def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: GraspSettings = DEFAULTS,
                      samples: int = 25, sigma_position_m: float = 0.005, sigma_rotation_rad: float = 0.05,
                      sigma_mu: float = 0.1, seed: int = 0) -> HoldProbability:
     """Hold probability of ``presentation`` (its ``position`` and ``rotation``), see the module docstring.
@@ -81,7 +85,7 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
         dmu = rng.normal(0.0, sm)
         R = Rotation.from_rotvec(w).as_matrix() @ presentation.rotation
         c = repair(presentation.position + dp, R, shape, region)
-        s = settings.with_(mu=max(0.0, settings.mu + dmu))
+        s = settings.with_(mu=min(MU_HIGH, max(0.0, settings.mu + dmu)))
         cand = evaluate_presentation(kin, obj, c, R, s)
         t = cand.tension_N
         tensions.append(t)

@@ -36,12 +36,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import HandgraspError, StudyError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.hand.variants import HandVariant
 from handgrasp_ros.planning.planner import PlanOptions
 from handgrasp_ros.resources import installed_versions
+from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.study.columns import COLUMN_NAMES, FINGERS
 
 ENGINES = ("local", "ray")

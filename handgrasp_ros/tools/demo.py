@@ -74,11 +74,11 @@ def plan_poses(runs: list[ObjectRun], cfg: dict, budget: int = 250) -> None:
     nodes and the table use it); ``run.plan`` keeps its tension, hold probability, the reason and
     every candidate (pose, tension) for the recording.
     """
-    from handgrasp_ros.evaluation import GraspSettings
     from handgrasp_ros.hand.config import load_hand_config
     from handgrasp_ros.kinematics import HandKinematics
     from handgrasp_ros.objects.spec import load_object
     from handgrasp_ros.planning import plan_grasps
+    from handgrasp_ros.settings import GraspSettings
 
     todo = [r for r in runs if "position" not in r.spec]
     if not todo:

@@ -27,9 +27,10 @@ def write_summary(path: Path, runs: Sequence[Any], cfg: dict) -> dict[str, int]:
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+    from handgrasp_ros.evaluation import evaluate_grasp
     from handgrasp_ros.kinematics import HandKinematics
     from handgrasp_ros.objects import load_object
+    from handgrasp_ros.settings import GraspSettings
 
     kin = HandKinematics()
     settings = GraspSettings(gravity_direction=tuple(cfg["gravity_direction"]), mu=float(cfg["mu"]),

@@ -13,11 +13,12 @@ from std_msgs.msg import Bool, Float64
 from visualization_msgs.msg import MarkerArray
 
 from handgrasp_ros import topics
-from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
+from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
+from handgrasp_ros.settings import GraspSettings
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 

@@ -16,8 +16,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from handgrasp_ros import topics
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.objects import load_object
+from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.spatial import quat_to_matrix
 from tests.integration.ros_harness import MATCH_SETTLE_S
 

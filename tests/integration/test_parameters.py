@@ -22,10 +22,11 @@ from std_msgs.msg import Bool, Float64
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts import close_hand
-from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.evaluation import evaluate_grasp
 from handgrasp_ros.objects import load_object
 from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
+from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.tools.service_call import call_until_answered
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
