@@ -25,7 +25,9 @@ from typing import Any
 
 from handgrasp_ros.evaluation import GraspEvaluation, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError
-from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.grasp import verdict
+from handgrasp_ros.grasp.result_row import result_fields
+from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.settings import DEFAULTS, GraspSettings
 from handgrasp_ros.spatial import quat_from_xyzw, quat_to_matrix, rpy_from_matrix
 
@@ -112,33 +114,34 @@ def random_polyhedron_jobs(seeds: Sequence[int], per_seed: int, rng_seed: int = 
     return jobs
 
 
+#: Batch columns read from :func:`~handgrasp_ros.grasp.result_row.result_fields` under their
+#: own name (``num_contacts`` is its ``contacts``; ``cable_tension_N`` its
+#: ``required_cable_tension_N``: a batch judges a pose also over the limit).
+_RESULT_COLUMNS: tuple[str, ...] = (
+    "level", "holds", "reason_code", "reason", "cone_decided", "solver", "pyramid_reason_code", "equilibrium",
+    "force_closure", "force_closure_margin", "epsilon", "sigma_min", "cable_tension_ratio", "palm_contact",
+)
+
+
 def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int = 0) -> dict[str, Any]:
-    """One flat row: the object, its pose, and the verdict fields of the evaluation."""
+    """One flat row: the object, its pose, and the verdict fields of the evaluation
+    (:func:`~handgrasp_ros.grasp.result_row.result_fields`; NaN stays NaN, a finger without
+    contact has normal force 0.0)."""
     r = ev.result
-    t = r.tension
-    loads = finger_loads(r)[0]
-    normal = {f: loads.get(f, 0.0) for f in FINGERS}
-    palm = any(c.finger == "palm" for c in r.contacts)
+    fields = result_fields(r)
     row = _spec_columns(spec, job)
+    row.update({"object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass)})
+    row.update({c: fields[c] for c in _RESULT_COLUMNS})
     row.update({
-        "object": ev.object.name, "kind": ev.object.kind, "mass_kg": float(ev.object.mass),
-        "level": r.level, "holds": bool(r.holds), "reason_code": r.reason_code.value, "reason": r.reason,
-        "cone_decided": r.cone_decided, "solver": r.solver,
-        "pyramid_reason_code": "" if r.pyramid_reason_code is None else r.pyramid_reason_code.value,
-        "equilibrium": bool(r.equilibrium is not None and r.equilibrium.feasible),
-        "force_closure": bool(r.force_closure), "force_closure_margin": float(r.force_closure_margin),
-        "epsilon": float("nan") if r.epsilon is None else float(r.epsilon),
-        "num_contacts": len(r.contacts), "sigma_min": float(r.sigma_min),
-        "cable_tension_N": float("nan") if t is None or not t.feasible else float(t.total_N),
-        "cable_tension_ratio": float("nan") if t is None or not t.feasible else float(t.ratio),
-        "palm_contact": palm, "error": "", "time_ms": 1e3 * float(ev.timings_s.get("total", 0.0)),
+        "num_contacts": fields["contacts"], "cable_tension_N": fields["required_cable_tension_N"],
+        "error": "", "time_ms": 1e3 * float(ev.timings_s.get("total", 0.0)),
         "forces_ms": 1e3 * float(r.timings_s.get("equilibrium", 0.0) + r.timings_s.get("tension", 0.0)),
         "exact_cone_ms": 1e3 * float(r.timings_s.get("exact_confirmation", 0.0)),
     })
     for f in FINGERS:
         fr = ev.closure.results.get(f)
         row[f"s_contact_{f}"] = float("nan") if fr is None or fr.s_contact is None else float(fr.s_contact)
-        row[f"normal_force_{f}_N"] = normal[f]
+        row[f"normal_force_{f}_N"] = fields.get(f"normal_force_{f}_N", 0.0)
     return row
 
 
@@ -178,8 +181,8 @@ def _evaluate_one(item: tuple[int, Mapping[str, Any]]) -> dict[str, Any]:
         return row_from_evaluation(evaluate_grasp(_KIN, obj, _SETTINGS), spec, job)
     except HandgraspError as e:  # a bad spec is a row with its reason, not the end of the batch
         row = _spec_columns(spec, job)
-        row.update({"level": "ERROR", "holds": False, "reason_code": "bad_input", "error": str(e),
-                    "time_ms": 1e3 * (time.perf_counter() - t0)})
+        row.update({"level": verdict.ERROR, "holds": False, "reason_code": ReasonCode.BAD_INPUT.value,
+                    "error": str(e), "time_ms": 1e3 * (time.perf_counter() - t0)})
         return row
 
 

@@ -67,3 +67,62 @@ def test_malformed_input_raises():
         analyse_grasp(equator_contacts(), [0, 0], 0.1, PALM_DOWN)
     with pytest.raises(GraspInputError):
         analyse_grasp(equator_contacts(), np.zeros(3), 0.1, PALM_DOWN, j_s=np.zeros((3, 3)))
+
+
+def _deep(depth, link="palm", finger="palm"):
+    from handgrasp_ros.contacts.contact import Contact
+
+    return Contact(point=np.zeros(3), normal=np.array([0.0, 0.0, 1.0]), finger=finger, link=link, depth=depth)
+
+
+def test_one_overlap_rule_for_grasp_node_and_the_planner():
+    from types import SimpleNamespace
+
+    from std_msgs.msg import Header
+
+    from handgrasp_ros.contacts.closure import GAP_TOL, IN_COLLISION_AT_OPEN
+    from handgrasp_ros.grasp import verdict
+    from handgrasp_ros.planning.candidate import admissible
+    from handgrasp_ros.ros.grasp_msgs import overlap_verdict_msg
+
+    assert verdict.OVERLAP_DEPTH_M == GAP_TOL == 1e-5
+    # 5e-5 m: deeper than the touching tolerance. grasp_node analysed it as a contact (its own
+    # 1e-4 m) while the planner called the same presentation inadmissible (1e-5 m).
+    touching, deep = _deep(0.5e-5), _deep(5e-5, "index_proximal", "index")
+    assert verdict.overlapping([touching, deep]) == [deep]
+
+    def ev(palm=(), at_open=()):
+        results = {"index": SimpleNamespace(status=IN_COLLISION_AT_OPEN, contacts=tuple(at_open))} if at_open else {}
+        return SimpleNamespace(closure=SimpleNamespace(results=results, palm_contacts=list(palm)))
+
+    assert admissible(ev(palm=[touching])) and not admissible(ev(palm=[_deep(5e-5)]))
+    assert not admissible(ev(at_open=[deep]))
+    st = overlap_verdict_msg(Header(), [deep], "cup", 0.2).status[0]
+    kv = {k.key: k.value for k in st.values}
+    assert kv["reason_code"] == verdict.ReasonCode.OBJECT_OVERLAPS_HAND.value == "object_overlaps_hand"
+    assert st.level == bytes([2]) and st.message == verdict.overlap_reason([deep])
+    assert "index_proximal, up to 5e-05 m deep" in st.message and float(kv["overlap_depth_m"]) == 5e-5
+
+
+def test_levels_and_the_one_cannot_hold_value():
+    import math
+
+    from handgrasp_ros.grasp import verdict
+    from handgrasp_ros.grasp.verdict import ReasonCode, level
+
+    assert level(True, True, ReasonCode.OK) == "OK"
+    assert level(True, False, ReasonCode.OK) == "WARN"
+    assert level(True, True, ReasonCode.TOO_FEW_CONTACTS) == "WARN"
+    assert level(False, True, ReasonCode.TENSION_OVER_LIMIT) == "ERROR"
+    assert verdict.plan_level(True) == "OK" and verdict.plan_level(False) == "ERROR"
+    assert math.isnan(verdict.CANNOT_HOLD_N)
+    js = np.array([0.01 * c.normal for c in equator_contacts()])
+    dx = {"thumb": 0.02, "index": 0.02, "middle": 0.02}
+    held = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx)
+    over = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx,
+                         wearer_max_cable_force_N=0.5)
+    falls = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1, PALM_DOWN)
+    assert held.holds and held.cable_tension_N == held.required_cable_tension_N == held.tension.total_N
+    assert over.reason_code is ReasonCode.TENSION_OVER_LIMIT and math.isnan(over.cable_tension_N)
+    assert over.required_cable_tension_N == over.tension.total_N > over.tension.limit_N
+    assert math.isnan(falls.cable_tension_N) and math.isnan(falls.required_cable_tension_N)

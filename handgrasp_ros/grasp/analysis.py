@@ -22,7 +22,8 @@ from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
-from handgrasp_ros.grasp.verdict import ReasonCode, decide
+from handgrasp_ros.grasp.verdict import CANNOT_HOLD_N, ReasonCode, decide
+from handgrasp_ros.grasp.verdict import level as verdict_level
 from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 #: Tolerance on |n| - 1 for contact normals (they are re-normalised within it).
@@ -100,15 +101,23 @@ class GraspResult:
 
     @property
     def level(self) -> str:
-        """Diagnostic level: ``OK`` (holds, force closure), ``WARN`` (holds only), ``ERROR``."""
-        if not self.holds:
-            return "ERROR"
-        return "OK" if self.force_closure and self.reason_code is ReasonCode.OK else "WARN"
+        """Diagnostic level (:func:`~handgrasp_ros.grasp.verdict.level`): ``OK`` (holds, force
+        closure), ``WARN`` (holds only), ``ERROR``."""
+        return verdict_level(self.holds, self.force_closure, self.reason_code)
 
     @property
-    def total_tension_N(self) -> float | None:
-        """Least total cable tension, N (None when cables were not analysed)."""
-        return None if self.tension is None else self.tension.total_N
+    def required_cable_tension_N(self) -> float:
+        """Least total cable tension of the forces that balance gravity, N, even over the
+        wearer's limit; :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N` (NaN) when no such
+        forces exist or cables were not analysed."""
+        t = self.tension
+        return float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else CANNOT_HOLD_N
+
+    @property
+    def cable_tension_N(self) -> float:
+        """Least total cable tension that holds the object, N (within the limit);
+        :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N` (NaN) when it cannot hold."""
+        return self.required_cable_tension_N if self.holds else CANNOT_HOLD_N
 
     def to_dict(self) -> dict:
         """JSON-ready dict (plain floats, lists, str, bool, None; NaN stays NaN)."""

@@ -17,14 +17,41 @@ Rules, checked in this order (the first that applies gives ``reason_code``):
    and can never be force closure. ``holds`` stays True (the object does not fall),
    the level is WARN.
 6. ``OK``: it holds; the reason says whether it is force closure and, if not, why.
+
+Before these, a contact deeper than :data:`OVERLAP_DEPTH_M` means the object overlaps the open
+hand (:func:`overlapping`): ``OBJECT_OVERLAPS_HAND``, no forces are computed (grasp_node's
+verdict of such a cloud; the planner's inadmissible presentations). The other codes of
+:class:`ReasonCode` are set outside :func:`decide`: ``WIDER_THAN_APERTURE`` is a plan's
+(nothing holds because the object is wider than the open hand), ``BAD_INPUT`` a batch row whose
+object could not be loaded, ``EVALUATION_FAILED`` a plan candidate whose evaluation raised.
+
+The level of a verdict (:func:`level`) is ``OK`` (holds, force closure), ``WARN`` (holds only)
+or ``ERROR`` (does not hold); a plan's candidate is ``OK`` only when it holds within the
+fatigue-free limit (:func:`plan_level`).
+
+"Cannot hold" has one value, :data:`CANNOT_HOLD_N` = NaN: the least total cable tension of a
+grasp that does not hold (``GraspResult.cable_tension_N``), and the required tension when no
+forces balance gravity (``GraspResult.required_cable_tension_N``). Messages and rows carry it
+as NaN: ``/grasp/cable_tension``, the verdict's ``cable_tension_N`` key-value (``nan``),
+``/grasp/plan/scores``, the batch CSV; JSON (``handgrasp plan --json``) and the study's Parquet
+as null (:mod:`handgrasp_ros.grasp.result_row`).
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable, Sequence
 from enum import Enum
+
+from handgrasp_ros.contacts.closure import GAP_TOL
+from handgrasp_ros.contacts.contact import Contact
 
 #: Fewest contacts that make a grasp (below this the object can only rest on it).
 MIN_GRASP_CONTACTS: int = 2
+#: The cable tension of a grasp that cannot hold, N (see the module doc).
+CANNOT_HOLD_N: float = math.nan
+#: The reason of ``EVALUATION_FAILED``.
+EVALUATION_FAILED_REASON = "evaluation failed"
 
 
 class ReasonCode(str, Enum):
@@ -36,6 +63,10 @@ class ReasonCode(str, Enum):
     GRAVITY_NOT_RESISTIBLE = "gravity_not_resistible"
     TENSION_OVER_LIMIT = "tension_over_limit"
     SOLVER_FAILURE = "solver_failure"
+    OBJECT_OVERLAPS_HAND = "object_overlaps_hand"
+    WIDER_THAN_APERTURE = "wider_than_aperture"
+    BAD_INPUT = "bad_input"
+    EVALUATION_FAILED = "error"
 
 
 def _plural(n: int, word: str) -> str:
@@ -103,3 +134,45 @@ def decide(
     else:
         why = "the origin is not strictly inside the convex hull of the primitive contact wrenches"
     return True, ReasonCode.OK, f"holds against gravity but is not force closure: {why}"
+
+
+# ---------------------------------------------------------------------------------------------
+# The overlap rule (grasp_node's verdict of a cloud, the planner's admissible presentations).
+
+#: A contact deeper than this (m) means the object overlaps the hand: the touching tolerance of
+#: the first-contact search (:data:`handgrasp_ros.contacts.closure.GAP_TOL`; a finger that
+#: overlaps the object this deep at the open hand is ``in_collision_at_open``).
+OVERLAP_DEPTH_M: float = GAP_TOL
+
+
+def overlapping(contacts: Iterable[Contact]) -> list[Contact]:
+    """The contacts deeper than :data:`OVERLAP_DEPTH_M`: the object overlaps the hand there
+    (a touching contact has depth ~0); empty when it does not."""
+    return [c for c in contacts if c.depth > OVERLAP_DEPTH_M]
+
+
+def overlap_reason(deep: Sequence[Contact]) -> str:
+    """The reason of the ``OBJECT_OVERLAPS_HAND`` verdict for the overlapping contacts ``deep``."""
+    links = sorted({c.link for c in deep})
+    depth = max(c.depth for c in deep)
+    return (f"the object overlaps the open hand ({', '.join(links)}, up to {depth:.3g} m deep): "
+            f"move the object out of the hand; no forces are computed")
+
+
+# ---------------------------------------------------------------------------------------------
+# Levels (DiagnosticStatus OK / WARN / ERROR in messages).
+
+OK, WARN, ERROR = "OK", "WARN", "ERROR"
+
+
+def level(holds: bool, force_closure: bool, reason_code: ReasonCode) -> str:
+    """``OK`` (holds, force closure), ``WARN`` (holds only, or on too few contacts), ``ERROR``
+    (does not hold; also an overlap, a bad input, a failed evaluation)."""
+    if not holds:
+        return ERROR
+    return OK if force_closure and reason_code is ReasonCode.OK else WARN
+
+
+def plan_level(holds_in_limit: bool) -> str:
+    """Level of a plan's candidate: ``OK`` when it holds within the fatigue-free limit, else ``ERROR``."""
+    return OK if holds_in_limit else ERROR

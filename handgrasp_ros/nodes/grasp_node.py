@@ -13,9 +13,11 @@ state of the touching fingers, same object) is not analysed again: the last resu
 
 Hostile input (issue 18): a cloud outside the bounds of :mod:`~handgrasp_ros.ros.contact_cloud`
 (more than 64 points, unknown datatypes, finger / link / depth out of range) is refused with the
-reason. A cloud with a contact deeper than :data:`OVERLAP_DEPTH_M` means the object overlaps the
-open hand (contact_node sends the overlapping links' contacts): the verdict says so (ERROR,
-``reason_code`` ``object_overlaps_hand``), ``/grasp/cable_tension`` is NaN (cannot hold),
+reason. A cloud with a contact deeper than
+:data:`~handgrasp_ros.grasp.verdict.OVERLAP_DEPTH_M` (the touching tolerance, 1e-5 m) means the
+object overlaps the open hand (contact_node sends the overlapping links' contacts): the verdict
+says so (ERROR, ``reason_code`` ``object_overlaps_hand``; the planner's rule for an inadmissible
+presentation), ``/grasp/cable_tension`` is NaN (cannot hold),
 ``/grasp/force_closure`` false, and no wrench is published. No output holds a non-finite number
 except where :mod:`~handgrasp_ros.ros.output_check` documents it; an output message that would
 is not published (counted, the reason logged once); the verdict and the other outputs still are. Clouds are analysed in order on a worker thread (``KEEP_LAST`` 100; clouds that waited
@@ -39,6 +41,7 @@ from handgrasp_ros import topics
 from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
+from handgrasp_ros.grasp.verdict import CANNOT_HOLD_N, overlap_reason, overlapping
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
@@ -97,9 +100,6 @@ def settings_from_values(values) -> GraspSettings:
 
 #: Joint states kept to pair a contact cloud with the joint state of the same stamp.
 JOINT_STATE_HISTORY = 200
-#: A contact this deep (m) means the object overlaps the hand (a touching contact has depth ~0:
-#: first contacts stop within 1e-5 m).
-OVERLAP_DEPTH_M = 1e-4
 
 
 class GraspNode(Node):
@@ -212,7 +212,7 @@ class GraspNode(Node):
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
             return
-        deep = [c for c in contacts if c.depth > OVERLAP_DEPTH_M]
+        deep = overlapping(contacts)
         if deep:
             out = self._overlap_messages(msg.header, deep, obj.name, obj.mass)
             self._last_key, self._last_out = key, out
@@ -256,8 +256,7 @@ class GraspNode(Node):
         out.append((self.pub_net, wrench_msg(outputs.net, header)))
         out.append((self.pub_tension, Float64(data=outputs.tension_N)))
         out.append((self.pub_closure, Bool(data=bool(result.force_closure))))
-        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0),
-                                                  outputs)))
+        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0))))
         out.append((self.pub_markers, markers_msg(result.contacts, outputs.forces, self.settings.mu, header,
                                                   self.force_scale)))
         return out
@@ -266,14 +265,10 @@ class GraspNode(Node):
         """The outputs for an object that overlaps the hand: a verdict saying so, the
         documented "cannot hold" tension (NaN), no force closure, no wrench."""
         header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
-        links = sorted({c.link for c in deep})
-        depth = max(c.depth for c in deep)
-        reason = (f"the object overlaps the open hand ({', '.join(links)}, up to {depth:.3g} m deep): "
-                  f"move the object out of the hand; no forces are computed")
-        self.bad.warn_once("object overlaps the hand", reason)
-        return [(self.pub_tension, Float64(data=float("nan"))),
+        self.bad.warn_once("object overlaps the hand", overlap_reason(deep))
+        return [(self.pub_tension, Float64(data=CANNOT_HOLD_N)),
                 (self.pub_closure, Bool(data=False)),
-                (self.pub_verdict, overlap_verdict_msg(header, reason, len(deep), depth, name, mass))]
+                (self.pub_verdict, overlap_verdict_msg(header, deep, name, mass))]
 
     @staticmethod
     def _send(out: list[tuple], stamp) -> None:

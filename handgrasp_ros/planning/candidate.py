@@ -7,8 +7,9 @@ centre of mass keeps a rotation from swinging the object across the hand.
 
 Ranking (:func:`rank_key`, larger is better), in this order:
 
-1. admissible: the object does not overlap the open hand (no finger ``in_collision_at_open``,
-   no palm contact deeper than the contact tolerance), so it can be presented;
+1. admissible: the object does not overlap the open hand (no contact of the palm or of a finger
+   ``in_collision_at_open`` deeper than :data:`~handgrasp_ros.grasp.verdict.OVERLAP_DEPTH_M`:
+   :func:`~handgrasp_ros.grasp.verdict.overlapping`, grasp_node's rule), so it can be presented;
 2. holds: equilibrium with every cable tension ``T_i >= 0`` and at least two contacts;
 3. within the wearer's fatigue-free cable limit;
 4. least total cable tension (the wearer's effort), N, in bins of 1 % of the fatigue-free limit;
@@ -26,9 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handgrasp_ros.contacts.closure import GAP_TOL, IN_COLLISION_AT_OPEN
+from handgrasp_ros.contacts.closure import IN_COLLISION_AT_OPEN
 from handgrasp_ros.evaluation import GraspEvaluation
-from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
+from handgrasp_ros.grasp import verdict
+from handgrasp_ros.grasp.result_row import finite_or_none, result_fields
+from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode, overlapping
 from handgrasp_ros.spatial import rpy_from_matrix
 
 #: Width of a tension bin of :func:`rank_key`, as a fraction of the fatigue-free limit.
@@ -49,9 +52,8 @@ def presentation_pose(c: np.ndarray, R: np.ndarray, centroid: np.ndarray) -> np.
 
 def admissible(ev: GraspEvaluation) -> bool:
     """True when the object does not overlap the open hand (it can be presented)."""
-    if any(r.status == IN_COLLISION_AT_OPEN for r in ev.closure.results.values()):
-        return False
-    return all(c.depth <= GAP_TOL for c in ev.closure.palm_contacts)
+    at_open = [c for r in ev.closure.results.values() if r.status == IN_COLLISION_AT_OPEN for c in r.contacts]
+    return not overlapping([*ev.closure.palm_contacts, *at_open])
 
 
 def tier(ev: GraspEvaluation | None) -> int:
@@ -79,11 +81,10 @@ def fingers_touching(ev: GraspEvaluation) -> int:
 
 
 def tension_N(ev: GraspEvaluation | None) -> float:
-    """Least total cable tension, N (inf when it does not hold physically)."""
-    if ev is None:
-        return math.inf
-    t = ev.result.tension
-    return float(t.total_N) if t is not None and t.feasible else math.inf
+    """Least total cable tension of the forces that balance gravity, N, also over the limit
+    (``GraspResult.required_cable_tension_N``); NaN
+    (:data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N`) when it does not hold physically."""
+    return verdict.CANNOT_HOLD_N if ev is None else ev.result.required_cable_tension_N
 
 
 def rank_key(ev: GraspEvaluation | None, hold_probability: float | None = None) -> tuple:
@@ -185,28 +186,33 @@ class Candidate:
 
     def to_dict(self) -> dict:
         """JSON-ready: the object pose (origin and rpy, as ``evaluate --position --rpy`` takes
-        them), the centre of mass, the verdict fields and the robustness."""
+        them), the centre of mass, the verdict fields
+        (:func:`~handgrasp_ros.grasp.result_row.result_fields`; NaN as null) and the robustness.
+        ``cable_tension_N`` is the tension the pose needs, also over the limit
+        (``required_cable_tension_N``: the plan ranks poses over the limit too)."""
         ev = self.evaluation
         r = None if ev is None else ev.result
+        if r is None:
+            fields = {"level": verdict.ERROR, "reason_code": ReasonCode.EVALUATION_FAILED.value,
+                      "reason": verdict.EVALUATION_FAILED_REASON, "required_cable_tension_N": None,
+                      "cable_tension_ratio": None, "epsilon": None, "force_closure": False, "contacts": 0}
+        else:
+            fields = result_fields(r)
         return {
             "position_m": [float(v) for v in self.pose[:3, 3]],
             "rpy_rad": [float(v) for v in self.rpy],
             "centroid_m": [float(v) for v in self.position],
             "admissible": self.admissible,
             "holds": self.holds,
-            "level": "ERROR" if r is None else r.level,
-            "reason_code": "error" if r is None else r.reason_code.value,
-            "reason": "evaluation failed" if r is None else r.reason,
-            "cable_tension_N": _f(self.tension_N),
-            "cable_tension_ratio": _f(self.tension_ratio),
-            "epsilon": _f(self.epsilon),
-            "force_closure": bool(r is not None and r.force_closure),
-            "num_contacts": 0 if r is None else len(r.contacts),
+            "level": fields["level"],
+            "reason_code": fields["reason_code"],
+            "reason": fields["reason"],
+            "cable_tension_N": finite_or_none(fields["required_cable_tension_N"]),
+            "cable_tension_ratio": finite_or_none(fields["cable_tension_ratio"]),
+            "epsilon": finite_or_none(fields["epsilon"]),
+            "force_closure": fields["force_closure"],
+            "num_contacts": fields["contacts"],
             "hold_probability": self.hold_probability,
-            "worst_tension_N": _f(self.worst_tension_N),
+            "worst_tension_N": finite_or_none(self.worst_tension_N),
             "evaluation_index": self.index,
         }
-
-
-def _f(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)

@@ -45,6 +45,7 @@ from scipy.spatial.transform import Rotation
 
 from handgrasp_ros.evaluation import analyse_contacts, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError, PlanningError
+from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
@@ -112,14 +113,15 @@ class GraspPlan:
         candidates: the best distinct candidates, ranked (best first).
         holds: True when the best candidate holds within the fatigue-free limit.
         reason: one line: the best grasp's tension and hold probability, or why nothing holds.
-        reason_code: ``ok`` or the aggregated failure (``overlaps_open_hand``,
-            ``wider_than_aperture``, ``tension_over_limit``, ``no_contact``, ``gravity_not_resistible``).
+        reason_code: ``ok`` or the aggregated failure (``object_overlaps_hand``,
+            ``wider_than_aperture``, ``tension_over_limit``, ``no_contact``, ``gravity_not_resistible``:
+            :class:`~handgrasp_ros.grasp.verdict.ReasonCode` values).
         evaluations: grasp evaluations spent by the search (robustness samples not included).
         robust_evaluations: evaluations spent on hold probabilities.
         first_hold_evaluation: 1-based count of evaluations until the first holding, in-limit
             grasp (None: none found).
         verdicts: reason code -> how many admissible poses of the search ended so
-            (``overlaps_open_hand`` counts the inadmissible ones).
+            (``object_overlaps_hand`` counts the inadmissible ones).
         aperture_m: the hand's maximum opening; min_width_m: the object's smallest width.
         limit_N: the fatigue-free cable limit, N.
         time_s: wall time of the whole plan, s; cpu_s: its CPU time (this process), s.
@@ -345,7 +347,7 @@ def _verdict_counts(tried: list[Candidate]) -> Counter:
     counts: Counter = Counter()
     for c in tried:
         if not c.admissible:
-            counts["overlaps_open_hand"] += 1
+            counts[ReasonCode.OBJECT_OVERLAPS_HAND.value] += 1
         elif c.evaluation is not None:
             counts[c.evaluation.result.reason_code.value] += 1
     return counts
@@ -357,28 +359,28 @@ def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: flo
     best = plan_cands[0] if plan_cands else None
     if best is not None and best.holds:
         hp = "" if best.hold_probability is None else f", hold probability {best.hold_probability:.2f}"
-        return (True, "ok", f"holds with {best.tension_N:.2f} N of cable tension "
+        return (True, ReasonCode.OK.value, f"holds with {best.tension_N:.2f} N of cable tension "
                 f"({100 * best.tension_ratio:.0f}% of the fatigue-free limit {limit_N:.1f} N){hp}", None)
     n = len(tried)
     counts = _verdict_counts(tried)
     over = [c.tension_N for c in tried if c.tier == OVER_LIMIT]
     if best is None or not best.admissible:
-        return (False, "overlaps_open_hand", f"the object overlaps the open hand in every one of the {n} poses "
+        return (False, ReasonCode.OBJECT_OVERLAPS_HAND.value, f"the object overlaps the open hand in every one of the {n} poses "
                 f"tried: it cannot be presented to this hand (make it smaller or scale the hand up)", None)
     if min_width_m > aperture_m:
-        return (False, "wider_than_aperture", f"object wider than the hand's aperture: its smallest width "
+        return (False, ReasonCode.WIDER_THAN_APERTURE.value, f"object wider than the hand's aperture: its smallest width "
                 f"{min_width_m:.3f} m exceeds the maximum opening {aperture_m:.3f} m (thumb tip to fingertip, "
                 f"open hand); use a smaller object or scale the hand up", None)
     if over:
         b = min(over)
-        return (False, "tension_over_limit", f"every holding candidate needs more than the fatigue-free limit: best "
-                f"{b:.1f} N of {limit_N:.1f} N ({counts['tension_over_limit']} of {n} poses held over the "
+        return (False, ReasonCode.TENSION_OVER_LIMIT.value, f"every holding candidate needs more than the fatigue-free limit: best "
+                f"{b:.1f} N of {limit_N:.1f} N ({counts[ReasonCode.TENSION_OVER_LIMIT.value]} of {n} poses held over the "
                 f"limit); lighten the object, raise the limit or add friction", b)
-    touching = n - counts["overlaps_open_hand"] - counts["no_contact"]
+    touching = n - counts[ReasonCode.OBJECT_OVERLAPS_HAND.value] - counts[ReasonCode.NO_CONTACT.value]
     if touching <= 0:
-        return (False, "no_contact", f"no finger reaches the object in any of the {n} poses tried "
+        return (False, ReasonCode.NO_CONTACT.value, f"no finger reaches the object in any of the {n} poses tried "
                 f"(smallest width {min_width_m:.3f} m): it is too small or too thin for this hand", None)
-    return (False, "gravity_not_resistible", f"fingers touch but gravity is not resistible in any pose tried "
+    return (False, ReasonCode.GRAVITY_NOT_RESISTIBLE.value, f"fingers touch but gravity is not resistible in any pose tried "
             f"({touching} of {n} poses touched; " + ", ".join(f"{k} {v}" for k, v in counts.most_common())
             + "); add friction, turn the hand or change the object", None)
 

@@ -44,7 +44,8 @@ class HoldProbability:
         samples: N.
         holding: how many held.
         worst_tension_N: largest tension among those that held, N (None: none held).
-        tensions_N: the tension of every sample (inf where it did not hold physically).
+        tensions_N: the tension of every sample (NaN where it did not hold physically:
+            :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N`).
     """
 
     probability: float

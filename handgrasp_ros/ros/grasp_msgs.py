@@ -14,13 +14,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3, WrenchStamped
 from std_msgs.msg import Header
 
-from handgrasp_ros.grasp import GraspResult
-from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.grasp import GraspResult, verdict
+from handgrasp_ros.grasp.result_row import result_fields
+from handgrasp_ros.grasp.verdict import ReasonCode
 
-LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
+#: The verdict's levels (:func:`handgrasp_ros.grasp.verdict.level`) as DiagnosticStatus levels.
+LEVELS = {verdict.OK: DiagnosticStatus.OK, verdict.WARN: DiagnosticStatus.WARN, verdict.ERROR: DiagnosticStatus.ERROR}
 STATUS_NAME = "handgrasp_ros: grasp"
-#: ``reason_code`` of the verdict for an object overlapping the open hand.
-OVERLAP_REASON_CODE = "object_overlaps_hand"
 
 
 @dataclass(frozen=True)
@@ -32,16 +33,14 @@ class ResultOutputs:
             N / N m, palm frame, about the object centroid.
         net: (6,) their sum.
         forces: (3,) force per contact, N (the markers' arrows).
-        tension_N: least total cable tension, N; NaN when the grasp cannot hold.
-        required_tension_N: least total cable tension of the forces that balance gravity,
-            N, even over the wearer's limit; NaN when no such forces exist.
+        tension_N: least total cable tension, N; NaN when the grasp cannot hold
+            (``GraspResult.cable_tension_N``; the verdict carries ``required_cable_tension_N``).
     """
 
     wrenches: dict[str, np.ndarray]
     net: np.ndarray
     forces: list[np.ndarray]
     tension_N: float
-    required_tension_N: float
 
 
 def result_outputs(result: GraspResult, wrenches: Mapping[str, np.ndarray], fingers: Sequence[str]) -> ResultOutputs:
@@ -52,25 +51,22 @@ def result_outputs(result: GraspResult, wrenches: Mapping[str, np.ndarray], fing
     ``/grasp/cable_tension`` is the least total tension (within the limit).
     It cannot hold (``holds = false``: no contact, gravity not resistible, tension over the
     limit, solver failure): every wrench (net included) is zero, the hand holds nothing, and
-    the tension is NaN; the verdict says why (``reason_code``) and carries the tension the
-    balancing forces would need, when they exist, as ``required_cable_tension_N``. The tension
+    the tension is NaN (:data:`handgrasp_ros.grasp.verdict.CANNOT_HOLD_N`,
+    ``result.cable_tension_N``); the verdict says why (``reason_code``) and carries the tension
+    the balancing forces would need, when they exist, as ``required_cable_tension_N``. The tension
     is the only result topic that can carry a non-finite value.
 
     ``wrenches``: finger -> (6,) wrench of the analysis (missing fingers touch nothing).
     """
-    t = result.tension
-    required = float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else float("nan")
     names = list(fingers) + (["palm"] if "palm" in wrenches else [])
     if result.holds:
         out = {f: np.asarray(wrenches.get(f, np.zeros(6)), dtype=float) for f in names}
         forces = [np.asarray(cf.force_N, dtype=float) for cf in result.forces]
-        tension = required
     else:
         out = {f: np.zeros(6) for f in names}
         forces = [np.zeros(3) for _ in result.contacts]
-        tension = float("nan")
     net = np.sum(list(out.values()), axis=0) if out else np.zeros(6)
-    return ResultOutputs(out, net, forces, tension, required)
+    return ResultOutputs(out, net, forces, result.cable_tension_N)
 
 
 def wrench_msg(w: np.ndarray, header: Header) -> WrenchStamped:
@@ -92,49 +88,42 @@ def key_value(key: str, value) -> KeyValue:
     return KeyValue(key=key, value=text)
 
 
-def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float, solve_time_s: float,
-                outputs: ResultOutputs | None = None) -> DiagnosticArray:
+#: The verdict's key-values from :func:`~handgrasp_ros.grasp.result_row.result_fields`, in order
+#: (``object``, ``mass_kg``, ``solve_time_ms`` and the per-finger loads follow them).
+VERDICT_KEYS: tuple[str, ...] = (
+    "holds", "reason_code", "cone_decided", "solver", "pyramid_reason_code", "equilibrium", "force_closure",
+    "force_closure_margin", "epsilon", "contacts", "cable_tension_N", "required_cable_tension_N",
+    "cable_tension_ratio",
+)
+_PER_FINGER = ("normal_force_", "cable_tension_")
+
+
+def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float,
+                solve_time_s: float) -> DiagnosticArray:
     """The verdict: level OK (holds + force closure) / WARN (holds only) / ERROR, the reason, key-values.
 
-    ``cable_tension_N`` is the value of ``/grasp/cable_tension`` for the same stamp (NaN when
-    it cannot hold): the verdict is the stamped source of the tension."""
+    The key-values are the result's row (:func:`~handgrasp_ros.grasp.result_row.result_fields`,
+    NaN as ``nan``): ``cable_tension_N`` is the value of ``/grasp/cable_tension`` for the same
+    stamp (NaN when it cannot hold), so the verdict is the stamped source of the tension."""
     st = DiagnosticStatus(level=LEVELS[result.level], name=STATUS_NAME, message=result.reason, hardware_id=object_name)
-    t = result.tension
-    values = [
-        ("holds", bool(result.holds)),
-        ("reason_code", result.reason_code.value),
-        ("cone_decided", result.cone_decided),
-        ("solver", result.solver),
-        ("pyramid_reason_code", "" if result.pyramid_reason_code is None else result.pyramid_reason_code.value),
-        ("equilibrium", bool(result.equilibrium is not None and result.equilibrium.feasible)),
-        ("force_closure", bool(result.force_closure)),
-        ("force_closure_margin", float(result.force_closure_margin)),
-        ("epsilon", float("nan") if result.epsilon is None else float(result.epsilon)),
-        ("contacts", len(result.contacts)),
-        ("cable_tension_N", outputs.tension_N if outputs is not None else
-         (float("nan") if t is None else float(t.total_N))),
-        ("required_cable_tension_N", outputs.required_tension_N if outputs is not None else
-         (float("nan") if t is None else float(t.total_N))),
-        ("cable_tension_ratio", float("nan") if t is None else float(t.ratio)),
-        ("object", object_name),
-        ("mass_kg", float(mass)),
-        ("solve_time_ms", 1e3 * float(solve_time_s)),
-    ]
-    normal, tension = finger_loads(result)
-    values += [(f"normal_force_{f}_N", v) for f, v in normal.items()]
-    values += [(f"cable_tension_{f}_N", v) for f, v in tension.items()]
+    row = result_fields(result)
+    values = [(k, row[k]) for k in VERDICT_KEYS]
+    values += [("object", object_name), ("mass_kg", float(mass)), ("solve_time_ms", 1e3 * float(solve_time_s))]
+    values += [(k, v) for p in _PER_FINGER for k, v in row.items()
+               if k.startswith(p) and k.endswith("_N") and k not in VERDICT_KEYS]
     st.values = [key_value(k, v) for k, v in values]
     return DiagnosticArray(header=header, status=[st])
 
 
-def overlap_verdict_msg(header: Header, reason: str, contacts: int, depth_m: float, object_name: str,
-                        mass: float) -> DiagnosticArray:
-    """The ERROR verdict of an object that overlaps the open hand (``reason_code``
-    :data:`OVERLAP_REASON_CODE`): no forces were computed; ``overlap_depth_m`` is the deepest
-    contact's depth, m."""
-    st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason, hardware_id=object_name)
+def overlap_verdict_msg(header: Header, deep: Sequence[Contact], object_name: str, mass: float) -> DiagnosticArray:
+    """The ERROR verdict of an object that overlaps the open hand at the contacts ``deep``
+    (:func:`handgrasp_ros.grasp.verdict.overlapping`; ``reason_code`` ``object_overlaps_hand``):
+    no forces were computed; ``overlap_depth_m`` is the deepest contact's depth, m."""
+    code = ReasonCode.OBJECT_OVERLAPS_HAND
+    st = DiagnosticStatus(level=LEVELS[verdict.level(False, False, code)], name=STATUS_NAME,
+                          message=verdict.overlap_reason(deep), hardware_id=object_name)
     st.values = [key_value(k, v) for k, v in (
-        ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
-        ("force_closure", False), ("contacts", int(contacts)), ("overlap_depth_m", float(depth_m)),
+        ("holds", False), ("reason_code", code.value), ("equilibrium", False),
+        ("force_closure", False), ("contacts", len(deep)), ("overlap_depth_m", float(max(c.depth for c in deep))),
         ("object", object_name), ("mass_kg", float(mass)))]
     return DiagnosticArray(header=header, status=[st])

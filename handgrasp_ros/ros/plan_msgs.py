@@ -38,7 +38,7 @@ def _nan(v) -> float:
 
 
 def scores_msg(plan: GraspPlan) -> Float64MultiArray:
-    rows = [[_nan(c.tension_N if math.isfinite(c.tension_N) else None), _nan(c.tension_ratio),
+    rows = [[c.tension_N, _nan(c.tension_ratio),
              _nan(c.hold_probability), _nan(c.epsilon)] for c in plan.candidates]
     n, m = len(rows), len(SCORE_COLUMNS)
     msg = Float64MultiArray()

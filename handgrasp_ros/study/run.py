@@ -37,7 +37,9 @@ from pathlib import Path
 from typing import Any
 
 from handgrasp_ros.exceptions import HandgraspError, StudyError
-from handgrasp_ros.grasp.finger_wrenches import finger_loads
+from handgrasp_ros.grasp import verdict
+from handgrasp_ros.grasp.result_row import finite_or_none, result_fields
+from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.hand.variants import HandVariant
 from handgrasp_ros.planning.planner import PlanOptions
 from handgrasp_ros.resources import installed_versions
@@ -258,12 +260,13 @@ def worker_task(task: StudyTask) -> tuple[int, list[dict[str, Any]], int]:
     return run_task(task)
 
 
-def _fin(x: Any) -> float | None:
-    """A finite float, else None (null in the dataset)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
+#: Dataset columns read from :func:`~handgrasp_ros.grasp.result_row.result_fields` under the
+#: same name (the per-finger loads are read apart: every finger has its column).
+_RESULT_COLUMNS: frozenset[str] = frozenset((
+    "level", "holds", "reason_code", "reason", "cone_decided", "solver", "pyramid_reason_code", "equilibrium",
+    "force_closure", "force_closure_margin", "epsilon", "contacts", "cable_tension_N", "required_cable_tension_N",
+    "cable_tension_ratio",
+))
 
 
 def candidate_row(task: StudyTask, plan, rank: int, cand, kin) -> dict[str, Any]:
@@ -273,7 +276,6 @@ def candidate_row(task: StudyTask, plan, rank: int, cand, kin) -> dict[str, Any]
     v = task.variant
     ev = cand.evaluation
     r = None if ev is None else ev.result
-    t = None if r is None else r.tension
     rpy = rpy_from_matrix(cand.pose[:3, :3])
     row: dict[str, Any] = {
         "task": task.index, "variant": v.name, "scale": v.scale, "mu": float(task.settings.mu),
@@ -287,31 +289,21 @@ def candidate_row(task: StudyTask, plan, rank: int, cand, kin) -> dict[str, Any]
         "com_x_m": float(cand.position[0]), "com_y_m": float(cand.position[1]), "com_z_m": float(cand.position[2]),
         "admissible": bool(cand.admissible), "holds_in_limit": bool(cand.holds),
         "limit_N": float(task.settings.fatigue_free_fraction * task.settings.wearer_max_cable_force_N),
-        "hold_probability": _fin(cand.hold_probability), "worst_tension_N": _fin(cand.worst_tension_N),
+        "hold_probability": finite_or_none(cand.hold_probability), "worst_tension_N": finite_or_none(cand.worst_tension_N),
     }
     row.update({c: None for c in COLUMN_NAMES if c not in row})
     if ev is None or r is None:
-        row.update({"level": "ERROR", "holds": False, "reason_code": "error", "reason": "evaluation failed",
+        row.update({"level": verdict.ERROR, "holds": False, "reason_code": ReasonCode.EVALUATION_FAILED.value,
+                    "reason": verdict.EVALUATION_FAILED_REASON,
                     "contacts": 0, "equilibrium": False, "force_closure": False, "wrist_angle_in_range": False,
                     "contact_finger": [], "contact_link": [], "contact_point_m": [], "contact_normal": []})
         return row
-    feasible = t is not None and t.feasible and math.isfinite(t.total_N)
-    row.update({
-        "kind": ev.object.kind, "mass_kg": float(ev.object.mass), "level": r.level, "holds": bool(r.holds),
-        "reason_code": r.reason_code.value, "reason": r.reason, "cone_decided": r.cone_decided, "solver": r.solver,
-        "pyramid_reason_code": "" if r.pyramid_reason_code is None else r.pyramid_reason_code.value,
-        "equilibrium": bool(r.equilibrium is not None and r.equilibrium.feasible),
-        "force_closure": bool(r.force_closure), "force_closure_margin": _fin(r.force_closure_margin),
-        "epsilon": _fin(r.epsilon), "contacts": len(r.contacts),
-        # grasp_node's result_outputs: the tension topic is NaN unless it holds
-        "cable_tension_N": float(t.total_N) if feasible and r.holds else None,
-        "required_cable_tension_N": float(t.total_N) if feasible else None,
-        "cable_tension_ratio": None if t is None else _fin(t.ratio),
-    })
-    normal, _ = finger_loads(r)  # the verdict's normal_force_<finger>_N
+    fields = result_fields(r)  # the verdict's fields; NaN (not computed, cannot hold) as null
+    row.update({"kind": ev.object.kind, "mass_kg": float(ev.object.mass)})
+    row.update({k: finite_or_none(v) if isinstance(v, float) else v for k, v in fields.items() if k in _RESULT_COLUMNS})
     for f in FINGERS:
-        row[f"normal_force_{f}_N"] = _fin(normal.get(f))
-        row[f"cable_tension_{f}_N"] = _fin(t.tensions_N.get(f)) if t is not None and t.feasible else None
+        row[f"normal_force_{f}_N"] = finite_or_none(fields.get(f"normal_force_{f}_N"))
+        row[f"cable_tension_{f}_N"] = finite_or_none(fields.get(f"cable_tension_{f}_N"))
         fr = ev.closure.results.get(f)
         row[f"s_contact_{f}"] = None if fr is None or fr.s_contact is None else float(fr.s_contact)
     touching = {c.finger for c in r.contacts}

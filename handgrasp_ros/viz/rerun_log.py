@@ -534,9 +534,9 @@ class GraspRecorder:
                       "contacts": len(result.contacts), "reason_code": result.reason_code.value}
             if result.epsilon is not None:
                 values["epsilon"] = f"{result.epsilon:.4g}"
-            if result.total_tension_N is not None:
-                values["cable_tension_N"] = f"{result.total_tension_N:.4g}"
-                self.log_scalars(None, cable_tension=result.total_tension_N)
+            if result.tension is not None:
+                values["cable_tension_N"] = f"{result.tension.total_N:.4g}"
+                self.log_scalars(None, cable_tension=result.tension.total_N)
             self.log_verdict(None, result.level, result.reason, values)
 
     # ------------------------------------------------------------------ scalars

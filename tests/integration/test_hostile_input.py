@@ -20,9 +20,9 @@ from std_msgs.msg import Float64
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.resources import node_parameters
 from handgrasp_ros.ros.contact_cloud import CONTACT_DTYPE, array_to_cloud, cloud_to_array, contacts_to_array
-from handgrasp_ros.ros.grasp_msgs import OVERLAP_REASON_CODE
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
 from handgrasp_ros.ros.output_check import non_finite_fields
 
@@ -89,7 +89,7 @@ class Pipeline:
         def net():
             return next((w for w in self.listener.get(topics.WRENCH_NET) if w.header.stamp == stamp), None)
 
-        if _values(verdict).get("reason_code") == OVERLAP_REASON_CODE:
+        if _values(verdict).get("reason_code") == ReasonCode.OBJECT_OVERLAPS_HAND.value:
             time.sleep(0.2)
             return net()
         while (w := net()) is None:
@@ -219,7 +219,7 @@ def test_object_overlapping_the_open_hand_gets_a_verdict_and_no_wrench(pipe, lis
     deadline = time.monotonic() + 20
     while True:
         v, net, stamp = pipe.answer()
-        if _values(v).get("reason_code") == OVERLAP_REASON_CODE:
+        if _values(v).get("reason_code") == ReasonCode.OBJECT_OVERLAPS_HAND.value:
             break
         assert time.monotonic() < deadline, v.status[0].message
     assert v.status[0].level == DiagnosticStatus.ERROR and "overlaps the open hand" in v.status[0].message
