@@ -241,3 +241,60 @@ def test_the_demo_has_no_list_of_nodes_of_its_own(repo):
     assert "read_launch_file()" in src
     for name in ("cable_node", "kinematics_node"):
         assert f'"{name}"' not in src
+
+
+def test_ranges_are_in_the_descriptor_and_the_prose_says_the_rest():
+    """``ros2 param describe`` / rqt_reconfigure read the range from floating_point_range /
+    integer_range; additional_constraints keeps only what a ROS range cannot say."""
+    from handgrasp_ros.nodes.parameters import FATIGUE_FREE_FRACTION
+
+    mu = MU.descriptor()
+    assert [(r.from_value, r.to_value, r.step) for r in mu.floating_point_range] == [(0.0, 10.0, 0.0)]
+    assert not mu.integer_range and mu.additional_constraints == "finite"
+    facets = CONE_FACETS.descriptor()
+    assert [(r.from_value, r.to_value) for r in facets.integer_range] == [(3, 1024)] and not facets.floating_point_range
+    assert facets.additional_constraints == ""
+    ff = FATIGUE_FREE_FRACTION.descriptor()  # (0, 1]: the range is [0, 1], the open end is prose
+    assert [(r.from_value, r.to_value) for r in ff.floating_point_range] == [(0.0, 1.0)]
+    assert ff.additional_constraints == "in (0, 1]; finite"
+    g = GRAVITY_DIRECTION.descriptor()  # a vector: ROS ranges are for scalars
+    assert not g.floating_point_range and g.additional_constraints == "3 elements; non-zero; finite"
+    rate = Param("rate_hz", 100.0, "", low=0.0, low_open=True).descriptor()  # one bound only
+    assert not rate.floating_point_range and rate.additional_constraints == "in (0, inf]; finite"
+
+
+def test_a_node_shows_the_range_and_refuses_with_its_own_reason():
+    """rclpy checks a descriptor's range before the node's callback, in its own words; the
+    node's rule still answers first, and a start-up value out of range stops it with our line."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from handgrasp_ros.nodes.parameters import FATIGUE_FREE_FRACTION, ParameterSet
+
+    ctx = rclpy.Context()
+    rclpy.init(args=["--ros-args", "-p", "mu:=0.3"], context=ctx)
+    try:
+        node = rclpy.create_node("parameter_range_test", context=ctx)
+        ps = ParameterSet(node, (MU, CONE_FACETS, FATIGUE_FREE_FRACTION))
+        d = node.describe_parameter("mu")
+        assert d.floating_point_range[0].to_value == 10.0 and d.type == Parameter.Type.DOUBLE.value
+        assert node.describe_parameter("cone_facets").integer_range[0].from_value == 3
+        for name, value, why in [("mu", 11.0, "parameter mu must be <= 10, got 11.0"),
+                                 ("mu", float("nan"), "parameter mu must be finite, got nan"),
+                                 ("cone_facets", 2, "parameter cone_facets must be >= 3, got 2"),
+                                 ("fatigue_free_fraction", 0.0, "parameter fatigue_free_fraction must be > 0, got 0.0")]:
+            r = node.set_parameters([Parameter(name, value=value)])[0]
+            assert not r.successful and r.reason == why, (name, r.reason)
+        assert ps["mu"] == 0.3 and ps["cone_facets"] == 8
+        r = node.set_parameters([Parameter("mu", value=10.0)])[0]
+        assert r.successful and ps["mu"] == 10.0
+        r = node.set_parameters([Parameter("mu", value="high")])[0]  # a wrong type: rclpy's reason
+        assert not r.successful and "type" in r.reason.lower() and ps["mu"] == 10.0
+        node.destroy_node()
+        node = rclpy.create_node("parameter_range_test2", context=ctx,
+                                 parameter_overrides=[Parameter("cone_facets", value=2000)])
+        with pytest.raises(ParameterError, match=r"^parameter cone_facets must be <= 1024, got 2000$"):
+            ParameterSet(node, (CONE_FACETS,))
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -3,9 +3,11 @@
 Every node of the suite lists its parameters as :class:`Param` descriptors and hands them to
 a :class:`ParameterSet`, which
 
-* declares them (type from the default; the description, the range or the choices and, for a
-  read-only parameter, why, are in the ROS ``ParameterDescriptor``, so ``ros2 param describe``
-  shows them);
+* declares them (type from the default; the description, the choices and, for a read-only
+  parameter, why, are in the ROS ``ParameterDescriptor``; a number's range is its
+  ``floating_point_range`` / ``integer_range``, the prose ``additional_constraints`` says only
+  what those cannot: an open or a missing bound, a vector's rule, finite), so
+  ``ros2 param describe`` and rqt_reconfigure show them;
 * checks the start-up values (a params file, ``-p name:=value``): a bad one stops the node
   with one line naming the parameter and the reason (:class:`ParameterError`, exit code 2);
 * at run time (``ros2 param set``, the SetParameters services) refuses a bad value with
@@ -27,7 +29,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
 from rclpy.parameter import Parameter
 
@@ -74,9 +76,12 @@ class Param:
 
     @property
     def constraints(self) -> str:
-        """The rule a value must follow, in words (also ``additional_constraints`` in the descriptor)."""
+        """The rule a value must follow, in words."""
+        return "; ".join(self._rules(with_range=True))
+
+    def _rules(self, with_range: bool) -> list[str]:
         parts = []
-        if self.low is not None or self.high is not None:
+        if with_range and (self.low is not None or self.high is not None):
             lo = "(" if self.low_open else "["
             hi = ")" if self.high_open else "]"
             a = "-inf" if self.low is None else f"{self.low:g}"
@@ -90,16 +95,41 @@ class Param:
             parts.append("non-zero")
         if isinstance(self.default, float) or self._is_float_vector:
             parts.append("finite")
-        return "; ".join(parts)
+        return parts
 
     @property
     def _is_float_vector(self) -> bool:
         return isinstance(self.default, (list, tuple)) and all(isinstance(x, float) for x in self.default) \
             and len(self.default) > 0
 
+    @property
+    def ros_range(self) -> FloatingPointRange | IntegerRange | None:
+        """The descriptor's range: a scalar number with both bounds (ROS ranges are inclusive
+        and finite, and apply to scalars only; an open bound stays a bound, the prose says it
+        is open)."""
+        if self.low is None or self.high is None or isinstance(self.default, bool):
+            return None
+        if isinstance(self.default, int):
+            return IntegerRange(from_value=math.ceil(self.low), to_value=math.floor(self.high), step=0)
+        if isinstance(self.default, float):
+            return FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)
+        return None
+
     def descriptor(self) -> ParameterDescriptor:
+        """The ROS descriptor: the description; the range as ``floating_point_range`` /
+        ``integer_range`` (``ros2 param describe`` prints it, rqt_reconfigure makes it a
+        slider); ``additional_constraints`` says what a range cannot (an open bound, one bound
+        only, a vector's elements, choices, length, non-zero, finite)."""
         text = self.description + (f" (read-only: {self.read_only})" if self.read_only else "")
-        return ParameterDescriptor(name=self.name, description=text, additional_constraints=self.constraints)
+        r = self.ros_range
+        exact = r is not None and not (self.low_open or self.high_open)
+        d = ParameterDescriptor(name=self.name, description=text,
+                                additional_constraints="; ".join(self._rules(with_range=not exact)))
+        if isinstance(r, FloatingPointRange):
+            d.floating_point_range = [r]
+        elif isinstance(r, IntegerRange):
+            d.integer_range = [r]
+        return d
 
     def check(self, value: Any) -> None:
         """Raise :class:`ParameterError` when ``value`` breaks this parameter's rule."""
@@ -152,21 +182,32 @@ class ParameterSet:
         self.params: dict[str, Param] = {}
         self._handlers: list[tuple[frozenset[str], Prepare]] = []
         self._internal = False
+        #: id of a stand-in parameter of :meth:`_pre_set` -> the reason its value was refused.
+        self._refused: dict[int, str] = {}
         for p in params:
             self.add(p)
+        node.add_pre_set_parameters_callback(self._pre_set)
         node.add_on_set_parameters_callback(self._on_set)
 
     def add(self, p: Param) -> None:
         """Declare ``p`` on the node and check its start-up value."""
         if p.name in self.params:
             return
+        # Declared without its range first: rclpy would refuse an out-of-range start-up value
+        # with its own words; the range is added once our check has passed the value.
+        descriptor = p.descriptor()
+        plain = ParameterDescriptor(name=p.name, description=descriptor.description,
+                                    additional_constraints=descriptor.additional_constraints)
         try:
-            self._node.declare_parameter(p.name, p.default, p.descriptor())
+            self._node.declare_parameter(p.name, p.default, plain)
         except InvalidParameterTypeException as e:
             kind = type(p.default).__name__ if not isinstance(p.default, list) else "list of floats"
             raise ParameterError(f"parameter {p.name} must be a {kind} (write floats as 0.0, not 0): {e}") from None
         self.params[p.name] = p
         p.check(self.value(p.name))
+        if descriptor.floating_point_range or descriptor.integer_range:
+            descriptor.type = self._node.describe_parameter(p.name).type  # the declared type
+            self._node.set_descriptor(p.name, descriptor)
 
     def value(self, name: str) -> Any:
         try:
@@ -197,7 +238,31 @@ class ParameterSet:
         finally:
             self._internal = False
 
+    def _pre_set(self, parameters: Sequence[Parameter]) -> list[Parameter]:
+        """Check every number against our rule before rclpy checks it against the descriptor's
+        range: a refused one is replaced by its current value (which is in range) and
+        :meth:`_on_set` refuses the change with our reason (rclpy's own would be
+        "out of range Min: ..."; a NaN is "not finite" here)."""
+        self._refused = {}
+        out = []
+        for p in parameters:
+            spec = self.params.get(p.name)
+            ranged = spec is not None and spec.ros_range is not None and not (spec.read_only and not self._internal)
+            # (a value of the wrong type passes through: rclpy refuses it with the types)
+            if ranged and p.type_.value == self._node.describe_parameter(p.name).type:
+                try:
+                    spec.check(_plain(p.value))
+                except ParameterError as e:
+                    p = Parameter(p.name, p.type_, self.value(p.name))
+                    self._refused[id(p)] = str(e)
+            out.append(p)
+        return out
+
     def _on_set(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        refused, self._refused = self._refused, {}
+        reason = next((refused[id(p)] for p in parameters if id(p) in refused), None)
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
         changes: dict[str, Any] = {}
         for p in parameters:
             spec = self.params.get(p.name)
