@@ -52,3 +52,8 @@ class StudyError(HandgraspError):
 
 class SimulationError(HandgraspError):
     """A grasp that cannot be simulated (a link or object kind the simulator does not model, a bad option)."""
+
+
+class SettingsError(GraspInputError):
+    """A grasp setting (friction, contact model, cone, gravity, cable limit, fold) out of its
+    range: names the field, option or parameter (:mod:`handgrasp_ros.settings`)."""

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from handgrasp_ros.cli import evaluate as evaluate_cli
 from handgrasp_ros.exceptions import HandgraspError
+from handgrasp_ros.settings import from_args
 
 
 def build_parser():
@@ -37,7 +38,7 @@ def build_parser():
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        evaluate_cli._check(args)
+        settings = from_args(args)
         if args.pull is not None and not (args.pull >= 0 and args.pull < float("inf")):
             raise HandgraspError(f"--pull must be finite and >= 0 N, got {args.pull}")
         if not args.hold_time > 0:
@@ -51,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         kin = HandKinematics(load_hand_config(args.hand_config))
         obj = load_object(evaluate_cli.object_spec(args), base_dir=Path.cwd())
-        evaluation = evaluate_grasp(kin, obj, evaluate_cli.settings_from_args(args))
+        evaluation = evaluate_grasp(kin, obj, settings)
         protocol = Protocol(hold_s=args.hold_time, record_hz=60.0 if args.record else 0.0)
         pull, sim = simulate_evaluation(kin, evaluation, args.pull, args.transmission, protocol)
         if args.record:

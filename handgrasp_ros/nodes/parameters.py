@@ -3,9 +3,11 @@
 Every node of the suite lists its parameters as :class:`Param` descriptors and hands them to
 a :class:`ParameterSet`, which
 
-* declares them (type from the default; the description, the range or the choices and, for a
-  read-only parameter, why, are in the ROS ``ParameterDescriptor``, so ``ros2 param describe``
-  shows them);
+* declares them (type from the default; the description, the choices and, for a read-only
+  parameter, why, are in the ROS ``ParameterDescriptor``; a number's range is its
+  ``floating_point_range`` / ``integer_range``, the prose ``additional_constraints`` says only
+  what those cannot: an open or a missing bound, a vector's rule, finite), so
+  ``ros2 param describe`` and rqt_reconfigure show them;
 * checks the start-up values (a params file, ``-p name:=value``): a bad one stops the node
   with one line naming the parameter and the reason (:class:`ParameterError`, exit code 2);
 * at run time (``ros2 param set``, the SetParameters services) refuses a bad value with
@@ -27,11 +29,12 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
 from rclpy.parameter import Parameter
 
 from handgrasp_ros.exceptions import ConfigError, HandgraspError
+from handgrasp_ros.settings import SPECS, parameter_choices, parameter_default
 
 Prepare = Callable[[dict[str, Any], set[str]], Callable[[], None] | None]
 
@@ -73,9 +76,12 @@ class Param:
 
     @property
     def constraints(self) -> str:
-        """The rule a value must follow, in words (also ``additional_constraints`` in the descriptor)."""
+        """The rule a value must follow, in words."""
+        return "; ".join(self._rules(with_range=True))
+
+    def _rules(self, with_range: bool) -> list[str]:
         parts = []
-        if self.low is not None or self.high is not None:
+        if with_range and (self.low is not None or self.high is not None):
             lo = "(" if self.low_open else "["
             hi = ")" if self.high_open else "]"
             a = "-inf" if self.low is None else f"{self.low:g}"
@@ -89,16 +95,41 @@ class Param:
             parts.append("non-zero")
         if isinstance(self.default, float) or self._is_float_vector:
             parts.append("finite")
-        return "; ".join(parts)
+        return parts
 
     @property
     def _is_float_vector(self) -> bool:
         return isinstance(self.default, (list, tuple)) and all(isinstance(x, float) for x in self.default) \
             and len(self.default) > 0
 
+    @property
+    def ros_range(self) -> FloatingPointRange | IntegerRange | None:
+        """The descriptor's range: a scalar number with both bounds (ROS ranges are inclusive
+        and finite, and apply to scalars only; an open bound stays a bound, the prose says it
+        is open)."""
+        if self.low is None or self.high is None or isinstance(self.default, bool):
+            return None
+        if isinstance(self.default, int):
+            return IntegerRange(from_value=math.ceil(self.low), to_value=math.floor(self.high), step=0)
+        if isinstance(self.default, float):
+            return FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)
+        return None
+
     def descriptor(self) -> ParameterDescriptor:
+        """The ROS descriptor: the description; the range as ``floating_point_range`` /
+        ``integer_range`` (``ros2 param describe`` prints it, rqt_reconfigure makes it a
+        slider); ``additional_constraints`` says what a range cannot (an open bound, one bound
+        only, a vector's elements, choices, length, non-zero, finite)."""
         text = self.description + (f" (read-only: {self.read_only})" if self.read_only else "")
-        return ParameterDescriptor(name=self.name, description=text, additional_constraints=self.constraints)
+        r = self.ros_range
+        exact = r is not None and not (self.low_open or self.high_open)
+        d = ParameterDescriptor(name=self.name, description=text,
+                                additional_constraints="; ".join(self._rules(with_range=not exact)))
+        if isinstance(r, FloatingPointRange):
+            d.floating_point_range = [r]
+        elif isinstance(r, IntegerRange):
+            d.integer_range = [r]
+        return d
 
     def check(self, value: Any) -> None:
         """Raise :class:`ParameterError` when ``value`` breaks this parameter's rule."""
@@ -151,21 +182,32 @@ class ParameterSet:
         self.params: dict[str, Param] = {}
         self._handlers: list[tuple[frozenset[str], Prepare]] = []
         self._internal = False
+        #: id of a stand-in parameter of :meth:`_pre_set` -> the reason its value was refused.
+        self._refused: dict[int, str] = {}
         for p in params:
             self.add(p)
+        node.add_pre_set_parameters_callback(self._pre_set)
         node.add_on_set_parameters_callback(self._on_set)
 
     def add(self, p: Param) -> None:
         """Declare ``p`` on the node and check its start-up value."""
         if p.name in self.params:
             return
+        # Declared without its range first: rclpy would refuse an out-of-range start-up value
+        # with its own words; the range is added once our check has passed the value.
+        descriptor = p.descriptor()
+        plain = ParameterDescriptor(name=p.name, description=descriptor.description,
+                                    additional_constraints=descriptor.additional_constraints)
         try:
-            self._node.declare_parameter(p.name, p.default, p.descriptor())
+            self._node.declare_parameter(p.name, p.default, plain)
         except InvalidParameterTypeException as e:
             kind = type(p.default).__name__ if not isinstance(p.default, list) else "list of floats"
             raise ParameterError(f"parameter {p.name} must be a {kind} (write floats as 0.0, not 0): {e}") from None
         self.params[p.name] = p
         p.check(self.value(p.name))
+        if descriptor.floating_point_range or descriptor.integer_range:
+            descriptor.type = self._node.describe_parameter(p.name).type  # the declared type
+            self._node.set_descriptor(p.name, descriptor)
 
     def value(self, name: str) -> Any:
         try:
@@ -196,7 +238,31 @@ class ParameterSet:
         finally:
             self._internal = False
 
+    def _pre_set(self, parameters: Sequence[Parameter]) -> list[Parameter]:
+        """Check every number against our rule before rclpy checks it against the descriptor's
+        range: a refused one is replaced by its current value (which is in range) and
+        :meth:`_on_set` refuses the change with our reason (rclpy's own would be
+        "out of range Min: ..."; a NaN is "not finite" here)."""
+        self._refused = {}
+        out = []
+        for p in parameters:
+            spec = self.params.get(p.name)
+            ranged = spec is not None and spec.ros_range is not None and not (spec.read_only and not self._internal)
+            # (a value of the wrong type passes through: rclpy refuses it with the types)
+            if ranged and p.type_.value == self._node.describe_parameter(p.name).type:
+                try:
+                    spec.check(_plain(p.value))
+                except ParameterError as e:
+                    p = Parameter(p.name, p.type_, self.value(p.name))
+                    self._refused[id(p)] = str(e)
+            out.append(p)
+        return out
+
     def _on_set(self, parameters: Sequence[Parameter]) -> SetParametersResult:
+        refused, self._refused = self._refused, {}
+        reason = next((refused[id(p)] for p in parameters if id(p) in refused), None)
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
         changes: dict[str, Any] = {}
         for p in parameters:
             spec = self.params.get(p.name)
@@ -241,21 +307,28 @@ HAND_CONFIG_READ_ONLY = "the hand model (URDF, kinematics) is built at start-up:
 
 HAND_CONFIG = Param("hand_config", "", "path of the hand config YAML; empty: the package's config/raptor_hand.yaml",
                     read_only=HAND_CONFIG_READ_ONLY)
-MU = Param("mu", 0.5, "Coulomb friction coefficient at every contact (dimensionless)", low=0.0, high=10.0)
-CONE_FACETS = Param("cone_facets", 8, "facets of the inscribed friction pyramid", low=3, high=64)
-CONTACT_MODELS = ("frictionless", "hard_finger", "soft_finger")
-CONTACT_MODEL = Param("contact_model", "hard_finger", "contact model of every contact", choices=CONTACT_MODELS)
-GRAVITY_DIRECTION = Param("gravity_direction", [0.0, -1.0, 0.0],
-                          "direction of gravity in the palm frame (normalised; magnitude 9.80665 m/s^2)",
-                          length=3, nonzero=True)
-# = handgrasp_ros.contacts.closure.MODES (a unit test keeps the two equal)
-MODES = ("any_link", "tip_first")
-MODE = Param("mode", "any_link", "first-contact rule: any link may touch first, or the fingertip link must (the "
-             "rule of Hwang 2025)", choices=MODES)
-WEARER_MAX_CABLE_FORCE = Param("wearer_max_cable_force_N", 200.0, "the wearer's maximum cable force, N", low=0.0,
-                               high=5000.0, low_open=True)
-FATIGUE_FREE_FRACTION = Param("fatigue_free_fraction", 0.2, "fraction of the maximum the wearer sustains without "
-                              "fatigue (limit = fraction x maximum)", low=0.0, high=1.0, low_open=True)
+
+
+def setting_param(name: str) -> Param:
+    """The node parameter of the grasp setting ``name`` (a field of
+    :class:`~handgrasp_ros.settings.GraspSettings`): its ROS name, default, description and
+    range or choices all come from :data:`handgrasp_ros.settings.SPECS`."""
+    spec = SPECS[name]
+    return Param(spec.param, parameter_default(name), spec.description, low=spec.low, high=spec.high,
+                 low_open=spec.low_open, high_open=spec.high_open, choices=parameter_choices(name),
+                 length=spec.length, nonzero=spec.length is not None)
+
+
+# The grasp settings the nodes share (grasp_node, grasp_planner_node; mode also contact_node).
+MU = setting_param("mu")
+CONE_FACETS = setting_param("cone_facets")
+CONTACT_MODEL = setting_param("model")
+CONE = setting_param("cone")
+GRAVITY_DIRECTION = setting_param("gravity_direction")
+EPSILON = setting_param("compute_epsilon")
+MODE = setting_param("mode")
+WEARER_MAX_CABLE_FORCE = setting_param("wearer_max_cable_force_N")
+FATIGUE_FREE_FRACTION = setting_param("fatigue_free_fraction")
 OBJECT_SOURCE = Param(
     "object_source", "/contact_node",
     "node whose object parameters this node follows (the one place to change the object at run time); "
