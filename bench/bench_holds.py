@@ -55,7 +55,7 @@ def _grasp_set(quick: bool, base: int) -> list[dict]:
     from handgrasp_ros.spatial import rpy_from_matrix
 
     kin = HandKinematics()
-    settings = GraspSettings(gravity_direction=GRAVITY)
+    settings = GraspSettings(gravity_direction=GRAVITY, stability="weak")  # the planner ranks on the weak verdict
     from handgrasp_ros.planning import PlanOptions
 
     rng = np.random.default_rng(base)
@@ -93,17 +93,17 @@ def _judge(g: dict) -> dict:
 
     kin = _judge.kin if hasattr(_judge, "kin") else HandKinematics()
     _judge.kin = kin
-    settings = GraspSettings(gravity_direction=GRAVITY)
+    settings = GraspSettings(gravity_direction=GRAVITY, stability="weak")
     obj = load_object(parse_object_string(g["object"], ycb_root=ycb_dir()))
     obj = obj.with_pose(pose_from_position_rpy(g["position"], g["rpy"]))
     ev = evaluate_grasp(kin, obj, settings)
     r = ev.result
     t0 = time.perf_counter()
-    hold = produced_holding(kin, ev)
+    hold = produced_holding(kin, ev.object, ev.angles, r, settings.with_(stability="produced"))
     produced_s = time.perf_counter() - t0
     out = dict(g, weak_holds=bool(r.holds), weak_code=r.reason_code.value,
                weak_pull_N=float(r.tension.total_N) if r.tension is not None and r.tension.feasible else None,
-               produced_holds=hold.holds, produced_code=hold.reason_code, least_pull_N=hold.least_pull_N,
+               produced_holds=hold.holds, produced_code=hold.reason_code.value, least_pull_N=hold.least_pull_N,
                most_pull_N=hold.most_pull_N, pull_N=hold.pull_N, produced_s=produced_s, contacts=len(r.contacts))
     sims = {}
     if r.holds and out["weak_pull_N"] is not None:

@@ -46,7 +46,7 @@ DEFAULT_POSES: tuple[tuple[tuple[float, float, float], tuple[float, float, float
 COLUMNS: tuple[str, ...] = (
     "job", "object", "kind", "seed", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "mass_kg",
     "level", "holds", "reason_code", "reason", "cone_decided", "solver", "pyramid_reason_code", "equilibrium", "force_closure", "force_closure_margin",
-    "epsilon", "num_contacts", "sigma_min", "cable_tension_N", "cable_tension_ratio",
+    "epsilon", "num_contacts", "sigma_min", "cable_tension_N", "cable_tension_ratio", "stability", "least_pull_N",
     *(f"s_contact_{f}" for f in FINGERS), *(f"normal_force_{f}_N" for f in FINGERS), "palm_contact",
     "error", "time_ms", "forces_ms", "exact_cone_ms",
 )
@@ -119,7 +119,7 @@ def random_polyhedron_jobs(seeds: Sequence[int], per_seed: int, rng_seed: int = 
 #: ``required_cable_tension_N``: a batch judges a pose also over the limit).
 _RESULT_COLUMNS: tuple[str, ...] = (
     "level", "holds", "reason_code", "reason", "cone_decided", "solver", "pyramid_reason_code", "equilibrium",
-    "force_closure", "force_closure_margin", "epsilon", "sigma_min", "cable_tension_ratio", "palm_contact",
+    "force_closure", "force_closure_margin", "epsilon", "sigma_min", "cable_tension_ratio", "palm_contact", "stability",
 )
 
 
@@ -134,6 +134,7 @@ def row_from_evaluation(ev: GraspEvaluation, spec: Mapping[str, Any], job: int =
     row.update({c: fields[c] for c in _RESULT_COLUMNS})
     row.update({
         "num_contacts": fields["contacts"], "cable_tension_N": fields["required_cable_tension_N"],
+        "least_pull_N": fields.get("least_pull_N", math.nan),
         "error": "", "time_ms": 1e3 * float(ev.timings_s.get("total", 0.0)),
         "forces_ms": 1e3 * float(r.timings_s.get("equilibrium", 0.0) + r.timings_s.get("tension", 0.0)),
         "exact_cone_ms": 1e3 * float(r.timings_s.get("exact_confirmation", 0.0)),

@@ -16,6 +16,7 @@ import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
+from handgrasp_ros.holding import judged_by_produced_forces
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.settings import DEFAULTS, GraspSettings
@@ -87,9 +88,13 @@ def cable_excursion_per_fold(kin: HandKinematics) -> dict[str, float]:
 
 def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[Contact], angles: np.ndarray,
                      settings: GraspSettings = DEFAULTS) -> GraspResult:
-    """Analyse contacts found at joint angles ``angles`` on ``obj`` (forces, tension, verdict)."""
+    """Analyse contacts found at joint angles ``angles`` on ``obj`` (forces, tension, verdict).
+
+    With ``settings.stability == "produced"`` the verdict is on the forces the hand produces at the
+    wearer's pull (:func:`handgrasp_ros.holding.judged_by_produced_forces`), the weak analysis kept
+    beside it."""
     omega = fold_angular_jacobians(kin, contacts, angles) if settings.model == "soft_finger" else None
-    return analyse_grasp(
+    result = analyse_grasp(
         contacts,
         obj.centroid_palm,
         obj.mass,
@@ -99,6 +104,11 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
         characteristic_length=obj.characteristic_length,
         omega_s=omega,
     )
+    if settings.stability == "produced":
+        t0 = time.perf_counter()
+        result = judged_by_produced_forces(kin, obj, angles, result, settings)
+        result.timings_s["produced"] = time.perf_counter() - t0
+    return result
 
 
 def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = DEFAULTS) -> GraspEvaluation:

@@ -13,81 +13,33 @@ core (no rclpy).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
 
 import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
-from handgrasp_ros.contacts.search import solver_for
-from handgrasp_ros.evaluation import GraspEvaluation, cable_excursion_per_fold, fold_jacobians
-from handgrasp_ros.grasp.produced import CompliantGrasp, ProducedForces, PullRange, pull_range
+from handgrasp_ros.grasp.analysis import GraspResult
+from handgrasp_ros.grasp.produced import CompliantGrasp, HoldingVerdict, ProducedForces, PullRange, pull_range
 from handgrasp_ros.grasp.transmission import finger_tensions, transmission_shares
-from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS
+from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
 from handgrasp_ros.kinematics.model import HandKinematics
+from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.settings import GraspSettings
 
-#: reason codes of this verdict (the weak verdict's where they mean the same)
-OK, NO_CONTACT, TOO_FEW_CONTACTS, TENSION_OVER_LIMIT = "ok", "no_contact", "too_few_contacts", "tension_over_limit"
-#: no pull up to the wearer's maximum makes the produced forces hold the object
-SLIPS_AT_EVERY_PULL = "slips_at_every_pull"
+#: The reason codes of this verdict (the weak verdict's where they mean the same).
+OK, NO_CONTACT, TOO_FEW_CONTACTS = ReasonCode.OK, ReasonCode.NO_CONTACT, ReasonCode.TOO_FEW_CONTACTS
+TENSION_OVER_LIMIT = ReasonCode.TENSION_OVER_LIMIT
+SLIPS_AT_EVERY_PULL, NARROW_PULL_RANGE = ReasonCode.SLIPS_AT_EVERY_PULL, ReasonCode.NARROW_PULL_RANGE
+
 #: The verdict holds only when the grasp also holds at this multiple of its least pull, and tells
 #: the wearer that pull: no one sets a cable force to better than a few tens of percent, and a
 #: grasp that holds only in a sliver of pulls is one the dynamic check drops (the agreement
 #: benchmark's tuning set: 8 of the 10 produced-force holds narrower than 1.5x dropped).
 PULL_MARGIN: float = 1.5
-#: holds somewhere, but not over [least pull, PULL_MARGIN x least pull]
-NARROW_PULL_RANGE = "narrow_pull_range"
 #: Links this close to the object (m) where the hand stopped are gap elements: the object may
 #: settle onto them (a cup rolls onto the thumb's proximal link as it is let go); half the
 #: displacement at which the object counts as moved away.
 NEAR_GAP_M: float = 0.005
-
-
-@dataclass(frozen=True)
-class HoldingVerdict:
-    """The verdict on the forces the hand produces.
-
-    Attributes:
-        holds: it holds at some pull up to the wearer's fatigue-free limit.
-        reason_code, reason: why (not).
-        transmission: how the pull was split; shares: each finger's fraction of it.
-        least_pull_N: the least wearer's pull at which it holds, N (None: none up to the maximum).
-        most_pull_N: the largest pull at which it still holds, N.
-        ejects_above: it stops holding above ``most_pull_N`` (below the wearer's maximum).
-        pull_N: the pull the wearer is told, :data:`PULL_MARGIN` x ``least_pull_N``, N (None when
-            it does not hold there).
-        limit_N: the wearer's fatigue-free limit, N.
-        tensions_N: per finger the cable tension at ``pull_N`` (or at the maximum), N.
-        forces: what the contacts do at that pull (:class:`ProducedForces`; at the least pull when
-            the range is too narrow, at the maximum when it holds nowhere).
-    """
-
-    holds: bool
-    reason_code: str
-    reason: str
-    transmission: str
-    shares: dict[str, float]
-    least_pull_N: float | None
-    most_pull_N: float | None
-    ejects_above: bool
-    pull_N: float | None
-    limit_N: float
-    tensions_N: dict[str, float]
-    forces: ProducedForces | None
-
-    def to_dict(self) -> dict:
-        """JSON-ready (the forces as lists)."""
-        f = self.forces
-        return {
-            "holds": self.holds, "reason_code": self.reason_code, "reason": self.reason,
-            "transmission": self.transmission, "shares": self.shares, "least_pull_N": self.least_pull_N,
-            "most_pull_N": self.most_pull_N, "ejects_above": self.ejects_above, "pull_N": self.pull_N,
-            "limit_N": self.limit_N,
-            "tensions_N": self.tensions_N,
-            "forces_N": None if f is None else [[float(v) for v in row] for row in f.forces],
-            "sliding_contacts": None if f is None else list(f.slipping),
-            "open_contacts": None if f is None else list(f.open_contacts),
-            "fingers_at_stop": None if f is None else list(f.at_limit),
-        }
 
 
 def fold_room(kin: HandKinematics, folds: dict[str, float]) -> dict[str, tuple[float, float]]:
@@ -102,12 +54,26 @@ def fold_room(kin: HandKinematics, folds: dict[str, float]) -> dict[str, tuple[f
     return out
 
 
-def near_links(kin: HandKinematics, evaluation: GraspEvaluation, margin: float = NEAR_GAP_M) -> list[tuple[Contact, float]]:
-    """The hand's links within ``margin`` (m) of the object where the hand stopped, other than
-    the grasp's contacts: per (link, object part) its nearest contact and its gap, m (>= 0)."""
-    scene = solver_for(kin).scene(evaluation.object)
-    scene.place_angles(dict(zip(kin.joint_names, (float(a) for a in evaluation.angles))))
-    touching = {(c.link, c.part) for c in evaluation.result.contacts}
+def folds_of(kin: HandKinematics, angles: np.ndarray) -> dict[str, float]:
+    """Per finger its fold ``s = theta_mcp / (dtheta_mcp/ds)`` at joint angles ``angles`` (rad, suite order)."""
+    theta = dict(zip(kin.joint_names, (float(a) for a in angles)))
+    return {f.name: theta[f.joint_names[0]] / float(f.joint_per_fold[0]) for f in kin.config.fingers}
+
+
+def transmission_of(kin: HandKinematics, settings: GraspSettings) -> str:
+    """The transmission ``settings`` ask for (``hand``: the hand config's)."""
+    return kin.config.transmission if settings.transmission == "hand" else settings.transmission
+
+
+def near_links(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, contacts: list[Contact] | tuple[Contact, ...],
+               margin: float = NEAR_GAP_M) -> list[tuple[Contact, float]]:
+    """The hand's links within ``margin`` (m) of ``obj`` at joint angles ``angles``, other than
+    the grasp's ``contacts``: per (link, object part) its nearest contact and its gap, m (>= 0)."""
+    from handgrasp_ros.contacts.search import solver_for  # coal: only where a grasp is judged this way
+
+    scene = solver_for(kin).scene(obj)
+    scene.place_angles(dict(zip(kin.joint_names, (float(a) for a in angles))))
+    touching = {(c.link, c.part) for c in contacts}
     out = []
     for link in scene.links:
         for c, sd in scene.link_gaps(link, margin):
@@ -116,52 +82,56 @@ def near_links(kin: HandKinematics, evaluation: GraspEvaluation, margin: float =
     return out
 
 
-def compliant_grasp(kin: HandKinematics, evaluation: GraspEvaluation) -> tuple[CompliantGrasp, list[Contact]]:
-    """The compliant system of ``evaluation``'s grasp: its contacts, and the links within
-    :data:`NEAR_GAP_M` of the object as gap elements; with every contact of it, in its order."""
-    contacts = list(evaluation.result.contacts)
-    near = near_links(kin, evaluation)
+def compliant_grasp(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, result: GraspResult,
+                    mu: float) -> tuple[CompliantGrasp, list[Contact]]:
+    """The compliant system of the grasp ``result`` analysed at ``angles``: its contacts, and the
+    links within :data:`NEAR_GAP_M` of the object as gap elements; with every contact of it, in its order."""
+    contacts = list(result.contacts)
+    near = near_links(kin, obj, angles, contacts)
     every = contacts + [c for c, _ in near]
-    grasp = CompliantGrasp(every, evaluation.object.centroid_palm, fold_jacobians(kin, every, evaluation.angles),
-                           cable_excursion_per_fold(kin), evaluation.result.w_ext, evaluation.settings.mu,
-                           fold_room(kin, evaluation.folds), gaps=[0.0] * len(contacts) + [g for _, g in near])
+    j_s = kin.fold_jacobians([c.link for c in every], [c.point for c in every], angles)
+    grasp = CompliantGrasp(every, obj.centroid_palm, j_s, {f.name: f.cable_excursion for f in kin.config.fingers},
+                           result.w_ext, mu, fold_room(kin, folds_of(kin, angles)),
+                           gaps=[0.0] * len(contacts) + [g for _, g in near])
     return grasp, every
 
 
-def forces_at_pull(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float,
-                   transmission: str | None = None) -> ProducedForces:
-    """The forces the hand produces on ``evaluation``'s grasp at one wearer's pull ``pull_N`` (N)
-    through the transmission (the hand config's unless given); ``holds`` says whether they hold it."""
-    least = evaluation.result.tension
-    shares = transmission_shares(kin.config, transmission or kin.config.transmission,
-                                 least.tensions_N if least is not None and least.feasible else {})
-    grasp, _ = compliant_grasp(kin, evaluation)
-    return grasp.forces_at(finger_tensions(shares, pull_N))
+def _shares(kin: HandKinematics, result: GraspResult, kind: str) -> dict[str, float]:
+    least = result.tension
+    return transmission_shares(kin.config, kind, least.tensions_N if least is not None and least.feasible else {})
 
 
-def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmission: str | None = None) -> HoldingVerdict:
-    """Judge ``evaluation``'s grasp by the forces the hand produces (module doc).
+def forces_at_pull(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, result: GraspResult,
+                   settings: GraspSettings, pull_N: float) -> ProducedForces:
+    """The forces the hand produces on the grasp ``result`` at one wearer's pull ``pull_N`` (N)
+    through ``settings``' transmission; ``holds`` says whether they hold it."""
+    grasp, _ = compliant_grasp(kin, obj, angles, result, settings.mu)
+    return grasp.forces_at(finger_tensions(_shares(kin, result, transmission_of(kin, settings)), pull_N))
 
-    ``transmission`` overrides the hand config's (``whippletree`` or ``independent``: the latter
-    splits the pull in the proportions of the least-tension solution)."""
-    r, s = evaluation.result, evaluation.settings
-    kind = transmission or kin.config.transmission
-    least = r.tension.tensions_N if r.tension is not None and r.tension.feasible else {}
-    shares = transmission_shares(kin.config, kind, least)
+
+def produced_holding(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, result: GraspResult,
+                     settings: GraspSettings) -> HoldingVerdict:
+    """Judge the grasp ``result`` (analysed at joint angles ``angles`` on ``obj``) by the forces
+    the hand produces (module doc), through ``settings``' transmission (``independent`` splits the
+    pull in the proportions of the least-tension solution)."""
+    r, s = result, settings
+    kind = transmission_of(kin, s)
+    shares = _shares(kin, r, kind)
     limit = s.fatigue_free_fraction * s.wearer_max_cable_force_N
     p_max = s.wearer_max_cable_force_N
     contacts = r.contacts
+    every: list[Contact] = list(contacts)
 
-    def verdict(holds: bool, code: str, reason: str, pr: PullRange | None = None, pull: float = p_max,
+    def verdict(holds: bool, code: ReasonCode, reason: str, pr: PullRange | None = None, pull: float = p_max,
                 forces: ProducedForces | None = None) -> HoldingVerdict:
         return HoldingVerdict(holds, code, reason, kind, shares, None if pr is None else pr.least_pull_N,
                               None if pr is None else pr.most_pull_N, bool(pr is not None and pr.ejects_above),
-                              pull if holds or code == TENSION_OVER_LIMIT else None, limit,
-                              finger_tensions(shares, pull), forces)
+                              pull if holds or code is TENSION_OVER_LIMIT else None, limit,
+                              finger_tensions(shares, pull), tuple(every), forces)
 
     if not contacts:
         return verdict(False, NO_CONTACT, "no contact between the hand and the object")
-    grasp, every = compliant_grasp(kin, evaluation)
+    grasp, every = compliant_grasp(kin, obj, angles, r, s.mu)
     pr = pull_range(grasp, shares, p_max)
     names = [c.link for c in every]
     if pr.least_pull_N is None:
@@ -189,3 +159,14 @@ def produced_holding(kin: HandKinematics, evaluation: GraspEvaluation, transmiss
         return verdict(True, TOO_FEW_CONTACTS, f"{span}, resting on one contact ({names[0]}); pull {pull:.2f} N",
                        pr, pull, at_pull)
     return verdict(True, OK, f"{span}; pull {pull:.2f} N ({kind}, {len(contacts)} contacts)", pr, pull, at_pull)
+
+
+def judged_by_produced_forces(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, result: GraspResult,
+                              settings: GraspSettings) -> GraspResult:
+    """``result`` (the weak analysis) with its verdict replaced by :func:`produced_holding`'s:
+    ``holds``, ``reason`` and ``reason_code`` are the produced-force verdict's, ``holding`` keeps
+    it whole (least pull, pull range, the pull the wearer is told, the forces) and
+    ``weak_reason_code`` what the weak verdict said."""
+    hv = produced_holding(kin, obj, angles, result, settings)
+    return dataclasses.replace(result, holds=hv.holds, reason=hv.reason, reason_code=hv.reason_code,
+                               stability="produced", holding=hv, weak_reason_code=result.reason_code)

@@ -34,6 +34,13 @@ CONTACT_MODELS: tuple[str, ...] = ("frictionless", "hard_finger", "soft_finger")
 CONES: tuple[str, ...] = ("pyramid", "exact")
 #: First-contact rules (= :data:`handgrasp_ros.contacts.closure.MODES`, a unit test keeps the two equal).
 MODES: tuple[str, ...] = ("any_link", "tip_first")
+#: What "holds" means (``stability``): ``produced``, the forces the hand's mechanism produces at
+#: the wearer's one pull hold the object (:mod:`handgrasp_ros.holding`); ``weak``, some forces
+#: inside the cones balance it with every finger's tension free (the suite's first verdict).
+STABILITIES: tuple[str, ...] = ("produced", "weak")
+#: How the wearer's pull reaches the fingers (``transmission``): ``hand``, as the hand config says
+#: (:attr:`handgrasp_ros.hand.config.HandConfig.transmission`), or one of its kinds.
+TRANSMISSION_CHOICES: tuple[str, ...] = ("hand", "whippletree", "independent")
 #: ``compute_epsilon`` as the ROS parameter ``epsilon`` names it.
 EPSILON_CHOICES: dict[str, bool | None] = {"auto": None, "always": True, "never": False}
 
@@ -117,6 +124,8 @@ class GraspSettings:
         cone: ``pyramid`` (the linearised cone; a "cannot hold" / "over the limit" is
             confirmed on the exact cone before it is reported) or ``exact`` (the exact
             Coulomb cone, SOCP, throughout); see ``grasp.analysis.analyse_grasp``.
+        stability: what "holds" means (:data:`STABILITIES`).
+        transmission: how the wearer's pull reaches the fingers (:data:`TRANSMISSION_CHOICES`).
 
     Raises :class:`~handgrasp_ros.exceptions.SettingsError` naming the first bad field.
     """
@@ -148,6 +157,14 @@ class GraspSettings:
     cone: str = _setting("pyramid", Spec(
         "friction cone of the force problems: the inscribed pyramid (every 'cannot hold' or 'over the limit' "
         "confirmed on the exact cone) or the exact Coulomb cone (SOCP) throughout", "--cone", "cone", choices=CONES))
+    stability: str = _setting("weak", Spec(
+        "what holds means: the forces the hand's mechanism produces at the wearer's one pull hold the object "
+        "(produced), or some cone forces balance it with every finger's tension free (weak)",
+        "--stability", "stability", choices=STABILITIES))
+    transmission: str = _setting("hand", Spec(
+        "how the wearer's pull reaches the fingers: as the hand config says (hand), fixed shares (whippletree) "
+        "or every finger's tension free (independent, a lower bound)", "--transmission", "transmission",
+        choices=TRANSMISSION_CHOICES))
 
     def __post_init__(self) -> None:
         for name, spec in SPECS.items():
@@ -249,5 +266,6 @@ def from_parameters(values: Mapping[str, Any]) -> GraspSettings:
 
 
 __all__ = ["CONES", "CONTACT_MODELS", "DEFAULTS", "EPSILON_CHOICES", "MODES", "PARAMETER_FIELDS", "SPECS",
+           "STABILITIES", "TRANSMISSION_CHOICES",
            "GraspSettings", "Spec", "add_arguments", "from_args", "from_parameters", "parameter_choices",
            "parameter_default"]

@@ -4,12 +4,13 @@ against the weak verdict it replaces and against the dynamic check."""
 import pytest
 
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
-from handgrasp_ros.holding import NARROW_PULL_RANGE, SLIPS_AT_EVERY_PULL, forces_at_pull, near_links, produced_holding
+from handgrasp_ros.holding import NARROW_PULL_RANGE, SLIPS_AT_EVERY_PULL, forces_at_pull, near_links
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object, parse_object_string, pose_from_position_rpy
 from handgrasp_ros.simulation.grasp_check import simulate_evaluation
 
-THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak")
+PRODUCED = THUMB_UP.with_(stability="produced")
 
 #: Grasps the weak verdict says hold (with < 0.3 N of cable) that drop in the dynamic check at every
 #: pull: the three reproducers of the "holds means holds" issue.
@@ -34,16 +35,23 @@ def kin():
     return HandKinematics()
 
 
-def _evaluate(kin, text, position, rpy):
+def _evaluate(kin, text, position, rpy, settings=PRODUCED):
     obj = load_object(parse_object_string(text)).with_pose(pose_from_position_rpy(position, rpy))
-    return evaluate_grasp(kin, obj, THUMB_UP)
+    return evaluate_grasp(kin, obj, settings)
+
+
+def _at(kin, ev, pull):
+    return forces_at_pull(kin, ev.object, ev.angles, ev.result, ev.settings, pull)
 
 
 @pytest.mark.parametrize("text, position, rpy", WEAK_ONLY, ids=["sphere", "polyhedron_7", "capsule"])
 def test_the_reproducers_no_longer_hold(kin, text, position, rpy):
+    weak = _evaluate(kin, text, position, rpy, THUMB_UP)
+    assert weak.result.holds and weak.result.tension.total_N < 0.3  # what the weak verdict said
     ev = _evaluate(kin, text, position, rpy)
-    assert ev.result.holds and ev.result.tension.total_N < 0.3  # what the weak verdict said
-    verdict = produced_holding(kin, ev)
+    verdict = ev.result.holding
+    assert not ev.result.holds and ev.result.reason_code is SLIPS_AT_EVERY_PULL and ev.result.stability == "produced"
+    assert ev.result.weak_reason_code.value == "ok" and ev.result.level == "ERROR"
     assert not verdict.holds and verdict.reason_code == SLIPS_AT_EVERY_PULL
     assert verdict.least_pull_N is None and "friction limit" in verdict.reason
     # and the dynamic check drops it at the wearer's maximum pull, through the same transmission
@@ -53,24 +61,26 @@ def test_the_reproducers_no_longer_hold(kin, text, position, rpy):
 
 def test_a_grasp_the_produced_forces_hold_is_held_in_simulation_at_the_pull_it_reports(kin):
     ev = _evaluate(kin, *HELD)
-    verdict = produced_holding(kin, ev)
-    assert verdict.holds and verdict.reason_code == "ok"
+    verdict = ev.result.holding
+    assert verdict.holds and verdict.reason_code == "ok" and ev.result.holds
+    # the wearer's pull is the verdict's cable tension; its per-finger tensions are the transmission's
+    assert ev.result.cable_tension_N == pytest.approx(verdict.pull_N)
     assert 0.5 < verdict.least_pull_N < 5.0
     assert verdict.most_pull_N > verdict.least_pull_N
     assert verdict.pull_N == pytest.approx(1.5 * verdict.least_pull_N)  # the pull the wearer is told
     assert sum(verdict.tensions_N.values()) == pytest.approx(verdict.pull_N)  # equal shares of one pull
     assert len(set(round(t, 12) for t in verdict.tensions_N.values())) == 1
-    pull, sim = simulate_evaluation(kin, ev, verdict.pull_N, "whippletree")
+    pull, sim = simulate_evaluation(kin, ev)  # at the pull the verdict reports
     assert sim.held and pull == pytest.approx(verdict.pull_N)
     # unpulled, nothing squeezes it; at twice its least pull it still holds
-    assert not forces_at_pull(kin, ev, 0.0).holds
-    assert forces_at_pull(kin, ev, 2.0 * verdict.least_pull_N).holds
+    assert not _at(kin, ev, 0.0).holds
+    assert _at(kin, ev, 2.0 * verdict.least_pull_N).holds
 
 
 def test_near_links_are_the_links_a_few_millimetres_from_the_object(kin):
-    ev = _evaluate(kin, "cylinder:radius=0.035,length=0.1", (0.045, 0.0, -0.06), (1.5708, 0.0, 0.0))
+    ev = _evaluate(kin, "cylinder:radius=0.035,length=0.1", (0.045, 0.0, -0.06), (1.5708, 0.0, 0.0), THUMB_UP)
     touching = {c.link for c in ev.result.contacts}
-    near = near_links(kin, ev)
+    near = near_links(kin, ev.object, ev.angles, ev.result.contacts)
     assert near and all(0.0 <= gap <= 0.005 for _, gap in near)
     assert not touching & {c.link for c, _ in near}
     # the cup's thumb proximal link is 0.3 mm away where the thumb stopped on it
@@ -79,11 +89,11 @@ def test_near_links_are_the_links_a_few_millimetres_from_the_object(kin):
 
 def test_a_grasp_that_holds_only_in_a_sliver_of_pulls_does_not_hold(kin):
     ev = _evaluate(kin, *SLIVER)
-    verdict = produced_holding(kin, ev)
+    verdict = ev.result.holding
     assert not verdict.holds and verdict.reason_code == NARROW_PULL_RANGE
     assert verdict.least_pull_N == pytest.approx(1.22, abs=0.05) and verdict.most_pull_N < 1.5 * verdict.least_pull_N
     assert verdict.pull_N is None and "1.5x its least pull" in verdict.reason
-    assert forces_at_pull(kin, ev, verdict.least_pull_N).holds
-    assert not forces_at_pull(kin, ev, 1.5 * verdict.least_pull_N).holds
+    assert _at(kin, ev, verdict.least_pull_N).holds
+    assert not _at(kin, ev, 1.5 * verdict.least_pull_N).holds
     for pull in (verdict.least_pull_N, 1.5 * verdict.least_pull_N):
         assert not simulate_evaluation(kin, ev, pull, "whippletree")[1].held

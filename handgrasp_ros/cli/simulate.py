@@ -28,8 +28,6 @@ def build_parser():
     p.prog = "handgrasp simulate"
     p.description = "Close the hand on an object and check in MuJoCo whether it holds."
     p.add_argument("--pull", type=float, help="the wearer's pull, N (default: the pull the suite reports)")
-    p.add_argument("--transmission", choices=("whippletree", "independent"),
-                   help="how the pull reaches the fingers (default: the hand config's)")
     p.add_argument("--hold-time", type=float, default=2.0, help="seconds the released object must stay (default 2)")
     p.add_argument("--record", type=Path, help="write a Rerun recording of the simulation to this .rrd file")
     return p
@@ -54,7 +52,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         obj = load_object(evaluate_cli.object_spec(args), base_dir=Path.cwd())
         evaluation = evaluate_grasp(kin, obj, settings)
         protocol = Protocol(hold_s=args.hold_time, record_hz=60.0 if args.record else 0.0)
-        pull, sim = simulate_evaluation(kin, evaluation, args.pull, args.transmission, protocol)
+        transmission = None if settings.transmission == "hand" else settings.transmission
+        pull, sim = simulate_evaluation(kin, evaluation, args.pull, transmission, protocol)
         if args.record:
             from handgrasp_ros.viz.simulation_log import record_simulation
 

@@ -21,6 +21,7 @@ from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, m
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
+from handgrasp_ros.grasp.produced import HoldingVerdict
 from handgrasp_ros.grasp.quality import ferrari_canny_epsilon, sigma_min, wrench_hull_volume
 from handgrasp_ros.grasp.verdict import CANNOT_HOLD_N, ReasonCode, decide
 from handgrasp_ros.grasp.verdict import level as verdict_level
@@ -71,6 +72,12 @@ class GraspResult:
             ``none`` without contacts).
         pyramid_reason_code: with ``cone="pyramid"``, the reason code the pyramid alone gave
             (differs from ``reason_code`` where the exact cone overturned it); None with ``exact``.
+        stability: what "holds" means for the verdict: ``weak`` (some cone forces balance the load,
+            every finger's tension free: :func:`analyse_grasp`'s own) or ``produced`` (the forces the
+            hand produces at the wearer's pull, :func:`handgrasp_ros.holding.judged_by_produced_forces`).
+        holding: with ``produced``, that verdict whole (least pull, pull range, the wearer's pull,
+            the forces); None with ``weak``.
+        weak_reason_code: with ``produced``, what the weak verdict said; None with ``weak``.
         timings_s: wall time per stage, s (keys: inputs, grasp_map, equilibrium,
             tension, force_closure, quality, total; exact_confirmation: the part of
             equilibrium + tension spent confirming a pyramid answer on the exact cone).
@@ -98,6 +105,9 @@ class GraspResult:
     cone_decided: str = "pyramid"
     solver: str = "none"
     pyramid_reason_code: ReasonCode | None = None
+    stability: str = "weak"
+    holding: HoldingVerdict | None = None
+    weak_reason_code: ReasonCode | None = None
 
     @property
     def level(self) -> str:
@@ -109,7 +119,11 @@ class GraspResult:
     def required_cable_tension_N(self) -> float:
         """Least total cable tension of the forces that balance gravity, N, even over the
         wearer's limit; :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N` (NaN) when no such
-        forces exist or cables were not analysed."""
+        forces exist or cables were not analysed. With ``stability: produced`` the wearer's pull
+        the verdict tells (``holding.pull_N``, also over the limit), NaN where none holds."""
+        if self.holding is not None:  # the wearer's pull the produced forces need, even over the limit
+            p = self.holding.pull_N
+            return CANNOT_HOLD_N if p is None else float(p)
         t = self.tension
         return float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else CANNOT_HOLD_N
 

@@ -70,12 +70,22 @@ def finger_normal_forces(contacts: Sequence[Contact], forces: Sequence[np.ndarra
 def finger_loads(result: GraspResult) -> tuple[dict[str, float], dict[str, float]]:
     """(normal force N per finger, cable tension N per finger) of a grasp analysis.
 
-    Normal forces: :func:`finger_normal_forces` of the min-norm contact forces (the verdict's
+    With ``stability: produced`` (``result.holding``): the normal forces the hand produces at the
+    wearer's pull (near links the object settled onto included) and the transmission's tensions.
+    Otherwise normal forces: :func:`finger_normal_forces` of the min-norm contact forces (the verdict's
     ``normal_force_<finger>_N``, the Rerun plots, the demo table, the batch rows); empty
     without forces. Tensions: the least-tension solution's ``T_i`` (``cable_tension_<finger>_N``),
     empty when cables were not analysed. Both are kept also when the grasp cannot hold (what
     the balancing forces would need, as ``required_cable_tension_N``).
     """
+    hv = getattr(result, "holding", None)
+    if hv is not None:  # stability produced: the forces the hand produces and its tensions
+        produced = hv.forces
+        normal = ({} if produced is None
+                  else finger_normal_forces(list(hv.contacts), [np.asarray(f) for f in produced.forces]))
+        touching = {c.finger for c in result.contacts}
+        normal = {f: v for f, v in normal.items() if v > 0.0 or f in touching}
+        return normal, {f: float(v) for f, v in hv.tensions_N.items()}
     forces = [cf.force_N for cf in result.forces]
     normal = finger_normal_forces(result.contacts, forces) if forces else {}
     t = result.tension

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.grasp.verdict import ReasonCode
 
 #: Tangential over normal contact stiffness (Mindlin: 2(1 - nu) / (2 - nu) ~ 0.8 for nu ~ 0.35).
 TANGENTIAL_STIFFNESS_RATIO: float = 0.8
@@ -329,3 +330,56 @@ def pull_range(grasp: CompliantGrasp, shares: Mapping[str, float], max_pull_N: f
     ejects = i1 < len(grid) - 1
     most = edge(float(grid[i1]), float(grid[i1 + 1])) if ejects else max_pull_N
     return PullRange(least, most, max_pull_N, at(least), ejects)
+
+
+@dataclass(frozen=True)
+class HoldingVerdict:
+    """The verdict on the forces the hand produces.
+
+    Attributes:
+        holds: it holds at the pull the wearer is told, within the fatigue-free limit.
+        reason_code, reason: why (not).
+        transmission: how the pull was split; shares: each finger's fraction of it.
+        least_pull_N: the least wearer's pull at which it holds, N (None: none up to the maximum).
+        most_pull_N: the largest pull at which it still holds, N.
+        ejects_above: it stops holding above ``most_pull_N`` (below the wearer's maximum).
+        pull_N: the pull the wearer is told, ``PULL_MARGIN`` (:mod:`handgrasp_ros.holding`) x
+            ``least_pull_N``, N (None when it does not hold there).
+        limit_N: the wearer's fatigue-free limit, N.
+        tensions_N: per finger the cable tension at ``pull_N`` (or at the maximum), N.
+        contacts: every contact of the compliant model: the grasp's, then the links near the
+            object that it may settle onto (``forces`` rows follow this order).
+        forces: what the contacts do at that pull (:class:`ProducedForces`; at the least pull when
+            the range is too narrow, at the maximum when it holds nowhere).
+    """
+
+    holds: bool
+    reason_code: ReasonCode
+    reason: str
+    transmission: str
+    shares: dict[str, float]
+    least_pull_N: float | None
+    most_pull_N: float | None
+    ejects_above: bool
+    pull_N: float | None
+    limit_N: float
+    tensions_N: dict[str, float]
+    contacts: tuple[Contact, ...]
+    forces: ProducedForces | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready (the forces as lists)."""
+        f = self.forces
+        return {
+            "holds": self.holds, "reason_code": self.reason_code.value, "reason": self.reason,
+            "transmission": self.transmission, "shares": self.shares, "least_pull_N": self.least_pull_N,
+            "most_pull_N": self.most_pull_N, "ejects_above": self.ejects_above, "pull_N": self.pull_N,
+            "limit_N": self.limit_N,
+            "tensions_N": self.tensions_N,
+            "contacts": [{"link": c.link, "finger": c.finger, "point": [float(v) for v in c.point],
+                          "normal": [float(v) for v in c.normal]} for c in self.contacts],
+            "forces_N": None if f is None else [[float(v) for v in row] for row in f.forces],
+            "sliding_contacts": None if f is None else list(f.slipping),
+            "open_contacts": None if f is None else list(f.open_contacts),
+            "fingers_at_stop": None if f is None else list(f.at_limit),
+        }

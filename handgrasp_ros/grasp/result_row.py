@@ -39,7 +39,9 @@ def result_fields(result: GraspResult) -> dict[str, Any]:
     ``force_closure``, ``force_closure_margin``, ``epsilon`` (NaN: not computed), ``contacts``,
     ``sigma_min``, ``cable_tension_N`` (N; NaN: cannot hold), ``required_cable_tension_N`` (N;
     NaN: no balancing forces), ``cable_tension_ratio`` (NaN: no least-tension solution),
-    ``palm_contact``, and per finger with a contact ``normal_force_<finger>_N`` (N,
+    ``palm_contact``, ``stability`` (``weak`` / ``produced``); with ``produced`` also
+    ``weak_reason_code``, ``transmission``, ``least_pull_N`` and ``most_pull_N`` (N, the pulls
+    over which the produced forces hold it; NaN: none) and ``ejects_above``; and per finger with a contact ``normal_force_<finger>_N`` (N,
     :func:`~handgrasp_ros.grasp.finger_wrenches.finger_loads`; ``palm`` too when it touches) and
     per finger with a cable ``cable_tension_<finger>_N`` (N).
     """
@@ -63,7 +65,17 @@ def result_fields(result: GraspResult) -> dict[str, Any]:
         "required_cable_tension_N": result.required_cable_tension_N,
         "cable_tension_ratio": math.nan if t is None else float(t.ratio),
         "palm_contact": any(c.finger == "palm" for c in result.contacts),
+        "stability": result.stability,
     }
+    hv = result.holding
+    if hv is not None:
+        d.update({
+            "weak_reason_code": "" if result.weak_reason_code is None else result.weak_reason_code.value,
+            "transmission": hv.transmission,
+            "least_pull_N": math.nan if hv.least_pull_N is None else float(hv.least_pull_N),
+            "most_pull_N": math.nan if hv.most_pull_N is None else float(hv.most_pull_N),
+            "ejects_above": bool(hv.ejects_above),
+        })
     normal, tension = finger_loads(result)
     d.update({f"normal_force_{f}_N": float(v) for f, v in normal.items()})
     d.update({f"cable_tension_{f}_N": float(v) for f, v in tension.items()})

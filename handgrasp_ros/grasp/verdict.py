@@ -25,6 +25,14 @@ verdict of such a cloud; the planner's inadmissible presentations). The other co
 (nothing holds because the object is wider than the open hand), ``BAD_INPUT`` a batch row whose
 object could not be loaded, ``EVALUATION_FAILED`` a plan candidate whose evaluation raised.
 
+With ``stability: produced`` (:mod:`handgrasp_ros.holding`) the verdict is on the forces the
+hand produces at the wearer's one pull: ``NO_CONTACT``, ``TOO_FEW_CONTACTS`` and
+``TENSION_OVER_LIMIT`` (the pull the wearer is told exceeds the limit) mean what they mean here;
+``SLIPS_AT_EVERY_PULL``: at no pull up to the wearer's maximum do the produced forces hold the
+object (the reason names the contacts at their friction limit and the fingers pushed to a stop);
+``NARROW_PULL_RANGE``: they hold it, but not also at 1.5x the least pull (no wearer keeps a pull
+that close to an edge).
+
 The level of a verdict (:func:`level`) is ``OK`` (holds, force closure), ``WARN`` (holds only)
 or ``ERROR`` (does not hold); a plan's candidate is ``OK`` only when it holds within the
 fatigue-free limit (:func:`plan_level`).
@@ -67,6 +75,8 @@ class ReasonCode(str, Enum):
     WIDER_THAN_APERTURE = "wider_than_aperture"
     BAD_INPUT = "bad_input"
     EVALUATION_FAILED = "error"
+    SLIPS_AT_EVERY_PULL = "slips_at_every_pull"
+    NARROW_PULL_RANGE = "narrow_pull_range"
 
 
 def _plural(n: int, word: str) -> str:

@@ -15,7 +15,7 @@ def tensions_for(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float
 
     Without ``pull_N``: ``independent`` uses the least-tension solution's tensions (their sum is
     the pull); ``whippletree`` the least pull at which the hand's produced forces hold
-    (``result.produced``) or, when none, the wearer's maximum. With ``pull_N`` the transmission's
+    (``result.holding``, with ``stability: produced``) or, when none, the wearer's maximum. With ``pull_N`` the transmission's
     shares split it (``independent``: in the least-tension solution's proportions).
     """
     result = evaluation.result
@@ -25,7 +25,7 @@ def tensions_for(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float
     if pull_N is None:
         if kind == "independent" and least:
             return float(sum(least.values())), {f: float(least.get(f, 0.0)) for f in kin.config.finger_names}
-        produced = getattr(result, "produced", None)
+        produced = result.holding
         pull_N = (produced.pull_N if produced is not None and produced.pull_N is not None
                   else evaluation.settings.wearer_max_cable_force_N)
     return float(pull_N), finger_tensions(shares, pull_N)
