@@ -4,7 +4,8 @@
 * scores: ``std_msgs/Float64MultiArray``, one row per candidate, columns :data:`SCORE_COLUMNS`
   (named in the layout's second dimension label, comma-separated); NaN where not computed;
 * verdicts: ``diagnostic_msgs/DiagnosticArray``, one status per candidate (name ``plan/<rank>``,
-  level OK when it holds in limit, else ERROR; message = its verdict reason) with key-values;
+  level :func:`~handgrasp_ros.grasp.verdict.plan_level`: OK when it holds in limit, else ERROR;
+  message = its verdict reason) with key-values;
 * the best candidate's stopped hand: ``sensor_msgs/JointState``.
 """
 
@@ -17,8 +18,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseArray, PoseStamped
 from std_msgs.msg import Float64MultiArray, Header, MultiArrayDimension
 
+from handgrasp_ros.grasp import verdict
 from handgrasp_ros.planning import GraspPlan
-from handgrasp_ros.ros.grasp_msgs import key_value
+from handgrasp_ros.ros.grasp_msgs import LEVELS, key_value
 from handgrasp_ros.ros.pose_msg import pose_msg
 
 #: Columns of /grasp/plan/scores.
@@ -52,8 +54,8 @@ def verdicts_msg(plan: GraspPlan, header: Header) -> DiagnosticArray:
     out = DiagnosticArray(header=header)
     for i, c in enumerate(plan.candidates):
         d = c.to_dict()
-        level = DiagnosticStatus.OK if c.holds else DiagnosticStatus.ERROR
-        st = DiagnosticStatus(level=level, name=f"plan/{i + 1}", message=d["reason"], hardware_id=plan.object_name)
+        st = DiagnosticStatus(level=LEVELS[verdict.plan_level(c.holds)], name=f"plan/{i + 1}", message=d["reason"],
+                              hardware_id=plan.object_name)
         values = {"rank": i + 1, "holds": c.holds, "admissible": c.admissible, "reason_code": d["reason_code"],
                   "cable_tension_N": _nan(d["cable_tension_N"]), "cable_tension_ratio": _nan(d["cable_tension_ratio"]),
                   "hold_probability": _nan(d["hold_probability"]), "worst_tension_N": _nan(d["worst_tension_N"]),
