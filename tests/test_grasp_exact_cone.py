@@ -24,19 +24,19 @@ from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp import analyse_grasp, grasp_map, gravity_wrench
 from handgrasp_ros.grasp.cable_tension import min_tension_forces, tension_rows
 from handgrasp_ros.grasp.contact_frame import contact_bases
-from handgrasp_ros.grasp.contact_model import HARD_FINGER, SOFT_FINGER, LinearCone
-from handgrasp_ros.grasp.equilibrium import block_diag_sparse, cone_rows, min_norm_forces_exact
-from handgrasp_ros.grasp.friction_cone import pyramid_facets
+from handgrasp_ros.grasp.contact_model import HARD_FINGER, SOFT_FINGER
+from handgrasp_ros.grasp.equilibrium import block_diag_sparse, cone_rows, min_norm_forces
+from handgrasp_ros.grasp.friction_cone import PyramidCone, pyramid_facets
 from handgrasp_ros.grasp.ldp import solve_qp
 from handgrasp_ros.objects.spec import load_object, parse_object_string
 
 M = 512
 
 
-def _pyramid(mu: float, m: int, circumscribed: bool) -> LinearCone:
+def _pyramid(mu: float, m: int, circumscribed: bool) -> PyramidCone:
     """Hard-finger pyramid rows; circumscribed: apothem mu (contains the exact cone)."""
     A = pyramid_facets(mu / math.cos(math.pi / m) if circumscribed else mu, m)
-    return LinearCone(A=np.vstack((A, [[-1.0, 0.0, 0.0]])), edges=np.zeros((3, 0)))
+    return PyramidCone(A=np.vstack((A, [[-1.0, 0.0, 0.0]])), edges=np.zeros((3, 0)))
 
 
 def _problem(seed: int, k: int = 4):
@@ -60,7 +60,7 @@ def test_exact_min_norm_between_inscribed_and_circumscribed_pyramids(mu):
     feasible = infeasible = 0
     for seed in range(60):
         _, G, B, w = _problem(300 + seed)
-        ex = min_norm_forces_exact(G, B, HARD_FINGER, mu, w)
+        ex = min_norm_forces(G, B, HARD_FINGER, HARD_FINGER.exact_cone(mu), w)
         inner = solve_qp(G, -w, cone_rows(_pyramid(mu, M, False), 4))
         outer = solve_qp(G, -w, cone_rows(_pyramid(mu, M, True), 4))
         if outer.status == "primal infeasible":
@@ -88,7 +88,7 @@ def test_exact_least_tension_between_the_pyramids():
         cs, G, B, w = _problem(400 + seed, 5)
         J = np.array([0.01 * c.normal for c in cs])
         fo = [c.finger for c in cs]
-        ex = min_tension_forces(G, B, HARD_FINGER, HARD_FINGER.cone(mu, 8), w, J, fo, dx, exact_mu=mu)
+        ex = min_tension_forces(G, B, HARD_FINGER, HARD_FINGER.exact_cone(mu), w, J, fo, dx)
         fingers = tuple(dict.fromkeys(fo))
         R = tension_rows(B, 3, J, fo, fingers, dx)
         c = R.sum(axis=0)

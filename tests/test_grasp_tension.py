@@ -3,7 +3,6 @@ import pytest
 from grasp_helpers import equator_contacts
 
 from handgrasp_ros.grasp import analyse_grasp
-from handgrasp_ros.grasp.cable_tension import finger_tensions
 
 DX = {"thumb": 0.02, "index": 0.02, "middle": 0.025}
 
@@ -23,10 +22,11 @@ def test_min_tension_not_above_min_norm_and_nonnegative():
     assert all(v >= -1e-9 for v in t.min_norm_tensions_N.values())
     assert t.total_N <= t.min_norm_total_N + 1e-9
     assert t.equilibrium.residual_N <= 1e-6
-    # finger_tensions on the min-norm forces reproduces the reported min-norm tensions
-    ft = finger_tensions(r.equilibrium.forces, _js(cs), [c.finger for c in cs], DX)
-    for f, v in ft.items():
-        assert v == np.float64(t.min_norm_tensions_N[f]) or abs(v - t.min_norm_tensions_N[f]) < 1e-12
+    # virtual work on the min-norm forces, T_i = sum_{c on i} j_s_c . f_c / dx_ds_i, gives the reported tensions
+    js = _js(cs)
+    for f in DX:
+        v = sum(float(js[i] @ r.equilibrium.forces[i]) for i, c in enumerate(cs) if c.finger == f) / DX[f]
+        assert abs(v - t.min_norm_tensions_N[f]) < 1e-12
     assert t.limit_N == 40.0
 
 

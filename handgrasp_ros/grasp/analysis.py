@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp.cable_tension import TensionResult, min_tension_forces
 from handgrasp_ros.grasp.contact_model import get_model
-from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces, min_norm_forces_exact
+from handgrasp_ros.grasp.equilibrium import EquilibriumResult, gravity_wrench, min_norm_forces
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.grasp.force_closure import force_closure_rank, primitive_wrenches
 from handgrasp_ros.grasp.grasp_map import grasp_map_and_bases
@@ -28,6 +29,8 @@ from handgrasp_ros.grasp.verdict import ReasonCode, decide
 NORMAL_TOL: float = 1e-3
 #: Friction cones the force problems can be solved on (``cone`` of :func:`analyse_grasp`).
 CONES: tuple[str, ...] = ("pyramid", "exact")
+
+Answer = TypeVar("Answer", EquilibriumResult, TensionResult)
 
 
 @dataclass(frozen=True)
@@ -228,6 +231,27 @@ def _contact_arrays_checked(contacts: Sequence[Contact]) -> tuple[np.ndarray, np
     return P, N / nn[:, None]
 
 
+def confirm_on_exact(answer: Answer, settled: bool, proved_infeasible: Callable[[Answer], bool],
+                     solve_exact: Callable[[], Answer]) -> tuple[Answer, Answer | None, float]:
+    """A pyramid answer confirmed on the exact cone: ``(answer, the pyramid answer it replaced or
+    None, seconds spent on the exact cone)``.
+
+    The pyramid is inscribed in the exact cone (``friction_cone``), so a ``settled`` answer (holds,
+    within the limit) stands. Any other is solved again on the exact cone (``solve_exact``), and the
+    exact answer replaces it when it is an answer (feasible, or proved infeasible) or when the
+    pyramid's own was no proof either (a solver failure); a pyramid proof of infeasibility stands
+    against an exact-cone solver failure.
+    """
+    if settled:
+        return answer, None, 0.0
+    t0 = time.perf_counter()
+    exact = solve_exact()
+    dt = time.perf_counter() - t0
+    if exact.feasible or proved_infeasible(exact) or not proved_infeasible(answer):
+        return exact, answer, dt
+    return answer, None, dt
+
+
 def analyse_grasp(
     contacts: Sequence[Contact],
     centroid,
@@ -323,41 +347,32 @@ def analyse_grasp(
                            reason=reason, reason_code=code, timings_s=timings, **common)
 
     lin = mdl.cone(mu, cone_facets)
+    exact = mdl.exact_cone(mu)
     G, B = grasp_map_and_bases(N, r, mdl.dim)
     t2 = time.perf_counter()
     timings["grasp_map"] = t2 - t1
 
-    # The pyramid is inscribed in the exact cone: a pyramid "holds" / "within the limit"
-    # holds on the exact cone too; only the other answers are confirmed there (exact_cone).
+    # frictionless contacts have no cone to linearise: nothing to confirm
     confirm = cone == "pyramid" and mdl.dim >= 3
-    exact_mu = float(mu)
-    cone_decided = "exact" if cone == "exact" else "pyramid"
-    eq = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext) if cone == "exact" else min_norm_forces(G, B, mdl, lin, w_ext)
-    t_exact = 0.0  # wall time of the exact-cone confirmations, s
-    eq_pyr = ten_pyr = None  # the pyramid answers an exact-cone answer replaced
-    if confirm and not eq.feasible:
-        tc = time.perf_counter()
-        eqx = min_norm_forces_exact(G, B, mdl, exact_mu, w_ext)
-        t_exact += time.perf_counter() - tc
-        if eqx.feasible or eqx.infeasible or not eq.infeasible:
-            eq_pyr, eq, cone_decided = eq, eqx, "exact"
+    eq = min_norm_forces(G, B, mdl, exact if cone == "exact" else lin, w_ext)
+    eq, eq_pyr, t_exact = confirm_on_exact(eq, not confirm or eq.feasible, lambda e: e.infeasible,
+                                           lambda: min_norm_forces(G, B, mdl, exact, w_ext))
     t3 = time.perf_counter()
     timings["equilibrium"] = t3 - t2
 
-    tension = None
+    tension = ten_pyr = None
     if j_s is not None and eq.feasible:
-        targs = dict(min_norm=eq, wearer_max_cable_force_N=wearer_max_cable_force_N,
-                     fatigue_free_fraction=fatigue_free_fraction, omega_s=omega_s)
-        fingers_of = [ct.finger for ct in contacts]
-        on_exact = cone == "exact" or eq.cone == "exact"
-        tension = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds,
-                                     exact_mu=exact_mu if on_exact else None, **targs)
-        if confirm and not on_exact and not (tension.feasible and tension.within_limit):
-            tc = time.perf_counter()
-            tx = min_tension_forces(G, B, mdl, lin, w_ext, j_s, fingers_of, dx_ds, exact_mu=exact_mu, **targs)
-            t_exact += time.perf_counter() - tc
-            if tx.feasible or tx.equilibrium.infeasible or not tension.equilibrium.infeasible:
-                ten_pyr, tension, cone_decided = tension, tx, "exact"
+        def tension_on(cn):
+            return min_tension_forces(G, B, mdl, cn, w_ext, j_s, [ct.finger for ct in contacts], dx_ds, min_norm=eq,
+                                      wearer_max_cable_force_N=wearer_max_cable_force_N,
+                                      fatigue_free_fraction=fatigue_free_fraction, omega_s=omega_s)
+
+        on_exact = eq.cone == "exact"
+        tension = tension_on(exact if on_exact else lin)
+        tension, ten_pyr, tx = confirm_on_exact(tension, not confirm or on_exact or tension.within_limit,
+                                                lambda t: t.equilibrium.infeasible, lambda: tension_on(exact))
+        t_exact += tx
+    cone_decided = "exact" if cone == "exact" or eq_pyr is not None or ten_pyr is not None else "pyramid"
     t4 = time.perf_counter()
     timings["tension"] = t4 - t3
     timings["exact_confirmation"] = t_exact

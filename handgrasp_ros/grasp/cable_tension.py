@@ -26,8 +26,8 @@ The objective is linear; the tiny regulariser ``delta = 1e-6 ||c|| / max(|F_ext|
 a unique solution and changes the total tension by a relative ~1e-6 at most.
 Solved exactly like the min-norm problem (``ldp.py``: equality elimination + LDP by
 NNLS), verified in numpy, with a fresh OSQP problem as the fallback and Clarabel
-deciding when neither gives a verified answer (``equilibrium``); with ``exact=True``
-the same problem is solved on the exact Coulomb cone (SOCP, ``exact_cone``).
+deciding when neither gives a verified answer (``equilibrium``); given the exact Coulomb
+cone (``friction_cone.ExactCone``), the same problem is solved on it (SOCP, ``conic``).
 """
 
 from __future__ import annotations
@@ -40,9 +40,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from handgrasp_ros.exceptions import GraspInputError
-from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
+from handgrasp_ros.grasp.conic import solve_conic
+from handgrasp_ros.grasp.contact_model import ContactModel
 from handgrasp_ros.grasp.equilibrium import EquilibriumResult, cone_rows, constraint_rows, forces_from_local
-from handgrasp_ros.grasp.exact_cone import solve_conic
+from handgrasp_ros.grasp.friction_cone import ExactCone, PyramidCone
 from handgrasp_ros.grasp.ldp import polish, solve_qp
 from handgrasp_ros.grasp.qp_cache import solve_osqp
 
@@ -101,35 +102,6 @@ def _check_inputs(j_s, finger_of_contact: Sequence[str], dx_ds: Mapping[str, flo
     return J, fingers
 
 
-def finger_tensions(
-    f: np.ndarray,
-    j_s: np.ndarray,
-    finger_of_contact: Sequence[str],
-    dx_ds: Mapping[str, float],
-    torsion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-) -> dict[str, float]:
-    """Cable tension per finger, ``T_i = sum_{c on i} (j_s_c . f_c + (w_s_c . n_c) m_n,c) / dx_ds_i`` (N).
-
-    Args:
-        f: (k, 3) palm-frame forces applied TO the object by each contact, N.
-        j_s: (k, 3) contact-point velocity per unit fold, palm frame, m.
-        finger_of_contact: (k,) finger name per contact (``palm`` = no cable).
-        dx_ds: cable excursion per unit fold per finger, m.
-        torsion: optional ``(w_s (k, 3) rad per unit fold, normals (k, 3), m_n (k,) N m)``.
-    """
-    J, fingers = _check_inputs(j_s, finger_of_contact, dx_ds)
-    F = np.asarray(f, dtype=float).reshape(J.shape)
-    tau = np.einsum("ki,ki->k", J, F)
-    if torsion is not None:
-        W, Nn, mn = (np.asarray(x, dtype=float) for x in torsion)
-        tau = tau + np.einsum("ki,ki->k", W.reshape(J.shape), Nn.reshape(J.shape)) * mn.reshape(-1)
-    out = {fi: 0.0 for fi in fingers}
-    for c, fi in enumerate(finger_of_contact):
-        if fi != PALM:
-            out[fi] += float(tau[c]) / float(dx_ds[fi])
-    return out
-
-
 def tension_rows(bases: np.ndarray, d: int, J: np.ndarray, finger_of_contact: Sequence[str],
                  fingers: tuple[str, ...], dx_ds: Mapping[str, float],
                  omega_s: np.ndarray | None = None) -> np.ndarray:
@@ -162,7 +134,7 @@ def min_tension_forces(
     G: np.ndarray,
     bases: np.ndarray,
     model: ContactModel,
-    cone: LinearCone,
+    cone: PyramidCone | ExactCone,
     w_ext: np.ndarray,
     j_s: np.ndarray,
     finger_of_contact: Sequence[str],
@@ -172,12 +144,12 @@ def min_tension_forces(
     wearer_max_cable_force_N: float = 200.0,
     fatigue_free_fraction: float = 0.2,
     omega_s: np.ndarray | None = None,
-    exact_mu: float | None = None,
 ) -> TensionResult:
     """Least-total-tension forces holding the object, and the tensions (see module doc).
 
     Args:
-        G, bases, model, cone: as for :func:`~handgrasp_ros.grasp.equilibrium.min_norm_forces`.
+        G, bases, model, cone: as for :func:`~handgrasp_ros.grasp.equilibrium.min_norm_forces` (the
+            exact cone: the SOCP by Clarabel).
         w_ext: (6,) external wrench, palm frame, about the reference.
         j_s: (k, 3) contact velocity per unit fold, palm frame, m.
         finger_of_contact: finger per contact; ``palm`` contacts carry no cable.
@@ -187,8 +159,6 @@ def min_tension_forces(
         fatigue_free_fraction: fraction of it sustainable without fatigue (0, 1].
         omega_s: (k, 3) angular velocity of each contact's link per unit fold, rad, palm
             frame: the soft-finger torsion's share of the fold balance (module doc).
-        exact_mu: solve on the exact Coulomb cone of this friction coefficient (SOCP by
-            Clarabel) instead of the pyramid ``cone``.
     """
     if not (np.isfinite(wearer_max_cable_force_N) and wearer_max_cable_force_N > 0):
         raise GraspInputError(f"wearer_max_cable_force_N must be > 0 N, got {wearer_max_cable_force_N}")
@@ -212,15 +182,15 @@ def min_tension_forces(
         Tx = R @ e.f
         return bool(nf and Tx.min() < -1e-9 * max(1.0, float(np.abs(Tx).max())))
 
-    if exact_mu is not None:
-        sol = solve_conic(G, w, d, float(exact_mu), model.gamma, R=R, c=c, delta=delta)
-        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True,
-                               exact=(float(exact_mu), model.gamma), solver="clarabel", cone="exact")
+    if isinstance(cone, ExactCone):
+        sol = solve_conic(G, w, cone, R=R, c=c, delta=delta)
+        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone,
+                               solver="clarabel")
         if eq.feasible and pushes(eq):  # T >= -1e-7 relative is Clarabel's accuracy
             Tx = R @ eq.f
             if Tx.min() < -1e-7 * max(1.0, float(np.abs(Tx).max())):
                 eq = forces_from_local(eq.f, bases, d, w, G, f"solved, but a cable pushes (T = {Tx.min():.3g} N)",
-                                       eq.iterations, eq.solve_time_s, False, solver="clarabel", cone="exact")
+                                       eq.iterations, eq.solve_time_s, False, cone, solver="clarabel")
         return _result(eq, R, fingers, min_norm, wearer_max_cable_force_N, fatigue_free_fraction, delta)
 
     Hc = cone_rows(cone, k)
@@ -229,14 +199,14 @@ def min_tension_forces(
     eq = None
 
     def verified(x, solver="nnls", status="solved", iters=ex.active, t=ex.solve_time_s):
-        e = forces_from_local(x, bases, d, w, G, status, iters, t, True, cone.A, solver=solver)
+        e = forces_from_local(x, bases, d, w, G, status, iters, t, True, cone, solver=solver)
         if not e.feasible or pushes(e):
             return None
         return e
 
     if ex.status == "primal infeasible":
         eq = forces_from_local(np.full(k * d, np.nan), bases, d, w, G, "primal infeasible", ex.active,
-                               ex.solve_time_s, True)
+                               ex.solve_time_s, True, cone)
     elif ex.status == "solved":
         eq = verified(ex.x)
         if eq is None:  # round-off amplified by 1/delta: project onto the active rows
@@ -249,14 +219,14 @@ def min_tension_forces(
         if sol.status == "solved":
             eq = verified(sol.x, "osqp", sol.status, sol.iterations, sol.solve_time_s)
     if eq is None:  # NNLS and OSQP gave no verified answer: the interior-point method decides
-        sol = _clarabel_tension(G, cone, d, w, R, c, delta, model)
-        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+        sol = solve_conic(G, w, cone, R=R, c=c, delta=delta)
+        eq = forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone,
                                solver="clarabel")
         if eq.feasible and pushes(eq):
             Tx = R @ eq.f
             if Tx.min() < -1e-7 * max(1.0, float(np.abs(Tx).max())):
                 eq = forces_from_local(eq.f, bases, d, w, G, f"solved, but a cable pushes (T = {Tx.min():.3g} N)",
-                                       eq.iterations, eq.solve_time_s, False, solver="clarabel")
+                                       eq.iterations, eq.solve_time_s, False, cone, solver="clarabel")
     return _result(eq, R, fingers, min_norm, wearer_max_cable_force_N, fatigue_free_fraction, delta)
 
 
@@ -294,7 +264,3 @@ def _osqp_tension(G, cone, k, d, w, R, c, delta):
     # Scaled objective: (1/delta) c'f + 1/2 ||f||^2 has the same minimiser, P = I.
     return solve_osqp(np.ones(k * d), c / delta, A, l, u)
 
-
-def _clarabel_tension(G, cone, d, w, R, c, delta, model):
-    """The least-tension problem on the pyramid rows by Clarabel (the last resort)."""
-    return solve_conic(G, w, d, 0.0, model.gamma, pyramid_A=cone.A, R=R, c=c, delta=delta)

@@ -1,4 +1,4 @@
-"""Contact models: which wrenches a contact can transmit and their linearised cone.
+"""Contact models: which wrenches a contact can transmit and their friction cones (``friction_cone``).
 
 Local coordinates of one contact's force ``f_i`` (d components):
 
@@ -11,8 +11,9 @@ Local coordinates of one contact's force ``f_i`` (d components):
   decoupled soft-finger model), ``gamma`` the torsional coefficient in METRES
   (default 0.005 m, about mu x a 1 cm contact patch radius).
 
-Every model also carries ``f_n >= 0`` explicitly (redundant with the pyramid for
-m >= 3, but it makes the frictionless and mu = 0 cases the same code path).
+The cones themselves (the pyramid's rows and edges, the exact cone's rows, the checks)
+are in ``friction_cone``; :meth:`ContactModel.cone` and :meth:`ContactModel.exact_cone`
+give a model's.
 """
 
 from __future__ import annotations
@@ -23,24 +24,10 @@ from functools import lru_cache
 import numpy as np
 
 from handgrasp_ros.exceptions import GraspInputError
-from handgrasp_ros.grasp.friction_cone import pyramid_edges, pyramid_facets
+from handgrasp_ros.grasp.friction_cone import ExactCone, PyramidCone
 
 #: Default torsional friction coefficient of the soft-finger model, m.
 DEFAULT_TORSION_GAMMA_M: float = 0.005
-
-
-@dataclass(frozen=True)
-class LinearCone:
-    """A linearised contact cone in local coordinates (d components).
-
-    Attributes:
-        A: (rows, d) inequalities ``A f_i <= 0`` (the last row is ``-f_n <= 0``).
-        edges: (d, E) primitive force directions (unit normal component); the cone
-            is their non-negative span.
-    """
-
-    A: np.ndarray
-    edges: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -69,37 +56,23 @@ class ContactModel:
         """
         return contact_blocks(self, B[None], np.asarray(r, float)[None])[0]
 
-    def cone(self, mu: float, m: int = 8) -> LinearCone:
-        """The linearised cone of this model for friction coefficient ``mu``, m facets.
+    def cone(self, mu: float, m: int = 8) -> PyramidCone:
+        """The inscribed m-facet pyramid of this model for friction coefficient ``mu``.
 
         Cached per (model, mu, m): the arrays are shared and read-only.
         """
         if not (isinstance(mu, (int, float)) and isinstance(m, int)):
-            return self._cone(mu, m)
+            return PyramidCone.of(self.dim, mu, m, self.gamma)
         return _cached_cone(self, float(mu), m)
 
-    def _cone(self, mu: float, m: int = 8) -> LinearCone:
-        if self.name == "frictionless":
-            return LinearCone(A=np.array([[-1.0]]), edges=np.array([[1.0]]))
-        facets = pyramid_facets(mu, m)
-        edges = pyramid_edges(mu, m)
-        normal_row = np.array([[-1.0, 0.0, 0.0]])
-        if self.name == "hard_finger":
-            return LinearCone(A=np.vstack((facets, normal_row)), edges=edges)
-        g = self.gamma
-        A = np.vstack(
-            (
-                np.column_stack((facets, np.zeros(m))),
-                [[-g, 0.0, 0.0, 1.0], [-g, 0.0, 0.0, -1.0], [-1.0, 0.0, 0.0, 0.0]],
-            )
-        )
-        E = np.hstack((np.vstack((edges, np.full(m, g))), np.vstack((edges, np.full(m, -g)))))
-        return LinearCone(A=A, edges=E)
+    def exact_cone(self, mu: float) -> ExactCone:
+        """The exact Coulomb cone of this model for friction coefficient ``mu``."""
+        return ExactCone(self.dim, float(mu), float(self.gamma))
 
 
 @lru_cache(maxsize=256)
-def _cached_cone(model: ContactModel, mu: float, m: int) -> LinearCone:
-    cone = model._cone(mu, m)
+def _cached_cone(model: ContactModel, mu: float, m: int) -> PyramidCone:
+    cone = PyramidCone.of(model.dim, mu, m, model.gamma)
     cone.A.setflags(write=False)
     cone.edges.setflags(write=False)
     return cone

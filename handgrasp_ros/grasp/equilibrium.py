@@ -14,13 +14,13 @@ Solved exactly (equality elimination + least-distance programming by NNLS, see
 verified in numpy (residual <= RESIDUAL_TOL_N, cone rows); should that check fail,
 OSQP is solved as a fallback (set up afresh: no warm start from an earlier grasp, see
 qp_cache), and should OSQP not give a verified solution either, Clarabel's
-interior-point method decides (``exact_cone.solve_conic`` on the pyramid rows). Each of
+interior-point method decides (``conic.solve_conic`` on the pyramid rows). Each of
 the three is stateless, so a grasp's answer never depends on what was solved before it
 (issue 19). ``EquilibriumResult.solver`` says which one decided. An infeasible grasp is
 a result (``feasible=False``, status ``primal infeasible``), never an exception.
 
-:func:`min_norm_forces_exact` solves the same problem on the exact Coulomb cone (an
-SOCP, ``exact_cone``).
+Given the exact Coulomb cone (``friction_cone.ExactCone``) instead of the pyramid,
+:func:`min_norm_forces` solves the same problem on it (an SOCP by Clarabel, ``conic``).
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from handgrasp_ros.exceptions import GraspInputError
-from handgrasp_ros.grasp.contact_model import ContactModel, LinearCone
-from handgrasp_ros.grasp.exact_cone import EXACT_CONE_TOL_REL, exact_cone_violation, solve_conic
+from handgrasp_ros.grasp.conic import solve_conic
+from handgrasp_ros.grasp.contact_model import ContactModel
+from handgrasp_ros.grasp.friction_cone import ExactCone, PyramidCone
 from handgrasp_ros.grasp.ldp import solve_qp
 from handgrasp_ros.grasp.qp_cache import solve_osqp
 
@@ -41,8 +42,6 @@ from handgrasp_ros.grasp.qp_cache import solve_osqp
 STANDARD_GRAVITY: float = 9.80665
 #: Largest equilibrium residual ||G f + w_ext|| (N, N m mixed) accepted as "solved".
 RESIDUAL_TOL_N: float = 1e-6
-#: Largest cone-row violation accepted, relative to the largest force component.
-CONE_TOL_REL: float = 1e-8
 
 
 def gravity_wrench(
@@ -126,7 +125,7 @@ class EquilibriumResult:
 _H_CACHE: dict = {}
 
 
-def cone_rows(cone: LinearCone, k: int) -> sp.csr_matrix:
+def cone_rows(cone: PyramidCone, k: int) -> sp.csr_matrix:
     """``blockdiag(A_cone)`` (k rows_cone, k d) as a sparse matrix built block by block
     (memory linear in k: no dense Kronecker product), cached per (cone, k); read-only."""
     key = (cone.A.tobytes(), cone.A.shape, k)
@@ -148,19 +147,18 @@ def block_diag_sparse(block: np.ndarray, k: int) -> sp.csr_matrix:
     return sp.csr_matrix((v.ravel(), (r.ravel(), c.ravel())), shape=(k * rows, k * d))
 
 
-def constraint_rows(G: np.ndarray, cone: LinearCone, k: int) -> sp.csc_matrix:
+def constraint_rows(G: np.ndarray, cone: PyramidCone, k: int) -> sp.csc_matrix:
     """Constraint matrix ``[G; blockdiag(A_cone)]`` of the OSQP problems, sparse (CSC)."""
     return sp.vstack((sp.csr_matrix(G), cone_rows(cone, k)), format="csc")
 
 
 def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarray, G: np.ndarray, status: str,
-                      iterations: int, solve_time_s: float, ok: bool,
-                      cone_A: np.ndarray | None = None, *, exact: tuple[float, float] | None = None,
-                      solver: str = "nnls", cone: str = "pyramid") -> EquilibriumResult:
+                      iterations: int, solve_time_s: float, ok: bool, cone: PyramidCone | ExactCone, *,
+                      solver: str = "nnls") -> EquilibriumResult:
     """Package a stacked local force vector into an :class:`EquilibriumResult`.
 
-    With ``cone_A`` the pyramid rows ``A_i f_i <= 0`` are verified; with ``exact = (mu,
-    gamma)`` the exact cone's rows (``exact_cone.exact_cone_violation``).
+    A solved answer is verified: the residual, and the rows of ``cone`` (the cone it was
+    solved on, whose name the result carries), to ``cone.tol_rel`` of the largest force component.
     """
     k = bases.shape[0]
     fl = f.reshape(k, d)
@@ -172,17 +170,11 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
     feasible = ok and status == "solved" and residual <= RESIDUAL_TOL_N
     if ok and status == "solved" and not feasible:
         status = f"solved, but residual {residual:.3g} exceeds {RESIDUAL_TOL_N:g}"
-    if feasible and cone_A is not None:
-        # cone rows A_i f_i <= 0, relative tolerance on the force scale
-        viol = float((fl @ cone_A.T).max())
-        if viol > CONE_TOL_REL * max(float(np.abs(fl).max()), 1e-12):
+    if feasible:
+        viol = cone.violation(fl)
+        if viol > cone.tol_rel * max(float(np.abs(fl).max()), 1e-12):
             feasible = False
-            status = f"solved, but a cone constraint is violated by {viol:.3g}"
-    if feasible and exact is not None:
-        viol = exact_cone_violation(fl, exact[0], exact[1])
-        if viol > EXACT_CONE_TOL_REL * max(float(np.abs(fl).max()), 1e-12):
-            feasible = False
-            status = f"solved, but the friction cone is violated by {viol:.3g}"
+            status = f"solved, but {cone.violated} {viol:.3g}"
     fn = fl[:, 0].copy()
     normal = bases[:, :, 0] * fn[:, None]
     if d >= 3:
@@ -193,7 +185,7 @@ def forces_from_local(f: np.ndarray, bases: np.ndarray, d: int, w_ext: np.ndarra
     return EquilibriumResult(
         feasible=feasible, status=status, iterations=iterations, solve_time_s=solve_time_s,
         residual_N=residual, f=f, f_local=fl, forces=normal + tangential, normal_forces=fn,
-        tangential_forces=tangential, torsion_moments=torsion, w_ext=w_ext, solver=solver, cone=cone,
+        tangential_forces=tangential, torsion_moments=torsion, w_ext=w_ext, solver=solver, cone=cone.name,
     )
 
 
@@ -201,51 +193,43 @@ def min_norm_forces(
     G: np.ndarray,
     bases: np.ndarray,
     model: ContactModel,
-    cone: LinearCone,
+    cone: PyramidCone | ExactCone,
     w_ext: np.ndarray,
-    cone_facets: int = 8,
 ) -> EquilibriumResult:
-    """Solve ``min ||f||^2 s.t. G f = -w_ext, A_i f_i <= 0`` (pyramid): NNLS, then OSQP, then Clarabel.
+    """Solve ``min ||f||^2 s.t. G f = -w_ext, f_i in cone``.
+
+    On the pyramid (``A_i f_i <= 0``): NNLS, then OSQP, then Clarabel; on the exact cone: the
+    SOCP by Clarabel.
 
     Args:
         G: (6, d k) grasp map.
         bases: (k, 3, 3) contact bases (palm frame), to express forces in the palm frame.
         model: the contact model (gives d).
-        cone: its linearised cone (same for every contact).
+        cone: its friction cone (same for every contact): ``model.cone(mu, m)`` or ``model.exact_cone(mu)``.
         w_ext: (6,) external wrench on the object, palm frame, about the reference.
-        cone_facets: facet count m (kept for callers; the cone carries it).
     """
     k = bases.shape[0]
     d = model.dim
     w = np.asarray(w_ext, dtype=float).reshape(6)
+    if isinstance(cone, ExactCone):
+        sol = solve_conic(G, w, cone)
+        return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone,
+                                 solver="clarabel")
     ex = solve_qp(G, -w, cone_rows(cone, k))
     if ex.status == "primal infeasible":
         return forces_from_local(np.full(k * d, np.nan), bases, d, w, G, "primal infeasible", ex.active,
-                                 ex.solve_time_s, True)
+                                 ex.solve_time_s, True, cone)
     if ex.status == "solved":
-        res = forces_from_local(ex.x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone.A)
+        res = forces_from_local(ex.x, bases, d, w, G, "solved", ex.active, ex.solve_time_s, True, cone)
         if res.feasible:
             return res
     res = _osqp_min_norm(G, bases, model, cone, w)
     if res.feasible:
         return res
     # NNLS and OSQP gave no verified answer (or disagree): the interior-point method decides
-    sol = solve_conic(G, w, d, 0.0, model.gamma, pyramid_A=cone.A)
-    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+    sol = solve_conic(G, w, cone)
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone,
                              solver="clarabel")
-
-
-def min_norm_forces_exact(G: np.ndarray, bases: np.ndarray, model: ContactModel, mu: float,
-                          w_ext: np.ndarray) -> EquilibriumResult:
-    """``min ||f||^2 s.t. G f = -w_ext`` on the exact Coulomb cone (SOCP by Clarabel, ``exact_cone``).
-
-    Args: as :func:`min_norm_forces`, with ``mu`` the friction coefficient instead of a pyramid.
-    """
-    d = model.dim
-    w = np.asarray(w_ext, dtype=float).reshape(6)
-    sol = solve_conic(G, w, d, mu, model.gamma)
-    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True,
-                             exact=(mu, model.gamma), solver="clarabel", cone="exact")
 
 
 def _osqp_min_norm(G, bases, model, cone, w) -> EquilibriumResult:
@@ -257,5 +241,5 @@ def _osqp_min_norm(G, bases, model, cone, w) -> EquilibriumResult:
     l = np.concatenate((-w, np.full(n_cone, -np.inf)))
     u = np.concatenate((-w, np.zeros(n_cone)))
     sol = solve_osqp(np.ones(k * d), np.zeros(k * d), A, l, u)
-    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone.A,
+    return forces_from_local(sol.x, bases, d, w, G, sol.status, sol.iterations, sol.solve_time_s, True, cone,
                              solver="osqp")

@@ -46,7 +46,7 @@ import math
 import numpy as np
 from scipy.optimize import linprog
 
-from handgrasp_ros.grasp.contact_model import LinearCone
+from handgrasp_ros.grasp.friction_cone import PyramidCone
 from handgrasp_ros.grasp.nnls import nnls
 
 #: t* above this (per primitive wrench, after row normalisation) counts as strictly positive.
@@ -58,7 +58,7 @@ CERT_TOL: float = 1e-12
 _EPS1E3: float = 1e3 * float(np.finfo(float).eps)
 
 
-def primitive_wrenches(G: np.ndarray, cone: LinearCone, k: int) -> np.ndarray:
+def primitive_wrenches(G: np.ndarray, cone: PyramidCone, k: int) -> np.ndarray:
     """Primitive contact wrenches W (6, k E): column (i, j) is ``G_i e_j``."""
     d, E = cone.edges.shape
     blocks = G.reshape(6, k, d).transpose(1, 0, 2)  # (k, 6, d)

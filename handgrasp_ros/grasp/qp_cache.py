@@ -40,7 +40,7 @@ OSQP_SETTINGS: dict = dict(
 #: One further attempt when the tight solve stops early (max iterations / inaccurate):
 #: looser ADMM termination, then polishing recovers the exact active-set solution; the
 #: caller verifies residual and cone constraints in numpy either way, and hands anything
-#: unverified to Clarabel (``exact_cone``).
+#: unverified to Clarabel (``conic``).
 OSQP_FALLBACK: dict = dict(eps_abs=1e-6, eps_rel=1e-6, max_iter=20000)
 _CLEAN = ("solved", "primal infeasible")
 

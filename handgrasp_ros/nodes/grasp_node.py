@@ -262,7 +262,7 @@ class GraspNode(Node):
         out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0),
                                                   outputs)))
         out.append((self.pub_markers, markers_msg(result.contacts, outputs.forces, self.settings.mu, header,
-                                                  self.force_scale)))
+                                                  self.force_scale, cone_facets=self.settings.cone_facets)))
         return out
 
     def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float) -> list[tuple]:

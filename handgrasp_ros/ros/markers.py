@@ -1,12 +1,12 @@
 """RViz markers of a grasp (``/grasp/markers``, visualization_msgs/MarkerArray), palm frame, m.
 
-Contacts (spheres), inward normals (arrows), friction cones (line lists, half-angle atan(mu)
-about the inward normal) and contact forces (arrows, ``force_scale_m_per_N`` m per N).
+Contacts (spheres), inward normals (arrows), friction cones (line lists: the m edges of the
+analysis' inscribed pyramid, ``friction_cone.drawn_edge_ends``) and contact forces (arrows,
+``force_scale_m_per_N`` m per N).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,6 +16,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp.contact_frame import contact_basis
+from handgrasp_ros.grasp.friction_cone import drawn_edge_ends
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
@@ -28,8 +29,13 @@ def _pt(p) -> Point:
 
 def markers_msg(contacts: Sequence[Contact], forces: Sequence[np.ndarray], mu: float, header: Header,
                 force_scale_m_per_N: float = 0.01, normal_length_m: float = 0.02, cone_height_m: float = 0.015,
-                cone_edges: int = 8) -> MarkerArray:
-    """Contacts (spheres), inward normals, friction cones (line lists) and forces (arrows, scaled)."""
+                cone_facets: int = 8) -> MarkerArray:
+    """Contacts (spheres), inward normals, friction cones (line lists) and forces (arrows, scaled).
+
+    ``cone_facets``: the pyramid's facets m (the analysis' ``cone_facets``); each cone is drawn as
+    its m edges from the contact point, ``cone_height_m`` high along the normal, opening away
+    from the object like the force arrows (which end at the contact point).
+    """
     out = MarkerArray()
     out.markers.append(Marker(header=header, ns="grasp", id=0, action=Marker.DELETEALL))
     pts = Marker(header=header, ns="contacts", id=0, type=Marker.SPHERE_LIST, action=Marker.ADD)
@@ -42,6 +48,8 @@ def markers_msg(contacts: Sequence[Contact], forces: Sequence[np.ndarray], mu: f
     cones.scale.x = 0.0005
     cones.color = _color(0.2, 0.6, 1.0, 0.8)
     cones.pose.orientation.w = 1.0
+    ends = drawn_edge_ends([c.point for c in contacts], np.array([contact_basis(c.normal) for c in contacts]),
+                           mu, cone_facets, cone_height_m, slant=False) if contacts else ()
     for k, (c, f) in enumerate(zip(contacts, forces)):
         p = np.asarray(c.point, dtype=float)
         n = np.asarray(c.normal, dtype=float)
@@ -57,12 +65,7 @@ def markers_msg(contacts: Sequence[Contact], forces: Sequence[np.ndarray], mu: f
         force.color = _color(0.9, 0.1, 0.1)
         force.pose.orientation.w = 1.0
         out.markers.append(force)
-        # Cone of half-angle atan(mu) about the inward normal, apex at the contact, opening outward.
-        B = contact_basis(n)
-        r = mu * cone_height_m
-        for j in range(cone_edges):
-            a = 2.0 * math.pi * j / cone_edges
-            edge = p - cone_height_m * B[:, 0] + r * (math.cos(a) * B[:, 1] + math.sin(a) * B[:, 2])
+        for edge in ends[k]:
             cones.points += [_pt(p), _pt(edge)]
     out.markers.append(cones)
     return out

@@ -210,7 +210,7 @@ def warm_up(variants: Sequence[HandVariant]) -> None:
     kernel). The engines call it before the first task: the local pool's workers, forked after
     it, inherit all of it, and a Ray actor runs it when it starts. Without it every worker paid
     ~0.1-0.15 s of imports and builds inside its first task, once per worker instead of once."""
-    import clarabel  # noqa: F401 - grasp.exact_cone's solver, imported there on first use
+    import clarabel  # noqa: F401 - grasp.conic's solver, imported there on first use
 
     import handgrasp_ros.planning  # noqa: F401
     from handgrasp_ros.contacts import solver_for

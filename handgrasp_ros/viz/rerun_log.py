@@ -294,7 +294,6 @@ class GraspRecorder:
         self._fold_to_mcp = np.array([f.fold_to_mcp for f in self._fingers])
         self._object_pose: np.ndarray | None = None
         self._object_centroid_palm: np.ndarray | None = None
-        self._cone_cache: dict[tuple[float, int], np.ndarray] = {}
         self._object_digest: bytes | None = None
         #: Object meshes sent (each distinct geometry once).
         self.objects_logged = 0
@@ -436,16 +435,6 @@ class GraspRecorder:
         return True
 
     # ------------------------------------------------------------------ grasp
-    def _cone_local(self, mu: float, m: int) -> np.ndarray:
-        key = (float(mu), int(m))
-        E = self._cone_cache.get(key)
-        if E is None:
-            th = 2.0 * np.pi * np.arange(m) / m
-            E = np.stack([np.ones(m), mu * np.cos(th), mu * np.sin(th)])  # (3, m), local (n, t1, t2)
-            E = E / np.linalg.norm(E, axis=0)
-            self._cone_cache[key] = E
-        return E
-
     def log_contacts(self, t: Any, points: np.ndarray, normals: np.ndarray, *, labels: Sequence[str] | None = None,
                      mu: float | None = None, cone_facets: int = 8) -> None:
         """Log contact points, inward normals and (when ``mu`` is given) friction cones (palm frame)."""
@@ -464,10 +453,9 @@ class GraspRecorder:
             segs = np.zeros((0, 2, 3))
             if len(P):
                 from handgrasp_ros.grasp.contact_frame import contact_bases
+                from handgrasp_ros.grasp.friction_cone import drawn_edge_ends
 
-                B = contact_bases(N)  # (k, 3, 3) columns n t1 t2
-                E = self._cone_local(mu, cone_facets)  # (3, m)
-                ends = P[:, None, :] - CONE_HEIGHT_M * np.einsum("kij,jm->kmi", B, E)  # (k, m, 3)
+                ends = drawn_edge_ends(P, contact_bases(N), mu, cone_facets, CONE_HEIGHT_M)  # (k, m, 3)
                 apex = np.broadcast_to(P[:, None, :], ends.shape)
                 edges = np.stack([apex, ends], axis=2)  # (k, m, 2, 3)
                 rim = np.stack([ends, np.roll(ends, -1, axis=1)], axis=2)  # (k, m, 2, 3)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -52,9 +53,13 @@ def _subscribe_outputs(listener):
     listener.subscribe(topics.MARKERS, MarkerArray)
 
 
+#: The pipeline test's cone facets (not the default 8: the markers must draw the configured pyramid).
+FACETS = 6
+
+
 def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, grasp_params):
     contact = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
-    grasp = start_node("grasp_node", params_file=repo / "config" / "handgrasp.yaml")
+    grasp = start_node("grasp_node", f"cone_facets:={FACETS}", params_file=repo / "config" / "handgrasp.yaml")
     procs = [contact, grasp]
     _subscribe_outputs(listener)
     # Every output matched before the first input: a verdict's companions (tension, wrenches) are
@@ -79,7 +84,7 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
     contacts = cloud_to_contacts(cloud, kin.link_names)
     settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"])
-    core = analyse_contacts(kin, obj, contacts, np.array(js.position), settings)
+    core = analyse_contacts(kin, obj, contacts, np.array(js.position), replace(settings, cone_facets=FACETS))
 
     st = verdict.status[0]
     v = _values(st)
@@ -109,6 +114,9 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     assert at_stamp(topics.WRENCH_NET).header.frame_id == "palm"
     markers = listener.wait_for(topics.MARKERS, procs=procs)[-1]
     assert sum(1 for m in markers.markers if m.ns == "forces") == len(contacts)
+    # each contact's cone: the FACETS edges of the analysed pyramid, apex to end (2 points each)
+    cones = [m for m in markers.markers if m.ns == "cones"][0]
+    assert len(cones.points) == 2 * FACETS * len(contacts)
 
 
 def test_malformed_clouds_are_dropped(start_node, listener, repo):
