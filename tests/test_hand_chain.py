@@ -12,7 +12,7 @@ import pytest
 from handgrasp_ros.contacts import CONTACT, FirstContactSolver
 from handgrasp_ros.contacts.hand_geometry import HandGeometry
 from handgrasp_ros.exceptions import HandgraspError, UrdfError
-from handgrasp_ros.hand.chain import HandTree, PlanarChain, planar_chain
+from handgrasp_ros.hand.chain import HandTree, PlanarChain, planar_chain, plane_links, plane_points, plane_tip, plane_tips
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.kinematics.dls import DlsSolver
@@ -173,3 +173,29 @@ def test_bad_urdf_is_one_readable_error():
         HandTree.from_urdf('<robot name="r"><link name="a"><collision><geometry><sphere/></geometry></collision></link></robot>')
     with pytest.raises(UrdfError, match="unsupported collision geometry"):
         HandTree.from_urdf('<robot name="r"><link name="a"><collision><geometry><cone/></geometry></collision></link></robot>')
+
+
+def test_the_plane_kinematics_fabrik_uses_is_the_planar_chains(hand_config):
+    """FABRIK's forward kinematics in the finger plane (hand.chain.plane_*) mapped back to the palm is
+    the planar chain's own: every joint origin (origins_at) and the tip (tip_position), 1e-15 m."""
+    chains = HandTree.from_config(hand_config).finger_chains(hand_config)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for finger, chain in chains.items():
+        assert isinstance(chain, PlanarChain), finger
+        ex, ew, _w, L = chain.plane()
+        TH = rng.uniform(-0.3, 1.6, (20, chain.n))
+        U, W = plane_tips(np.asarray(L), TH)
+        for i, th in enumerate(TH):
+            pu, pw = plane_points(L, th)
+            palm = [tuple(chain.o0[j] + u * ex[j] + w * ew[j] for j in range(3)) for u, w in zip(pu, pw)]
+            origins, _phi = chain.origins_at(th, chain.n - 1)
+            np.testing.assert_allclose(palm[:-1], origins, atol=1e-15)
+            np.testing.assert_allclose(palm[-1], chain.tip_position(th), atol=1e-15)
+            assert plane_tip(L, th) == pytest.approx((pu[-1], pw[-1]), abs=1e-16)
+            assert (U[i], W[i]) == pytest.approx((pu[-1], pw[-1]), abs=1e-16)
+            cu, sw = plane_links(L, th)
+            np.testing.assert_allclose(np.cumsum(cu), pu[1:], atol=1e-16)
+            np.testing.assert_allclose(np.cumsum(sw), pw[1:], atol=1e-16)
+            checked += 1
+    assert checked == 20 * len(chains) >= 100

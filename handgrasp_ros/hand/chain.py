@@ -21,8 +21,9 @@ Two forward kinematics use the tree, and every fast path in the package goes thr
   ``o_k + c X1 + sn X2 + u X3`` with ``X_i = M_i x`` precomputed (:meth:`PlanarChain.point`),
   every joint axis is ``w = B0 a`` in the palm frame, and a frame's quaternion is
   ``ch Q1 + sh Q2`` (``ch, sh``: cos and sin of ``phi / 2``; ``Q1 = q0``, ``Q2 = q0 (0, a)``).
-  One sin/cos per link gives a configuration. It serves FABRIK (the finger plane and link
-  lengths, :mod:`~handgrasp_ros.kinematics.fabrik`), the fold Jacobians
+  One sin/cos per link gives a configuration. It serves FABRIK (the finger plane, the link
+  lengths and the forward kinematics in that plane, :func:`plane_tip` and its siblings,
+  :mod:`~handgrasp_ros.kinematics.fabrik`), the fold Jacobians
   (:meth:`~handgrasp_ros.kinematics.model.HandKinematics.fold_jacobians`), the first-contact
   search and the compiled kernel's finger buffer (:mod:`~handgrasp_ros.contacts.kernel`).
 
@@ -40,6 +41,8 @@ import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from handgrasp_ros.exceptions import UrdfError
 from handgrasp_ros.hand.config import HandConfig
@@ -413,6 +416,46 @@ class PlanarChain:
     def _link_vector(self, k: int) -> Vec:
         """Link ``k``'s vector to the next joint (the tip for the distal link), link frame, m."""
         return self.offsets[k] if k < self.n - 1 else self.tip  # type: ignore[return-value]
+
+
+def plane_links(lengths: Sequence[float], theta: Sequence[float]) -> tuple[list[float], list[float]]:
+    """Link vectors ``L_k (cos phi_k, sin phi_k)`` in the finger plane of :meth:`PlanarChain.plane`
+    (m), ``phi_k = theta_0 + ... + theta_k`` (rad): the planar forward kinematics, per link."""
+    cu, sw = [], []
+    phi = 0.0
+    for L, th in zip(lengths, theta):
+        phi += th
+        cu.append(L * math.cos(phi))
+        sw.append(L * math.sin(phi))
+    return cu, sw
+
+
+def plane_points(lengths: Sequence[float], theta: Sequence[float]) -> tuple[list[float], list[float]]:
+    """Joint positions ``P_0 = 0 .. P_n`` (the tip) in the finger plane, m: ``(u's, w's)``."""
+    pu = [0.0] * (len(lengths) + 1)
+    pw = [0.0] * (len(lengths) + 1)
+    phi = 0.0
+    for k, (L, th) in enumerate(zip(lengths, theta)):
+        phi += th
+        pu[k + 1] = pu[k] + L * math.cos(phi)
+        pw[k + 1] = pw[k] + L * math.sin(phi)
+    return pu, pw
+
+
+def plane_tip(lengths: Sequence[float], theta: Sequence[float]) -> tuple[float, float]:
+    """The tip ``(u, w)`` in the finger plane, m: ``sum_k L_k (cos phi_k, sin phi_k)``."""
+    u = w = phi = 0.0
+    for L, th in zip(lengths, theta):
+        phi += th
+        u += L * math.cos(phi)
+        w += L * math.sin(phi)
+    return u, w
+
+
+def plane_tips(lengths: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`plane_tip` of many configurations ``theta`` (N, n) at once: (N,) u's and w's, m."""
+    phi = np.cumsum(theta, axis=1)
+    return (lengths * np.cos(phi)).sum(1), (lengths * np.sin(phi)).sum(1)
 
 
 def planar_chain(tree: HandTree, links: Sequence[str], rates: Sequence[float],

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handgrasp_ros.exceptions import HandgraspError
-from handgrasp_ros.hand.chain import HandTree, PlanarChain
+from handgrasp_ros.hand.chain import HandTree, PlanarChain, plane_links, plane_points, plane_tip, plane_tips
 from handgrasp_ros.hand.config import FingerConfig, HandConfig, load_hand_config
 
 _TWO_PI = 2.0 * math.pi
@@ -144,12 +144,7 @@ class FingerChain:
     def tip_plane(self, theta: Sequence[float]) -> tuple[float, float]:
         """Tip (u, w) in the finger plane, m, for joint angles theta (rad): the planar chain's
         ``sum_k L_k (cos phi_k, sin phi_k)`` with ``phi_k = theta_0 + ... + theta_k``."""
-        u = w = phi = 0.0
-        for L, th in zip(self.L, theta):
-            phi += th
-            u += L * math.cos(phi)
-            w += L * math.sin(phi)
-        return u, w
+        return plane_tip(self.L, theta)
 
     def tip_palm(self, theta: Sequence[float]) -> tuple[float, float, float]:
         """Fingertip position in the palm frame, m."""
@@ -270,14 +265,7 @@ def _fabrik(c: FingerChain, tu: float, tw: float, theta: list[float], tol: float
     """
     n, L, lo, hi, mid = c.n, c.L, c.lo, c.hi, c.mid
     cos, sin, atan2 = math.cos, math.sin, math.atan2
-    # joint positions P_0 (base) .. P_n (tip)
-    pu = [0.0] * (n + 1)
-    pw = [0.0] * (n + 1)
-    phi = 0.0
-    for k in range(n):
-        phi += theta[k]
-        pu[k + 1] = pu[k] + L[k] * cos(phi)
-        pw[k + 1] = pw[k] + L[k] * sin(phi)
+    pu, pw = plane_points(L, theta)  # joint positions P_0 (base) .. P_n (tip)
     err = math.hypot(pu[n] - tu, pw[n] - tw)
     it = 0
     while err > tol and it < max_iter:
@@ -324,12 +312,7 @@ def _fabrik3(c: FingerChain, tu: float, tw: float, theta: list[float], tol: floa
     cos, sin, atan2, hypot = math.cos, math.sin, math.atan2, math.hypot
     pi, tp = math.pi, _TWO_PI
     t0, t1, t2 = theta
-    p0 = t0
-    p1 = p0 + t1
-    p2 = p1 + t2
-    u1, w1 = L0 * cos(p0), L0 * sin(p0)
-    u2, w2 = u1 + L1 * cos(p1), w1 + L1 * sin(p1)
-    u3, w3 = u2 + L2 * cos(p2), w2 + L2 * sin(p2)
+    (_, u1, u2, u3), (_, w1, w2, w3) = plane_points(c.L, theta)
     err = hypot(u3 - tu, w3 - tw)
     it = 0
     while err > tol and it < max_iter:
@@ -538,12 +521,7 @@ def _projected_newton(c: FingerChain, tu: float, tw: float, th: list[float],
     f = 0.5 * _dist2(c, th, tu, tw)
     for _ in range(max_iter):
         steps += 1
-        phi = 0.0
-        cu, sw = [], []
-        for k in range(n):
-            phi += th[k]
-            cu.append(L[k] * math.cos(phi))
-            sw.append(L[k] * math.sin(phi))
+        cu, sw = plane_links(L, th)
         SC = [0.0] * (n + 1)
         SS = [0.0] * (n + 1)
         for k in range(n - 1, -1, -1):
@@ -599,8 +577,8 @@ def nearest_configuration(c: FingerChain, tu: float, tw: float, grid: int = 9,
     L = np.asarray(c.L)
     axes = [np.linspace(lo[k], hi[k], grid) for k in range(n)]
     TH = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
-    PHI = np.cumsum(TH, axis=1)
-    d2 = ((L * np.cos(PHI)).sum(1) - tu) ** 2 + ((L * np.sin(PHI)).sum(1) - tw) ** 2
+    U, W = plane_tips(L, TH)
+    d2 = (U - tu) ** 2 + (W - tw) ** 2
     order = np.argsort(d2)[:starts]
     best_th: tuple[float, ...] = tuple(float(x) for x in TH[order[0]])
     best_e = math.sqrt(float(d2[order[0]]))
