@@ -82,13 +82,20 @@ def quat_from_matrix(R: np.ndarray) -> Quat:
     return tuple(c / n for c in q)  # type: ignore[return-value]
 
 
-def quat_to_matrix(q: Quat) -> np.ndarray:
+def quat_to_matrix(q: Quat, out: np.ndarray | None = None) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion ``(w, x, y, z)``.
+
+    ``out``: a (3, 3) float array to write it into instead of a new one (the contact scene
+    places every link's collision objects per query, ``ContactScene.place_link``).
+    """
     w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    e = (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+         2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+         2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+    if out is None:
+        return np.array(e).reshape(3, 3)
+    out.flat[:] = e
+    return out
 
 
 def pose_matrix(p: Sequence[float], q: Quat) -> np.ndarray:

@@ -302,3 +302,26 @@ def test_nearest_surface_point_skips_degenerate_triangles():
         np.testing.assert_allclose(sp.point, [0.01, 0.0, 0.01], atol=1e-15)
         np.testing.assert_allclose(sp.inward_normal, -np.array([1.0, 0.0, 1.0]) / np.sqrt(2), atol=1e-12)
 
+
+
+def test_placed_collision_objects_carry_their_shapes_rotation(kin, hand):
+    """place_link writes each shape's rotation into its coal transform (spatial.quat_to_matrix into
+    the link's buffer, no new array): the matrix of the placed quaternion by an independent
+    conversion (scipy), and the translation."""
+    from scipy.spatial.transform import Rotation
+
+    scene = ContactScene(hand, box((0.03, 0.04, 0.05), pose=np.eye(4)))
+    checked = 0
+    for s in (0.1, 0.6, 1.0):
+        scene.place_angles(dict(zip(kin.joint_names, kin.angles_from_folds(s))))
+        for lo in scene.links.values():
+            for k, T in enumerate(lo.coal_tfs):
+                if T is None:
+                    continue
+                ps, (w, x, y, z) = lo.poses[k]
+                np.testing.assert_allclose(T.getRotation(), Rotation.from_quat([x, y, z, w]).as_matrix(), atol=1e-14)
+                np.testing.assert_allclose(T.getTranslation(), ps, atol=1e-15)
+                R = np.zeros((3, 3))
+                assert quat_to_matrix((w, x, y, z), R) is R and np.array_equal(R, quat_to_matrix((w, x, y, z)))
+                checked += 1
+    assert checked == 3 * 15  # the palm box and 14 finger links, at three folds

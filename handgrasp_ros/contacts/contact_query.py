@@ -69,7 +69,7 @@ from handgrasp_ros.contacts.hand_geometry import HandGeometry, LinkShape, shape_
 from handgrasp_ros.contacts.surface import ON_SURFACE_TOL, MeshPlanes, mesh_planes, nearest_surface_point_planes, triangle_bounds
 from handgrasp_ros.hand.config import FINGER_NAMES
 from handgrasp_ros.objects.body import GraspObject
-from handgrasp_ros.spatial import Quat, Vec, quat_from_matrix, quat_mul, quat_rotate
+from handgrasp_ros.spatial import Quat, Vec, quat_from_matrix, quat_mul, quat_rotate, quat_to_matrix
 
 #: Contacts are reported for link/part pairs closer than this, m.
 DEFAULT_MARGIN = 1e-4
@@ -280,13 +280,6 @@ def _bounding_sphere(shapes: Sequence[LinkShape]) -> tuple[Vec, float]:
     return (0.0, 0.0, 0.0), max(s.reach for s in shapes)
 
 
-def _fill_rotation(R: np.ndarray, q: Quat) -> None:
-    w, x, y, z = q
-    R.flat[:] = (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
-
-
 #: most triangles per leaf of :func:`kernel_object`
 LEAF_SIZE = 16
 
@@ -487,7 +480,7 @@ class ContactScene:
             T = lo.coal_tfs[k]
             if T is not None:
                 R, t = lo.rot[k], lo.pos[k]
-                _fill_rotation(R, qs)
+                quat_to_matrix(qs, R)
                 t[0], t[1], t[2] = ps
                 T.setRotation(R)
                 T.setTranslation(t)
