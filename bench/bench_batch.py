@@ -40,9 +40,10 @@ def run(quick: bool = False, n_scaling: int | None = None, n_full: int | None = 
     n_scaling = n_scaling or (40 if quick else 150)
     n_full = n_full or (100 if quick else 1000)
     jobs = polyhedron_jobs(n_scaling)
-    import threading
+    from handgrasp_ros.workers import process_context
+
     out: dict = {"cores": os.cpu_count(), "scaling_jobs": len(jobs),
-                 "start_method": "fork" if threading.active_count() == 1 else "spawn"}
+                 "start_method": process_context().get_start_method()}
     rows = {}
     for p in (1, 2):
         t0 = time.perf_counter()

@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import csv
 import math
-import multiprocessing as mp
 import os
-import threading
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,6 +25,7 @@ from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_gr
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.spatial import quat_from_xyzw, quat_to_matrix, rpy_from_matrix
+from handgrasp_ros.workers import process_context
 
 FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 
@@ -195,10 +194,7 @@ def evaluate_jobs(jobs: Iterable[Mapping[str, Any]], settings: GraspSettings = G
     if processes <= 1 or len(items) <= 1:
         _init_worker(*args)
         return [_evaluate_one(it) for it in items]
-    # fork is fastest (workers inherit the imports); a multi-threaded parent (e.g. one running rclpy)
-    # must not fork, so it spawns (slower start: each worker imports the core).
-    fork_ok = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
-    ctx = mp.get_context("fork" if fork_ok else "spawn")
+    ctx = process_context()
     chunksize = chunksize or max(1, min(32, len(items) // (4 * processes)))
     with ctx.Pool(processes, initializer=_init_worker, initargs=args) as pool:
         return list(pool.imap(_evaluate_one, items, chunksize=chunksize))

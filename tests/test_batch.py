@@ -58,3 +58,23 @@ def test_csv_round_trip(tmp_path, single):
         back = list(csv.DictReader(fh))
     assert list(back[0]) == list(COLUMNS) and len(back) == len(single)
     assert back[0]["level"] == single[0]["level"] and float(back[0]["mass_kg"]) == single[0]["mass_kg"]
+
+
+def test_workers_fork_from_one_thread_and_spawn_from_several():
+    """The one start rule of batch and the study: a fresh one-thread process forks its pool; once it
+    runs a second thread it spawns (and a pool started that way still evaluates)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import threading\n"
+        "from handgrasp_ros.workers import process_context\n"
+        "print(process_context().get_start_method())\n"
+        "stop = threading.Event(); t = threading.Thread(target=stop.wait); t.start()\n"
+        "ctx = process_context()\n"
+        "print(ctx.get_start_method())\n"
+        "with ctx.Pool(1) as pool: print(pool.apply(sum, ([1, 2, 3],)))\n"
+        "stop.set(); t.join()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.split() == ["fork", "spawn", "6"]

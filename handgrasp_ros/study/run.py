@@ -27,9 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing as mp
 import os
-import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -43,6 +41,7 @@ from handgrasp_ros.hand.variants import HandVariant
 from handgrasp_ros.planning.planner import PlanOptions
 from handgrasp_ros.resources import installed_versions
 from handgrasp_ros.study.columns import COLUMN_NAMES, FINGERS
+from handgrasp_ros.workers import process_context
 
 ENGINES = ("local", "ray")
 CHUNK_DIR = "chunks"
@@ -409,13 +408,6 @@ def _prepare_out_dir(out_dir: Path, man: dict[str, Any], resume: bool) -> set[in
 
 
 # ----------------------------------------------------------------------------- engines
-def _mp_context():
-    """fork when this process has one thread (workers inherit the imports); a multi-threaded
-    parent (rclpy, a progress bar's monitor thread) must not fork, so it spawns."""
-    fork_ok = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
-    return mp.get_context("fork" if fork_ok else "spawn")
-
-
 def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> tuple[float, float]:
     """``(start-up s, stop s)`` of a pool of ``processes`` (none for one process). The start-up
     includes :func:`warm_up`: in this process when the workers fork (they inherit it) or run
@@ -555,7 +547,7 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
     man = manifest(tasks, seed)
     written = _prepare_out_dir(out_dir, man, resume)
     todo = [t for t in tasks if t.index not in written]
-    ctx = _mp_context()  # before the progress bar starts its monitor thread
+    ctx = process_context()  # before the progress bar starts its monitor thread
     from tqdm import tqdm
 
     tqdm.monitor_interval = 0  # no monitor thread: a later run in this process can still fork
