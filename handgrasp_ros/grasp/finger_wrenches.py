@@ -10,14 +10,33 @@ batch rows, ``handgrasp evaluate`` and the demo table use them.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
 
-if TYPE_CHECKING:
-    from handgrasp_ros.grasp.analysis import GraspResult
+if TYPE_CHECKING:  # for the annotation only: the solvers need not load with this module
+    from handgrasp_ros.grasp.cable_tension import TensionResult
+
+
+class _ContactForce(Protocol):
+    @property
+    def force_N(self) -> np.ndarray: ...
+
+
+class AnalysedGrasp(Protocol):
+    """What :func:`finger_loads` reads of a grasp analysis (``analysis.GraspResult``); named here,
+    not imported, so that this module stays below ``analysis``, which uses it."""
+
+    @property
+    def contacts(self) -> Sequence[Contact]: ...
+
+    @property
+    def forces(self) -> Sequence[_ContactForce]: ...
+
+    @property
+    def tension(self) -> TensionResult | None: ...
 
 
 def finger_wrenches(contacts: Sequence[Contact], forces: Sequence[np.ndarray], centroid: np.ndarray,
@@ -67,7 +86,7 @@ def finger_normal_forces(contacts: Sequence[Contact], forces: Sequence[np.ndarra
     return {finger: float(np.linalg.norm(v)) for finger, v in vec.items()}
 
 
-def finger_loads(result: GraspResult) -> tuple[dict[str, float], dict[str, float]]:
+def finger_loads(result: AnalysedGrasp) -> tuple[dict[str, float], dict[str, float]]:
     """(normal force N per finger, cable tension N per finger) of a grasp analysis.
 
     Normal forces: :func:`finger_normal_forces` of the min-norm contact forces (the verdict's
