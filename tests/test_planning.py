@@ -183,7 +183,7 @@ def test_candidates_never_overlap_the_open_hand(kin):
 
 
 def test_hold_probability_one_when_robust_below_one_at_the_edge(kin):
-    from handgrasp_ros.planning.planner import evaluate_presentation
+    from handgrasp_ros.planning.candidate import evaluate_presentation
 
     # robust: the cup wrapped by the fingers (the demo's pose), mu 1, a 200 N fatigue-free limit
     cup = load_object({**CUP, "position": [0.045, 0.0, -0.06], "orientation_rpy": [math.pi / 2, 0.0, 0.0]})

@@ -27,8 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from handgrasp_ros.contacts.closure import GAP_TOL, IN_COLLISION_AT_OPEN
-from handgrasp_ros.evaluation import GraspEvaluation
+from handgrasp_ros.evaluation import GraspEvaluation, GraspSettings, evaluate_grasp
+from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
+from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.spatial import rpy_from_matrix
 
 #: Width of a tension bin of :func:`rank_key`, as a fraction of the fatigue-free limit.
@@ -210,3 +212,15 @@ class Candidate:
 
 def _f(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
+
+
+def evaluate_presentation(kin, obj: GraspObject, c: np.ndarray, R: np.ndarray, settings: GraspSettings) -> Candidate:
+    """Close the hand on ``obj`` presented at ``(c, R)`` (centre of mass in the palm frame, m;
+    rotation palm <- object) and return it as a :class:`Candidate` (the planner's search and the
+    robustness samples both evaluate presentations this way)."""
+    T = presentation_pose(c, R, obj.centroid)
+    try:
+        ev = evaluate_grasp(kin, obj.with_pose(T), settings)
+    except HandgraspError:  # a degenerate contact set: no grasp here, not the end of the plan
+        ev = None
+    return Candidate(np.asarray(c, dtype=float), np.asarray(R, dtype=float), T, ev)

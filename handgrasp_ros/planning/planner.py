@@ -43,11 +43,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
-from handgrasp_ros.exceptions import HandgraspError, PlanningError
+from handgrasp_ros.evaluation import GraspSettings, analyse_contacts
+from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.objects.body import GraspObject
-from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
+from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, evaluate_presentation
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
+from handgrasp_ros.planning.robustness import hold_probability
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("tension", "robust", "epsilon")
@@ -315,17 +316,6 @@ class _Search:
                 cur, e_cur = new, e_new
 
 
-def evaluate_presentation(kin, obj: GraspObject, c: np.ndarray, R: np.ndarray, settings: GraspSettings) -> Candidate:
-    """Close the hand on ``obj`` presented at ``(c, R)`` (centre of mass in the palm frame, m;
-    rotation palm <- object) and return it as a :class:`Candidate`."""
-    T = presentation_pose(c, R, obj.centroid)
-    try:
-        ev = evaluate_grasp(kin, obj.with_pose(T), settings)
-    except HandgraspError:  # a degenerate contact set: no grasp here, not the end of the plan
-        ev = None
-    return Candidate(np.asarray(c, dtype=float), np.asarray(R, dtype=float), T, ev)
-
-
 def distinct_best(cands: list[Candidate], n: int, min_distance: float, length_m: float,
                   key: Callable[[Candidate], tuple] | None = None) -> list[Candidate]:
     """The best ``n`` candidates by ``key`` (default :attr:`Candidate.key`), each at least
@@ -403,8 +393,6 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     Raises:
         PlanningError: a bad budget or option.
     """
-    from handgrasp_ros.planning.robustness import hold_probability
-
     if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
         raise PlanningError(f"budget must be an integer >= 1 evaluation, got {budget!r}")
     options.check()
@@ -455,4 +443,4 @@ def rerank(cands: list[Candidate], rank: str) -> list[Candidate]:
 
 
 __all__ = ["GraspPlan", "PlanOptions", "plan_grasps", "pose_distance", "seed_presentations", "distinct_best",
-           "evaluate_presentation", "explain", "rerank", "STRATEGIES", "RANKS"]
+           "explain", "rerank", "STRATEGIES", "RANKS"]

@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.objects.body import GraspObject
-from handgrasp_ros.planning.candidate import Candidate
+from handgrasp_ros.planning.candidate import Candidate, evaluate_presentation
 from handgrasp_ros.planning.geometry import grasp_region, object_shape, repair
 
 
@@ -64,8 +64,6 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
     Raises:
         PlanningError: samples < 1 or a sigma that is negative or not finite.
     """
-    from handgrasp_ros.planning.planner import evaluate_presentation
-
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise PlanningError(f"samples must be an integer >= 1, got {samples!r}")
     sp = _check_sigma("sigma_position_m", sigma_position_m)
