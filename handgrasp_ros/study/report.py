@@ -19,8 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from handgrasp_ros.exceptions import StudyError
+from handgrasp_ros.resources import installed_versions
 from handgrasp_ros.study.columns import COLUMNS
+from handgrasp_ros.study.files import CARD, DATASET, FIGURE, SUMMARY, chunk_path
 
+#: The distributions whose versions the dataset card records (what the rows depend on).
+VERSIONED: tuple[str, ...] = ("handgrasp_ros", "numpy", "scipy", "pin", "coal", "python-fcl", "trimesh", "osqp",
+                              "clarabel", "pyarrow", "ray")
 #: Columns of the summary table, with their meaning.
 SUMMARY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("variant", "hand variant"),
@@ -95,8 +100,6 @@ def format_summary_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
 
 def card(man: Mapping[str, Any], n_rows: int, tasks: Sequence) -> dict[str, Any]:
     """The dataset card (``dataset.json``)."""
-    from handgrasp_ros.study.run import versions
-
     return {
         "name": "handgrasp_ros hand design study",
         "description": "One row per kept grasp candidate of each (hand variant, object) pair, planned by "
@@ -111,7 +114,7 @@ def card(man: Mapping[str, Any], n_rows: int, tasks: Sequence) -> dict[str, Any]
         "study": dict(man),
         "pair_seeds": [{"task": t.index, "variant": t.variant.name, "object": t.object_spec, "seed": t.seed}
                        for t in tasks],
-        "versions": versions(),
+        "versions": installed_versions(VERSIONED),
         "citation": 'Hwang 2025, Wolfram Community, "Helping hand to Africa: prosthetic hand\'s kinetic movement '
                     '& force-closure grasping analysis" (the physics)',
     }
@@ -155,7 +158,6 @@ def write_outputs(out_dir: Path, tasks: Sequence, man: Mapping[str, Any], figure
     import pyarrow.parquet as pq
 
     from handgrasp_ros.study.columns import arrow_schema
-    from handgrasp_ros.study.run import CARD, DATASET, FIGURE, SUMMARY, chunk_path
 
     tables = []
     for t in tasks:

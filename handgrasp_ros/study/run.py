@@ -38,18 +38,13 @@ from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import HandgraspError, StudyError
 from handgrasp_ros.grasp.finger_wrenches import finger_loads
 from handgrasp_ros.hand.variants import HandVariant
+from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.planning.planner import PlanOptions
-from handgrasp_ros.resources import installed_versions
 from handgrasp_ros.study.columns import COLUMN_NAMES, FINGERS
+from handgrasp_ros.study.files import CHUNK_DIR, MANIFEST, write_chunk
 from handgrasp_ros.workers import process_context
 
 ENGINES = ("local", "ray")
-CHUNK_DIR = "chunks"
-MANIFEST = "study.json"
-DATASET = "grasps.parquet"
-CARD = "dataset.json"
-SUMMARY = "summary.csv"
-FIGURE = "study.png"
 #: ray.init of a local Ray waits 30 s (fixed in Ray) for its raylet to register; on an overloaded
 #: machine that can pass, so a local start is tried this many times.
 RAY_START_ATTEMPTS = 3
@@ -186,7 +181,7 @@ def _kinematics(variant: HandVariant):
     if kin is None:
         if len(_KIN_CACHE) > 16:
             _KIN_CACHE.clear()
-        kin = _KIN_CACHE[key] = variant.kinematics()
+        kin = _KIN_CACHE[key] = HandKinematics(variant.config)
     return kin
 
 
@@ -356,25 +351,6 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, Path):
         return str(x)
     return x
-
-
-def chunk_path(out_dir: Path, index: int) -> Path:
-    return out_dir / CHUNK_DIR / f"task-{index:05d}.parquet"
-
-
-def write_chunk(out_dir: Path, index: int, rows: list[dict[str, Any]]) -> Path:
-    """Write one task's rows atomically (a temporary file renamed into place)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from handgrasp_ros.study.columns import arrow_schema
-
-    path = chunk_path(out_dir, index)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    table = pa.Table.from_pylist(rows, schema=arrow_schema())
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
 
 
 def read_rows(path: str | Path):
@@ -584,11 +560,5 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
                        paths=paths, summary=summary)
 
 
-def versions() -> dict[str, str]:
-    """Versions of the packages the rows depend on (for the card)."""
-    return installed_versions(("handgrasp_ros", "numpy", "scipy", "pin", "coal", "python-fcl", "trimesh", "osqp",
-                               "clarabel", "pyarrow", "ray"))
-
-
 __all__ = ["ENGINES", "StudyResult", "StudyWorker", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
-           "run_study", "run_task", "start_ray", "versions", "warm_up"]
+           "run_study", "run_task", "start_ray", "warm_up"]
