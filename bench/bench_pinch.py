@@ -38,6 +38,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from handgrasp_ros.hand.variants import load_variants  # noqa: E402
+from handgrasp_ros.kinematics.model import HandKinematics  # noqa: E402
 
 #: Smit & Plettenburg 2010: 15 N pinch / 131 N (worst hand) and / 33 N (best hook) of cable, N/N.
 LITERATURE_N_PER_N = (15.0 / 131.0, 15.0 / 33.0)
@@ -46,7 +47,7 @@ PINCH_GAP_M = 0.020
 
 def transmission(v) -> dict:
     """The figures of the module docstring for one variant."""
-    kin = v.kinematics()
+    kin = HandKinematics(v.config)
     index, thumb = v.config.finger("index"), v.config.finger("thumb")
     out: dict = {"variant": v.name, "scale": v.scale, "dx_ds_m": index.cable_excursion}
     for s in (0.25, 0.5, 0.75):

@@ -24,6 +24,7 @@ from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
 from handgrasp_ros.exceptions import ConfigError, StudyError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.variants import load_variants, parse_variants
+from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object
 from handgrasp_ros.planning import PlanOptions
 from handgrasp_ros.study import COLUMN_NAMES, make_tasks, pair_seed, read_rows, run_study
@@ -80,7 +81,7 @@ def _planar_tips(config, angles) -> np.ndarray:
 def test_scale_1_2_scales_the_fingertips_by_1_2(tmp_path):
     (v,) = load_variants(_variants_file(tmp_path, {"big": {"scale": 1.2}}))
     base = load_hand_config(BASE)
-    kin = v.kinematics()
+    kin = HandKinematics(v.config)
     assert "<robot name=\"raptor_hand_big\">" in v.urdf()
     for s in (0.0, 0.3, 0.7, 1.0):
         q = kin.angles_from_folds(s)
@@ -98,7 +99,7 @@ def test_full_fold_excursion_trades_wrist_range_for_pull(tmp_path):
     assert long_v.config.fingers[1].cable_excursion == pytest.approx(0.026)
     obj = load_object({"shape": "cylinder", "radius": 0.035, "length": 0.1, "mass": 0.2,
                        "position": [0.045, 0.0, -0.06], "orientation_rpy": [1.5708, 0.0, 0.0]})
-    kb, kl = base_v.kinematics(), long_v.kinematics()
+    kb, kl = HandKinematics(base_v.config), HandKinematics(long_v.config)
     eb, el = evaluate_grasp(kb, obj, SETTINGS), evaluate_grasp(kl, obj, SETTINGS)
     assert eb.result.holds and el.result.holds
     tb, tl = eb.result.tension, el.result.tension

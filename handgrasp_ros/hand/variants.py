@@ -73,13 +73,6 @@ class HandVariant:
 
         return generate_urdf(self.config)
 
-    def kinematics(self):
-        """The variant's :class:`~handgrasp_ros.kinematics.model.HandKinematics` (URDF generated from it)."""
-        from handgrasp_ros.kinematics.model import HandKinematics
-
-        return HandKinematics(self.config)
-
-
 def _scale_hand_data(data: dict[str, Any], k: float) -> None:
     """Scale every length of a raw hand description by ``k`` in place (mass of the palm by k^3).
 
