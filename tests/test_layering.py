@@ -85,3 +85,128 @@ def test_nodes_holds_nodes_and_their_plumbing_only():
                          "grasp_planner_node", "bag_recorder", "bag_player"}
     assert nodes - with_main == {"node_main", "stop_signal", "parameters", "object_params", "object_input", "qos",
                                  "input_queue", "bad_input"}
+
+
+#: The libraries the physics is computed with (solvers, rigid-body dynamics, collision, meshes):
+#: nodes/ and ros/ reach them only through the core.
+PHYSICS_LIBRARIES = {"scipy", "pinocchio", "coal", "hppfcl", "fcl", "trimesh", "osqp", "clarabel"}
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _is_module(name: str) -> bool:
+    """``handgrasp_ros.a.b`` names a module: a .py file, a package, or a compiled extension
+    (its C source ``b.c``, built by setup.py)."""
+    p = PACKAGE.parent.joinpath(*name.split("."))
+    return p.with_suffix(".py").is_file() or (p / "__init__.py").is_file() or p.with_suffix(".c").is_file()
+
+
+def _edges(path: Path) -> dict[str, int]:
+    """The package's modules imported by one module (every import: inside functions and under
+    ``TYPE_CHECKING`` too; relative ones resolved), each with its first line number. ``from
+    pkg import name`` imports the module ``pkg.name`` when there is one, else ``pkg``."""
+    me = _module_name(path)
+    base = me.split(".") if path.name == "__init__.py" else me.split(".")[:-1]
+    out: dict[str, int] = {}
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if node.level:
+                mod = ".".join(base[: len(base) - node.level + 1] + ([mod] if mod else []))
+            targets = [f"{mod}.{a.name}" if _is_module(f"{mod}.{a.name}") else mod for a in node.names]
+        else:
+            continue
+        for t in targets:
+            if t.split(".")[0] != PACKAGE.name:
+                continue
+            while not _is_module(t):  # from handgrasp_ros.grasp.analysis import X -> that module
+                t = t.rpartition(".")[0]
+            if t != me:
+                out.setdefault(t, node.lineno)
+    return out
+
+
+def _circles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
+    """The strongly connected components with more than one node (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, {}):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _describe(graph: dict[str, dict[str, int]], circles: list[list[str]]) -> list[str]:
+    return [f"{a}:{line} -> {b}" for comp in circles for a in comp for b, line in graph[a].items() if b in comp]
+
+
+def _module_graph() -> dict[str, dict[str, int]]:
+    return {_module_name(p): _edges(p) for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def test_no_import_circle_among_modules():
+    """No module of the package imports, directly or through others, one that imports it back
+    (an import inside a function or under TYPE_CHECKING counts: it is still a dependency)."""
+    graph = _module_graph()
+    # the graph holds the imports it guards: top-level, in a function, a compiled extension
+    assert "handgrasp_ros.grasp.finger_wrenches" in graph["handgrasp_ros.grasp.analysis"]
+    assert "handgrasp_ros.study.report" in graph["handgrasp_ros.study.run"]
+    assert "handgrasp_ros.grasp._nnls" in graph["handgrasp_ros.grasp.nnls"]
+    assert _circles({"a": {"b": 1}, "b": {"c": 1}, "c": {"a": 1}, "d": {"a": 1}}) == [["a", "b", "c"]]
+    assert _describe(graph, _circles(graph)) == []
+
+
+def _unit(module: str) -> str:
+    """A module's unit of layering: its subpackage (``grasp``, ``nodes``) or, at the top, itself."""
+    return module.split(".")[1] if module.count(".") >= 1 else module
+
+
+def test_no_import_circle_among_subpackages():
+    """The subpackages and the top-level modules are layers too: ``hand`` below ``kinematics``
+    below ``contacts`` ..., so no arrow points back up from one to another."""
+    units: dict[str, dict[str, int]] = {}
+    for a, targets in _module_graph().items():
+        for b, line in targets.items():
+            if _unit(a) != _unit(b):
+                units.setdefault(_unit(a), {}).setdefault(_unit(b), line)
+    assert "hand" in units["kinematics"] and "grasp" in units["planning"]
+    assert _circles(units) == []
+
+
+def test_nodes_and_ros_compute_no_physics():
+    """nodes/ and ros/ do no physics (docs/design.md, Layers): neither imports a solver, the
+    rigid-body, collision or mesh libraries; they call the core, which does."""
+    users = sorted(str(p.relative_to(PACKAGE)) for layer in ("nodes", "ros") for p in (PACKAGE / layer).rglob("*.py")
+                   if _imports(p) & PHYSICS_LIBRARIES)
+    assert users == []
+    assert _imports(PACKAGE / "grasp" / "cable_tension.py") & PHYSICS_LIBRARIES  # the check sees them
