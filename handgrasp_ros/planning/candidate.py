@@ -28,10 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from handgrasp_ros.contacts.closure import IN_COLLISION_AT_OPEN
-from handgrasp_ros.evaluation import GraspEvaluation
+from handgrasp_ros.evaluation import GraspEvaluation, evaluate_grasp
+from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.grasp import verdict
 from handgrasp_ros.grasp.result_row import finite_or_none, result_fields
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode, overlapping
+from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.spatial import rpy_from_matrix
 
 #: Width of a tension bin of :func:`rank_key`, as a fraction of the fatigue-free limit.
@@ -216,3 +219,16 @@ class Candidate:
             "worst_tension_N": finite_or_none(self.worst_tension_N),
             "evaluation_index": self.index,
         }
+
+
+
+def evaluate_presentation(kin, obj: GraspObject, c: np.ndarray, R: np.ndarray, settings: GraspSettings) -> Candidate:
+    """Close the hand on ``obj`` presented at ``(c, R)`` (centre of mass in the palm frame, m;
+    rotation palm <- object) and return it as a :class:`Candidate` (the planner's search and the
+    robustness samples both evaluate presentations this way)."""
+    T = presentation_pose(c, R, obj.centroid)
+    try:
+        ev = evaluate_grasp(kin, obj.with_pose(T), settings)
+    except HandgraspError:  # a degenerate contact set: no grasp here, not the end of the plan
+        ev = None
+    return Candidate(np.asarray(c, dtype=float), np.asarray(R, dtype=float), T, ev)

@@ -27,9 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing as mp
 import os
-import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -41,18 +39,14 @@ from handgrasp_ros.grasp import verdict
 from handgrasp_ros.grasp.result_row import finite_or_none, result_fields
 from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.hand.variants import HandVariant
+from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.planning.planner import PlanOptions
-from handgrasp_ros.resources import installed_versions
 from handgrasp_ros.settings import GraspSettings
 from handgrasp_ros.study.columns import COLUMN_NAMES, FINGERS
+from handgrasp_ros.study.files import CHUNK_DIR, MANIFEST, write_chunk
+from handgrasp_ros.workers import process_context
 
 ENGINES = ("local", "ray")
-CHUNK_DIR = "chunks"
-MANIFEST = "study.json"
-DATASET = "grasps.parquet"
-CARD = "dataset.json"
-SUMMARY = "summary.csv"
-FIGURE = "study.png"
 #: ray.init of a local Ray waits 30 s (fixed in Ray) for its raylet to register; on an overloaded
 #: machine that can pass, so a local start is tried this many times.
 RAY_START_ATTEMPTS = 3
@@ -189,7 +183,7 @@ def _kinematics(variant: HandVariant):
     if kin is None:
         if len(_KIN_CACHE) > 16:
             _KIN_CACHE.clear()
-        kin = _KIN_CACHE[key] = variant.kinematics()
+        kin = _KIN_CACHE[key] = HandKinematics(variant.config)
     return kin
 
 
@@ -212,7 +206,7 @@ def warm_up(variants: Sequence[HandVariant]) -> None:
     kernel). The engines call it before the first task: the local pool's workers, forked after
     it, inherit all of it, and a Ray actor runs it when it starts. Without it every worker paid
     ~0.1-0.15 s of imports and builds inside its first task, once per worker instead of once."""
-    import clarabel  # noqa: F401 - grasp.exact_cone's solver, imported there on first use
+    import clarabel  # noqa: F401 - grasp.conic's solver, imported there on first use
 
     import handgrasp_ros.planning  # noqa: F401
     from handgrasp_ros.contacts import solver_for
@@ -351,25 +345,6 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def chunk_path(out_dir: Path, index: int) -> Path:
-    return out_dir / CHUNK_DIR / f"task-{index:05d}.parquet"
-
-
-def write_chunk(out_dir: Path, index: int, rows: list[dict[str, Any]]) -> Path:
-    """Write one task's rows atomically (a temporary file renamed into place)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from handgrasp_ros.study.columns import arrow_schema
-
-    path = chunk_path(out_dir, index)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    table = pa.Table.from_pylist(rows, schema=arrow_schema())
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-    return path
-
-
 def read_rows(path: str | Path):
     """A study's rows (``grasps.parquet`` or a chunk file) as a pyarrow Table."""
     import pyarrow.parquet as pq
@@ -401,13 +376,6 @@ def _prepare_out_dir(out_dir: Path, man: dict[str, Any], resume: bool) -> set[in
 
 
 # ----------------------------------------------------------------------------- engines
-def _mp_context():
-    """fork when this process has one thread (workers inherit the imports); a multi-threaded
-    parent (rclpy, a progress bar's monitor thread) must not fork, so it spawns."""
-    fork_ok = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
-    return mp.get_context("fork" if fork_ok else "spawn")
-
-
 def _run_local(tasks: list[StudyTask], processes: int, on_done: Callable[[tuple], None], ctx) -> tuple[float, float]:
     """``(start-up s, stop s)`` of a pool of ``processes`` (none for one process). The start-up
     includes :func:`warm_up`: in this process when the workers fork (they inherit it) or run
@@ -547,7 +515,7 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
     man = manifest(tasks, seed)
     written = _prepare_out_dir(out_dir, man, resume)
     todo = [t for t in tasks if t.index not in written]
-    ctx = _mp_context()  # before the progress bar starts its monitor thread
+    ctx = process_context()  # before the progress bar starts its monitor thread
     from tqdm import tqdm
 
     tqdm.monitor_interval = 0  # no monitor thread: a later run in this process can still fork
@@ -584,11 +552,5 @@ def run_study(tasks: Sequence[StudyTask], out_dir: str | Path, *, engine: str = 
                        paths=paths, summary=summary)
 
 
-def versions() -> dict[str, str]:
-    """Versions of the packages the rows depend on (for the card)."""
-    return installed_versions(("handgrasp_ros", "numpy", "scipy", "pin", "coal", "python-fcl", "trimesh", "osqp",
-                               "clarabel", "pyarrow", "ray"))
-
-
 __all__ = ["ENGINES", "StudyResult", "StudyWorker", "StudyTask", "candidate_row", "make_tasks", "pair_seed", "read_rows",
-           "run_study", "run_task", "start_ray", "versions", "warm_up"]
+           "run_study", "run_task", "start_ray", "warm_up"]
