@@ -19,6 +19,8 @@
     mode: any_link                       # contact_node, grasp_planner_node: any_link | tip_first (Hwang 2025's rule: the fingertip link must touch first)
     wearer_max_cable_force_N: 200.0      # N (grasp_node, grasp_planner_node)
     fatigue_free_fraction: 0.2           # limit = 20% of the wearer's maximum
+    stability: weak                      # grasp_node, grasp_planner_node: weak (some cone forces balance the load, every finger's tension free) | produced (the forces the hand produces at the wearer's one pull)
+    transmission: hand                   # with produced: hand (the hand config's: whippletree) | whippletree | independent
     # The object (flat spec of handgrasp_ros.objects.load_object). Default: the demo's cup, a
     # 0.2 kg cylinder, axis along the palm y axis, under the palm in front of it, so that the
     # thumb and the fingers close on opposite sides; it holds with 32.0 N of cable tension,

@@ -97,3 +97,23 @@ def test_a_grasp_that_holds_only_in_a_sliver_of_pulls_does_not_hold(kin):
     assert not _at(kin, ev, 1.5 * verdict.least_pull_N).holds
     for pull in (verdict.least_pull_N, 1.5 * verdict.least_pull_N):
         assert not simulate_evaluation(kin, ev, pull, "whippletree")[1].held
+
+
+def test_a_produced_verdict_flattens_to_the_documented_fields(kin):
+    from handgrasp_ros.grasp.finger_wrenches import result_wrenches
+    from handgrasp_ros.grasp.result_row import result_fields
+
+    ev = _evaluate(kin, *HELD)
+    row = result_fields(ev.result)
+    hv = ev.result.holding
+    assert row["stability"] == "produced" and row["transmission"] == "whippletree"
+    assert row["weak_reason_code"] == "ok" and row["holds"] is True
+    assert row["cable_tension_N"] == pytest.approx(hv.pull_N) and row["least_pull_N"] == pytest.approx(hv.least_pull_N)
+    # per finger: the transmission's equal shares of the pull, and the normal forces it produces
+    assert all(row[f"cable_tension_{f}_N"] == pytest.approx(hv.pull_N / 5) for f in hv.shares)
+    assert sum(v for k, v in row.items() if k.startswith("normal_force_")) > 0
+    # the wrenches the hand applies balance gravity (m g along -y)
+    net = sum(result_wrenches(ev.result, ev.object.centroid_palm).values())
+    assert net[:3] == pytest.approx([0.0, 9.80665 * ev.object.mass, 0.0], abs=2e-3 * 9.80665 * ev.object.mass)
+    weak = result_fields(_evaluate(kin, *HELD, settings=THUMB_UP).result)
+    assert weak["stability"] == "weak" and "least_pull_N" not in weak

@@ -37,11 +37,12 @@ def test_every_tool_defaults_to_the_one_set_of_defaults(tool):
 def test_every_tool_takes_every_setting(tool):
     given = ["--fold", "0.9", "--mode", "tip_first", "--mu", "0.3", "--contact-model", "soft_finger",
              "--cone-facets", "6", "--gravity", "0", "0", "-1", "--no-epsilon", "--volume", "--wearer-max-force", "150",
-             "--fatigue-fraction", "0.3", "--cone", "exact"]
+             "--fatigue-fraction", "0.3", "--cone", "exact", "--stability", "produced", "--transmission", "independent"]
     s = from_args(_parse(tool, given))
     assert s == GraspSettings(fold=0.9, mode="tip_first", mu=0.3, model="soft_finger", cone_facets=6,
                               gravity_direction=(0.0, 0.0, -1.0), compute_epsilon=False, compute_volume=True,
-                              wearer_max_cable_force_N=150.0, fatigue_free_fraction=0.3, cone="exact")
+                              wearer_max_cable_force_N=150.0, fatigue_free_fraction=0.3, cone="exact",
+                              stability="produced", transmission="independent")
     assert {f.name for f in dataclasses.fields(s) if getattr(s, f.name) == getattr(DEFAULTS, f.name)} == set()
 
 
@@ -95,3 +96,4 @@ def test_node_parameters_carry_the_settings_ranges(repo):
     shared = yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text())["/**"]["ros__parameters"]
     assert tuple(shared["gravity_direction"]) == DEFAULTS.gravity_direction
     assert shared["cone"] == DEFAULTS.cone and shared["epsilon"] == "auto"
+    assert shared["stability"] == DEFAULTS.stability and shared["transmission"] == DEFAULTS.transmission

@@ -131,6 +131,16 @@ class GraspResult:
         return float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else CANNOT_HOLD_N
 
     @property
+    def contact_forces_N(self) -> list[np.ndarray]:
+        """Per contact (``contacts``' order) the (3,) force on the object, N, palm frame: the
+        min-norm forces, or with ``stability: produced`` the forces the hand produces at the
+        wearer's pull (the near links it settles onto are ``holding.contacts`` beyond these)."""
+        hv = self.holding
+        if hv is not None and hv.forces is not None:
+            return [np.asarray(f, dtype=float) for f in hv.forces.forces[:len(self.contacts)]]
+        return [np.asarray(cf.force_N, dtype=float) for cf in self.forces]
+
+    @property
     def cable_tension_N(self) -> float:
         """Least total cable tension that holds the object, N (within the limit);
         :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N` (NaN) when it cannot hold."""

@@ -18,6 +18,7 @@ from handgrasp_ros.contacts.contact import Contact
 
 if TYPE_CHECKING:  # for the annotation only: the solvers need not load with this module
     from handgrasp_ros.grasp.cable_tension import TensionResult
+    from handgrasp_ros.grasp.produced import HoldingVerdict
 
 
 class _ContactForce(Protocol):
@@ -37,6 +38,12 @@ class AnalysedGrasp(Protocol):
 
     @property
     def tension(self) -> TensionResult | None: ...
+
+    @property
+    def holds(self) -> bool: ...
+
+    @property
+    def holding(self) -> HoldingVerdict | None: ...
 
 
 def finger_wrenches(contacts: Sequence[Contact], forces: Sequence[np.ndarray], centroid: np.ndarray,
@@ -97,7 +104,7 @@ def finger_loads(result: AnalysedGrasp) -> tuple[dict[str, float], dict[str, flo
     empty when cables were not analysed. Both are kept also when the grasp cannot hold (what
     the balancing forces would need, as ``required_cable_tension_N``).
     """
-    hv = getattr(result, "holding", None)
+    hv = result.holding
     if hv is not None:  # stability produced: the forces the hand produces and its tensions
         produced = hv.forces
         normal = ({} if produced is None
@@ -110,3 +117,17 @@ def finger_loads(result: AnalysedGrasp) -> tuple[dict[str, float], dict[str, flo
     t = result.tension
     tension = {} if t is None else {f: float(v) for f, v in t.tensions_N.items()}
     return normal, tension
+
+
+def result_wrenches(result: AnalysedGrasp, centroid: np.ndarray) -> dict[str, np.ndarray]:
+    """(6,) wrench per finger (and the palm) that a grasp analysis applies to the object, about
+    ``centroid`` (palm frame, m): its min-norm forces and torsions, or with ``stability: produced``
+    the forces the hand produces at the wearer's pull (near links it settles onto included);
+    empty when it does not hold."""
+    if not result.holds:
+        return {}
+    hv = result.holding
+    if hv is not None and hv.forces is not None:
+        return finger_wrenches(list(hv.contacts), [np.asarray(f) for f in hv.forces.forces], centroid)
+    forces = [cf.force_N for cf in result.forces]
+    return finger_wrenches(result.contacts, forces, centroid, [cf.torsion_Nm for cf in result.forces]) if forces else {}

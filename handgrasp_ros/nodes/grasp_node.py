@@ -40,7 +40,7 @@ from visualization_msgs.msg import MarkerArray
 from handgrasp_ros import topics
 from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import HandgraspError
-from handgrasp_ros.grasp.finger_wrenches import finger_wrenches
+from handgrasp_ros.grasp.finger_wrenches import result_wrenches
 from handgrasp_ros.grasp.verdict import CANNOT_HOLD_N, overlap_reason, overlapping
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -57,6 +57,8 @@ from handgrasp_ros.nodes.parameters import (
     GRAVITY_DIRECTION,
     HAND_CONFIG,
     MU,
+    STABILITY,
+    TRANSMISSION,
     WEARER_MAX_CABLE_FORCE,
     Param,
     ParameterSet,
@@ -88,6 +90,8 @@ PARAMETERS = (
     EPSILON,
     WEARER_MAX_CABLE_FORCE,
     FATIGUE_FREE_FRACTION,
+    STABILITY,
+    TRANSMISSION,
     Param("marker_force_scale", 0.01, "m of arrow per N in /grasp/markers", low=0.0, high=1.0, low_open=True),
 )
 SETTINGS_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
@@ -224,9 +228,7 @@ class GraspNode(Node):
             self.bad.drop("contacts analysis", str(e))
             return
         self.analysed += 1
-        forces = [cf.force_N for cf in result.forces]
-        torsions = [cf.torsion_Nm for cf in result.forces]
-        wrenches = finger_wrenches(result.contacts, forces, obj.centroid_palm, torsions) if forces and result.holds else {}
+        wrenches = result_wrenches(result, obj.centroid_palm)
         if any(c.finger == "palm" for c in result.contacts):
             wrenches.setdefault("palm", np.zeros(6))
         outputs = result_outputs(result, wrenches, self.fingers)

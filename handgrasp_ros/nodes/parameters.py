@@ -329,6 +329,8 @@ EPSILON = setting_param("compute_epsilon")
 MODE = setting_param("mode")
 WEARER_MAX_CABLE_FORCE = setting_param("wearer_max_cable_force_N")
 FATIGUE_FREE_FRACTION = setting_param("fatigue_free_fraction")
+STABILITY = setting_param("stability")
+TRANSMISSION = setting_param("transmission")
 OBJECT_SOURCE = Param(
     "object_source", "/contact_node",
     "node whose object parameters this node follows (the one place to change the object at run time); "

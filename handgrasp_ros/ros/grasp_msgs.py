@@ -46,9 +46,12 @@ class ResultOutputs:
 def result_outputs(result: GraspResult, wrenches: Mapping[str, np.ndarray], fingers: Sequence[str]) -> ResultOutputs:
     """The one meaning of "cannot hold" on every result topic.
 
-    The grasp holds (verdict ``holds = true``): the wrenches are those of the min-norm contact
-    forces, so ``/grasp/wrench/net`` = -m g (gravity_direction x 9.80665 m/s^2 x mass), and
-    ``/grasp/cable_tension`` is the least total tension (within the limit).
+    The grasp holds (verdict ``holds = true``): the wrenches are those of its contact forces (the
+    min-norm forces; with ``stability: produced`` the forces the hand produces at the wearer's
+    pull, :func:`handgrasp_ros.grasp.finger_wrenches.result_wrenches`), so ``/grasp/wrench/net`` = -m g (gravity_direction x 9.80665 m/s^2 x mass), and
+    ``/grasp/cable_tension`` is the least total tension (within the limit; with ``produced``
+    the wearer's pull the verdict tells, which the transmission splits into the per-finger
+    ``cable_tension_<finger>_N``).
     It cannot hold (``holds = false``: no contact, gravity not resistible, tension over the
     limit, solver failure): every wrench (net included) is zero, the hand holds nothing, and
     the tension is NaN (:data:`handgrasp_ros.grasp.verdict.CANNOT_HOLD_N`,
@@ -61,7 +64,7 @@ def result_outputs(result: GraspResult, wrenches: Mapping[str, np.ndarray], fing
     names = list(fingers) + (["palm"] if "palm" in wrenches else [])
     if result.holds:
         out = {f: np.asarray(wrenches.get(f, np.zeros(6)), dtype=float) for f in names}
-        forces = [np.asarray(cf.force_N, dtype=float) for cf in result.forces]
+        forces = [np.asarray(f, dtype=float) for f in result.contact_forces_N]
     else:
         out = {f: np.zeros(6) for f in names}
         forces = [np.zeros(3) for _ in result.contacts]
@@ -93,8 +96,10 @@ def key_value(key: str, value) -> KeyValue:
 VERDICT_KEYS: tuple[str, ...] = (
     "holds", "reason_code", "cone_decided", "solver", "pyramid_reason_code", "equilibrium", "force_closure",
     "force_closure_margin", "epsilon", "contacts", "cable_tension_N", "required_cable_tension_N",
-    "cable_tension_ratio",
+    "cable_tension_ratio", "stability",
 )
+#: With ``stability: produced``, the produced-force verdict's key-values after those.
+PRODUCED_KEYS: tuple[str, ...] = ("weak_reason_code", "transmission", "least_pull_N", "most_pull_N", "ejects_above")
 _PER_FINGER = ("normal_force_", "cable_tension_")
 
 
@@ -107,7 +112,7 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
     stamp (NaN when it cannot hold), so the verdict is the stamped source of the tension."""
     st = DiagnosticStatus(level=LEVELS[result.level], name=STATUS_NAME, message=result.reason, hardware_id=object_name)
     row = result_fields(result)
-    values = [(k, row[k]) for k in VERDICT_KEYS]
+    values = [(k, row[k]) for k in VERDICT_KEYS] + [(k, row[k]) for k in PRODUCED_KEYS if k in row]
     values += [("object", object_name), ("mass_kg", float(mass)), ("solve_time_ms", 1e3 * float(solve_time_s))]
     values += [(k, v) for p in _PER_FINGER for k, v in row.items()
                if k.startswith(p) and k.endswith("_N") and k not in VERDICT_KEYS]
