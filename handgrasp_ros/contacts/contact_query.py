@@ -58,6 +58,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import coal
 import fcl
@@ -77,22 +78,45 @@ DEFAULT_MARGIN = 1e-4
 
 @dataclass
 class _Part:
+    """One collision part as placed (palm frame). Its triangles, face normals, triangle bounds
+    and :class:`MeshPlanes` are derived from the object-frame mesh on first use, once per pose:
+    an analytic part never needs them (its surface is closed form), a convex one only where a
+    link touches it; rebuilding them for every pose was most of a primitive's plan."""
+
     index: int
     fcl_object: fcl.CollisionObject
     convex: bool
     centre: np.ndarray  # bounding sphere centre, palm frame, m
     radius: float  # bounding sphere radius, m
-    triangles: np.ndarray  # (F, 3, 3) palm frame
-    normals: np.ndarray  # (F, 3) outward, palm frame
+    mesh: trimesh.Trimesh  # object frame
+    rotation: np.ndarray  # (3, 3) palm <- object
+    vertices: np.ndarray  # (V, 3) palm frame
     coal_geometry: object = None  # coal.ConvexBase of a convex part (object frame), else None
     coal_tf: object = None  # coal.Transform3s palm <- object
     cx: float = 0.0  # centre as floats (hot loops)
     cy: float = 0.0
     cz: float = 0.0
-    bounds: tuple | None = None  # per triangle bounding spheres (surface.triangle_bounds)
-    vertices: np.ndarray | None = None  # (V, 3) palm frame
-    planes: MeshPlanes | None = None  # the triangles prepared for nearest_surface_point_planes
     prim: tuple | None = None  # an analytic solid (kind, centre (3,), unit axis (3,), radius, half length), palm frame
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(F, 3, 3), palm frame, m."""
+        return self.vertices[np.asarray(self.mesh.faces)]
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        """(F, 3) outward unit face normals, palm frame."""
+        return np.asarray(self.mesh.face_normals) @ self.rotation.T
+
+    @cached_property
+    def bounds(self) -> tuple:
+        """Per triangle bounding spheres (:func:`surface.triangle_bounds`)."""
+        return triangle_bounds(self.triangles)
+
+    @cached_property
+    def planes(self) -> MeshPlanes:
+        """The triangles prepared for :func:`nearest_surface_point_planes`."""
+        return mesh_planes(self.triangles, self.normals, self.bounds)
 
 
 @dataclass
@@ -418,29 +442,25 @@ class ContactScene:
     # ---------------------------------------------------------------- object
     def set_object_pose(self, pose: np.ndarray) -> None:
         """Move the object to ``pose`` (T_palm_object, 4x4); the geometry is reused."""
-        T = np.asarray(pose, dtype=float)
-        R, t = T[:3, :3], T[:3, 3]
-        self.pose = T.copy()
+        self.pose = np.array(pose, dtype=float)  # a copy: the parts derive their triangles from it later
+        R, t = self.pose[:3, :3], self.pose[:3, 3]
         tf = fcl.Transform(R, t)
         parts = []
         for i, (mesh, (geom, convex), cg) in enumerate(zip(self.obj.collision_parts, self._geoms, self._coal_geoms)):
             v = np.asarray(mesh.vertices) @ R.T + t
-            tri = v[np.asarray(mesh.faces)]
-            normals = np.asarray(mesh.face_normals) @ R.T
-            lo, hi = v.min(axis=0), v.max(axis=0)
-            centre = 0.5 * (lo + hi)
-            radius = float(np.linalg.norm(v - centre, axis=1).max())
             ctf = coal.Transform3s(np.ascontiguousarray(R), np.ascontiguousarray(t)) if cg is not None else None
-            bounds = triangle_bounds(tri)
             prim = None
             if self.analytic is not None:  # the solid's own centre, axis and bounding sphere
                 kind, r, h = self.analytic
                 centre = t.copy()
                 radius = r + h if kind != "cylinder" else math.hypot(r, h)
                 prim = (kind, centre, np.ascontiguousarray(R[:, 2]), r, h)
-            parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, tri, normals, cg, ctf,
-                               float(centre[0]), float(centre[1]), float(centre[2]), bounds, v,
-                               mesh_planes(tri, normals, bounds), prim))
+            else:
+                lo, hi = v.min(axis=0), v.max(axis=0)
+                centre = 0.5 * (lo + hi)
+                radius = float(np.linalg.norm(v - centre, axis=1).max())
+            parts.append(_Part(i, fcl.CollisionObject(geom, tf), convex, centre, radius, mesh, R, v, cg, ctf,
+                               float(centre[0]), float(centre[1]), float(centre[2]), prim))
         self.parts = parts
         #: the object for the compiled first-contact search (see :func:`kernel_object`); None
         #: when a part is not queried with coal

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -151,16 +152,32 @@ def _min_norm_in_hull(normals: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------------ plain-float fast path
 @dataclass(frozen=True)
 class MeshPlanes:
-    """A mesh prepared for :func:`nearest_surface_point_planes`: triangles and outward normals
-    as float tuples, the face planes ``n . x = offset`` as arrays, optional triangle bounds."""
+    """A mesh prepared for :func:`nearest_surface_point_planes`: the face planes ``n . x = offset``
+    as arrays, optional triangle bounds, and the packed rows of the compiled search. The float
+    tuples of the pure-Python search (:attr:`triangles`, :attr:`normals`, :attr:`offset_list`)
+    are built on first use only: the compiled search never needs them, and building them was
+    ~80 % of the cost of preparing a mesh, once per object pose."""
 
-    triangles: tuple  # per face ((ax, ay, az), (bx, by, bz), (cx, cy, cz))
-    normals: tuple  # per face (nx, ny, nz)
+    triangle_array: np.ndarray  # (F, 3, 3)
     normal_array: np.ndarray  # (F, 3)
     offsets: np.ndarray  # (F,)
     bounds: tuple[np.ndarray, np.ndarray] | None = None  # (large meshes only)
-    offset_list: tuple = ()  # offsets as floats
     packed: np.ndarray | None = None  # (F, 17): triangle, normal, offset, bounding sphere (compiled search)
+
+    @cached_property
+    def triangles(self) -> tuple:
+        """Per face ``((ax, ay, az), (bx, by, bz), (cx, cy, cz))``, floats."""
+        return tuple(tuple(tuple(v) for v in t) for t in self.triangle_array.tolist())
+
+    @cached_property
+    def normals(self) -> tuple:
+        """Per face ``(nx, ny, nz)``, floats."""
+        return tuple(tuple(x) for x in self.normal_array.tolist())
+
+    @cached_property
+    def offset_list(self) -> tuple:
+        """The offsets as floats."""
+        return tuple(self.offsets.tolist())
 
 
 def mesh_planes(tri: np.ndarray, face_normals: np.ndarray,
@@ -172,8 +189,7 @@ def mesh_planes(tri: np.ndarray, face_normals: np.ndarray,
     if bounds is None:
         bounds = triangle_bounds(tri)
     packed = np.ascontiguousarray(np.hstack([tri.reshape(-1, 9), n, off[:, None], bounds[0], bounds[1][:, None]]))
-    return MeshPlanes(tuple(tuple(tuple(v) for v in t) for t in tri.tolist()), tuple(tuple(x) for x in n.tolist()),
-                      n, off, bounds if len(tri) > 64 else None, tuple(off.tolist()), packed)
+    return MeshPlanes(tri, n, off, bounds if len(tri) > 64 else None, packed)
 
 
 def _closest_on_triangle(px: float, py: float, pz: float, t) -> tuple[float, float, float]:
@@ -232,7 +248,7 @@ def nearest_surface_point_planes(p, mesh: MeshPlanes, tol: float = ON_SURFACE_TO
     else:
         k, x, best, on = _nearest_candidates(px, py, pz, mesh, tol)
     if k < 0:  # every candidate degenerate: the reference path
-        return nearest_surface_point(np.array((px, py, pz)), np.array(mesh.triangles), mesh.normal_array, tol)
+        return nearest_surface_point(np.array((px, py, pz)), mesh.triangle_array, mesh.normal_array, tol)
     return _surface_point(mesh, k, x, best, on)
 
 
@@ -273,11 +289,11 @@ def _nearest_candidates(px: float, py: float, pz: float, mesh: MeshPlanes, tol: 
 
 def _surface_point(mesh: MeshPlanes, k: int, x, best: float, on) -> SurfacePoint:
     """The feature and inward normal at x from the distinct planes of the faces ``on``."""
-    normals = mesh.normals
+    normals = mesh.normal_array
     planes: list = []
     nx = ny = nz = 0.0
     for f in on:
-        n = normals[f]
+        n = tuple(normals[f].tolist())
         for m in planes:
             if n[0] * m[0] + n[1] * m[1] + n[2] * m[2] > SAME_PLANE_DOT:
                 break
@@ -294,6 +310,6 @@ def _surface_point(mesh: MeshPlanes, k: int, x, best: float, on) -> SurfacePoint
     if norm > 0:
         nrm = np.array((-nx / norm, -ny / norm, -nz / norm))
     else:
-        nrm = -np.array(normals[k])
+        nrm = -normals[k]
     face = min(on) if on else k  # canonical: the lowest-numbered face meeting at x
     return SurfacePoint(point=np.array(x), face=face, distance=best, feature=feature, inward_normal=nrm)

@@ -132,8 +132,10 @@ def object_shape(obj: GraspObject) -> ObjectShape:
     if np.linalg.det(axes) < 0:
         axes[:, 2] = -axes[:, 2]
     normals = np.vstack([np.asarray(hull.face_normals, dtype=float), axes.T])
-    widths = np.ptp(v @ normals.T, axis=0)
-    return ObjectShape(v, axes, ext[order], float(widths.min()))
+    # in blocks of normals: the whole (vertices x normals) product of a fine hull (4,098 x 8,192
+    # for the default capsule) is hundreds of MB; the blocks give the same widths, faster
+    widths = min(float(np.ptp(v @ normals[i:i + 256].T, axis=0).min()) for i in range(0, len(normals), 256))
+    return ObjectShape(v, axes, ext[order], widths)
 
 
 def repair(c: np.ndarray, R: np.ndarray, shape: ObjectShape, region: GraspRegion,

@@ -423,7 +423,8 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     for i, cand in enumerate(cands[: options.robust_top]):
         if cand.holds:
             r = hold_probability(kin, obj, cand, search.settings, options.robust_samples, options.sigma_position_m,
-                                 options.sigma_rotation_rad, options.sigma_mu, seed=options.seed + i)
+                                 options.sigma_rotation_rad, options.sigma_mu, seed=options.seed + i,
+                                 shape=search.shape, region=search.region)
             cand.hold_probability, cand.worst_tension_N = r.probability, r.worst_tension_N
             robust_evals += options.robust_samples
         else:

@@ -28,7 +28,7 @@ from handgrasp_ros.evaluation import GraspSettings
 from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.planning.candidate import Candidate
-from handgrasp_ros.planning.geometry import grasp_region, object_shape, repair
+from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
 
 
 @dataclass(frozen=True)
@@ -58,8 +58,12 @@ def _check_sigma(name: str, v: float) -> float:
 
 def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: GraspSettings = GraspSettings(),
                      samples: int = 25, sigma_position_m: float = 0.005, sigma_rotation_rad: float = 0.05,
-                     sigma_mu: float = 0.1, seed: int = 0) -> HoldProbability:
+                     sigma_mu: float = 0.1, seed: int = 0, shape: ObjectShape | None = None,
+                     region: GraspRegion | None = None) -> HoldProbability:
     """Hold probability of ``presentation`` (its ``position`` and ``rotation``), see the module docstring.
+
+    ``shape`` / ``region``: ``object_shape(obj)`` and ``grasp_region(kin)`` when the caller has
+    them (a plan computes them once: the hull widths of a finely tessellated capsule cost ~0.4 s).
 
     Raises:
         PlanningError: samples < 1 or a sigma that is negative or not finite.
@@ -72,7 +76,8 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
     sr = _check_sigma("sigma_rotation_rad", sigma_rotation_rad)
     sm = _check_sigma("sigma_mu", sigma_mu)
     rng = np.random.default_rng(seed)
-    shape, region = object_shape(obj), grasp_region(kin)
+    shape = object_shape(obj) if shape is None else shape
+    region = grasp_region(kin) if region is None else region
     held, tensions = 0, []
     worst = None
     for _ in range(int(samples)):
