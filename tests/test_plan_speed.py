@@ -1,5 +1,6 @@
 """Every object kind plans fast (issue 28, item 4): analytic primitives build no mesh planes,
-a plan computes the object's hull widths once."""
+a plan computes the object's hull widths once, a large mesh is searched on a collision proxy
+and its kept candidates are judged on the full mesh."""
 
 from __future__ import annotations
 
@@ -8,11 +9,14 @@ import math
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import cKDTree
 
 from handgrasp_ros.contacts import contact_query
 from handgrasp_ros.contacts.surface import mesh_planes, triangle_bounds
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
-from handgrasp_ros.objects import capsule, cylinder, load_object, pose_from_position_rpy, random_polyhedron, sphere
+from handgrasp_ros.objects import box, capsule, cylinder, load_object, pose_from_position_rpy, random_polyhedron, sphere
+from handgrasp_ros.objects.mesh_file import from_arrays
+from handgrasp_ros.objects.proxy import PROXY_TRIANGLES, collision_proxy
 from handgrasp_ros.planning import PlanOptions, plan_grasps
 from handgrasp_ros.planning import geometry as plan_geometry
 
@@ -120,7 +124,7 @@ def test_contacts_and_verdicts_equal_the_per_pose_rebuild(kin, ycb_root, monkeyp
     if not compiled:
         monkeypatch.setattr(surface, "_geometry", None)
     objects = [sphere(0.042, mass=0.15), capsule(0.022, 0.06, mass=0.15), cylinder(0.035, 0.1, mass=0.2),
-               random_polyhedron(8114, 16, (0.03, 0.025, 0.02)), load_ycb(ycb_root / "YcbPear")]
+               random_polyhedron(8114, 16, (0.03, 0.025, 0.02)), load_ycb(ycb_root / "YcbPear"), _torus()]
     rng = np.random.default_rng(2804)
     poses = [pose_from_position_rpy(rng.uniform([0.05, -0.01, -0.07], [0.08, 0.02, -0.045]),
                                     rng.uniform(-math.pi, math.pi, 3)) for _ in range(6)]
@@ -176,3 +180,47 @@ def test_hull_widths_in_blocks_equal_the_whole_product():
     normals = np.vstack([hull.face_normals, shape.axes.T])
     assert len(normals) > 256
     assert shape.min_width == float(np.ptp(shape.hull_vertices @ normals.T, axis=0).min())
+
+
+# ------------------------------------------------------------------------------ large meshes
+def _torus():
+    m = trimesh.creation.torus(0.03, 0.012, major_sections=200, minor_sections=50)
+    return from_arrays(m.vertices, m.faces, mass=0.1, name="torus")
+
+
+def test_small_objects_get_no_proxy(ycb_root):
+    from handgrasp_ros.objects import load_ycb
+
+    for obj in (box([0.05, 0.09, 0.05]), sphere(0.042), capsule(0.022, 0.06), random_polyhedron(3, 16),
+                load_ycb(ycb_root / "YcbPottedMeatCan")):
+        assert collision_proxy(obj) is None, obj.name
+
+
+def test_a_proxy_keeps_the_mass_properties_and_stays_near_the_surface():
+    full = _torus()
+    p = collision_proxy(full)
+    assert p is not None and p.full_triangles == 20000 and 1000 <= p.triangles <= PROXY_TRIANGLES
+    assert p.obj.mass == full.mass and np.array_equal(p.obj.centroid, full.centroid)
+    assert p.obj.characteristic_length == full.characteristic_length and p.obj.volume == full.volume
+    # each proxy vertex is the mean of a cell's vertices: within the cell's diagonal of one of them
+    d, _ = cKDTree(np.asarray(full.collision_parts[0].vertices)).query(np.asarray(p.obj.collision_parts[0].vertices))
+    assert d.max() <= math.sqrt(3.0) * p.cell_m
+    ico = trimesh.creation.icosphere(5, 0.035)
+    q = collision_proxy(from_arrays(ico.vertices, ico.faces, mass=0.1))
+    assert q.obj.collision_parts[0].is_convex and q.triangles <= PROXY_TRIANGLES
+
+
+def test_a_large_mesh_plans_on_the_proxy_and_reports_the_full_meshs_verdicts(kin):
+    full = _torus()
+    plan = plan_grasps(kin, full, THUMB_UP, 60, PlanOptions(top=4, robust_top=1, robust_samples=3))
+    assert plan.proxy is not None and plan.proxy["full_triangles"] == 20000
+    assert plan.to_dict()["proxy"] == plan.proxy
+    assert plan.candidates and plan.object_name == "torus"
+    keys = [c.key for c in plan.candidates]
+    assert keys == sorted(keys, reverse=True)
+    for c in plan.candidates:
+        assert len(c.evaluation.object.collision_parts[0].faces) == 20000  # judged on the full mesh
+        ev = evaluate_grasp(kin, full.with_pose(c.pose), THUMB_UP)  # independently, at the reported pose
+        assert ev.result.holds == c.holds and ev.result.reason_code.value == c.evaluation.result.reason_code.value
+        if c.holds:
+            assert ev.result.tension.total_N == pytest.approx(c.tension_N, rel=1e-9, abs=1e-12)

@@ -29,6 +29,13 @@ budget (``strategy="random"``: uniform positions in the grasp region and uniform
 :func:`~handgrasp_ros.planning.candidate.energy` of the ranking key) for ``bench/bench_planner.py``.
 
 When nothing holds, :func:`explain` says why from the verdicts over the whole search.
+
+Large meshes (more than :data:`~handgrasp_ros.objects.proxy.PROXY_ABOVE_TRIANGLES` collision
+triangles) are searched on a coarser collision proxy (:func:`~handgrasp_ros.objects.proxy.collision_proxy`:
+vertex clustering, at most :data:`~handgrasp_ros.objects.proxy.PROXY_TRIANGLES` triangles, the
+same mass properties); every kept candidate is then evaluated again on the full mesh, and its
+verdict, tension and hold probability are the full mesh's (``verdicts`` and
+``first_hold_evaluation`` count the search, on the proxy).
 """
 
 from __future__ import annotations
@@ -46,6 +53,7 @@ from scipy.spatial.transform import Rotation
 from handgrasp_ros.evaluation import GraspSettings, analyse_contacts, evaluate_grasp
 from handgrasp_ros.exceptions import HandgraspError, PlanningError
 from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.objects.proxy import collision_proxy
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
 
@@ -123,6 +131,8 @@ class GraspPlan:
         limit_N: the fatigue-free cable limit, N.
         time_s: wall time of the whole plan, s; cpu_s: its CPU time (this process), s.
         settings, options: what was planned with.
+        proxy: the collision proxy searched on (:meth:`~handgrasp_ros.objects.proxy.Proxy.to_dict`),
+            else None.
     """
 
     object_name: str
@@ -142,6 +152,7 @@ class GraspPlan:
     options: PlanOptions
     best_over_limit_N: float | None = None
     cpu_s: float = 0.0
+    proxy: dict | None = None
 
     @property
     def best(self) -> Candidate | None:
@@ -155,6 +166,7 @@ class GraspPlan:
             "first_hold_evaluation": self.first_hold_evaluation, "verdicts": dict(self.verdicts),
             "aperture_m": self.aperture_m, "min_width_m": self.min_width_m, "limit_N": self.limit_N,
             "time_s": self.time_s, "cpu_s": self.cpu_s, "rank": self.options.rank, "strategy": self.options.strategy,
+            "proxy": self.proxy,
             "candidates": [c.to_dict() for c in self.candidates],
         }
 
@@ -209,11 +221,11 @@ class _Search:
     """The evaluations of one plan: every candidate tried, counted against the budget."""
 
     def __init__(self, kin, obj: GraspObject, settings: GraspSettings, budget: int, options: PlanOptions,
-                 progress: Callable[[int, int], None] | None) -> None:
+                 progress: Callable[[int, int], None] | None, shape: ObjectShape | None = None) -> None:
         # epsilon only breaks ties among the kept candidates: computed for them at the end
         self.kin, self.obj, self.budget, self.options = kin, obj, budget, options
         self.settings = settings.with_(compute_epsilon=False, compute_volume=False)
-        self.shape = object_shape(obj)
+        self.shape = object_shape(obj) if shape is None else shape
         self.region = grasp_region(kin)
         self.tried: list[Candidate] = []
         self.first_hold: int | None = None
@@ -409,10 +421,19 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
         raise PlanningError(f"budget must be an integer >= 1 evaluation, got {budget!r}")
     options.check()
     t0, c0 = time.perf_counter(), time.process_time()
-    search = _Search(kin, obj, settings, int(budget), options, progress)
+    proxy = collision_proxy(obj)
+    search = _Search(kin, obj if proxy is None else proxy.obj, settings, int(budget), options, progress,
+                     object_shape(obj))  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
     cands = distinct_best(search.tried, options.top, options.min_distance_m, L)
+    if proxy is not None:  # confirmed on the full mesh: every number reported is the full mesh's
+        confirmed = []
+        for cand in cands:
+            full = evaluate_presentation(kin, obj, cand.position, cand.rotation, search.settings)
+            full.index = cand.index
+            confirmed.append(full)
+        cands = sorted(confirmed, key=lambda c: c.key, reverse=True)
     for cand in cands:  # the kept ones analysed again with the caller's epsilon / volume settings
         ev = cand.evaluation
         if ev is not None and (settings.compute_epsilon is not False or settings.compute_volume):
@@ -440,6 +461,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
         verdicts=dict(_verdict_counts(search.tried)), aperture_m=search.region.aperture_m,
         min_width_m=search.shape.min_width, limit_N=limit, time_s=time.perf_counter() - t0,
         settings=settings, options=options, best_over_limit_N=over, cpu_s=time.process_time() - c0,
+        proxy=None if proxy is None else proxy.to_dict(),
     )
 
 
