@@ -72,6 +72,7 @@ grasp_planner_node:
     sigma_mu: 0.1                    # friction noise
     rank: tension                    # tension | robust | epsilon
     plan_seed: 0                     # seed of the search's random draws
+    plan_timeout_s: 0.0              # s of wall time, then the plan stops with the best so far (0: no limit)
     apply_best: false                # publish the best pose of a plan that holds on /grasp/object_pose
     plan_on_start: false             # read-only at run time: plan once at start-up (else on ~/plan)
 

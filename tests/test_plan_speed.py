@@ -1,10 +1,15 @@
 """Every object kind plans fast (issue 28, item 4): analytic primitives build no mesh planes,
 a plan computes the object's hull widths once, a large mesh is searched on a collision proxy
-and its kept candidates are judged on the full mesh."""
+and its kept candidates are judged on the full mesh, a plan can be stopped (core and CLI)."""
 
 from __future__ import annotations
 
+import json
 import math
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -19,6 +24,7 @@ from handgrasp_ros.objects.mesh_file import from_arrays
 from handgrasp_ros.objects.proxy import PROXY_TRIANGLES, collision_proxy
 from handgrasp_ros.planning import PlanOptions, plan_grasps
 from handgrasp_ros.planning import geometry as plan_geometry
+from tests.conftest import REPO
 
 THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
 BOX = {"shape": "box", "size": [0.05, 0.09, 0.05], "density": 1000.0}
@@ -224,3 +230,58 @@ def test_a_large_mesh_plans_on_the_proxy_and_reports_the_full_meshs_verdicts(kin
         assert ev.result.holds == c.holds and ev.result.reason_code.value == c.evaluation.result.reason_code.value
         if c.holds:
             assert ev.result.tension.total_N == pytest.approx(c.tension_N, rel=1e-9, abs=1e-12)
+
+
+# ------------------------------------------------------------------------------ stopping a plan
+def test_a_stopped_plan_returns_the_best_so_far_and_says_why(kin):
+    seen = []
+    plan = plan_grasps(kin, load_object(BOX), THUMB_UP, 1000, PlanOptions(top=3),
+                       progress=lambda done, total: seen.append(done),
+                       stop=lambda: "cancelled" if seen and seen[-1] >= 30 else None)
+    assert plan.stopped == "cancelled" and plan.evaluations == 30 and plan.robust_evaluations == 0
+    assert "stopped (cancelled) after 30 of 1000 evaluations" in plan.reason
+    assert plan.to_dict()["stopped"] == "cancelled"
+    assert len(plan.candidates) == 3
+    assert all(c.hold_probability is None for c in plan.candidates)  # none computed once stopped
+    best = plan.best
+    ev = evaluate_grasp(kin, load_object(BOX).with_pose(best.pose), THUMB_UP)
+    assert ev.result.reason_code.value == best.evaluation.result.reason_code.value
+    assert len(ev.result.contacts) == len(best.evaluation.result.contacts)
+
+
+def test_a_plan_stopped_before_its_first_evaluation(kin):
+    plan = plan_grasps(kin, load_object(BOX), THUMB_UP, 100, PlanOptions(), stop=lambda: "timed out after 0 s")
+    assert plan.evaluations == 0 and not plan.candidates and not plan.holds
+    assert plan.reason_code == "stopped" and "before the first evaluation" in plan.reason
+
+
+def test_an_unstopped_plan_is_unchanged_by_a_stop_check(kin):
+    a = plan_grasps(kin, load_object(BOX), THUMB_UP, 40, PlanOptions(top=3, robust_top=1, robust_samples=3))
+    b = plan_grasps(kin, load_object(BOX), THUMB_UP, 40, PlanOptions(top=3, robust_top=1, robust_samples=3),
+                    stop=lambda: None)
+    assert b.stopped is None and [c.key for c in a.candidates] == [c.key for c in b.candidates]
+    assert [c.hold_probability for c in a.candidates] == [c.hold_probability for c in b.candidates]
+
+
+def test_ctrl_c_ends_a_cli_plan_with_the_best_so_far():
+    proc = subprocess.Popen([sys.executable, "-m", "handgrasp_ros.cli.main", "plan", "box:size=0.05x0.09x0.05",
+                             "--gravity", "0", "-1", "0", "--budget", "100000", "--top", "3", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
+                            env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    try:
+        deadline = time.monotonic() + 120
+        line = ""
+        while "evaluations" not in line:  # the first progress line: the plan is running
+            assert time.monotonic() < deadline and proc.poll() is None
+            line = proc.stderr.readline()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    d = json.loads(out)
+    assert d["stopped"] == "interrupted" and 0 < d["evaluations"] < 100000 and len(d["candidates"]) == 3
+    assert "stopped (interrupted)" in d["reason"]
+    assert f"interrupted after {d['evaluations']} of 100000 evaluations" in err and "Traceback" not in err

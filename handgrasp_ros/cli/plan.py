@@ -8,7 +8,9 @@ Examples::
 The object and settings options are those of ``handgrasp evaluate`` (its ``--position`` /
 ``--rpy`` are not taken: the pose is what is planned). Exit 0 when the plan ran, even if nothing
 holds (the reason is printed); 2 with one line on stderr for bad input. Plans longer than ~1 s
-print a progress line on stderr.
+print a progress line on stderr. Ctrl-C (SIGINT) during the plan ends it with the best found so
+far: the results are printed as usual, a line on stderr says it was interrupted, exit 0; a second
+Ctrl-C interrupts at once (KeyboardInterrupt).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -98,6 +101,29 @@ def check_robustness_args(args: argparse.Namespace) -> None:
             raise HandgraspError(f"--{name.replace('_', '-')} must be a finite number >= 0, got {v}")
 
 
+class Interrupt:
+    """While entered, the first SIGINT asks the plan to stop (``stop()`` then returns
+    ``interrupted``) and restores Python's default handler, so a second one raises
+    KeyboardInterrupt at once. The previous handler is restored on exit (main thread only)."""
+
+    def __init__(self) -> None:
+        self.hit = False
+
+    def _handler(self, signum, frame) -> None:
+        self.hit = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    def __call__(self) -> str | None:
+        return "interrupted" if self.hit else None
+
+    def __enter__(self) -> Interrupt:
+        self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        signal.signal(signal.SIGINT, self._previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -125,10 +151,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
                               sigma_position_m=args.sigma_position, sigma_rotation_rad=args.sigma_rotation,
                               sigma_mu=args.sigma_mu, rank=args.rank, strategy=args.strategy, seed=args.seed)
-        plan = plan_grasps(kin, obj, settings, args.budget, options, progress=Progress(obj.name))
+        with Interrupt() as interrupt:
+            plan = plan_grasps(kin, obj, settings, args.budget, options, progress=Progress(obj.name), stop=interrupt)
     except HandgraspError as e:
         print(f"handgrasp plan: error: {e}", file=sys.stderr)
         return 2
+    if plan.stopped is not None:
+        print(f"handgrasp plan: {obj.name}: interrupted after {plan.evaluations} of {args.budget} evaluations "
+              f"and {plan.robust_evaluations} robustness samples: the best found so far", file=sys.stderr, flush=True)
     d = plan.to_dict()
     print(json.dumps(d, allow_nan=False) if args.json else format_plan(d))
     return 0

@@ -6,6 +6,10 @@ parameters or ``/grasp/object_pose``, is ignored: the pose is what is planned). 
 ``success`` (the plan ran and the best candidate holds within the fatigue-free limit) with a
 one-line summary; a request while a plan runs is refused with that reason. Planning runs on a
 worker thread: the node's other callbacks (parameters, object messages) keep being served.
+``~/cancel`` (``std_srvs/Trigger``) stops the running plan (success False when none runs), and
+``plan_timeout_s`` (> 0) bounds a plan's wall time: a stopped plan ends with the best candidates
+found so far (checked before every evaluation and every hold probability), publishes them like
+any plan and answers ``~/plan`` with a message that says it was cancelled or timed out.
 
 Results, latched (transient local, depth 1), stamped when the plan ends, frame ``palm``:
 ``/grasp/plan/poses`` (PoseArray, ranked: each candidate's ``T_palm_object``),
@@ -22,7 +26,7 @@ Parameters (declared through :mod:`handgrasp_ros.nodes.parameters`, code default
 judged as grasp_node will judge it), and its own ``budget`` (evaluations), ``top``,
 ``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
 ``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws),
-``apply_best`` and ``plan_on_start`` (read-only). Every value is checked (range, choices,
+``plan_timeout_s`` (s of wall time, 0: no limit), ``apply_best`` and ``plan_on_start`` (read-only). Every value is checked (range, choices,
 finite) at start-up (a bad one stops the node with one line, exit 2) and at run time (refused
 with the reason); an accepted change applies to the next plan (a plan reads them when it starts).
 
@@ -37,6 +41,7 @@ from __future__ import annotations
 import math
 import sys
 import threading
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
@@ -93,6 +98,8 @@ PARAMETERS = (
     Param("sigma_mu", 0.1, "friction noise of the hold probability (dimensionless)", low=0.0, high=10.0),
     Param("rank", "tension", "ranking key: least tension, hold probability or epsilon", choices=RANKS),
     Param("plan_seed", 0, "seed of the search's random draws (plans are reproducible)", low=0, high=2**31 - 1),
+    Param("plan_timeout_s", 0.0, "wall time after which a plan stops with the best so far, s (0: no limit)",
+          low=0.0, high=86400.0),
     Param("apply_best", False, "publish the best pose of a plan that holds on /grasp/object_pose"),
     Param("plan_on_start", False, "plan once at start-up (else on ~/plan)",
           read_only="it is read at start-up only: call ~/plan to plan now"),
@@ -132,6 +139,7 @@ class GraspPlannerNode(Node):
         self.bad = BadInputLog(self.get_logger())
         self._lock = threading.Lock()
         self._running = False
+        self._cancel = threading.Event()  # set by ~/cancel, read by the running plan
         self.plans = 0
         self.pub_poses = self.create_publisher(PoseArray, topics.PLAN_POSES, LATCHED)
         self.pub_scores = self.create_publisher(Float64MultiArray, topics.PLAN_SCORES, LATCHED)
@@ -142,6 +150,7 @@ class GraspPlannerNode(Node):
         # reentrant: the awaiting service callback must not hold the default (mutually exclusive)
         # group, which serves the parameters, the object topics and a second ~/plan request
         self.create_service(Trigger, "~/plan", self.on_plan, callback_group=ReentrantCallbackGroup())
+        self.create_service(Trigger, "~/cancel", self.on_cancel)
         self.get_logger().info(f"grasp_planner_node: object {self.object_input.obj!r}; call ~/plan")
         if self.params["plan_on_start"]:
             self._start(Future())
@@ -165,6 +174,17 @@ class GraspPlannerNode(Node):
         response.success, response.message = await done
         return response
 
+    def on_cancel(self, request, response):
+        """Ask the running plan to stop (it ends with the best found so far and answers its ~/plan)."""
+        with self._lock:
+            running = self._running
+            if running:
+                self._cancel.set()
+        response.success = running
+        response.message = ("cancelling the running plan: it ends with the best found so far" if running
+                            else "no plan is running")
+        return response
+
     def _start(self, done: Future) -> str | None:
         """Start a plan on a worker thread (completes ``done`` with (success, message)), or the reason it cannot."""
         with self._lock:
@@ -178,17 +198,27 @@ class GraspPlannerNode(Node):
             except HandgraspError as e:
                 self.bad.drop("plan parameters", str(e))
                 return f"bad parameters: {e}"
+            timeout = float(self.params["plan_timeout_s"])
+            self._cancel.clear()
             self._running = True
-        self.get_logger().info(f"planning {obj.name}: budget {request[1]} evaluations")
-        threading.Thread(target=self._work, args=(obj, request, done), daemon=True).start()
+        self.get_logger().info(f"planning {obj.name}: budget {request[1]} evaluations"
+                               + (f", timeout {timeout:g} s" if timeout > 0 else ""))
+        threading.Thread(target=self._work, args=(obj, request, timeout, done), daemon=True).start()
         return None
 
-    def _work(self, obj, request, done: Future) -> None:
+    def _work(self, obj, request, timeout: float, done: Future) -> None:
         from handgrasp_ros.planning import plan_grasps
 
         settings, budget, options = request
+        deadline = time.monotonic() + timeout if timeout > 0 else math.inf
+
+        def stop() -> str | None:
+            if self._cancel.is_set():
+                return "cancelled"
+            return f"timed out after {timeout:g} s" if time.monotonic() >= deadline else None
+
         try:
-            plan = plan_grasps(self.kin, obj, settings, budget, options)
+            plan = plan_grasps(self.kin, obj, settings, budget, options, stop=stop)
             self._publish(plan)
             self.plans += 1
             line = summary(plan)

@@ -36,6 +36,10 @@ vertex clustering, at most :data:`~handgrasp_ros.objects.proxy.PROXY_TRIANGLES` 
 same mass properties); every kept candidate is then evaluated again on the full mesh, and its
 verdict, tension and hold probability are the full mesh's (``verdicts`` and
 ``first_hold_evaluation`` count the search, on the proxy).
+
+A plan can be stopped (``stop``: polled before every evaluation and before every hold
+probability; it returns why, e.g. ``cancelled``): the plan then ends with the best candidates
+found so far, their hold probabilities where already computed, and says so (``stopped``).
 """
 
 from __future__ import annotations
@@ -56,6 +60,9 @@ from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.objects.proxy import collision_proxy
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, presentation_pose
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
+
+#: Called before every evaluation of a plan: None (or "") to go on, else why the plan stops.
+StopCheck = Callable[[], "str | None"]
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("tension", "robust", "epsilon")
@@ -120,7 +127,7 @@ class GraspPlan:
         holds: True when the best candidate holds within the fatigue-free limit.
         reason: one line: the best grasp's tension and hold probability, or why nothing holds.
         reason_code: ``ok`` or the aggregated failure (``overlaps_open_hand``,
-            ``wider_than_aperture``, ``tension_over_limit``, ``no_contact``, ``gravity_not_resistible``).
+            ``wider_than_aperture``, ``tension_over_limit``, ``no_contact``, ``gravity_not_resistible``; ``stopped``: stopped before the first evaluation).
         evaluations: grasp evaluations spent by the search (robustness samples not included).
         robust_evaluations: evaluations spent on hold probabilities.
         first_hold_evaluation: 1-based count of evaluations until the first holding, in-limit
@@ -131,6 +138,7 @@ class GraspPlan:
         limit_N: the fatigue-free cable limit, N.
         time_s: wall time of the whole plan, s; cpu_s: its CPU time (this process), s.
         settings, options: what was planned with.
+        stopped: why the plan ended before its budget (what ``stop`` returned), else None.
         proxy: the collision proxy searched on (:meth:`~handgrasp_ros.objects.proxy.Proxy.to_dict`),
             else None.
     """
@@ -152,6 +160,7 @@ class GraspPlan:
     options: PlanOptions
     best_over_limit_N: float | None = None
     cpu_s: float = 0.0
+    stopped: str | None = None
     proxy: dict | None = None
 
     @property
@@ -166,7 +175,7 @@ class GraspPlan:
             "first_hold_evaluation": self.first_hold_evaluation, "verdicts": dict(self.verdicts),
             "aperture_m": self.aperture_m, "min_width_m": self.min_width_m, "limit_N": self.limit_N,
             "time_s": self.time_s, "cpu_s": self.cpu_s, "rank": self.options.rank, "strategy": self.options.strategy,
-            "proxy": self.proxy,
+            "stopped": self.stopped, "proxy": self.proxy,
             "candidates": [c.to_dict() for c in self.candidates],
         }
 
@@ -221,11 +230,13 @@ class _Search:
     """The evaluations of one plan: every candidate tried, counted against the budget."""
 
     def __init__(self, kin, obj: GraspObject, settings: GraspSettings, budget: int, options: PlanOptions,
-                 progress: Callable[[int, int], None] | None, shape: ObjectShape | None = None) -> None:
+                 progress: Callable[[int, int], None] | None, stop: StopCheck | None = None,
+                 shape: ObjectShape | None = None) -> None:
         # epsilon only breaks ties among the kept candidates: computed for them at the end
         self.kin, self.obj, self.budget, self.options = kin, obj, budget, options
         self.settings = settings.with_(compute_epsilon=False, compute_volume=False)
         self.shape = object_shape(obj) if shape is None else shape
+        self.stop, self.stopped = stop, None
         self.region = grasp_region(kin)
         self.tried: list[Candidate] = []
         self.first_hold: int | None = None
@@ -238,7 +249,15 @@ class _Search:
 
     @property
     def done(self) -> bool:
-        return self.left <= 0 or (self.options.stop_after_hold and self.first_hold is not None)
+        if self.left <= 0 or (self.options.stop_after_hold and self.first_hold is not None):
+            return True
+        return self.should_stop()
+
+    def should_stop(self) -> bool:
+        """True once ``stop`` has asked the plan to end (its reason kept in :attr:`stopped`)."""
+        if self.stopped is None and self.stop is not None:
+            self.stopped = self.stop() or None
+        return self.stopped is not None
 
     def evaluate(self, c: np.ndarray, R: np.ndarray) -> Candidate:
         c = repair(c, R, self.shape, self.region)
@@ -396,7 +415,7 @@ def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: flo
 
 def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings(), budget: int = 500,
                 options: PlanOptions = PlanOptions(),
-                progress: Callable[[int, int], None] | None = None) -> GraspPlan:
+                progress: Callable[[int, int], None] | None = None, stop: StopCheck | None = None) -> GraspPlan:
     """Plan how to present ``obj`` to the hand ``kin`` (see the module docstring).
 
     Args:
@@ -408,6 +427,9 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
             ``robust_top x robust_samples`` more.
         options: :class:`PlanOptions`.
         progress: called with ``(evaluations done, total)`` every 10 evaluations.
+        stop: polled before every evaluation and hold probability; a non-empty string ends the
+            plan with the best so far (:attr:`GraspPlan.stopped` says why). Thread-safe use:
+            a ``threading.Event`` read in it.
 
     Returns:
         a :class:`GraspPlan` (``holds`` False with a reason when nothing holds).
@@ -422,7 +444,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     options.check()
     t0, c0 = time.perf_counter(), time.process_time()
     proxy = collision_proxy(obj)
-    search = _Search(kin, obj if proxy is None else proxy.obj, settings, int(budget), options, progress,
+    search = _Search(kin, obj if proxy is None else proxy.obj, settings, int(budget), options, progress, stop,
                      object_shape(obj))  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
@@ -442,6 +464,8 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     robust_evals = 0
     total = len(search.tried) + options.robust_top * options.robust_samples
     for i, cand in enumerate(cands[: options.robust_top]):
+        if search.should_stop():
+            break
         if cand.holds:
             r = hold_probability(kin, obj, cand, search.settings, options.robust_samples, options.sigma_position_m,
                                  options.sigma_rotation_rad, options.sigma_mu, seed=options.seed + i,
@@ -455,13 +479,19 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = GraspSettings()
     cands = rerank(cands, options.rank)
     limit = settings.fatigue_free_fraction * settings.wearer_max_cable_force_N
     holds, code, reason, over = explain(cands, search.tried, search.region.aperture_m, search.shape.min_width, limit)
+    if search.stopped is not None:
+        if not search.tried:
+            code, reason = "stopped", f"stopped ({search.stopped}) before the first evaluation"
+        else:
+            reason += (f"; stopped ({search.stopped}) after {len(search.tried)} of {budget} evaluations: "
+                       "the best found so far")
     return GraspPlan(
         object_name=obj.name, candidates=cands, holds=holds, reason=reason, reason_code=code,
         evaluations=len(search.tried), robust_evaluations=robust_evals, first_hold_evaluation=search.first_hold,
         verdicts=dict(_verdict_counts(search.tried)), aperture_m=search.region.aperture_m,
         min_width_m=search.shape.min_width, limit_N=limit, time_s=time.perf_counter() - t0,
         settings=settings, options=options, best_over_limit_N=over, cpu_s=time.process_time() - c0,
-        proxy=None if proxy is None else proxy.to_dict(),
+        stopped=search.stopped, proxy=None if proxy is None else proxy.to_dict(),
     )
 
 
@@ -477,5 +507,5 @@ def rerank(cands: list[Candidate], rank: str) -> list[Candidate]:
     return sorted(cands, key=lambda c: c.key, reverse=True)
 
 
-__all__ = ["GraspPlan", "PlanOptions", "plan_grasps", "pose_distance", "seed_presentations", "distinct_best",
+__all__ = ["GraspPlan", "PlanOptions", "StopCheck", "plan_grasps", "pose_distance", "seed_presentations", "distinct_best",
            "evaluate_presentation", "explain", "rerank", "STRATEGIES", "RANKS"]

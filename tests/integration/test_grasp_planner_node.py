@@ -158,3 +158,69 @@ def test_the_planner_follows_contact_nodes_object(start_node, listener):
     res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=120.0)
     assert res.message.startswith("box: 40 poses"), res.message
     assert res.success, res.message
+
+
+def _plan_async(listener):
+    client = listener.create_client(Trigger, "/grasp_planner_node/plan")
+    assert client.wait_for_service(timeout_sec=30.0)
+    time.sleep(MATCH_SETTLE_S)  # the server's side of the match (see _call)
+    return client, client.call_async(Trigger.Request())
+
+
+def _wait_done(fut, node, timeout: float) -> float:
+    t0 = time.monotonic()
+    while not fut.done():
+        assert time.monotonic() - t0 < timeout and node.alive(), node.log()[-2000:]
+        time.sleep(0.02)
+    return time.monotonic() - t0
+
+
+def test_cancel_ends_a_running_plan_with_the_best_so_far(start_node, listener):
+    # a budget that would take hours: only ~/cancel can end this plan within the test
+    node = start_node("grasp_planner_node", *BOX, "budget:=100000", "top:=4", "robust_top:=2", "robust_samples:=5")
+    none = _call(listener, "/grasp_planner_node/cancel", Trigger, Trigger.Request(), timeout=30.0)
+    assert not none.success and none.message == "no plan is running"
+    client, fut = _plan_async(listener)
+    deadline = time.monotonic() + 30
+    while "planning box" not in node.log():
+        assert time.monotonic() < deadline and node.alive(), node.log()[-2000:]
+        time.sleep(0.02)
+    time.sleep(2.0)  # some evaluations
+    res = _call(listener, "/grasp_planner_node/cancel", Trigger, Trigger.Request(), timeout=30.0)
+    assert res.success and "cancelling" in res.message, res.message
+    _wait_done(fut, node, 60.0)
+    msg = fut.result().message
+    assert "stopped (cancelled) after " in msg and " of 100000 evaluations" in msg, msg
+    done = int(msg.split("stopped (cancelled) after ")[1].split(" ")[0])
+    assert 0 < done < 100000 and msg.startswith(f"box: {done} poses + "), msg
+    # the best so far is published like any plan's
+    listener.subscribe(topics.PLAN_POSES, PoseArray, latched=True)
+    poses = listener.wait_for(topics.PLAN_POSES, procs=[node])[-1]
+    assert 1 <= len(poses.poses) <= 4
+    # the next plan is not cancelled by the last ~/cancel
+    assert _set(listener, "budget", 20).successful
+    res = _call(listener, "/grasp_planner_node/plan", Trigger, Trigger.Request(), timeout=120.0)
+    assert res.message.startswith("box: 20 poses + ") and "stopped" not in res.message, res.message
+    assert node.alive()
+    listener.destroy(client)
+
+
+def test_plan_timeout_bounds_a_plan_and_bad_values_are_refused(start_node, listener):
+    node = start_node("grasp_planner_node", *BOX, "budget:=100000", "top:=3", "robust_top:=1", "robust_samples:=3",
+                      "plan_timeout_s:=2.0")
+    for value, why in ((-1.0, ">= 0"), (math.nan, "finite"), (1e9, "<= 86400")):
+        r = _set(listener, "plan_timeout_s", value)
+        assert not r.successful and why in r.reason, (value, r.reason)
+    client, fut = _plan_async(listener)
+    took = _wait_done(fut, node, 60.0)
+    msg = fut.result().message
+    assert "stopped (timed out after 2 s) after " in msg, msg
+    assert 2.0 <= took < 30.0, took
+    listener.destroy(client)
+    assert node.alive()
+
+
+def test_a_negative_plan_timeout_stops_the_node_at_start_up(start_node):
+    node = start_node("grasp_planner_node", "plan_timeout_s:=-1.0")
+    assert node.proc.wait(60) == 2, node.log()[-2000:]
+    assert "parameter plan_timeout_s must be >= 0" in node.log()
