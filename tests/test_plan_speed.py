@@ -180,12 +180,23 @@ def test_a_plan_computes_the_hull_widths_once(kin, monkeypatch):
 
 
 def test_hull_widths_in_blocks_equal_the_whole_product():
-    obj = capsule(0.022, 0.06)
+    tess = capsule(0.022, 0.06).collision_parts[0]  # its tessellation, as a plain mesh
+    obj = from_arrays(tess.vertices, tess.faces, mass=0.15)
     shape = plan_geometry.object_shape(obj)
     hull = trimesh.convex.convex_hull(np.asarray(obj.collision_parts[0].vertices))
     normals = np.vstack([hull.face_normals, shape.axes.T])
     assert len(normals) > 256
     assert shape.min_width == float(np.ptp(shape.hull_vertices @ normals.T, axis=0).min())
+
+
+@pytest.mark.parametrize(("obj", "width"), [(sphere(0.042), 0.084), (capsule(0.022, 0.06), 0.044),
+                                            (cylinder(0.035, 0.05), 0.05), (cylinder(0.02, 0.1), 0.04)])
+def test_an_analytic_solids_width_is_its_own(obj, width):
+    shape = plan_geometry.object_shape(obj)
+    assert shape.min_width == pytest.approx(width, rel=1e-12)
+    tess = obj.collision_parts[0]
+    inscribed = plan_geometry.object_shape(from_arrays(tess.vertices, tess.faces, mass=0.1)).min_width
+    assert inscribed <= shape.min_width < inscribed + 1e-3  # the tessellation's hull lies inside the solid
 
 
 # ------------------------------------------------------------------------------ large meshes

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from handgrasp_ros.contacts.contact_query import analytic_shape
 from handgrasp_ros.objects.body import GraspObject
 
 #: Clearance kept by :func:`repair` between the object and the open hand, m.
@@ -110,7 +111,8 @@ class ObjectShape:
         axes: principal axes (columns), longest extent first.
         extents: extent of the hull along each principal axis.
         min_width: smallest width of the hull (the least distance between two parallel planes
-            enclosing it, over the hull's facet normals and the principal axes).
+            enclosing it, over the hull's facet normals and the principal axes); of an analytic
+            sphere, capsule or cylinder, the solid's own (``2 r``; ``min(2 r, length)``).
     """
 
     hull_vertices: np.ndarray
@@ -131,9 +133,14 @@ def object_shape(obj: GraspObject) -> ObjectShape:
     axes = vecs[:, order]
     if np.linalg.det(axes) < 0:
         axes[:, 2] = -axes[:, 2]
+    solid = analytic_shape(obj)
+    if solid is not None:  # its contacts are on the solid, not on the tessellation, and its width
+        # is closed form: the widths over the default capsule's 8,192 hull facets were a third of its plan
+        kind, r, h = solid
+        return ObjectShape(v, axes, ext[order], min(2.0 * r, 2.0 * h) if kind == "cylinder" else 2.0 * r)
     normals = np.vstack([np.asarray(hull.face_normals, dtype=float), axes.T])
-    # in blocks of normals: the whole (vertices x normals) product of a fine hull (4,098 x 8,192
-    # for the default capsule) is hundreds of MB; the blocks give the same widths, faster
+    # in blocks of normals: the whole (vertices x normals) product of a fine hull is hundreds of
+    # MB (4,098 x 8,192 for a capsule's tessellation); the blocks give the same widths, faster
     widths = min(float(np.ptp(v @ normals[i:i + 256].T, axis=0).min()) for i in range(0, len(normals), 256))
     return ObjectShape(v, axes, ext[order], widths)
 
