@@ -436,7 +436,10 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     options.check()
     t0, c0 = time.perf_counter(), time.process_time()
     proxy = collision_proxy(obj)
-    search = _Search(kin, obj if proxy is None else proxy.obj, settings, int(budget), options, progress, stop,
+    # the search ranks on the weak verdict (a necessary condition of the produced one with the same
+    # contacts, and ~50x cheaper); with produced, the kept candidates are judged by it below
+    search_settings = settings.with_(stability="weak")
+    search = _Search(kin, obj if proxy is None else proxy.obj, search_settings, int(budget), options, progress, stop,
                      object_shape(obj))  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
@@ -448,18 +451,23 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
             full.index = cand.index
             confirmed.append(full)
         cands = sorted(confirmed, key=lambda c: c.key, reverse=True)
-    for cand in cands:  # the kept ones analysed again with the caller's epsilon / volume settings
+    produced = settings.stability == "produced"
+    for cand in cands:  # the kept ones analysed again with the caller's epsilon / volume / stability settings
         ev = cand.evaluation
-        if ev is not None and (settings.compute_epsilon is not False or settings.compute_volume):
+        if ev is not None and (produced or settings.compute_epsilon is not False or settings.compute_volume):
+            if search.should_stop():
+                break
             result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
             cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
+    if produced:  # ranked again on the verdict of the forces the hand produces
+        cands = sorted(cands, key=lambda c: c.key, reverse=True)
     robust_evals = 0
     total = len(search.tried) + options.robust_top * options.robust_samples
     for i, cand in enumerate(cands[: options.robust_top]):
         if search.should_stop():
             break
         if cand.holds:
-            r = hold_probability(kin, obj, cand, search.settings, options.robust_samples, options.sigma_position_m,
+            r = hold_probability(kin, obj, cand, settings, options.robust_samples, options.sigma_position_m,
                                  options.sigma_rotation_rad, options.sigma_mu, seed=options.seed + i,
                                  shape=search.shape, region=search.region)
             cand.hold_probability, cand.worst_tension_N = r.probability, r.worst_tension_N

@@ -15,6 +15,12 @@ A perturbed presentation that would overlap the palm or the thumb is first pushe
 one still overlapping the open hand counts as not holding. Draws are seeded: the same
 arguments give the same probability. Also reported: the worst (largest) tension among the
 perturbed presentations that hold, N.
+
+With ``stability: produced`` a perturbed presentation holds when the forces the hand produces
+hold it at the pull the presentation's own verdict tells the wearer (the wearer pulls what they
+were told, whatever the presentation turned out to be): its weak analysis gives the contacts,
+one solve of :func:`~handgrasp_ros.holding.forces_at_pull` the verdict (a pull scan per sample
+would cost ~10x more).
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from handgrasp_ros.exceptions import PlanningError
+from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS
+from handgrasp_ros.holding import forces_at_pull
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.planning.candidate import Candidate, evaluate_presentation
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
@@ -81,6 +89,9 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
     rng = np.random.default_rng(seed)
     shape = object_shape(obj) if shape is None else shape
     region = grasp_region(kin) if region is None else region
+    hv = None if presentation.evaluation is None else presentation.evaluation.result.holding
+    produced = settings.stability == "produced" and hv is not None and hv.pull_N is not None
+    pull = hv.pull_N if produced else math.nan
     held, tensions = 0, []
     worst = None
     for _ in range(int(samples)):
@@ -90,10 +101,17 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
         R = Rotation.from_rotvec(w).as_matrix() @ presentation.rotation
         c = repair(presentation.position + dp, R, shape, region)
         s = settings.with_(mu=min(MU_HIGH, max(0.0, settings.mu + dmu)))
-        cand = evaluate_presentation(kin, obj, c, R, s)
-        t = cand.tension_N
+        if produced:  # judged at the nominal's pull: one solve of the produced forces, not a pull scan
+            cand = evaluate_presentation(kin, obj, c, R, s.with_(stability="weak"))
+            ev = cand.evaluation
+            ok = (ev is not None and cand.admissible and len(ev.result.contacts) >= MIN_GRASP_CONTACTS
+                  and forces_at_pull(kin, ev.object, ev.angles, ev.result, s, pull).holds)
+            t = pull if ok else math.nan
+        else:
+            cand = evaluate_presentation(kin, obj, c, R, s)
+            ok, t = cand.holds, cand.tension_N
         tensions.append(t)
-        if cand.holds:
+        if ok:
             held += 1
             worst = t if worst is None else max(worst, t)
     return HoldProbability(held / samples, int(samples), held, worst, tuple(tensions))
