@@ -159,3 +159,45 @@ def test_object_mesh_logged_once_per_geometry(kin):
     rec.log_object(1.0, load_object({"shape": "sphere", "radius": 0.03, "position": [0.08, 0.0, -0.05]}))
     assert rec.objects_logged == 2
     rec.close()
+
+
+@pytest.mark.parametrize("field, values, kind", [
+    ("velocity", [0.0, 0.0, 0.0], "wrong array lengths"),
+    ("effort", [0.0] * 13, "wrong array lengths"),
+    ("position", [0.0] * 13, "wrong array lengths"),
+])
+def test_joint_state_arrays_of_the_wrong_length_are_refused(kin, field, values, kind):
+    """Issue 29: 14 names and positions but 3 velocities was taken; velocity and effort are
+    empty or one value per name, position one value per name."""
+    from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
+
+    reader = JointStateReader(kin, JointLimits(kin.config))
+    good = JointState(name=list(kin.joint_names), position=[0.0] * len(kin.joint_names))
+    np.testing.assert_array_equal(reader.angles(good), np.zeros(len(kin.joint_names)))
+    full = JointState(name=list(kin.joint_names), position=[0.0] * 14, velocity=[0.0] * 14, effort=[0.0] * 14)
+    assert reader.angles(full).shape == (14,)
+    bad = JointState(name=list(kin.joint_names), position=[0.0] * 14)
+    setattr(bad, field, values)
+    with pytest.raises(JointStateRejected, match=f"14 joint names but {len(values)} {field}") as e:
+        reader.angles(bad)
+    assert e.value.kind == kind
+
+
+def test_joint_state_reader_kinds(kin):
+    from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
+
+    reader = JointStateReader(kin, JointLimits(kin.config))
+    partial = JointStateReader(kin, JointLimits(kin.config), partial=True)
+    names = list(kin.joint_names)
+    lo = kin.config.fingers[0].joint_limits[0][0]
+    cases = [(JointState(name=[], position=[]), "empty"),
+             (JointState(name=names[:2] + names[:1], position=[0.0] * 3), "repeated joint names"),
+             (JointState(name=["nope"], position=[0.0]), "unknown joint names"),
+             (JointState(name=names, position=[float("nan")] + [0.0] * 13), "non-finite"),
+             (JointState(name=names[:3], position=[0.0] * 3), "missing joints"),
+             (JointState(name=names, position=[lo - 0.1] + [0.0] * 13), "outside the joint limits")]
+    for msg, kind in cases:
+        with pytest.raises(JointStateRejected) as e:
+            reader.angles(msg)
+        assert e.value.kind == kind, (msg, str(e.value))
+    assert partial.angles(JointState(name=names[:3], position=[0.1, 0.0, 0.0]))[0] == pytest.approx(0.1)

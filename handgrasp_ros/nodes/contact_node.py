@@ -15,7 +15,8 @@ First contacts are recomputed only when the object or its pose changes. Paramete
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
 and the old object keeps serving: the first-contact search grows faster than linearly with the
-triangles and runs on the worker thread, where joint states wait for it). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
+triangles and runs on the worker thread, where joint states wait for it). Bad input (NaN joint states, angles outside the URDF joint limits, a JointState array of the
+wrong length (:class:`~handgrasp_ros.ros.joint_state_msg.JointStateReader`), an empty or malformed mesh, an unknown
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.ros.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are worked
@@ -44,7 +45,7 @@ from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSe
 from handgrasp_ros.nodes.qos import STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
 from handgrasp_ros.objects import GraspObject
 from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
-from handgrasp_ros.ros.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected, make_joint_state
 from handgrasp_ros.ros.output_check import refuse_reason
 
 #: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
@@ -70,7 +71,7 @@ class ContactNode(Node):
         self.s_max = float(self.params["s_max"])
         self.params.on_change(("mode", "s_max"), self._prepare_search)
         self.bad = BadInputLog(self.get_logger())
-        self.limits = JointLimits(config)
+        self.joint_states = JointStateReader(self.kin, JointLimits(config))
         self.queue = InputQueue("joint state", self._process_joint_state,
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
@@ -105,14 +106,15 @@ class ContactNode(Node):
 
     def _process_joint_state(self, msg: JointState) -> None:
         try:
-            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
+            angles = self.joint_states.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"joint state ({e.kind})", str(e))
+            return
+        try:
             folds = {f.name: self.cable.fold_from_joint_angles(f.name, angles[self.cable.finger_slice(f.name)])[0]
                      for f in self.kin.config.fingers}
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
-            return
-        if why := self.limits.violation(msg.name, msg.position):
-            self.bad.drop("joint state (outside the joint limits)", why)
             return
         if self.obj is None:
             return

@@ -65,7 +65,7 @@ from handgrasp_ros.ros.grasp_msgs import (
     verdict_msg,
     wrench_msg,
 )
-from handgrasp_ros.ros.joint_state_msg import JointLimits
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
 from handgrasp_ros.ros.markers import markers_msg
 from handgrasp_ros.ros.output_check import refuse_reason
 
@@ -116,7 +116,7 @@ class GraspNode(Node):
         self.settings_version = 0
         self.params.on_change(SETTINGS_PARAMETERS, self._prepare_settings)
         self.bad = BadInputLog(self.get_logger())
-        self.limits = JointLimits(self.kin.config)
+        self.joint_state_reader = JointStateReader(self.kin, JointLimits(self.kin.config))
         self.queue = InputQueue("contact cloud", lambda item: self._analyse(*item),
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
@@ -155,12 +155,9 @@ class GraspNode(Node):
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, msg: JointState) -> None:
         try:
-            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
-        except HandgraspError as e:
-            self.bad.drop("joint state", str(e))
-            return
-        if why := self.limits.violation(msg.name, msg.position):
-            self.bad.drop("joint state (outside the joint limits)", why)
+            angles = self.joint_state_reader.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"joint state ({e.kind})", str(e))
             return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.latest_angles = angles

@@ -18,7 +18,7 @@ Subscribes
 
 Bad input — non-finite values, angles outside the URDF joint limits (beyond
 :data:`~handgrasp_ros.ros.joint_state_msg.LIMIT_TOLERANCE_RAD`), unknown or repeated joint
-names, names and positions of different lengths, an IK target in another frame — is dropped with a reason through
+names, a position, velocity or effort array of the wrong length (:class:`~handgrasp_ros.ros.joint_state_msg.JointStateReader`), an IK target in another frame — is dropped with a reason through
 :class:`BadInputLog` (logged once per kind, counted); the node keeps its last good state.
 
 Parameters: ``hand_config`` (path, "" = the package's), ``fabrik_tolerance`` (m),
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Sequence
 
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseArray
@@ -37,7 +36,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from handgrasp_ros import topics
-from handgrasp_ros.exceptions import HandgraspError, JointStateError
+from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics.fabrik import FabrikSolver
 from handgrasp_ros.kinematics.model import HandKinematics
@@ -45,51 +44,27 @@ from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.node_main import run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STREAM, input_qos
-from handgrasp_ros.ros.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected, make_joint_state
 from handgrasp_ros.ros.pose_msg import pose_msg
-
-
-class JointStateRejected(ValueError):
-    """A joint-state message that cannot be used; ``kind`` names the class of fault."""
-
-    def __init__(self, kind: str, reason: str) -> None:
-        super().__init__(reason)
-        self.kind = kind
 
 
 class JointStateMerger:
     """The last configuration of one joint-state source, updated from (possibly partial) messages.
 
-    Angles in rad, suite joint order. The message is read by
-    :meth:`HandKinematics.angles_from_named` with ``require_all=False`` (its checks: lengths,
-    known names, finite values); the merger adds what a partial update needs: at least one
-    name, no name twice, and the URDF joint limits. :meth:`update` raises
-    :class:`JointStateRejected` (a :class:`ValueError`) with the reason and leaves the state
+    Angles in rad, suite joint order. A message is read by the one
+    :class:`~handgrasp_ros.ros.joint_state_msg.JointStateReader` (partial updates allowed);
+    :meth:`update` raises its :class:`JointStateRejected` with the reason and leaves the state
     untouched when the message is bad.
     """
 
-    def __init__(self, kin: HandKinematics, limits: JointLimits | None = None) -> None:
-        self.kin = kin
-        self.joint_names = tuple(kin.joint_names)
-        self.limits = limits
-        self._index = {n: i for i, n in enumerate(self.joint_names)}
-        self.angles = np.zeros(len(self.joint_names))
+    def __init__(self, kin: HandKinematics, limits: JointLimits) -> None:
+        self.reader = JointStateReader(kin, limits, partial=True)
+        self._index = {n: i for i, n in enumerate(kin.joint_names)}
+        self.angles = np.zeros(len(kin.joint_names))
 
-    def update(self, names: Sequence[str], positions: Sequence[float]) -> np.ndarray:
-        try:
-            given = self.kin.angles_from_named(names, positions, require_all=False)
-        except JointStateError as e:
-            # The kind only groups the log lines (one per kind); the check is the core's.
-            kind = ("wrong array lengths" if len(names) != len(positions) else
-                    "unknown joint names" if any(n not in self._index for n in names) else "non-finite")
-            raise JointStateRejected(kind, str(e)) from None
-        if not names:
-            raise JointStateRejected("empty", "no joint names")
-        if len(set(names)) != len(names):
-            raise JointStateRejected("repeated joint names", f"repeated joint names in {list(names)}")
-        if self.limits is not None and (why := self.limits.violation(names, positions)):
-            raise JointStateRejected("outside the joint limits", why)
-        for n in names:
+    def update(self, msg: JointState) -> np.ndarray:
+        given = self.reader.angles(msg)
+        for n in msg.name:
             i = self._index[n]
             self.angles[i] = given[i]
         return self.angles
@@ -144,7 +119,7 @@ class KinematicsNode(Node):
 
     def on_joint_state(self, topic: str, msg: JointState) -> None:
         try:
-            angles = self.states[topic].update(list(msg.name), list(msg.position))
+            angles = self.states[topic].update(msg)
         except JointStateRejected as e:
             self.bad.drop(f"joint state on {topic} ({e.kind})", str(e))
             return

@@ -62,6 +62,7 @@ from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import CONE_FACETS, HAND_CONFIG, MU, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, input_qos
 from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
@@ -111,6 +112,7 @@ class RerunNode(Node):
         self.bad = BadInputLog(self.get_logger())
         config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
+        self.joint_states = JointStateReader(self.kin, JointLimits(config))
         self.mu = float(self.params["mu"])
         self.cone_facets = int(self.params["cone_facets"])
         self.params.on_change(("mu", "cone_facets"), self._prepare_cones)
@@ -266,9 +268,9 @@ class RerunNode(Node):
     # ------------------------------------------------------------------ hand
     def _angles(self, msg: JointState, kind: str):
         try:
-            return self.kin.angles_from_named(list(msg.name), list(msg.position))
-        except HandgraspError as e:
-            self.bad.drop(kind, str(e))
+            return self.joint_states.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"{kind} ({e.kind})", str(e))
             return None
 
     def on_hand_joint_states(self, msg: JointState) -> None:

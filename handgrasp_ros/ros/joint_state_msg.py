@@ -1,12 +1,16 @@
-"""Joint angles -> ``sensor_msgs/JointState`` (:func:`make_joint_state`), and the URDF joint-limit
-check (:class:`JointLimits`) of every node that takes a joint state (kinematics_node,
-contact_node, grasp_node).
+"""``sensor_msgs/JointState`` <-> joint angles: :func:`make_joint_state`, and the one reader of
+every node that takes a joint state (kinematics_node, contact_node, grasp_node, rerun_node),
+:class:`JointStateReader`.
 
-Reading one is the core's: :meth:`HandKinematics.angles_from_named
-<handgrasp_ros.kinematics.model.HandKinematics.angles_from_named>` checks the names, the
-lengths and that every value is finite (``require_all=False`` for kinematics_node's partial
-updates). The limits are checked here because they are a bound on what a message may ask,
-with a round-off tolerance (:data:`LIMIT_TOLERANCE_RAD`), not part of the kinematics.
+A message is refused (:class:`JointStateRejected`, with the kind of fault and the reason) when
+an array has the wrong length (``position`` one value per name; ``velocity`` and ``effort``
+empty or one value per name, as sensor_msgs/JointState defines them), a name is unknown or
+repeated, a value is not finite, a joint is missing (unless partial updates are allowed) or an
+angle lies outside the URDF joint limits beyond a round-off tolerance
+(:data:`LIMIT_TOLERANCE_RAD`). Names, position lengths and finiteness are the core's check
+(:meth:`HandKinematics.angles_from_named
+<handgrasp_ros.kinematics.model.HandKinematics.angles_from_named>`); the other arrays and the
+limits are checked here because they are bounds on what a message may carry, not kinematics.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 from sensor_msgs.msg import JointState
 
+from handgrasp_ros.exceptions import JointStateError
 from handgrasp_ros.hand.config import HandConfig
 
 #: Round-off allowed beyond a URDF joint limit, rad. The suite's own joint states sit inside
@@ -61,3 +66,53 @@ class JointLimits:
         if not out:
             return None
         return f"outside the URDF joint limits (tolerance {tol:g} rad): {'; '.join(out)}"
+
+
+class JointStateRejected(JointStateError):
+    """A joint-state message that cannot be used; ``kind`` names the class of fault (one log
+    line per kind: ``wrong array lengths``, ``unknown joint names``, ``repeated joint names``,
+    ``non-finite``, ``missing joints``, ``empty``, ``outside the joint limits``)."""
+
+    def __init__(self, kind: str, reason: str) -> None:
+        super().__init__(reason)
+        self.kind = kind
+
+
+class JointStateReader:
+    """Reads a JointState into joint angles (rad, suite joint order) with every check above.
+
+    ``kin``: the node's :class:`~handgrasp_ros.kinematics.model.HandKinematics`; ``limits``: its
+    :class:`JointLimits`. ``partial``: a message may name a subset of the joints (kinematics_node
+    merges such updates; the joints it does not name are 0 in the result).
+    """
+
+    def __init__(self, kin, limits: JointLimits, *, partial: bool = False) -> None:
+        self.kin = kin
+        self.limits = limits
+        self.partial = partial
+        self._known = frozenset(kin.joint_names)
+
+    def angles(self, msg: JointState) -> np.ndarray:
+        """The message's angles; raises :class:`JointStateRejected` with the reason."""
+        names, positions = list(msg.name), list(msg.position)
+        n = len(names)
+        if not names:
+            raise JointStateRejected("empty", "no joint names")
+        wrong = [f"{len(a)} {field}" for field, a, may_be_empty in
+                 (("position", positions, False), ("velocity", msg.velocity, True), ("effort", msg.effort, True))
+                 if len(a) != n and not (may_be_empty and len(a) == 0)]
+        if wrong:
+            raise JointStateRejected("wrong array lengths",
+                                     f"{n} joint names but {', '.join(wrong)} values (position: one per name; "
+                                     f"velocity, effort: empty or one per name)")
+        if len(set(names)) != n:
+            raise JointStateRejected("repeated joint names", f"repeated joint names in {names}")
+        try:
+            angles = self.kin.angles_from_named(names, positions, require_all=not self.partial)
+        except JointStateError as e:
+            kind = ("unknown joint names" if any(x not in self._known for x in names) else
+                    "non-finite" if not all(math.isfinite(p) for p in positions) else "missing joints")
+            raise JointStateRejected(kind, str(e)) from None
+        if why := self.limits.violation(names, positions):
+            raise JointStateRejected("outside the joint limits", why)
+        return angles
