@@ -61,8 +61,7 @@ class ContactNode(Node):
     def __init__(self) -> None:
         super().__init__("contact_node")
         self.params = ParameterSet(self, PARAMETERS)
-        self.object_input = ObjectInput(self, self.params, owner=True,
-                                        on_change=lambda obj: self.get_logger().info(f"new object: {obj!r}"))
+        self.object_input = ObjectInput(self, self.params, owner=True, on_change=self._on_object)
         config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
         self.cable = self.kin.cable
@@ -75,7 +74,7 @@ class ContactNode(Node):
         self.queue = InputQueue("joint state", self._process_joint_state,
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
-        self._closure_version = -1
+        self._closure_obj: GraspObject | None = None
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state,
@@ -99,6 +98,10 @@ class ContactNode(Node):
     def obj(self) -> GraspObject | None:
         return self.object_input.obj
 
+    def _on_object(self, obj: GraspObject | None) -> None:
+        s = self.object_input.state()
+        self.get_logger().info(f"object revision {s.revision}, id {s.object_id or 'none'}: {obj!r}")
+
     # ------------------------------------------------------------------ joint states
     def on_joint_state(self, msg: JointState) -> None:
         """Subscription callback: queue for the worker thread (newest kept, see InputQueue)."""
@@ -116,14 +119,15 @@ class ContactNode(Node):
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
             return
-        if self.obj is None:
+        obj = self.obj
+        if obj is None:
             return
         # One local reference: a run-time mode / s_max change (executor thread) resets self.closure.
         closure = self.closure
-        if closure is None or self._closure_version != self.object_input.version:
-            self._closure_version = self.object_input.version
+        if closure is None or self._closure_obj is not obj:
+            self._closure_obj = obj
             try:
-                closure = self.closure = self.solver.close_hand(self.obj, self.s_max, self.mode)
+                closure = self.closure = self.solver.close_hand(obj, self.s_max, self.mode)
             except HandgraspError as e:
                 self.closure = None
                 self.bad.drop("object", str(e))

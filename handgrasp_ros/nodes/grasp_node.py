@@ -1,8 +1,11 @@
 """grasp_node: contacts -> forces that hold the object, cable tension, force closure, verdict.
 
 Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.ros.contact_cloud`) and
-``/grasp/joint_states`` (the stopped hand, for the cable statics), plus ``/grasp/object`` and
-``/grasp/object_pose`` like contact_node (same object parameters, one shared loader).
+``/grasp/joint_states`` (the stopped hand, for the cable statics); the object is contact_node's
+(``object_source``, confirmed with it: :mod:`~handgrasp_ros.nodes.object_input`), and every
+verdict names it (``object_revision``, ``object_id``). While the owner's current object cannot
+be had here the verdict says so (ERROR, ``reason_code`` ``object_not_synchronised``) and
+nothing is analysed.
 For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/wrench/<finger>`` (and ``/grasp/wrench/palm`` when the palm touches) and
 ``/grasp/wrench/net`` (WrenchStamped, palm frame, about the object centroid; min-norm forces),
@@ -44,7 +47,7 @@ from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.input_queue import InputQueue
 from handgrasp_ros.nodes.node_main import run_node
-from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.object_input import OBJECT_CHANGE_WAIT_S, ObjectInput
 from handgrasp_ros.nodes.parameters import (
     CONE_FACETS,
     CONTACT_MODEL,
@@ -62,6 +65,7 @@ from handgrasp_ros.ros.grasp_msgs import (
     ResultOutputs,
     overlap_verdict_msg,
     result_outputs,
+    unsynchronised_verdict_msg,
     verdict_msg,
     wrench_msg,
 )
@@ -125,6 +129,7 @@ class GraspNode(Node):
         self._last_key: tuple | None = None
         self._last_out: tuple | None = None
         self.analysed = 0
+        self.unsynchronised = 0
 
         self.fingers = tuple(f.name for f in self.kin.config.fingers)
         self.pub_wrench = {f: self.create_publisher(WrenchStamped, topics.finger_wrench(f), STREAM)
@@ -170,8 +175,7 @@ class GraspNode(Node):
             self.queue.put((cloud, contacts))
 
     def on_contacts(self, msg: PointCloud2) -> None:
-        obj = self.object_input.obj
-        if obj is None:
+        if self.object_input.obj is None:
             self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
             return
         if msg.header.frame_id not in (topics.PALM_FRAME, ""):
@@ -200,21 +204,29 @@ class GraspNode(Node):
         return next(reversed(self.joint_states)) if self.joint_states else None
 
     def _analyse(self, msg: PointCloud2, contacts) -> None:
-        obj = self.object_input.obj
+        # A change the owner announced is read back before the next cloud is analysed (a few ms).
+        state = self.object_input.state(wait_s=OBJECT_CHANGE_WAIT_S)
+        if not state.ok:
+            self._send(self._unsynchronised_messages(msg.header, state, len(contacts)), msg.header.stamp)
+            return
+        obj = state.obj
+        if obj is None:
+            self.bad.drop("contacts without object", "the object owner has no object")
+            return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         angles = self.joint_states.get(stamp, self.latest_angles)
         if angles is None:
             angles = self.kin.angles_from_folds(0.0)
         # Only the touching fingers' joints enter the analysis (their contact Jacobians).
         touching = sorted({c.finger for c in contacts if c.finger != "palm"})
-        key = (bytes(msg.data), self.object_input.version, self.settings_version,
+        key = (bytes(msg.data), state.revision, state.object_id, self.settings_version,
                tuple(angles[self.kin.cable.finger_slice(f)].tobytes() for f in touching))
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
             return
         deep = [c for c in contacts if c.depth > OVERLAP_DEPTH_M]
         if deep:
-            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass)
+            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass, state.key_values())
             self._last_key, self._last_out = key, out
             self._send(out, msg.header.stamp)
             return
@@ -230,7 +242,7 @@ class GraspNode(Node):
         if any(c.finger == "palm" for c in result.contacts):
             wrenches.setdefault("palm", np.zeros(6))
         outputs = result_outputs(result, wrenches, self.fingers)
-        out = self._messages(msg.header, result, outputs, obj.name, obj.mass)
+        out = self._messages(msg.header, result, outputs, obj.name, obj.mass, state.key_values())
         kept = []
         for pub, m in out:
             reason = refuse_reason(pub.topic_name, m)
@@ -243,7 +255,8 @@ class GraspNode(Node):
         self._send(out, msg.header.stamp)
 
     # ------------------------------------------------------------------ outputs
-    def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float) -> list[tuple]:
+    def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float,
+                  object_keys) -> list[tuple]:
         """(publisher, message) of every output of one analysis, built once.
 
         ``outputs`` (:func:`~handgrasp_ros.ros.grasp_msgs.result_outputs`) holds the one
@@ -257,12 +270,12 @@ class GraspNode(Node):
         out.append((self.pub_tension, Float64(data=outputs.tension_N)))
         out.append((self.pub_closure, Bool(data=bool(result.force_closure))))
         out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0),
-                                                  outputs)))
+                                                  outputs, object_keys)))
         out.append((self.pub_markers, markers_msg(result.contacts, outputs.forces, self.settings.mu, header,
                                                   self.force_scale)))
         return out
 
-    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float) -> list[tuple]:
+    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float, object_keys) -> list[tuple]:
         """The outputs for an object that overlaps the hand: a verdict saying so, the
         documented "cannot hold" tension (NaN), no force closure, no wrench."""
         header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
@@ -273,7 +286,16 @@ class GraspNode(Node):
         self.bad.warn_once("object overlaps the hand", reason)
         return [(self.pub_tension, Float64(data=float("nan"))),
                 (self.pub_closure, Bool(data=False)),
-                (self.pub_verdict, overlap_verdict_msg(header, reason, len(deep), depth, name, mass))]
+                (self.pub_verdict, overlap_verdict_msg(header, reason, len(deep), depth, name, mass, object_keys))]
+
+    def _unsynchronised_messages(self, cloud_header: Header, state, contacts: int) -> list[tuple]:
+        """The outputs while this node cannot get the owner's object: a verdict saying why, the
+        "cannot hold" tension (NaN), no force closure, no wrench; nothing is analysed."""
+        header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        self.unsynchronised += 1
+        return [(self.pub_tension, Float64(data=float("nan"))),
+                (self.pub_closure, Bool(data=False)),
+                (self.pub_verdict, unsynchronised_verdict_msg(header, state.reason, contacts, state.key_values()))]
 
     @staticmethod
     def _send(out: list[tuple], stamp) -> None:
@@ -296,7 +318,8 @@ class GraspNode(Node):
         """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
         self.queue.close()
         self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale contact clouds {self.queue.skipped}")
+                               f"skipped stale contact clouds {self.queue.skipped}; "
+                               f"object not synchronised {self.unsynchronised}")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,7 +1,10 @@
 """grasp_planner_node: plans how to present the object so the hand holds it with the least pull.
 
-The object comes from the shared object parameters or ``/grasp/object`` (its pose, from the
-parameters or ``/grasp/object_pose``, is ignored: the pose is what is planned). The service
+The object is contact_node's (``object_source``, confirmed with it:
+:mod:`~handgrasp_ros.nodes.object_input`; its pose is ignored: the pose is what is planned);
+every plan names it (``object_revision``, ``object_id`` in each ``/grasp/plan/verdicts``
+status and in ``~/plan``'s answer), and a plan is refused while the owner's current object
+cannot be had here. The service
 ``~/plan`` (``std_srvs/Trigger``) runs :func:`handgrasp_ros.planning.plan_grasps` and answers
 ``success`` (the plan ran and the best candidate holds within the fatigue-free limit) with a
 one-line summary; a request while a plan runs is refused with that reason. Planning runs on a
@@ -170,7 +173,10 @@ class GraspPlannerNode(Node):
         with self._lock:
             if self._running:
                 return "a plan is already running; call ~/plan again when it has finished"
-            obj = self.object_input.obj
+            state = self.object_input.state()
+            if not state.ok:
+                return f"the object cannot be had: {state.reason}"
+            obj = state.obj
             if obj is None:
                 return "no object known yet (set the object parameters or publish /grasp/object)"
             try:
@@ -179,19 +185,20 @@ class GraspPlannerNode(Node):
                 self.bad.drop("plan parameters", str(e))
                 return f"bad parameters: {e}"
             self._running = True
-        self.get_logger().info(f"planning {obj.name}: budget {request[1]} evaluations")
-        threading.Thread(target=self._work, args=(obj, request, done), daemon=True).start()
+        self.get_logger().info(f"planning {obj.name} (object revision {state.revision}, id {state.object_id}): "
+                               f"budget {request[1]} evaluations")
+        threading.Thread(target=self._work, args=(state, request, done), daemon=True).start()
         return None
 
-    def _work(self, obj, request, done: Future) -> None:
+    def _work(self, state, request, done: Future) -> None:
         from handgrasp_ros.planning import plan_grasps
 
         settings, budget, options = request
         try:
-            plan = plan_grasps(self.kin, obj, settings, budget, options)
-            self._publish(plan)
+            plan = plan_grasps(self.kin, state.obj, settings, budget, options)
+            self._publish(plan, state)
             self.plans += 1
-            line = summary(plan)
+            line = f"{summary(plan)} (object revision {state.revision}, id {state.object_id})"
             self.get_logger().info(f"plan {self.plans}: {line}")
             result = (bool(plan.holds), line)
         except HandgraspError as e:
@@ -205,11 +212,11 @@ class GraspPlannerNode(Node):
                 self._running = False
         done.set_result(result)
 
-    def _publish(self, plan) -> None:
+    def _publish(self, plan, state) -> None:
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id=topics.PALM_FRAME)
         self.pub_poses.publish(poses_msg(plan, header))
         self.pub_scores.publish(scores_msg(plan))
-        self.pub_verdicts.publish(verdicts_msg(plan, header))
+        self.pub_verdicts.publish(verdicts_msg(plan, header, state.key_values()))
         best = plan.best
         if best is not None and best.evaluation is not None:
             self.pub_joints.publish(make_joint_state(self.kin.joint_names, best.evaluation.angles, header.stamp,

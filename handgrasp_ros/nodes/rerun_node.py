@@ -228,7 +228,10 @@ class RerunNode(Node):
             self._queue.append((kind, item))
 
     def _on_object(self, obj) -> None:
-        """A new object (parameters set at run time, /grasp/object or /grasp/object_pose)."""
+        """A new object (the owner's, read back from it: parameters, /grasp/object or /grasp/object_pose)."""
+        s = self.object_input.state()
+        self.get_logger().info(f"recording object revision {s.revision}, id {s.object_id or 'none'}: "
+                               f"{obj.name if obj is not None else 'none'}")
         if obj is not None:
             self._put("object", (self.get_clock().now().nanoseconds, obj))
 

@@ -30,6 +30,7 @@ mass**: the largest distance from ``centroid`` to any collision vertex (GraspIt'
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -350,6 +351,21 @@ class GraspObject:
         if len(self.collision_parts) == 1:
             return self.collision_parts[0]
         return trimesh.util.concatenate(self.collision_parts)
+
+    def digest(self) -> str:
+        """The object's identity: a hash (16 hex digits) of everything an analysis reads from it
+        (name, kind, primitive parameters, mass, centre of mass, pose and every collision part's
+        vertices and triangles, as float64 / int64 bytes). Two processes that build the object
+        from the same description get the same digest; any change of geometry, mass or pose
+        gives another."""
+        h = hashlib.sha256()
+        h.update(repr((self.name, self.kind, sorted((k, repr(v)) for k, v in self.params.items()))).encode())
+        for a in (np.float64(self.mass), self.centroid, self.pose):
+            h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        for part in self.collision_parts:
+            h.update(np.ascontiguousarray(part.vertices, dtype=np.float64).tobytes())
+            h.update(np.ascontiguousarray(part.faces, dtype=np.int64).tobytes())
+        return h.hexdigest()[:16]
 
     def __repr__(self) -> str:
         return (

@@ -21,6 +21,8 @@ LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": Dia
 STATUS_NAME = "handgrasp_ros: grasp"
 #: ``reason_code`` of the verdict for an object overlapping the open hand.
 OVERLAP_REASON_CODE = "object_overlaps_hand"
+#: ``reason_code`` of the verdict of a node that cannot get the object owner's current object.
+UNSYNCHRONISED_REASON_CODE = "object_not_synchronised"
 
 
 @dataclass(frozen=True)
@@ -93,11 +95,12 @@ def key_value(key: str, value) -> KeyValue:
 
 
 def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float, solve_time_s: float,
-                outputs: ResultOutputs | None = None) -> DiagnosticArray:
+                outputs: ResultOutputs | None = None, object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
     """The verdict: level OK (holds + force closure) / WARN (holds only) / ERROR, the reason, key-values.
 
     ``cable_tension_N`` is the value of ``/grasp/cable_tension`` for the same stamp (NaN when
-    it cannot hold): the verdict is the stamped source of the tension."""
+    it cannot hold): the verdict is the stamped source of the tension. ``object_keys``: the
+    identity of the object analysed (``object_revision``, ``object_id``), after ``mass_kg``."""
     st = DiagnosticStatus(level=LEVELS[result.level], name=STATUS_NAME, message=result.reason, hardware_id=object_name)
     t = result.tension
     values = [
@@ -118,6 +121,7 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
         ("cable_tension_ratio", float("nan") if t is None else float(t.ratio)),
         ("object", object_name),
         ("mass_kg", float(mass)),
+        *object_keys,
         ("solve_time_ms", 1e3 * float(solve_time_s)),
     ]
     normal, tension = finger_loads(result)
@@ -128,7 +132,7 @@ def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: flo
 
 
 def overlap_verdict_msg(header: Header, reason: str, contacts: int, depth_m: float, object_name: str,
-                        mass: float) -> DiagnosticArray:
+                        mass: float, object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
     """The ERROR verdict of an object that overlaps the open hand (``reason_code``
     :data:`OVERLAP_REASON_CODE`): no forces were computed; ``overlap_depth_m`` is the deepest
     contact's depth, m."""
@@ -136,5 +140,17 @@ def overlap_verdict_msg(header: Header, reason: str, contacts: int, depth_m: flo
     st.values = [key_value(k, v) for k, v in (
         ("holds", False), ("reason_code", OVERLAP_REASON_CODE), ("equilibrium", False),
         ("force_closure", False), ("contacts", int(contacts)), ("overlap_depth_m", float(depth_m)),
-        ("object", object_name), ("mass_kg", float(mass)))]
+        ("object", object_name), ("mass_kg", float(mass)), *object_keys)]
+    return DiagnosticArray(header=header, status=[st])
+
+
+def unsynchronised_verdict_msg(header: Header, reason: str, contacts: int,
+                               object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
+    """The ERROR verdict of a node that cannot get the object owner's current object
+    (``reason_code`` :data:`UNSYNCHRONISED_REASON_CODE`, message ``reason``): nothing was
+    analysed; ``object_keys`` name the last object this node had (not used)."""
+    st = DiagnosticStatus(level=DiagnosticStatus.ERROR, name=STATUS_NAME, message=reason)
+    st.values = [key_value(k, v) for k, v in (
+        ("holds", False), ("reason_code", UNSYNCHRONISED_REASON_CODE), ("equilibrium", False),
+        ("force_closure", False), ("contacts", int(contacts)), ("cable_tension_N", float("nan")), *object_keys)]
     return DiagnosticArray(header=header, status=[st])

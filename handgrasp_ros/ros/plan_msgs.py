@@ -48,7 +48,9 @@ def scores_msg(plan: GraspPlan) -> Float64MultiArray:
     return msg
 
 
-def verdicts_msg(plan: GraspPlan, header: Header) -> DiagnosticArray:
+def verdicts_msg(plan: GraspPlan, header: Header, object_keys=()) -> DiagnosticArray:
+    """One status per candidate; ``object_keys``: the identity of the object planned
+    (``object_revision``, ``object_id``), in every status."""
     out = DiagnosticArray(header=header)
     for i, c in enumerate(plan.candidates):
         d = c.to_dict()
@@ -60,7 +62,7 @@ def verdicts_msg(plan: GraspPlan, header: Header) -> DiagnosticArray:
                   "epsilon": _nan(d["epsilon"]), "force_closure": d["force_closure"], "contacts": d["num_contacts"],
                   "position_m": " ".join(f"{v:.6f}" for v in d["position_m"]),
                   "orientation_rpy_rad": " ".join(f"{v:.6f}" for v in d["rpy_rad"]),
-                  "plan_holds": plan.holds, "plan_reason": plan.reason}
+                  "plan_holds": plan.holds, "plan_reason": plan.reason, **dict(object_keys)}
         st.values = [key_value(k, v) for k, v in values.items()]
         out.status.append(st)
     return out

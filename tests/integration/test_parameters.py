@@ -235,7 +235,7 @@ def test_object_set_on_contact_node_reaches_every_node(start_node, listener, kin
     while get_params(listener, "grasp_node", "mass")["mass"] != 0.5:
         assert time.monotonic() < deadline, late.log()[-2000:]
         time.sleep(0.1)
-    assert "start-up copy" in late.log()
+    assert "object from /contact_node: revision 2, id" in late.log()  # mass, then position
 
 
 def test_cable_contact_kinematics_rerun_parameters(start_node, listener, kin, shared, tmp_path):
