@@ -161,12 +161,12 @@ def test_object_mesh_logged_once_per_geometry(kin):
     rec.close()
 
 
-@pytest.mark.parametrize("field, values, kind", [
-    ("velocity", [0.0, 0.0, 0.0], "wrong array lengths"),
-    ("effort", [0.0] * 13, "wrong array lengths"),
-    ("position", [0.0] * 13, "wrong array lengths"),
+@pytest.mark.parametrize("field, values, words", [
+    ("velocity", [0.0, 0.0, 0.0], "3 velocities"),
+    ("effort", [0.0] * 13, "13 efforts"),
+    ("position", [0.0] * 13, "13 positions"),
 ])
-def test_joint_state_arrays_of_the_wrong_length_are_refused(kin, field, values, kind):
+def test_joint_state_arrays_of_the_wrong_length_are_refused(kin, field, values, words):
     """Issue 29: 14 names and positions but 3 velocities was taken; velocity and effort are
     empty or one value per name, position one value per name."""
     from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
@@ -178,9 +178,9 @@ def test_joint_state_arrays_of_the_wrong_length_are_refused(kin, field, values, 
     assert reader.angles(full).shape == (14,)
     bad = JointState(name=list(kin.joint_names), position=[0.0] * 14)
     setattr(bad, field, values)
-    with pytest.raises(JointStateRejected, match=f"14 joint names but {len(values)} {field}") as e:
+    with pytest.raises(JointStateRejected, match=f"14 joint names but {words}") as e:
         reader.angles(bad)
-    assert e.value.kind == kind
+    assert e.value.kind == "wrong array lengths"
 
 
 def test_joint_state_reader_kinds(kin):
@@ -201,3 +201,4 @@ def test_joint_state_reader_kinds(kin):
             reader.angles(msg)
         assert e.value.kind == kind, (msg, str(e.value))
     assert partial.angles(JointState(name=names[:3], position=[0.1, 0.0, 0.0]))[0] == pytest.approx(0.1)
+

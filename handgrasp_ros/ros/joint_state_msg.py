@@ -98,13 +98,13 @@ class JointStateReader:
         n = len(names)
         if not names:
             raise JointStateRejected("empty", "no joint names")
-        wrong = [f"{len(a)} {field}" for field, a, may_be_empty in
-                 (("position", positions, False), ("velocity", msg.velocity, True), ("effort", msg.effort, True))
+        wrong = [f"{len(a)} {plural}" for plural, a, may_be_empty in
+                 (("positions", positions, False), ("velocities", msg.velocity, True), ("efforts", msg.effort, True))
                  if len(a) != n and not (may_be_empty and len(a) == 0)]
         if wrong:
             raise JointStateRejected("wrong array lengths",
-                                     f"{n} joint names but {', '.join(wrong)} values (position: one per name; "
-                                     f"velocity, effort: empty or one per name)")
+                                     f"{n} joint names but {', '.join(wrong)} (position: one value per name; "
+                                     f"velocity, effort: none or one per name)")
         if len(set(names)) != n:
             raise JointStateRejected("repeated joint names", f"repeated joint names in {names}")
         try:

@@ -70,7 +70,8 @@ def test_contacts_and_stopped_joint_states(start_node, listener, kin, repo):
 
 
 def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, kin, hand_config, repo):
-    """-1, 10 and 1e308 rad: no stopped joint state, no contacts, one log line; round-off at a limit passes."""
+    """-1, 10 and 1e308 rad, and 3 velocities for 14 joints: no stopped joint state, no contacts, one
+    log line per kind; round-off at a limit passes."""
     node = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
     listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
     listener.subscribe(topics.CONTACTS, PointCloud2)
@@ -86,6 +87,9 @@ def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, 
         b = q.copy()
         b[i_mcp] = bad
         pub.publish(make_joint_state(kin.joint_names, b, Time(sec=10 + k)))
+    three_velocities = make_joint_state(kin.joint_names, q, Time(sec=15))  # issue 29: it was taken
+    three_velocities.velocity = [0.0, 0.0, 0.0]
+    pub.publish(three_velocities)
     edge = kin.angles_from_folds(0.5)
     edge[i_mcp] = hi + 5e-7
     pub.publish(make_joint_state(kin.joint_names, edge, Time(sec=20)))
@@ -97,4 +101,5 @@ def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, 
     log = node.log()
     assert log.count("dropped joint state (outside the joint limits)") == 1, log
     assert f"middle_mcp = -1 rad not in [0, {hi:.6g}]" in log
+    assert log.count("dropped joint state (wrong array lengths): 14 joint names but 3 velocities") == 1, log
     assert node.alive()

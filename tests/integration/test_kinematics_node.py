@@ -140,9 +140,17 @@ def test_bad_joint_states_are_dropped(kin_node, listener, kin, hand_config):
     pub.publish(_joint_state(hand_config.joint_names, nan_q, sec=3))
     pub.publish(_joint_state(["index_mcp", "wrist"], [0.1, 0.2], sec=4))
     pub.publish(_joint_state(hand_config.joint_names, q[:5], sec=5))
-    pub.publish(_joint_state(hand_config.joint_names, q, sec=6))  # a good one after the bad ones
-    msgs = listener.wait_for(topics.FINGERTIPS, lambda m: any(x.header.stamp.sec == 6 for x in m), procs=[kin_node])
-    assert [m.header.stamp.sec for m in msgs] == [1, 6]
+    three_velocities = _joint_state(hand_config.joint_names, q, sec=6)  # issue 29: it was taken
+    three_velocities.velocity = [0.0, 0.0, 0.0]
+    pub.publish(three_velocities)
+    short_effort = _joint_state(hand_config.joint_names, q, sec=7)
+    short_effort.effort = [0.0] * 13
+    pub.publish(short_effort)
+    full = _joint_state(hand_config.joint_names, q, sec=8)  # a good one after the bad ones
+    full.velocity, full.effort = [0.0] * 14, [0.0] * 14
+    pub.publish(full)
+    msgs = listener.wait_for(topics.FINGERTIPS, lambda m: any(x.header.stamp.sec == 8 for x in m), procs=[kin_node])
+    assert [m.header.stamp.sec for m in msgs] == [1, 8]
     np.testing.assert_allclose(_tips(msgs[-1]), kin.fingertip_positions(q), atol=1e-9)
     time.sleep(0.2)
     log = kin_node.log()
