@@ -202,3 +202,24 @@ def test_joint_state_reader_kinds(kin):
         assert e.value.kind == kind, (msg, str(e.value))
     assert partial.angles(JointState(name=names[:3], position=[0.1, 0.0, 0.0]))[0] == pytest.approx(0.1)
 
+
+def test_a_pose_only_change_moves_the_object_it_does_not_load_it(repo):
+    """A stream of /grasp/object_pose messages moves the loaded object (its meshes shared, not
+    loaded again) and gives the digest a full load of the same values gives, so a follower
+    that loads in full agrees with the owner; any other change loads."""
+    from handgrasp_ros.nodes.object_input import _spec_object
+    from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS
+    from handgrasp_ros.resources import node_parameters
+
+    cfg = node_parameters("contact_node", repo / "config" / "handgrasp.yaml")
+    values = {k: cfg[k] for k in OBJECT_PARAMETERS}
+    cup = _spec_object(values)
+    moved_values = {**values, "position": [0.065, 0.0, -0.052], "orientation_rpy": [1.0, 0.2, -0.3]}
+    moved = _spec_object(moved_values, (values, cup))
+    loaded = _spec_object(moved_values)
+    assert moved.collision_parts[0].vertices is cup.collision_parts[0].vertices  # moved, not loaded
+    assert loaded.collision_parts[0].vertices is not cup.collision_parts[0].vertices
+    np.testing.assert_array_equal(moved.pose, loaded.pose)
+    assert moved.digest() == loaded.digest() != cup.digest()
+    heavier = _spec_object({**moved_values, "mass": 0.5}, (values, cup))
+    assert heavier.mass == 0.5 and heavier.collision_parts[0].vertices is not cup.collision_parts[0].vertices

@@ -121,6 +121,22 @@ def _mesh_object(vertices: np.ndarray, triangles: np.ndarray, values: dict[str, 
                        name=MESH_OBJECT_NAME)
 
 
+_POSE_KEYS = ("position", "orientation_rpy")
+
+
+def _spec_object(values: dict[str, Any], previous: tuple[dict[str, Any], GraspObject | None] | None = None,
+                 fast: bool = True) -> GraspObject | None:
+    """The object of the parameter values. When only the pose differs from ``previous`` (values,
+    object), the previous object moved (a stream of poses does not reload a mesh file each time);
+    ``fast=False`` always loads (a follower's check when the moved object's digest is not the
+    owner's, e.g. a -0.0 the loader would have made 0.0)."""
+    if fast and previous is not None and previous[1] is not None and all(
+            _plain(values[k]) == _plain(previous[0][k]) for k in OBJECT_PARAMETERS if k not in _POSE_KEYS):
+        return previous[1].with_pose(pose_from_position_rpy(values["position"], values["orientation_rpy"]))
+    spec = spec_from_values(values)
+    return load_object(spec) if spec is not None else None
+
+
 def _plain(v: Any) -> Any:
     return [float(x) for x in v] if isinstance(v, (list, tuple)) or type(v).__name__ == "array" else v
 
@@ -151,8 +167,7 @@ class ObjectInput:
             params.add(p)
         self.version = 0
         self._cond = threading.Condition()
-        spec = spec_from_values(params.values())
-        obj = load_object(spec) if spec is not None else None
+        obj = _spec_object(params.values())
         self._state = ObjectState(obj, -1 if self.source else 0, obj.digest() if obj is not None else "")
         self._mesh: tuple[str, np.ndarray, np.ndarray] | None = None  # owner: the received mesh in use
         if self.source:
@@ -220,8 +235,7 @@ class ObjectInput:
         if mesh is not None:
             obj = _mesh_object(mesh[1], mesh[2], values)
         else:
-            spec = spec_from_values(values)
-            obj = load_object(spec) if spec is not None else None
+            obj = _spec_object(values, (self._params.values(), None if self._mesh else self._state.obj))
 
         def commit() -> None:
             self._owner_change(obj, mesh)
@@ -350,8 +364,10 @@ class ObjectInput:
                                                      f"{self.source}/object_mesh")
                     obj = _mesh_object(*self._meshes[mesh], values)
                 else:
-                    spec = spec_from_values(values)
-                    obj = load_object(spec) if spec is not None else None
+                    previous = (self._params.values(), None if current.mesh else current.obj)
+                    obj = _spec_object(values, previous)
+                    if obj is not None and obj.digest() != object_id:
+                        obj = _spec_object(values, previous, fast=False)
             except HandgraspError as e:
                 return self._refuse(current, f"{what} cannot be built here: {e}")
             got = obj.digest() if obj is not None else ""

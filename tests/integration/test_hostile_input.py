@@ -277,8 +277,9 @@ def test_rerun_recording_does_not_grow_by_a_mesh_per_pose(start_node, listener, 
     from handgrasp_ros.viz import read_rrd, rows
 
     rrd = tmp_path / "poses.rrd"
-    node = start_node("rerun_node", f"save:={rrd}", "shape:=cylinder", "radius:=0.03", "length:=0.1",
-                      "position:=[0.065, 0.0, -0.052]", "log_rate_hz:=1000.0")
+    # its own object (no contact_node here to follow): the topics reach only an object's owner
+    node = start_node("rerun_node", f"save:={rrd}", "object_source:=''", "shape:=cylinder", "radius:=0.03",
+                      "length:=0.1", "position:=[0.065, 0.0, -0.052]", "log_rate_hz:=1000.0")
     pub = listener.publisher(topics.OBJECT_POSE, PoseStamped)
     mesh_pub = listener.publisher(topics.OBJECT_MESH, Mesh)
     listener.wait_for_subscribers(topics.OBJECT_POSE)

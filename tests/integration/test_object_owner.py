@@ -53,11 +53,11 @@ def _box_mesh() -> Mesh:
 class Wrist:
     """cable_node -> contact_node -> grasp_node (+ more), the wrist held at 1.0 rad."""
 
-    def __init__(self, start_node, listener, shared, *more):
+    def __init__(self, start_node, listener, shared, *more, grasp_args: tuple[str, ...] = ()):
         self.listener = listener
         self.procs = [start_node("cable_node", "rate_hz:=20.0", params_file=shared),
                       start_node("contact_node", params_file=shared),
-                      start_node("grasp_node", params_file=shared)]
+                      start_node("grasp_node", *grasp_args, params_file=shared)]
         self.procs += [start_node(name, *args, params_file=shared) for name, *args in more]
         listener.subscribe(topics.VERDICT, DiagnosticArray)
         self.pose_pub = listener.publisher(topics.OBJECT_POSE, PoseStamped)
@@ -86,6 +86,15 @@ class Wrist:
             self.alive()
             time.sleep(0.05)
         raise AssertionError(f"no such verdict within {timeout} s; the last one: {last}")
+
+
+def _pose_msg() -> PoseStamped:
+    """The reproducer's /grasp/object_pose (:data:`MOVED`, frame palm)."""
+    m = PoseStamped()
+    m.header.frame_id = topics.PALM_FRAME
+    (m.pose.position.x, m.pose.position.y, m.pose.position.z), q = MOVED
+    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = q
+    return m
 
 
 def _identity(listener, node: str) -> tuple[int, str]:
@@ -117,13 +126,12 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
     assert id0 == cup.digest()  # the owner's digest is the core's, for the same description
     kv = run.verdict(lambda kv: kv["object_revision"] == str(rev0))
     assert kv["object_id"] == id0
+    # rerun_node starts slower than the verdicts come: it must have read the owner once before
+    # the first change, or it goes from its start-up values straight to a later revision
+    _wait_identity(listener, "rerun_node", lambda got: got == (rev0, id0))
 
     # The topic's pose: the owner writes it into its parameters; every node moves the cup.
-    m = PoseStamped()
-    m.header.frame_id = topics.PALM_FRAME
-    (m.pose.position.x, m.pose.position.y, m.pose.position.z), q = MOVED
-    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = q
-    run.pose_pub.publish(m)
+    run.pose_pub.publish(_pose_msg())
     kv = run.verdict(lambda kv: kv["reason_code"] == "tension_over_limit")
     pos = get_params(listener, "contact_node", "position")["position"]
     np.testing.assert_allclose(pos, MOVED[0], atol=1e-12)
@@ -169,6 +177,78 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
         time.sleep(0.1)
     logged = re.findall(r"recording object revision (\d+), id (\w+)", rerun.log())
     assert (str(rev1), id1) in logged and (str(rev3), id3) in logged
+
+
+def _wait_identity(listener, node: str, predicate, timeout: float = 20.0) -> tuple[int, str]:
+    deadline = time.monotonic() + timeout
+    while not predicate(got := _identity(listener, node)):
+        assert time.monotonic() < deadline, (node, got)
+        time.sleep(0.1)
+    return got
+
+
+def test_a_follower_started_later_gets_the_current_object(start_node, listener, repo):
+    """The object moved by /grasp/object_pose and then replaced by a mesh on /grasp/object
+    before grasp_node starts: grasp_node starts on the owner's object (the mesh, at the moved
+    pose, under the owner's revision and id), not on the shared start-up values (the cup)."""
+    shared = repo / "config" / "handgrasp.yaml"
+    contact = start_node("contact_node", params_file=shared)
+    pose_pub = listener.publisher(topics.OBJECT_POSE, PoseStamped)
+    mesh_pub = listener.publisher(topics.OBJECT_MESH, Mesh)
+    listener.wait_for_subscribers(topics.OBJECT_POSE, topics.OBJECT_MESH)
+    rev0, _ = _identity(listener, "contact_node")
+    pose_pub.publish(_pose_msg())
+    _wait_identity(listener, "contact_node", lambda got: got[0] == rev0 + 1)
+    mesh_pub.publish(_box_mesh())
+    rev2, id2 = _wait_identity(listener, "contact_node", lambda got: got[0] == rev0 + 2)
+
+    cable = start_node("cable_node", "rate_hz:=20.0", params_file=shared)
+    grasp = start_node("grasp_node", params_file=shared)
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    wrist = listener.publisher(topics.WRIST_ANGLE, Float64)
+    listener.wait_for_subscribers(topics.WRIST_ANGLE)
+    wrist.publish(Float64(data=1.0))
+    verdicts = listener.wait_for(topics.VERDICT, lambda m: bool(m) and _values(m[-1])["object_revision"] == str(rev2),
+                                 procs=[contact, cable, grasp], timeout=30)
+    kv = _values(verdicts[-1])
+    assert kv["object"] == "grasp_object" and kv["object_id"] == id2, kv
+    assert _identity(listener, "grasp_node") == (rev2, id2)
+    np.testing.assert_allclose(get_params(listener, "grasp_node", "position")["position"], MOVED[0], atol=1e-12)
+    assert get_params(listener, "grasp_node", "object_mesh")["object_mesh"] == \
+        get_params(listener, "contact_node", "object_mesh")["object_mesh"] != ""
+
+
+def test_a_follower_that_cannot_get_the_owners_object_says_so(start_node, listener, repo):
+    """grasp_node refuses meshes of more than 4 triangles, the owner takes the 12-triangle box:
+    grasp_node cannot build the owner's object and answers every cloud with an ERROR verdict
+    (object_not_synchronised, nothing analysed) instead of analysing the cup it had; once the
+    owner's object is the cup again, it analyses again (ok, 32.0 N)."""
+    shared = repo / "config" / "handgrasp.yaml"
+    run = Wrist(start_node, listener, shared, grasp_args=("max_mesh_triangles:=4",))
+    run.verdict(lambda kv: kv["reason_code"] == "ok")
+    rev0, id0 = _identity(listener, "contact_node")
+    run.mesh_pub.publish(_box_mesh())
+    kv = run.verdict(lambda kv: kv["reason_code"] == "object_not_synchronised")
+    rev1, id1 = _identity(listener, "contact_node")
+    assert rev1 == rev0 + 1 and id1 != id0
+    # the verdict names the object grasp_node last had (the cup), and analysed nothing
+    assert (kv["object_revision"], kv["object_id"]) == (str(rev0), id0) and kv["cable_tension_N"] == "nan", kv
+    latest = run.listener.get(topics.VERDICT)[-1].status[0]
+    assert latest.level == latest.ERROR and "not received here" in latest.message, latest.message
+    time.sleep(1.5)  # and stays so (the owner is read again every 1 s): the cup is never analysed again
+    n = len(run.listener.get(topics.VERDICT))
+    run.verdict(lambda kv: True)
+    later = [_values(v) for v in run.listener.get(topics.VERDICT)[n:]]
+    assert later and all(v["reason_code"] == "object_not_synchronised" for v in later), later
+    grasp = run.procs[2]
+    log = grasp.log()
+    assert "mesh on /contact_node/object_mesh refused" in log and "not received here yet" in log, log[-3000:]
+
+    assert set_param(listener, "contact_node", "position", CUP_POSITION).successful
+    kv = run.verdict(lambda kv: kv["reason_code"] == "ok")
+    assert float(kv["cable_tension_N"]) == pytest.approx(32.0, abs=0.05)
+    rev2, id2 = _identity(listener, "contact_node")
+    assert rev2 == rev1 + 1 and id2 == id0 and (kv["object_revision"], kv["object_id"]) == (str(rev2), id2)
 
 
 def test_a_forged_parameter_event_is_not_followed(start_node, listener, kin, repo):
