@@ -34,7 +34,7 @@ def test_a_slow_stage_keeps_the_newest_and_counts_the_rest():
     gate.set()
     q.close()
     assert done == [0, 98, 99, 100]
-    assert q.skipped == 97 and q.processed == 4
+    assert q.skipped == 97 and q.processed == 4 and q.received == 101
     assert sum("skipped stale joint state" in line for line in log.lines) == 1
 
 

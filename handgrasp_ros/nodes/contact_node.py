@@ -74,6 +74,7 @@ class ContactNode(Node):
         self.queue = InputQueue("joint state", self._process_joint_state,
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
+        self.published = 0
         self._closure_obj: GraspObject | None = None
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
@@ -157,12 +158,15 @@ class ContactNode(Node):
                 return
         for _, pub, m in out:
             pub.publish(m)
+        self.published += 1
 
     def finish(self) -> None:
-        """Summary at exit: dropped inputs by kind, stale joint states skipped."""
+        """Summary at exit: every joint state received is processed (published, dropped with a
+        reason, or no object yet) or skipped as stale."""
         self.queue.close()
         self.get_logger().info(f"processed {self.queue.processed} joint states; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale joint states {self.queue.skipped}")
+                               f"skipped stale joint states {self.queue.skipped}; received {self.queue.received}; "
+                               f"published {self.published} contact sets")
 
 
 def main(args: list[str] | None = None) -> int:

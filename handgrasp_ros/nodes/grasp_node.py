@@ -130,6 +130,8 @@ class GraspNode(Node):
         self._last_out: tuple | None = None
         self.analysed = 0
         self.unsynchronised = 0
+        self.received = 0  # contact clouds taken; each is answered (a verdict), skipped or dropped
+        self.answered = 0
 
         self.fingers = tuple(f.name for f in self.kin.config.fingers)
         self.pub_wrench = {f: self.create_publisher(WrenchStamped, topics.finger_wrench(f), STREAM)
@@ -175,6 +177,7 @@ class GraspNode(Node):
             self.queue.put((cloud, contacts))
 
     def on_contacts(self, msg: PointCloud2) -> None:
+        self.received += 1
         if self.object_input.obj is None:
             self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
             return
@@ -297,8 +300,7 @@ class GraspNode(Node):
                 (self.pub_closure, Bool(data=False)),
                 (self.pub_verdict, unsynchronised_verdict_msg(header, state.reason, contacts, state.key_values()))]
 
-    @staticmethod
-    def _send(out: list[tuple], stamp) -> None:
+    def _send(self, out: list[tuple], stamp) -> None:
         """Publish the messages of :meth:`_messages` with every header stamped ``stamp``.
 
         The markers (volatile, for viewers only; ~100 points to convert per message) are
@@ -313,13 +315,20 @@ class GraspNode(Node):
             elif hasattr(m, "header"):
                 m.header.stamp = stamp
             pub.publish(m)
+        self.answered += 1
 
     def finish(self) -> None:
-        """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
+        """Summary at exit: every contact cloud received is answered with a verdict (analysed, an
+        unchanged set republished, or object not synchronised), skipped as stale or dropped with a
+        reason; clouds still waiting for their joint state are answered now."""
+        while self.pending:
+            _, cloud, contacts = self.pending.popleft()
+            self.queue.put((cloud, contacts))
         self.queue.close()
         self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale contact clouds {self.queue.skipped}; "
-                               f"object not synchronised {self.unsynchronised}")
+                               f"skipped stale contact clouds {self.queue.skipped}; received {self.received} "
+                               f"contact clouds; answered {self.answered} (object not synchronised "
+                               f"{self.unsynchronised})")
 
 
 def main(args: list[str] | None = None) -> int:

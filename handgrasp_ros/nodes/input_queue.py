@@ -23,6 +23,9 @@ from typing import Any
 class InputQueue:
     """Inputs processed in order by ``process`` on a worker thread; at most ``depth`` waiting.
 
+    Every input put is either processed or skipped (:attr:`received` = :attr:`processed` +
+    :attr:`skipped` once :meth:`close` has returned).
+
     ``bad`` is the node's :class:`~handgrasp_ros.nodes.bad_input.BadInputLog`: the first skip
     and the first unexpected error are logged there; ``process`` handles its own bad input.
     """
@@ -36,6 +39,7 @@ class InputQueue:
         self.name = name
         self.depth = int(depth)
         self.max_age_ns = None if max_age_s is None else int(max_age_s * 1e9)
+        self.received = 0
         self.skipped = 0
         self.processed = 0
         self._process = process
@@ -49,6 +53,7 @@ class InputQueue:
 
     def put(self, item: Any) -> None:
         with self._cond:
+            self.received += 1
             if len(self._items) >= self.depth:
                 self._items.popleft()
                 self._skip()

@@ -27,6 +27,15 @@ from handgrasp_ros.nodes.stop_signal import stop_on_signals
 
 RCLError = _rclpy.RCLError
 
+#: The interpreter's thread switch interval in every node, s (Python's default: 0.005). The
+#: executor thread takes each message in Python, so it needs the GIL once per callback; while a
+#: worker thread computes (contact_node's and grasp_node's stages, rerun_node's writer) a thread
+#: asking for the GIL waits up to one interval. At 5 ms the executor was served ~100-200 callbacks/s
+#: under a busy worker, fewer than grasp_node's 600/s at 300 Hz (a cloud and a joint state per
+#: input): the subscription queues overflowed uncounted, and the clouds queued late then skipped
+#: as stale. 0.5 ms serves ~4x as many; a switch costs microseconds.
+SWITCH_INTERVAL_S = 0.0005
+
 
 def make_executor(events: bool = True) -> Executor:
     """rclpy's C++ events executor (Jazzy, ``rclpy.experimental``) when ``events``, else the Python one.
@@ -70,6 +79,7 @@ def run_node(name: str, factory: Callable[[], Node], args: list[str] | None = No
         print(f"{name}: error: {e}", file=sys.stderr)
         return 2
     stop = stop_on_signals()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     try:
         node = factory()
     except (HandgraspError, ParameterException) as e:
