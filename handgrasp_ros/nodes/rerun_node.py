@@ -4,8 +4,10 @@ Subscribes (any subset may be running): ``/hand/joint_states``, ``/hand/fold``,
 ``/hand/fingertips``, ``/grasp/joint_states``, ``/grasp/contacts`` (PointCloud2, decoded with
 :mod:`handgrasp_ros.ros.contact_cloud`),
 ``/grasp/wrench/<finger>``, ``/grasp/wrench/net``, ``/grasp/cable_tension``,
-``/grasp/verdict``, ``/grasp/object`` + ``/grasp/object_pose``, ``/robot_description``
-(latched; only noted: the hand config gives the geometry). Entity paths: see
+``/grasp/verdict``, ``/robot_description`` (latched; only noted: the hand config gives the
+geometry); the object is its owner's (``object_source``, default ``/contact_node``, confirmed
+with it: :mod:`~handgrasp_ros.nodes.object_input`), and each object recorded is logged with its
+``object_revision`` and ``object_id``. Entity paths: see
 :mod:`handgrasp_ros.viz.rerun_log`; ``plots/normal_force/<finger>`` are the verdict's
 ``normal_force_<finger>_N`` (:func:`handgrasp_ros.grasp.finger_wrenches.finger_normal_forces`).
 
@@ -21,8 +23,9 @@ optimize`` adds a footer to a finished file too), ``connect`` (URL of a
 running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 127.0.0.1 on
 ``grpc_port``/``web_port`` (0: free ports); ``hand_config``; ``mu`` and ``cone_facets``
 (friction cones drawn at contacts, as the grasp node's); the shared object parameters of
-:mod:`handgrasp_ros.nodes.object_params` (``shape`` empty: no object until ``/grasp/object``
-and ``/grasp/object_pose`` arrive).
+:mod:`handgrasp_ros.nodes.object_params`, read-only while following an owner (with
+``object_source:=''`` the node owns its object and takes ``/grasp/object`` and
+``/grasp/object_pose`` itself; ``shape`` empty: no object until a mesh arrives).
 ``log_rate_hz`` (default 30): each stream is logged at most this often (by arrival time); the
 messages in between are skipped and counted (``thinned`` in the summary at exit).
 
