@@ -25,6 +25,9 @@ VERDICT = "/grasp/verdict"
 MARKERS = "/grasp/markers"
 OBJECT_MESH = "/grasp/object"
 OBJECT_POSE = "/grasp/object_pose"
+#: The /grasp/object mesh the object's owner uses, republished by it (latched) for the nodes
+#: that follow it: ``<owner>/object_mesh``, here for the default owner (``object_source``).
+OWNER_OBJECT_MESH = "/contact_node/object_mesh"
 PLAN_POSES = "/grasp/plan/poses"
 PLAN_SCORES = "/grasp/plan/scores"
 PLAN_VERDICTS = "/grasp/plan/verdicts"
@@ -58,6 +61,7 @@ TOPIC_TYPES: dict[str, str] = {
     MARKERS: "visualization_msgs/msg/MarkerArray",
     OBJECT_MESH: "shape_msgs/msg/Mesh",
     OBJECT_POSE: "geometry_msgs/msg/PoseStamped",
+    OWNER_OBJECT_MESH: "shape_msgs/msg/Mesh",
     PLAN_POSES: "geometry_msgs/msg/PoseArray",
     PLAN_SCORES: "std_msgs/msg/Float64MultiArray",
     PLAN_VERDICTS: "diagnostic_msgs/msg/DiagnosticArray",
@@ -67,7 +71,7 @@ TOPIC_TYPES: dict[str, str] = {
 }
 
 #: Topics published with transient-local durability (late subscribers get the last one).
-LATCHED = frozenset({ROBOT_DESCRIPTION, FORCE_CLOSURE, PLAN_POSES, PLAN_SCORES, PLAN_VERDICTS, PLAN_JOINT_STATES})
+LATCHED = frozenset({ROBOT_DESCRIPTION, FORCE_CLOSURE, OWNER_OBJECT_MESH, PLAN_POSES, PLAN_SCORES, PLAN_VERDICTS, PLAN_JOINT_STATES})
 
 #: The frame of every geometric quantity the suite publishes.
 PALM_FRAME = "palm"

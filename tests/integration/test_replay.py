@@ -139,8 +139,10 @@ def test_examples_are_complete_and_parse(repo):
     covered = {e["topic"] for e in index.values()}
     # the planner's results are not part of the pipeline run the examples come from
     planner = {topics.PLAN_POSES, topics.PLAN_SCORES, topics.PLAN_VERDICTS, topics.PLAN_JOINT_STATES}
-    # nor is the palm's wrench: the ramp's grasp has no palm contact
-    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION, topics.finger_wrench("palm")} - planner
+    # nor is the palm's wrench: the ramp's grasp has no palm contact; nor the owner's mesh: the
+    # ramp's object is the parameters' (its example is /grasp/object's)
+    wanted = (set(topics.TOPIC_TYPES) - {topics.ROBOT_DESCRIPTION, topics.finger_wrench("palm"),
+                                         topics.OWNER_OBJECT_MESH} - planner
               - {topics.ik_target(f) for f in topics.FINGERS if f != "index"})
     assert covered == wanted, covered ^ wanted
     for name, entry in index.items():
