@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797421846, nanosec: 392205090}
+  stamp: {sec: 1798183873, nanosec: 825744973}
   frame_id: palm
 height: 1
 width: 5

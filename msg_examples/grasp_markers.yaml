@@ -1,6 +1,6 @@
 markers:
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: grasp
   id: 0
@@ -30,7 +30,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: contacts
   id: 0
@@ -65,7 +65,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: normals
   id: 0
@@ -97,7 +97,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: forces
   id: 0
@@ -111,7 +111,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: -0.016965178186631753, y: 0.02826126130646206, z: -0.0651564204046918}
+  - {x: -0.016965178186631787, y: 0.028261261306462074, z: -0.0651564204046918}
   - {x: 0.010066918097436428, y: 0.03500000014901161, z: -0.06216328591108322}
   colors: []
   texture_resource: ''
@@ -129,7 +129,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: normals
   id: 1
@@ -161,7 +161,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: forces
   id: 1
@@ -175,7 +175,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.10605595083293427, y: 0.01591374720683722, z: -0.052433632777335516}
+  - {x: 0.10605595083293434, y: 0.015913747206837178, z: -0.05243363277733548}
   - {x: 0.0796101912856102, y: 0.02850000001490116, z: -0.0547909177839756}
   colors: []
   texture_resource: ''
@@ -193,7 +193,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: normals
   id: 2
@@ -225,7 +225,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: forces
   id: 2
@@ -239,7 +239,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.0796101912856102, y: 0.009499999694526248, z: -0.0547909177839756}
+  - {x: 0.07961019128561019, y: 0.009499999694526183, z: -0.05479091778397559}
   - {x: 0.0796101912856102, y: 0.009499999694526196, z: -0.0547909177839756}
   colors: []
   texture_resource: ''
@@ -257,7 +257,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: normals
   id: 3
@@ -289,7 +289,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: forces
   id: 3
@@ -303,7 +303,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.07940557599067688, y: -0.009499999694526176, z: -0.05357689410448072}
+  - {x: 0.07940557599067685, y: -0.00949999969452617, z: -0.053576894104480764}
   - {x: 0.07940557599067688, y: -0.009499999694526196, z: -0.05357689410448074}
   colors: []
   texture_resource: ''
@@ -321,7 +321,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: normals
   id: 4
@@ -353,7 +353,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: forces
   id: 4
@@ -367,7 +367,7 @@ markers:
   lifetime: {sec: 0, nanosec: 0}
   frame_locked: false
   points:
-  - {x: 0.07653279442078414, y: -0.028788308364287724, z: -0.043014334339716485}
+  - {x: 0.07653279442078416, y: -0.028788308364287654, z: -0.04301433433971649}
   - {x: 0.07594645768404007, y: -0.02850000001490116, z: -0.04365018382668495}
   colors: []
   texture_resource: ''
@@ -385,7 +385,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1797421846, nanosec: 392205090}
+    stamp: {sec: 1798183873, nanosec: 825744973}
     frame_id: palm
   ns: cones
   id: 0

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1797421846, nanosec: 392205090}
+  stamp: {sec: 1798183873, nanosec: 825744973}
   frame_id: palm
 status:
 - level: 0
@@ -22,14 +22,16 @@ status:
   - {key: cable_tension_ratio, value: '0.800129321'}
   - {key: object, value: cylinder}
   - {key: mass_kg, value: '0.2'}
-  - {key: solve_time_ms, value: '3.386096'}
+  - {key: object_revision, value: '0'}
+  - {key: object_id, value: b6980e5dcc48d50e}
+  - {key: solve_time_ms, value: '12.708302'}
   - {key: normal_force_thumb_N, value: '2.71654134'}
   - {key: normal_force_index_N, value: '2.65020596'}
-  - {key: normal_force_middle_N, value: '3.57248326e-16'}
-  - {key: normal_force_ring_N, value: '8.57396059e-16'}
+  - {key: normal_force_middle_N, value: '0'}
+  - {key: normal_force_ring_N, value: '0'}
   - {key: normal_force_pinky_N, value: '0.0815459158'}
   - {key: cable_tension_thumb_N, value: '12.6616704'}
   - {key: cable_tension_index_N, value: '18.7232954'}
   - {key: cable_tension_middle_N, value: '0'}
-  - {key: cable_tension_ring_N, value: '5.5419784e-09'}
-  - {key: cable_tension_pinky_N, value: '0.62020705'}
+  - {key: cable_tension_ring_N, value: '0'}
+  - {key: cable_tension_pinky_N, value: '0.620207056'}

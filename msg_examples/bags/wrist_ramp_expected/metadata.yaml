@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1997960680
+    nanoseconds: 2009671762
   files:
   - duration:
-      nanoseconds: 1997960680
+      nanoseconds: 2009671762
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797421844398548657
+      nanoseconds_since_epoch: 1798183871826931677
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797421844398548657
+    nanoseconds_since_epoch: 1798183871826931677
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
