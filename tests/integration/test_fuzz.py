@@ -271,7 +271,13 @@ def test_fuzz_every_input_topic(start_node, listener, kin, repo, tmp_path):
         if v1.status[0].message == v0.status[0].message or time.monotonic() > deadline:
             break
     assert v1.status[0].message == v0.status[0].message, "\n".join(p.log()[-1500:] for p in procs[1:3])
-    _assert_same_values(_values(v1), _values(v0))
+    # The object's identity changed: every fuzzed pose and mesh the owner took counted its revision
+    # up, and the home pose is the cup again to round-off (a new id); the analysis is the same.
+    after, before = _values(v1), _values(v0)
+    assert int(after["object_revision"]) > int(before["object_revision"]), (after, before)
+    identity = ("object_revision", "object_id")
+    _assert_same_values({k: x for k, x in after.items() if k not in identity},
+                        {k: x for k, x in before.items() if k not in identity})
     got = np.array([[p.position.x, p.position.y, p.position.z] for p in tips1.poses])
     np.testing.assert_allclose(got, kin.fingertip_positions(np.array(js.position)), atol=1e-9)
     np.testing.assert_allclose(got, [[p.position.x, p.position.y, p.position.z] for p in tips0.poses], atol=1e-9)
