@@ -92,9 +92,11 @@ def test_at_300_hz_under_recording_every_input_is_answered_or_counted(start_node
     g_skipped = _number(r"skipped stale contact clouds (\d+)", g_log)
     g_dropped = _drops(r"contact sets; dropped \{(.*?)\}", g_log)
     verdicts = len(listener.get(topics.VERDICT))
-    report = dict(inputs=n, published=published, c_received=c_received, c_skipped=c_skipped, c_dropped=c_dropped,
-                  c_published=c_published, g_received=g_received, g_answered=g_answered, g_skipped=g_skipped,
-                  g_dropped=g_dropped, verdicts=verdicts)
+    # a string: pytest shows it whole (a dict is cut short), so a failure says which stage lost what
+    report = " ".join(f"{k}={v}" for k, v in dict(
+        inputs=n, published=published, c_received=c_received, c_processed=c_processed, c_skipped=c_skipped,
+        c_dropped=c_dropped, c_published=c_published, g_received=g_received, g_answered=g_answered,
+        g_skipped=g_skipped, g_dropped=g_dropped, verdicts=verdicts).items())
     assert published == n, report  # one per input
     # no joint state and no contact set lost between the stages (nothing in no counter) ...
     assert c_received == published, report
