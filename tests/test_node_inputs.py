@@ -159,3 +159,67 @@ def test_object_mesh_logged_once_per_geometry(kin):
     rec.log_object(1.0, load_object({"shape": "sphere", "radius": 0.03, "position": [0.08, 0.0, -0.05]}))
     assert rec.objects_logged == 2
     rec.close()
+
+
+@pytest.mark.parametrize("field, values, words", [
+    ("velocity", [0.0, 0.0, 0.0], "3 velocities"),
+    ("effort", [0.0] * 13, "13 efforts"),
+    ("position", [0.0] * 13, "13 positions"),
+])
+def test_joint_state_arrays_of_the_wrong_length_are_refused(kin, field, values, words):
+    """Issue 29: 14 names and positions but 3 velocities was taken; velocity and effort are
+    empty or one value per name, position one value per name."""
+    from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
+
+    reader = JointStateReader(kin, JointLimits(kin.config))
+    good = JointState(name=list(kin.joint_names), position=[0.0] * len(kin.joint_names))
+    np.testing.assert_array_equal(reader.angles(good), np.zeros(len(kin.joint_names)))
+    full = JointState(name=list(kin.joint_names), position=[0.0] * 14, velocity=[0.0] * 14, effort=[0.0] * 14)
+    assert reader.angles(full).shape == (14,)
+    bad = JointState(name=list(kin.joint_names), position=[0.0] * 14)
+    setattr(bad, field, values)
+    with pytest.raises(JointStateRejected, match=f"14 joint names but {words}") as e:
+        reader.angles(bad)
+    assert e.value.kind == "wrong array lengths"
+
+
+def test_joint_state_reader_kinds(kin):
+    from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
+
+    reader = JointStateReader(kin, JointLimits(kin.config))
+    partial = JointStateReader(kin, JointLimits(kin.config), partial=True)
+    names = list(kin.joint_names)
+    lo = kin.config.fingers[0].joint_limits[0][0]
+    cases = [(JointState(name=[], position=[]), "empty"),
+             (JointState(name=names[:2] + names[:1], position=[0.0] * 3), "repeated joint names"),
+             (JointState(name=["nope"], position=[0.0]), "unknown joint names"),
+             (JointState(name=names, position=[float("nan")] + [0.0] * 13), "non-finite"),
+             (JointState(name=names[:3], position=[0.0] * 3), "missing joints"),
+             (JointState(name=names, position=[lo - 0.1] + [0.0] * 13), "outside the joint limits")]
+    for msg, kind in cases:
+        with pytest.raises(JointStateRejected) as e:
+            reader.angles(msg)
+        assert e.value.kind == kind, (msg, str(e.value))
+    assert partial.angles(JointState(name=names[:3], position=[0.1, 0.0, 0.0]))[0] == pytest.approx(0.1)
+
+
+def test_a_pose_only_change_moves_the_object_it_does_not_load_it(repo):
+    """A stream of /grasp/object_pose messages moves the loaded object (its meshes shared, not
+    loaded again) and gives the digest a full load of the same values gives, so a follower
+    that loads in full agrees with the owner; any other change loads."""
+    from handgrasp_ros.nodes.object_input import _spec_object
+    from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS
+    from handgrasp_ros.resources import node_parameters
+
+    cfg = node_parameters("contact_node", repo / "config" / "handgrasp.yaml")
+    values = {k: cfg[k] for k in OBJECT_PARAMETERS}
+    cup = _spec_object(values)
+    moved_values = {**values, "position": [0.065, 0.0, -0.052], "orientation_rpy": [1.0, 0.2, -0.3]}
+    moved = _spec_object(moved_values, (values, cup))
+    loaded = _spec_object(moved_values)
+    assert moved.collision_parts[0].vertices is cup.collision_parts[0].vertices  # moved, not loaded
+    assert loaded.collision_parts[0].vertices is not cup.collision_parts[0].vertices
+    np.testing.assert_array_equal(moved.pose, loaded.pose)
+    assert moved.digest() == loaded.digest() != cup.digest()
+    heavier = _spec_object({**moved_values, "mass": 0.5}, (values, cup))
+    assert heavier.mass == 0.5 and heavier.collision_parts[0].vertices is not cup.collision_parts[0].vertices

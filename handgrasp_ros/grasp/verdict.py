@@ -23,7 +23,8 @@ hand (:func:`overlapping`): ``OBJECT_OVERLAPS_HAND``, no forces are computed (gr
 verdict of such a cloud; the planner's inadmissible presentations). The other codes of
 :class:`ReasonCode` are set outside :func:`decide`: ``WIDER_THAN_APERTURE`` is a plan's
 (nothing holds because the object is wider than the open hand), ``BAD_INPUT`` a batch row whose
-object could not be loaded, ``EVALUATION_FAILED`` a plan candidate whose evaluation raised.
+object could not be loaded, ``OBJECT_NOT_SYNCHRONISED`` the verdict of a node that cannot get
+the object owner's current object (nothing analysed), ``EVALUATION_FAILED`` a plan candidate whose evaluation raised.
 
 With ``stability: produced`` (:mod:`handgrasp_ros.holding`) the verdict is on the forces the
 hand produces at the wearer's one pull: ``NO_CONTACT``, ``TOO_FEW_CONTACTS`` and
@@ -74,6 +75,7 @@ class ReasonCode(str, Enum):
     OBJECT_OVERLAPS_HAND = "object_overlaps_hand"
     WIDER_THAN_APERTURE = "wider_than_aperture"
     BAD_INPUT = "bad_input"
+    OBJECT_NOT_SYNCHRONISED = "object_not_synchronised"
     EVALUATION_FAILED = "error"
     SLIPS_AT_EVERY_PULL = "slips_at_every_pull"
     NARROW_PULL_RANGE = "narrow_pull_range"

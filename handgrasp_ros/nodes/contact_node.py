@@ -15,7 +15,8 @@ First contacts are recomputed only when the object or its pose changes. Paramete
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
 and the old object keeps serving: the first-contact search grows faster than linearly with the
-triangles and runs on the worker thread, where joint states wait for it). Bad input (NaN joint states, angles outside the URDF joint limits, an empty or malformed mesh, an unknown
+triangles and runs on the worker thread, where joint states wait for it). Bad input (NaN joint states, angles outside the URDF joint limits, a JointState array of the
+wrong length (:class:`~handgrasp_ros.ros.joint_state_msg.JointStateReader`), an empty or malformed mesh, an unknown
 frame, a pose outside the workspace bound of :mod:`~handgrasp_ros.ros.input_limits`) is
 logged once, counted and dropped. A finger that overlaps the object at the open hand sends its
 overlapping contacts (depth > 0) in the cloud, so grasp_node can say so. Joint states are worked
@@ -44,7 +45,7 @@ from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSe
 from handgrasp_ros.nodes.qos import STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
 from handgrasp_ros.objects import GraspObject
 from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
-from handgrasp_ros.ros.joint_state_msg import JointLimits, make_joint_state
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected, make_joint_state
 from handgrasp_ros.ros.output_check import refuse_reason
 
 #: contact_node's parameters (code defaults = config/handgrasp.yaml); the object parameters
@@ -60,8 +61,7 @@ class ContactNode(Node):
     def __init__(self) -> None:
         super().__init__("contact_node")
         self.params = ParameterSet(self, PARAMETERS)
-        self.object_input = ObjectInput(self, self.params, owner=True,
-                                        on_change=lambda obj: self.get_logger().info(f"new object: {obj!r}"))
+        self.object_input = ObjectInput(self, self.params, owner=True, on_change=self._on_object)
         config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
         self.cable = self.kin.cable
@@ -70,11 +70,12 @@ class ContactNode(Node):
         self.s_max = float(self.params["s_max"])
         self.params.on_change(("mode", "s_max"), self._prepare_search)
         self.bad = BadInputLog(self.get_logger())
-        self.limits = JointLimits(config)
+        self.joint_states = JointStateReader(self.kin, JointLimits(config))
         self.queue = InputQueue("joint state", self._process_joint_state,
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
-        self._closure_version = -1
+        self.published = 0
+        self._closure_obj: GraspObject | None = None
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
         self.pub_contacts = self.create_publisher(PointCloud2, topics.CONTACTS, STREAM)
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_state,
@@ -98,6 +99,10 @@ class ContactNode(Node):
     def obj(self) -> GraspObject | None:
         return self.object_input.obj
 
+    def _on_object(self, obj: GraspObject | None) -> None:
+        s = self.object_input.state()
+        self.get_logger().info(f"object revision {s.revision}, id {s.object_id or 'none'}: {obj!r}")
+
     # ------------------------------------------------------------------ joint states
     def on_joint_state(self, msg: JointState) -> None:
         """Subscription callback: queue for the worker thread (newest kept, see InputQueue)."""
@@ -105,23 +110,25 @@ class ContactNode(Node):
 
     def _process_joint_state(self, msg: JointState) -> None:
         try:
-            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
+            angles = self.joint_states.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"joint state ({e.kind})", str(e))
+            return
+        try:
             folds = {f.name: self.cable.fold_from_joint_angles(f.name, angles[self.cable.finger_slice(f.name)])[0]
                      for f in self.kin.config.fingers}
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
             return
-        if why := self.limits.violation(msg.name, msg.position):
-            self.bad.drop("joint state (outside the joint limits)", why)
-            return
-        if self.obj is None:
+        obj = self.obj
+        if obj is None:
             return
         # One local reference: a run-time mode / s_max change (executor thread) resets self.closure.
         closure = self.closure
-        if closure is None or self._closure_version != self.object_input.version:
-            self._closure_version = self.object_input.version
+        if closure is None or self._closure_obj is not obj:
+            self._closure_obj = obj
             try:
-                closure = self.closure = self.solver.close_hand(self.obj, self.s_max, self.mode)
+                closure = self.closure = self.solver.close_hand(obj, self.s_max, self.mode)
             except HandgraspError as e:
                 self.closure = None
                 self.bad.drop("object", str(e))
@@ -151,12 +158,15 @@ class ContactNode(Node):
                 return
         for _, pub, m in out:
             pub.publish(m)
+        self.published += 1
 
     def finish(self) -> None:
-        """Summary at exit: dropped inputs by kind, stale joint states skipped."""
+        """Summary at exit: every joint state received is processed (published, dropped with a
+        reason, or no object yet) or skipped as stale."""
         self.queue.close()
         self.get_logger().info(f"processed {self.queue.processed} joint states; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale joint states {self.queue.skipped}")
+                               f"skipped stale joint states {self.queue.skipped}; received {self.queue.received}; "
+                               f"published {self.published} contact sets")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,8 +1,11 @@
 """grasp_node: contacts -> forces that hold the object, cable tension, force closure, verdict.
 
 Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.ros.contact_cloud`) and
-``/grasp/joint_states`` (the stopped hand, for the cable statics), plus ``/grasp/object`` and
-``/grasp/object_pose`` like contact_node (same object parameters, one shared loader).
+``/grasp/joint_states`` (the stopped hand, for the cable statics); the object is contact_node's
+(``object_source``, confirmed with it: :mod:`~handgrasp_ros.nodes.object_input`), and every
+verdict names it (``object_revision``, ``object_id``). While the owner's current object cannot
+be had here the verdict says so (ERROR, ``reason_code`` ``object_not_synchronised``) and
+nothing is analysed.
 For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/wrench/<finger>`` (and ``/grasp/wrench/palm`` when the palm touches) and
 ``/grasp/wrench/net`` (WrenchStamped, palm frame, about the object centroid; min-norm forces),
@@ -47,7 +50,7 @@ from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.input_queue import InputQueue
 from handgrasp_ros.nodes.node_main import run_node
-from handgrasp_ros.nodes.object_input import ObjectInput
+from handgrasp_ros.nodes.object_input import OBJECT_CHANGE_WAIT_S, ObjectInput
 from handgrasp_ros.nodes.parameters import (
     CONE,
     CONE_FACETS,
@@ -69,10 +72,11 @@ from handgrasp_ros.ros.grasp_msgs import (
     ResultOutputs,
     overlap_verdict_msg,
     result_outputs,
+    unsynchronised_verdict_msg,
     verdict_msg,
     wrench_msg,
 )
-from handgrasp_ros.ros.joint_state_msg import JointLimits
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
 from handgrasp_ros.ros.markers import markers_msg
 from handgrasp_ros.ros.output_check import refuse_reason
 from handgrasp_ros.settings import GraspSettings, from_parameters
@@ -117,7 +121,7 @@ class GraspNode(Node):
         self.settings_version = 0
         self.params.on_change(SETTINGS_PARAMETERS, self._prepare_settings)
         self.bad = BadInputLog(self.get_logger())
-        self.limits = JointLimits(self.kin.config)
+        self.joint_state_reader = JointStateReader(self.kin, JointLimits(self.kin.config))
         self.queue = InputQueue("contact cloud", lambda item: self._analyse(*item),
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
@@ -126,6 +130,9 @@ class GraspNode(Node):
         self._last_key: tuple | None = None
         self._last_out: tuple | None = None
         self.analysed = 0
+        self.unsynchronised = 0
+        self.received = 0  # contact clouds taken; each is answered (a verdict), skipped or dropped
+        self.answered = 0
 
         self.fingers = tuple(f.name for f in self.kin.config.fingers)
         self.pub_wrench = {f: self.create_publisher(WrenchStamped, topics.finger_wrench(f), STREAM)
@@ -156,12 +163,9 @@ class GraspNode(Node):
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, msg: JointState) -> None:
         try:
-            angles = self.kin.angles_from_named(list(msg.name), list(msg.position))
-        except HandgraspError as e:
-            self.bad.drop("joint state", str(e))
-            return
-        if why := self.limits.violation(msg.name, msg.position):
-            self.bad.drop("joint state (outside the joint limits)", why)
+            angles = self.joint_state_reader.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"joint state ({e.kind})", str(e))
             return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.latest_angles = angles
@@ -174,8 +178,8 @@ class GraspNode(Node):
             self.queue.put((cloud, contacts))
 
     def on_contacts(self, msg: PointCloud2) -> None:
-        obj = self.object_input.obj
-        if obj is None:
+        self.received += 1
+        if self.object_input.obj is None:
             self.bad.drop("contacts without object", "no object known yet (set the object parameters or publish /grasp/object)")
             return
         if msg.header.frame_id not in (topics.PALM_FRAME, ""):
@@ -204,21 +208,29 @@ class GraspNode(Node):
         return next(reversed(self.joint_states)) if self.joint_states else None
 
     def _analyse(self, msg: PointCloud2, contacts) -> None:
-        obj = self.object_input.obj
+        # A change the owner announced is read back before the next cloud is analysed (a few ms).
+        state = self.object_input.state(wait_s=OBJECT_CHANGE_WAIT_S)
+        if not state.ok:
+            self._send(self._unsynchronised_messages(msg.header, state, len(contacts)), msg.header.stamp)
+            return
+        obj = state.obj
+        if obj is None:
+            self.bad.drop("contacts without object", "the object owner has no object")
+            return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         angles = self.joint_states.get(stamp, self.latest_angles)
         if angles is None:
             angles = self.kin.angles_from_folds(0.0)
         # Only the touching fingers' joints enter the analysis (their contact Jacobians).
         touching = sorted({c.finger for c in contacts if c.finger != "palm"})
-        key = (bytes(msg.data), self.object_input.version, self.settings_version,
+        key = (bytes(msg.data), state.revision, state.object_id, self.settings_version,
                tuple(angles[self.kin.cable.finger_slice(f)].tobytes() for f in touching))
         if key == self._last_key and self._last_out is not None:
             self._send(self._last_out, msg.header.stamp)
             return
         deep = overlapping(contacts)
         if deep:
-            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass)
+            out = self._overlap_messages(msg.header, deep, obj.name, obj.mass, state.key_values())
             self._last_key, self._last_out = key, out
             self._send(out, msg.header.stamp)
             return
@@ -232,7 +244,7 @@ class GraspNode(Node):
         if any(c.finger == "palm" for c in result.contacts):
             wrenches.setdefault("palm", np.zeros(6))
         outputs = result_outputs(result, wrenches, self.fingers)
-        out = self._messages(msg.header, result, outputs, obj.name, obj.mass)
+        out = self._messages(msg.header, result, outputs, obj.name, obj.mass, state.key_values())
         kept = []
         for pub, m in out:
             reason = refuse_reason(pub.topic_name, m)
@@ -245,7 +257,8 @@ class GraspNode(Node):
         self._send(out, msg.header.stamp)
 
     # ------------------------------------------------------------------ outputs
-    def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float) -> list[tuple]:
+    def _messages(self, cloud_header: Header, result, outputs: ResultOutputs, name: str, mass: float,
+                  object_keys) -> list[tuple]:
         """(publisher, message) of every output of one analysis, built once.
 
         ``outputs`` (:func:`~handgrasp_ros.ros.grasp_msgs.result_outputs`) holds the one
@@ -258,22 +271,31 @@ class GraspNode(Node):
         out.append((self.pub_net, wrench_msg(outputs.net, header)))
         out.append((self.pub_tension, Float64(data=outputs.tension_N)))
         out.append((self.pub_closure, Bool(data=bool(result.force_closure))))
-        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0))))
+        out.append((self.pub_verdict, verdict_msg(result, header, name, mass, result.timings_s.get("total", 0.0),
+                                                  object_keys)))
         out.append((self.pub_markers, markers_msg(result.contacts, outputs.forces, self.settings.mu, header,
                                                   self.force_scale, cone_facets=self.settings.cone_facets)))
         return out
 
-    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float) -> list[tuple]:
+    def _overlap_messages(self, cloud_header: Header, deep: list, name: str, mass: float, object_keys) -> list[tuple]:
         """The outputs for an object that overlaps the hand: a verdict saying so, the
         documented "cannot hold" tension (NaN), no force closure, no wrench."""
         header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
         self.bad.warn_once("object overlaps the hand", overlap_reason(deep))
         return [(self.pub_tension, Float64(data=CANNOT_HOLD_N)),
                 (self.pub_closure, Bool(data=False)),
-                (self.pub_verdict, overlap_verdict_msg(header, deep, name, mass))]
+                (self.pub_verdict, overlap_verdict_msg(header, deep, name, mass, object_keys))]
 
-    @staticmethod
-    def _send(out: list[tuple], stamp) -> None:
+    def _unsynchronised_messages(self, cloud_header: Header, state, contacts: int) -> list[tuple]:
+        """The outputs while this node cannot get the owner's object: a verdict saying why, the
+        "cannot hold" tension (NaN), no force closure, no wrench; nothing is analysed."""
+        header = Header(stamp=cloud_header.stamp, frame_id=topics.PALM_FRAME)
+        self.unsynchronised += 1
+        return [(self.pub_tension, Float64(data=float("nan"))),
+                (self.pub_closure, Bool(data=False)),
+                (self.pub_verdict, unsynchronised_verdict_msg(header, state.reason, contacts, state.key_values()))]
+
+    def _send(self, out: list[tuple], stamp) -> None:
         """Publish the messages of :meth:`_messages` with every header stamped ``stamp``.
 
         The markers (volatile, for viewers only; ~100 points to convert per message) are
@@ -288,12 +310,20 @@ class GraspNode(Node):
             elif hasattr(m, "header"):
                 m.header.stamp = stamp
             pub.publish(m)
+        self.answered += 1
 
     def finish(self) -> None:
-        """Summary at exit: analyses, dropped inputs by kind, stale inputs skipped."""
+        """Summary at exit: every contact cloud received is answered with a verdict (analysed, an
+        unchanged set republished, or object not synchronised), skipped as stale or dropped with a
+        reason; clouds still waiting for their joint state are answered now."""
+        while self.pending:
+            _, cloud, contacts = self.pending.popleft()
+            self.queue.put((cloud, contacts))
         self.queue.close()
         self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
-                               f"skipped stale contact clouds {self.queue.skipped}")
+                               f"skipped stale contact clouds {self.queue.skipped}; received {self.received} "
+                               f"contact clouds; answered {self.answered} (object not synchronised "
+                               f"{self.unsynchronised})")
 
 
 def main(args: list[str] | None = None) -> int:

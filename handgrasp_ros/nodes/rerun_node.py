@@ -4,8 +4,10 @@ Subscribes (any subset may be running): ``/hand/joint_states``, ``/hand/fold``,
 ``/hand/fingertips``, ``/grasp/joint_states``, ``/grasp/contacts`` (PointCloud2, decoded with
 :mod:`handgrasp_ros.ros.contact_cloud`),
 ``/grasp/wrench/<finger>``, ``/grasp/wrench/net``, ``/grasp/cable_tension``,
-``/grasp/verdict``, ``/grasp/object`` + ``/grasp/object_pose``, ``/robot_description``
-(latched; only noted: the hand config gives the geometry). Entity paths: see
+``/grasp/verdict``, ``/robot_description`` (latched; only noted: the hand config gives the
+geometry); the object is its owner's (``object_source``, default ``/contact_node``, confirmed
+with it: :mod:`~handgrasp_ros.nodes.object_input`), and each object recorded is logged with its
+``object_revision`` and ``object_id``. Entity paths: see
 :mod:`handgrasp_ros.viz.rerun_log`; ``plots/normal_force/<finger>`` are the verdict's
 ``normal_force_<finger>_N`` (:func:`handgrasp_ros.grasp.finger_wrenches.finger_normal_forces`).
 
@@ -21,8 +23,9 @@ optimize`` adds a footer to a finished file too), ``connect`` (URL of a
 running Rerun viewer/proxy), otherwise a local ``rerun --serve-web`` bound to 127.0.0.1 on
 ``grpc_port``/``web_port`` (0: free ports); ``hand_config``; ``mu`` and ``cone_facets``
 (friction cones drawn at contacts, as the grasp node's); the shared object parameters of
-:mod:`handgrasp_ros.nodes.object_params` (``shape`` empty: no object until ``/grasp/object``
-and ``/grasp/object_pose`` arrive).
+:mod:`handgrasp_ros.nodes.object_params`, read-only while following an owner (with
+``object_source:=''`` the node owns its object and takes ``/grasp/object`` and
+``/grasp/object_pose`` itself; ``shape`` empty: no object until a mesh arrives).
 ``log_rate_hz`` (default 30): each stream is logged at most this often (by arrival time); the
 messages in between are skipped and counted (``thinned`` in the summary at exit).
 
@@ -62,6 +65,7 @@ from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import CONE_FACETS, HAND_CONFIG, MU, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, input_qos
 from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.ros.joint_state_msg import JointLimits, JointStateReader, JointStateRejected
 from handgrasp_ros.viz.rerun_log import GraspRecorder, Nanos, time_ns
 
 _LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
@@ -111,6 +115,7 @@ class RerunNode(Node):
         self.bad = BadInputLog(self.get_logger())
         config = load_hand_config(self.params["hand_config"] or None)
         self.kin = HandKinematics(config)
+        self.joint_states = JointStateReader(self.kin, JointLimits(config))
         self.mu = float(self.params["mu"])
         self.cone_facets = int(self.params["cone_facets"])
         self.params.on_change(("mu", "cone_facets"), self._prepare_cones)
@@ -226,7 +231,10 @@ class RerunNode(Node):
             self._queue.append((kind, item))
 
     def _on_object(self, obj) -> None:
-        """A new object (parameters set at run time, /grasp/object or /grasp/object_pose)."""
+        """A new object (the owner's, read back from it: parameters, /grasp/object or /grasp/object_pose)."""
+        s = self.object_input.state()
+        self.get_logger().info(f"recording object revision {s.revision}, id {s.object_id or 'none'}: "
+                               f"{obj.name if obj is not None else 'none'}")
         if obj is not None:
             self._put("object", (self.get_clock().now().nanoseconds, obj))
 
@@ -266,9 +274,9 @@ class RerunNode(Node):
     # ------------------------------------------------------------------ hand
     def _angles(self, msg: JointState, kind: str):
         try:
-            return self.kin.angles_from_named(list(msg.name), list(msg.position))
-        except HandgraspError as e:
-            self.bad.drop(kind, str(e))
+            return self.joint_states.angles(msg)
+        except JointStateRejected as e:
+            self.bad.drop(f"{kind} ({e.kind})", str(e))
             return None
 
     def on_hand_joint_states(self, msg: JointState) -> None:

@@ -103,24 +103,28 @@ PRODUCED_KEYS: tuple[str, ...] = ("weak_reason_code", "transmission", "least_pul
 _PER_FINGER = ("normal_force_", "cable_tension_")
 
 
-def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float,
-                solve_time_s: float) -> DiagnosticArray:
+def verdict_msg(result: GraspResult, header: Header, object_name: str, mass: float, solve_time_s: float,
+                object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
     """The verdict: level OK (holds + force closure) / WARN (holds only) / ERROR, the reason, key-values.
 
     The key-values are the result's row (:func:`~handgrasp_ros.grasp.result_row.result_fields`,
     NaN as ``nan``): ``cable_tension_N`` is the value of ``/grasp/cable_tension`` for the same
-    stamp (NaN when it cannot hold), so the verdict is the stamped source of the tension."""
+    stamp (NaN when it cannot hold), so the verdict is the stamped source of the tension.
+    ``object_keys``: the identity of the object analysed (``object_revision``, ``object_id``),
+    after ``mass_kg``."""
     st = DiagnosticStatus(level=LEVELS[result.level], name=STATUS_NAME, message=result.reason, hardware_id=object_name)
     row = result_fields(result)
     values = [(k, row[k]) for k in VERDICT_KEYS] + [(k, row[k]) for k in PRODUCED_KEYS if k in row]
-    values += [("object", object_name), ("mass_kg", float(mass)), ("solve_time_ms", 1e3 * float(solve_time_s))]
+    values += [("object", object_name), ("mass_kg", float(mass)), *object_keys,
+               ("solve_time_ms", 1e3 * float(solve_time_s))]
     values += [(k, v) for p in _PER_FINGER for k, v in row.items()
                if k.startswith(p) and k.endswith("_N") and k not in VERDICT_KEYS]
     st.values = [key_value(k, v) for k, v in values]
     return DiagnosticArray(header=header, status=[st])
 
 
-def overlap_verdict_msg(header: Header, deep: Sequence[Contact], object_name: str, mass: float) -> DiagnosticArray:
+def overlap_verdict_msg(header: Header, deep: Sequence[Contact], object_name: str, mass: float,
+                        object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
     """The ERROR verdict of an object that overlaps the open hand at the contacts ``deep``
     (:func:`handgrasp_ros.grasp.verdict.overlapping`; ``reason_code`` ``object_overlaps_hand``):
     no forces were computed; ``overlap_depth_m`` is the deepest contact's depth, m."""
@@ -130,5 +134,18 @@ def overlap_verdict_msg(header: Header, deep: Sequence[Contact], object_name: st
     st.values = [key_value(k, v) for k, v in (
         ("holds", False), ("reason_code", code.value), ("equilibrium", False),
         ("force_closure", False), ("contacts", len(deep)), ("overlap_depth_m", float(max(c.depth for c in deep))),
-        ("object", object_name), ("mass_kg", float(mass)))]
+        ("object", object_name), ("mass_kg", float(mass)), *object_keys)]
+    return DiagnosticArray(header=header, status=[st])
+
+
+def unsynchronised_verdict_msg(header: Header, reason: str, contacts: int,
+                               object_keys: Sequence[tuple[str, object]] = ()) -> DiagnosticArray:
+    """The ERROR verdict of a node that cannot get the object owner's current object
+    (``reason_code`` ``object_not_synchronised``, message ``reason``): nothing was
+    analysed; ``object_keys`` name the last object this node had (not used)."""
+    code = ReasonCode.OBJECT_NOT_SYNCHRONISED
+    st = DiagnosticStatus(level=LEVELS[verdict.level(False, False, code)], name=STATUS_NAME, message=reason)
+    st.values = [key_value(k, v) for k, v in (
+        ("holds", False), ("reason_code", ReasonCode.OBJECT_NOT_SYNCHRONISED.value), ("equilibrium", False),
+        ("force_closure", False), ("contacts", int(contacts)), ("cable_tension_N", float("nan")), *object_keys)]
     return DiagnosticArray(header=header, status=[st])

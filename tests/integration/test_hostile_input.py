@@ -33,7 +33,10 @@ Q_HOME = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # w x y z
 
 
 def _values(verdict) -> dict[str, str]:
-    return {kv.key: kv.value for kv in verdict.status[0].values if kv.key != "solve_time_ms"}
+    """The verdict's key-values but its timing and the object's identity (a pose restored from a
+    quaternion is the same object to round-off, under a new revision and digest)."""
+    return {kv.key: kv.value for kv in verdict.status[0].values
+            if kv.key not in ("solve_time_ms", "object_revision", "object_id")}
 
 
 def _wrench(m: WrenchStamped) -> np.ndarray:
@@ -199,7 +202,6 @@ def test_large_mesh_is_refused_and_the_old_object_serves(pipe, kin):
     t0 = time.monotonic()
     pipe.pub[topics.OBJECT_MESH].publish(big)
     pipe.log_has("contact_node", "200000 triangles: more than max_mesh_triangles = 20000", timeout=30)
-    pipe.log_has("grasp_node", "200000 triangles: more than max_mesh_triangles = 20000", timeout=30)
     pipe.same_as(before)
     assert time.monotonic() - t0 < 30.0
 
@@ -208,7 +210,6 @@ def test_pose_outside_the_workspace_is_refused(pipe):
     before = pipe.answer()
     pipe.pose((1e308, 0.0, 0.0))
     pipe.log_has("contact_node", "farther than 1.0 m from the palm")
-    pipe.log_has("grasp_node", "farther than 1.0 m from the palm")
     pipe.same_as(before)
     pipe.no_non_finite_outputs()
 
@@ -276,8 +277,9 @@ def test_rerun_recording_does_not_grow_by_a_mesh_per_pose(start_node, listener, 
     from handgrasp_ros.viz import read_rrd, rows
 
     rrd = tmp_path / "poses.rrd"
-    node = start_node("rerun_node", f"save:={rrd}", "shape:=cylinder", "radius:=0.03", "length:=0.1",
-                      "position:=[0.065, 0.0, -0.052]", "log_rate_hz:=1000.0")
+    # its own object (no contact_node here to follow): the topics reach only an object's owner
+    node = start_node("rerun_node", f"save:={rrd}", "object_source:=''", "shape:=cylinder", "radius:=0.03",
+                      "length:=0.1", "position:=[0.065, 0.0, -0.052]", "log_rate_hz:=1000.0")
     pub = listener.publisher(topics.OBJECT_POSE, PoseStamped)
     mesh_pub = listener.publisher(topics.OBJECT_MESH, Mesh)
     listener.wait_for_subscribers(topics.OBJECT_POSE)
