@@ -5,7 +5,7 @@
 The grasps, from one seed base ``B`` (``--seed-base``; seeds of this benchmark only):
 
 * the planner's top 5 (``handgrasp plan`` defaults, thumb up: gravity ``(0, -1, 0)``, planner seed
-  ``B``) for the 16 YCB objects of ``data/ycb`` and 30 seeded polyhedra (seeds ``B+1 .. B+30``,
+  ``B``; ``--planner-stability produced``: ranked on the produced-force verdict) for the 16 YCB objects of ``data/ycb`` and 30 seeded polyhedra (seeds ``B+1 .. B+30``,
   sizes drawn per seed);
 * 100 random presentations of polyhedra (seeds ``B+101 .. B+125``, 4 poses each,
   ``random_polyhedron_jobs``).
@@ -44,7 +44,7 @@ sys.path.insert(0, str(REPO))
 GRAVITY = (0.0, -1.0, 0.0)
 
 
-def _grasp_set(quick: bool, base: int) -> list[dict]:
+def _grasp_set(quick: bool, base: int, planner_stability: str = "weak") -> list[dict]:
     """Object specs with poses: planner top 5 (YCB, polyhedra) and random presentations."""
     from handgrasp_ros.batch import random_polyhedron_jobs
     from handgrasp_ros.evaluation import GraspSettings
@@ -55,7 +55,7 @@ def _grasp_set(quick: bool, base: int) -> list[dict]:
     from handgrasp_ros.spatial import rpy_from_matrix
 
     kin = HandKinematics()
-    settings = GraspSettings(gravity_direction=GRAVITY, stability="weak")  # the planner ranks on the weak verdict
+    settings = GraspSettings(gravity_direction=GRAVITY, stability=planner_stability)
     from handgrasp_ros.planning import PlanOptions
 
     rng = np.random.default_rng(base)
@@ -143,9 +143,9 @@ def _table(rows: list[dict], verdict: str) -> dict:
     return t
 
 
-def run(quick: bool = False, processes: int = 2, base: int = 9500) -> dict:
+def run(quick: bool = False, processes: int = 2, base: int = 9500, planner_stability: str = "weak") -> dict:
     t0 = time.perf_counter()
-    grasps = _grasp_set(quick, base)
+    grasps = _grasp_set(quick, base, planner_stability)
     t_plan = time.perf_counter() - t0
     ctx = mp.get_context("fork")
     with ctx.Pool(processes) as pool:
@@ -156,7 +156,7 @@ def run(quick: bool = False, processes: int = 2, base: int = 9500) -> dict:
                 print(f"  judged {k + 1}/{len(grasps)}", file=sys.stderr)
     sim_times = [row[key]["wall_s"] for row in rows for key in ("weak_at_pull", "produced_at_pull", "at_max_pull") if key in row]
     return {
-        "seed_base": base, "grasps": len(rows), "plan_s": t_plan, "total_s": time.perf_counter() - t0,
+        "seed_base": base, "planner_stability": planner_stability, "grasps": len(rows), "plan_s": t_plan, "total_s": time.perf_counter() - t0,
         "weak": _table(rows, "weak"), "produced": _table(rows, "produced"),
         "sim_median_s": statistics.median(sim_times), "sim_runs": len(sim_times),
         "produced_median_ms": 1e3 * statistics.median(r["produced_s"] for r in rows),
@@ -181,10 +181,12 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
     p.add_argument("--seed-base", type=int, default=9500, help="9500: held out (default); 9000: the tuning set")
+    p.add_argument("--planner-stability", choices=("weak", "produced"), default="weak",
+                   help="the verdict the planner ranks its top 5 on (default weak: the grasps the suite used to pick)")
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--out", type=Path, default=REPO / "out" / "bench_holds.json")
     a = p.parse_args(argv)
-    res = run(a.quick, a.processes, a.seed_base)
+    res = run(a.quick, a.processes, a.seed_base, a.planner_stability)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=1, default=float))
     _print(res)

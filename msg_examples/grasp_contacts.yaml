@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798183873, nanosec: 825744973}
+  stamp: {sec: 1798185170, nanosec: 754099051}
   frame_id: palm
 height: 1
 width: 5

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798183873, nanosec: 825744973}
+  stamp: {sec: 1798185170, nanosec: 754099051}
   frame_id: palm
 status:
 - level: 0
@@ -20,11 +20,12 @@ status:
   - {key: cable_tension_N, value: '32.0051728'}
   - {key: required_cable_tension_N, value: '32.0051728'}
   - {key: cable_tension_ratio, value: '0.800129321'}
+  - {key: stability, value: weak}
   - {key: object, value: cylinder}
   - {key: mass_kg, value: '0.2'}
   - {key: object_revision, value: '0'}
   - {key: object_id, value: b6980e5dcc48d50e}
-  - {key: solve_time_ms, value: '12.708302'}
+  - {key: solve_time_ms, value: '3.232501'}
   - {key: normal_force_thumb_N, value: '2.71654134'}
   - {key: normal_force_index_N, value: '2.65020596'}
   - {key: normal_force_middle_N, value: '0'}
