@@ -1,6 +1,7 @@
 """The verdict on the forces the hand produces (handgrasp_ros.holding) on the real hand, checked
 against the weak verdict it replaces and against the dynamic check."""
 
+import numpy as np
 import pytest
 
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
@@ -117,3 +118,15 @@ def test_a_produced_verdict_flattens_to_the_documented_fields(kin):
     assert net[:3] == pytest.approx([0.0, 9.80665 * ev.object.mass, 0.0], abs=2e-3 * 9.80665 * ev.object.mass)
     weak = result_fields(_evaluate(kin, *HELD, settings=THUMB_UP).result)
     assert weak["stability"] == "weak" and "least_pull_N" not in weak
+
+
+def test_the_json_carries_the_verdicts_forces(kin):
+    d = _evaluate(kin, *HELD).to_dict()
+    assert d["stability"] == "produced" and d["weak_reason_code"] == "ok"
+    assert d["holding"]["pull_N"] == pytest.approx(d["cable_tension_N"])
+    assert len(d["holding"]["forces_N"]) == len(d["holding"]["contacts"]) > len(d["contacts"]) - 1
+    weak = _evaluate(kin, *HELD, settings=THUMB_UP).to_dict()
+    assert weak["stability"] == "weak" and weak["holding"] is None
+    # the least-tension forces behind the reported tension balance the weight
+    total = np.sum(weak["tension"]["forces_N"], axis=0)
+    np.testing.assert_allclose(total, -np.asarray(weak["w_ext"][:3]), atol=1e-6)

@@ -193,6 +193,12 @@ class GraspResult:
             "sigma_min": float(self.sigma_min),
             "torque_scale_m": float(self.torque_scale_m),
             "timings_s": {k: float(v) for k, v in self.timings_s.items()},
+            "stability": self.stability,
+            "weak_reason_code": None if self.weak_reason_code is None else self.weak_reason_code.value,
+            "cable_tension_N": f(self.cable_tension_N) if math.isfinite(self.cable_tension_N) else None,
+            "required_cable_tension_N": (f(self.required_cable_tension_N)
+                                         if math.isfinite(self.required_cable_tension_N) else None),
+            "holding": None if self.holding is None else self.holding.to_dict(),
         }
         t = self.tension
         if t is not None:
@@ -209,6 +215,8 @@ class GraspResult:
                 "fatigue_free_fraction": float(t.fatigue_free_fraction),
                 "solve_time_s": float(t.equilibrium.solve_time_s),
                 "residual_N": float(t.equilibrium.residual_N),
+                # the least-tension forces behind total_N (``forces`` above are the min-norm ones)
+                "forces_N": [[float(v) for v in row] for row in np.asarray(t.equilibrium.forces).reshape(-1, 3)],
             }
         return d
 
