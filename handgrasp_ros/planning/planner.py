@@ -30,6 +30,12 @@ budget (``strategy="random"``: uniform positions in the grasp region and uniform
 
 When nothing holds, :func:`explain` says why from the verdicts over the whole search.
 
+With ``settings.stability == "produced"`` the search still ranks on the weak verdict (a necessary
+condition of the produced one with the same contacts, ~50x cheaper); the ``top`` kept candidates
+are then judged by the forces the hand produces (:mod:`handgrasp_ros.holding`) and ranked again on
+that verdict, its pull in place of the least tension. The search does not yet aim at what the
+produced forces hold: for most objects its kept candidates hold under the weak verdict only.
+
 Large meshes (more than :data:`~handgrasp_ros.objects.proxy.PROXY_ABOVE_TRIANGLES` collision
 triangles) are searched on a coarser collision proxy (:func:`~handgrasp_ros.objects.proxy.collision_proxy`:
 vertex clustering, at most :data:`~handgrasp_ros.objects.proxy.PROXY_TRIANGLES` triangles, the
