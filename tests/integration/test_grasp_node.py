@@ -194,3 +194,41 @@ def test_joint_states_outside_the_urdf_limits_are_not_used(start_node, listener,
     log = grasp.log()
     assert log.count("dropped joint state (outside the joint limits)") == 1, log
     assert grasp.alive()
+
+
+def test_with_stability_produced_the_verdict_is_the_produced_forces(start_node, listener, kin, repo, grasp_params):
+    """The shipped cup holds by the weak verdict (32 N); the forces the hand produces through its
+    whippletree let it slip at every pull, over DDS as in the core."""
+    contact = start_node("contact_node", params_file=repo / "config" / "handgrasp.yaml")
+    grasp = start_node("grasp_node", "stability:=produced", params_file=repo / "config" / "handgrasp.yaml")
+    procs = [contact, grasp]
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    listener.subscribe(topics.CABLE_TENSION, Float64)
+    listener.wait_for_publishers(topics.VERDICT, topics.CONTACTS, topics.CABLE_TENSION)
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    stamp = listener.node.get_clock().now().to_msg()
+    deadline = time.monotonic() + 30
+    while not listener.get(topics.VERDICT):
+        pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(1.0), stamp))
+        time.sleep(0.3)
+        assert time.monotonic() < deadline, "no verdict"
+        for p in procs:
+            assert p.alive(), p.log()
+    verdict = listener.wait_for(topics.VERDICT, procs=procs)[-1]
+    cloud = [c for c in listener.get(topics.CONTACTS) if c.header.stamp == verdict.header.stamp][-1]
+    js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
+    settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"],
+                             stability="produced")
+    core = analyse_contacts(kin, obj, cloud_to_contacts(cloud, kin.link_names), np.array(js.position), settings)
+    st = verdict.status[0]
+    v = _values(st)
+    assert v["stability"] == "produced" and v["transmission"] == "whippletree"
+    assert v["reason_code"] == core.reason_code.value == "slips_at_every_pull" and v["holds"] == "false"
+    assert v["weak_reason_code"] == "ok" and st.message == core.reason and st.level == DiagnosticStatus.ERROR
+    assert v["cable_tension_N"] == "nan" and v["least_pull_N"] == "nan"
+    tension = listener.wait_for(topics.CABLE_TENSION, lambda m: len(m) > 0, procs=procs)[-1].data
+    assert tension != tension  # NaN: it cannot hold

@@ -198,7 +198,7 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     node = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=10.0")
     pub = listener.publisher(topics.CABLE_TENSION, Float64)
     listener.wait_for_subscribers(topics.CABLE_TENSION, timeout=20)
-    n_fast = 200
+    n_fast = 300
     for i in range(1, n_fast + 1):
         pub.publish(Float64(data=float(i)))
         time.sleep(0.01)
@@ -234,8 +234,10 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     assert 3 <= len(fast) <= span / 0.1 + 2, (span, diag)  # ~2 s at 10 Hz, not 100 Hz
     assert slow == [1000.0 + i for i in range(n_slow)], diag  # 1000 Hz from the change on: every one
     # The first message the node receives is always logged. Those published before its reader had
-    # matched ours are lost (a prefix: 18 once, in a fresh-clone run), so it received from there on.
+    # matched ours are lost: our writer can match it before it matches our writer, and a volatile
+    # reader drops what comes from a writer it does not know yet (a prefix: 18 once, 69 on a fresh
+    # clone under a full test run), so it received from there on; half the burst is left to thin.
     first = int(fast[0][1])
-    assert first <= n_fast // 4, diag
+    assert first <= n_fast // 2, diag
     received = (n_fast - first + 1) + n_slow
     assert len(fast) + len(slow) + int(thinned.get("cable tension", 0)) == received, diag

@@ -31,9 +31,11 @@ def _node_endpoints(listener, name: str) -> tuple[dict, dict]:
     return {t: v for t, v in pubs.items() if v}, {t: v for t, v in subs.items() if v}
 
 
-def _endpoints(listener, name: str, proc, want_publishers: int) -> tuple[dict, dict]:
+def _endpoints(listener, name: str, proc, want_publishers: int, want_subscriptions: int = 0) -> tuple[dict, dict]:
     """:func:`_node_endpoints` once discovery has shown at least ``want_publishers`` of the
-    node's publishers and its endpoints stop changing for 1 s."""
+    node's publishers and ``want_subscriptions`` of its subscriptions, and its endpoints stop
+    changing for 1 s (a node that reads its object's owner first creates its endpoints later:
+    "stable for 1 s" alone once returned rerun_node with none)."""
     deadline, last, stable_since = time.monotonic() + 60, None, time.monotonic()
     while True:
         assert proc.alive(), proc.log()[-3000:]
@@ -41,7 +43,8 @@ def _endpoints(listener, name: str, proc, want_publishers: int) -> tuple[dict, d
         now = (sorted(pubs), sorted(subs))
         if now != last:
             last, stable_since = now, time.monotonic()
-        elif len(set(pubs) - ROS_INTERNAL) >= want_publishers and time.monotonic() - stable_since > 1.0:
+        elif (len(set(pubs) - ROS_INTERNAL) >= want_publishers and len(set(subs) - ROS_INTERNAL) >= want_subscriptions
+              and time.monotonic() - stable_since > 1.0):
             return pubs, subs
         assert time.monotonic() < deadline, f"{name}: publishers {sorted(pubs)}, subscriptions {sorted(subs)}"
         time.sleep(0.1)
@@ -53,7 +56,7 @@ def _outside_the_contract(endpoints: dict) -> dict:
 
 
 def test_every_topic_of_the_suite_is_in_the_contract(start_node, listener, tmp_path):
-    nodes = {  # node -> (extra arguments, publishers it has at least)
+    nodes = {  # node -> (extra arguments, publishers it has at least[, subscriptions it has at least])
         # 1 Hz: the pipeline idles (at the default rate it would analyse a grasp per joint state
         # for the whole test, beside whatever the other test worker is timing)
         "cable_node": (("rate_hz:=1.0",), 3),
@@ -61,12 +64,12 @@ def test_every_topic_of_the_suite_is_in_the_contract(start_node, listener, tmp_p
         "contact_node": (("shape:=sphere", "radius:=0.03"), 2),
         "grasp_node": (("shape:=sphere", "radius:=0.03"), 11),
         "grasp_planner_node": ((), 5),
-        "rerun_node": ((f"save:={tmp_path / 'contract.rrd'}",), 0),
+        "rerun_node": ((f"save:={tmp_path / 'contract.rrd'}",), 0, 15),
     }
     seen: dict[str, tuple[dict, dict]] = {}
-    for name, (args, n_pub) in nodes.items():
+    for name, (args, n_pub, *n_sub) in nodes.items():
         proc = start_node(name, *args)
-        seen[name] = _endpoints(listener, name, proc, n_pub)
+        seen[name] = _endpoints(listener, name, proc, n_pub, *n_sub)
     for name, (pubs, subs) in seen.items():
         assert not _outside_the_contract(pubs), f"{name} publishes {_outside_the_contract(pubs)}"
         assert not _outside_the_contract(subs), f"{name} subscribes {_outside_the_contract(subs)}"
