@@ -130,3 +130,20 @@ def test_the_json_carries_the_verdicts_forces(kin):
     # the least-tension forces behind the reported tension balance the weight
     total = np.sum(weak["tension"]["forces_N"], axis=0)
     np.testing.assert_allclose(total, -np.asarray(weak["w_ext"][:3]), atol=1e-6)
+
+
+def test_the_produced_planner_finds_a_grasp_the_simulation_holds(kin):
+    from handgrasp_ros.planning import plan_grasps
+
+    obj = load_object(parse_object_string("polyhedron:seed=9006,scale=0.0242x0.0414x0.0455"))
+    plan = plan_grasps(kin, obj, PRODUCED, budget=250)  # the default budget
+    best = plan.best
+    assert plan.holds and best.evaluation.result.stability == "produced" and best.evaluation.result.holds
+    assert not any(c.demoted for c in plan.candidates)  # every kept candidate judged in full
+    # the plan's verdict is evaluate's at the same pose, and the dynamic check holds it at its pull
+    ev = evaluate_grasp(kin, obj.with_pose(best.pose), PRODUCED)
+    assert ev.result.reason_code is best.evaluation.result.reason_code
+    assert ev.result.cable_tension_N == pytest.approx(best.tension_N, rel=1e-9)
+    assert best.tension_ratio == pytest.approx(best.tension_N / PRODUCED.limit_N)
+    pull, sim = simulate_evaluation(kin, ev)
+    assert sim.held and pull == pytest.approx(best.tension_N)

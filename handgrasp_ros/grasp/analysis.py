@@ -131,6 +131,16 @@ class GraspResult:
         return float(t.total_N) if t is not None and t.feasible and math.isfinite(t.total_N) else CANNOT_HOLD_N
 
     @property
+    def cable_tension_ratio(self) -> float:
+        """``required_cable_tension_N`` over the wearer's fatigue-free limit (NaN without one):
+        the least-tension total's, or with ``stability: produced`` the told pull's."""
+        if self.holding is not None:
+            p = self.holding.pull_N
+            return math.nan if p is None or self.holding.limit_N <= 0 else float(p) / self.holding.limit_N
+        t = self.tension
+        return math.nan if t is None else float(t.ratio)
+
+    @property
     def contact_forces_N(self) -> list[np.ndarray]:
         """Per contact (``contacts``' order) the (3,) force on the object, N, palm frame: the
         min-norm forces, or with ``stability: produced`` the forces the hand produces at the

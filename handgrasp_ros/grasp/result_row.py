@@ -45,7 +45,6 @@ def result_fields(result: GraspResult) -> dict[str, Any]:
     :func:`~handgrasp_ros.grasp.finger_wrenches.finger_loads`; ``palm`` too when it touches) and
     per finger with a cable ``cable_tension_<finger>_N`` (N).
     """
-    t = result.tension
     eq = result.equilibrium
     d: dict[str, Any] = {
         "level": result.level,
@@ -63,7 +62,7 @@ def result_fields(result: GraspResult) -> dict[str, Any]:
         "sigma_min": float(result.sigma_min),
         "cable_tension_N": result.cable_tension_N,
         "required_cable_tension_N": result.required_cable_tension_N,
-        "cable_tension_ratio": math.nan if t is None else float(t.ratio),
+        "cable_tension_ratio": result.cable_tension_ratio,
         "palm_contact": any(c.finger == "palm" for c in result.contacts),
         "stability": result.stability,
     }

@@ -137,6 +137,8 @@ class Candidate:
         hold_probability: fraction of perturbed presentations that still hold within the
             limit (None until computed).
         worst_tension_N: the largest tension among the perturbed presentations that hold, N.
+        demoted: with stability produced, a weak hold that the forces the hand produces did not
+            hold at the search's probe pull (ranked as no hold until judged in full).
     """
 
     position: np.ndarray
@@ -146,11 +148,16 @@ class Candidate:
     index: int = 0
     hold_probability: float | None = None
     worst_tension_N: float | None = None
+    demoted: bool = False
 
     @property
     def key(self) -> tuple:
-        """:func:`rank_key` of this candidate (larger is better)."""
-        return rank_key(self.evaluation, self.hold_probability)
+        """:func:`rank_key` of this candidate (larger is better); a ``demoted`` weak hold (the
+        planner's produced-force probe did not hold it) ranks as no hold."""
+        ev = self.evaluation
+        if self.demoted and ev is not None:
+            return (NO_HOLD, float(fingers_touching(ev)), float(ev.result.force_closure_margin), 0.0, 0.0)
+        return rank_key(ev, self.hold_probability)
 
     @property
     def tier(self) -> int:
@@ -171,10 +178,15 @@ class Candidate:
 
     @property
     def tension_ratio(self) -> float:
-        """Tension over the fatigue-free limit (NaN when it does not hold physically)."""
+        """Tension (with stability produced: the told pull) over the fatigue-free limit (NaN when
+        it does not hold physically)."""
         ev = self.evaluation
-        t = None if ev is None else ev.result.tension
-        return float(t.ratio) if t is not None and t.feasible else math.nan
+        if ev is None:
+            return math.nan
+        t = ev.result.tension
+        if ev.result.holding is None and not (t is not None and t.feasible):
+            return math.nan
+        return ev.result.cable_tension_ratio
 
     @property
     def epsilon(self) -> float:

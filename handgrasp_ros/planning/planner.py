@@ -30,11 +30,13 @@ budget (``strategy="random"``: uniform positions in the grasp region and uniform
 
 When nothing holds, :func:`explain` says why from the verdicts over the whole search.
 
-With ``settings.stability == "produced"`` the search still ranks on the weak verdict (a necessary
-condition of the produced one with the same contacts, ~50x cheaper); the ``top`` kept candidates
-are then judged by the forces the hand produces (:mod:`handgrasp_ros.holding`) and ranked again on
-that verdict, its pull in place of the least tension. The search does not yet aim at what the
-produced forces hold: for most objects its kept candidates hold under the weak verdict only.
+With ``settings.stability == "produced"`` the search ranks on the weak verdict (a necessary
+condition of the produced one with the same contacts, ~50x cheaper), and each weak hold is checked
+by one solve of the forces the hand produces at :data:`PRODUCED_PROBE_FRACTION` of the wearer's
+limit: one they do not hold there ranks as no hold (``Candidate.demoted``), so the search moves
+toward what the mechanism holds. The ``top`` kept candidates are then judged by the produced
+verdict in full (:mod:`handgrasp_ros.holding`: the pull scan) and ranked again on it, its pull in
+place of the least tension.
 
 Large meshes (more than :data:`~handgrasp_ros.objects.proxy.PROXY_ABOVE_TRIANGLES` collision
 triangles) are searched on a coarser collision proxy (:func:`~handgrasp_ros.objects.proxy.collision_proxy`:
@@ -63,6 +65,7 @@ from scipy.spatial.transform import Rotation
 from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import PlanningError
 from handgrasp_ros.grasp.verdict import ReasonCode
+from handgrasp_ros.holding import forces_at_pull
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.objects.proxy import collision_proxy
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, evaluate_presentation
@@ -72,6 +75,10 @@ from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 #: Called before every evaluation of a plan: None (or "") to go on, else why the plan stops.
 StopCheck = Callable[[], "str | None"]
+
+#: With stability produced, the search checks each weak hold at this fraction of the wearer's
+#: fatigue-free limit (10 N of 40 N by default: a comfortable pull; most produced holds hold there).
+PRODUCED_PROBE_FRACTION: float = 0.25
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("tension", "robust", "epsilon")
@@ -242,7 +249,7 @@ class _Search:
 
     def __init__(self, kin, obj: GraspObject, settings: GraspSettings, budget: int, options: PlanOptions,
                  progress: Callable[[int, int], None] | None, stop: StopCheck | None = None,
-                 shape: ObjectShape | None = None) -> None:
+                 shape: ObjectShape | None = None, probe: tuple[GraspSettings, float] | None = None) -> None:
         # epsilon only breaks ties among the kept candidates: computed for them at the end
         self.kin, self.obj, self.budget, self.options = kin, obj, budget, options
         self.settings = settings.with_(compute_epsilon=False, compute_volume=False)
@@ -253,6 +260,8 @@ class _Search:
         self.first_hold: int | None = None
         self.progress = progress
         self.rng = np.random.default_rng(options.seed)
+        #: with stability produced: (settings, pull N) at which each weak hold is checked
+        self.probe: tuple[GraspSettings, float] | None = probe
 
     @property
     def left(self) -> int:
@@ -273,6 +282,11 @@ class _Search:
     def evaluate(self, c: np.ndarray, R: np.ndarray) -> Candidate:
         c = repair(c, R, self.shape, self.region)
         cand = evaluate_presentation(self.kin, self.obj, c, R, self.settings)
+        ev = cand.evaluation
+        if self.probe is not None and ev is not None and cand.tier >= OVER_LIMIT:
+            # a weak hold the forces the hand produces do not hold at the probe pull ranks as no hold
+            settings, pull = self.probe
+            cand.demoted = not forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull).holds
         cand.index = len(self.tried)
         self.tried.append(cand)
         if self.first_hold is None and cand.tier == HOLDS:
@@ -443,10 +457,12 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     t0, c0 = time.perf_counter(), time.process_time()
     proxy = collision_proxy(obj)
     # the search ranks on the weak verdict (a necessary condition of the produced one with the same
-    # contacts, and ~50x cheaper); with produced, the kept candidates are judged by it below
-    search_settings = settings.with_(stability="weak")
-    search = _Search(kin, obj if proxy is None else proxy.obj, search_settings, int(budget), options, progress, stop,
-                     object_shape(obj))  # the full object's hull: the repair keeps the full mesh out of the palm
+    # contacts, and ~50x cheaper), a weak hold checked by one solve of the produced forces at the
+    # probe pull; with produced, the kept candidates are judged by it in full below
+    produced = settings.stability == "produced"
+    probe = (settings, PRODUCED_PROBE_FRACTION * settings.limit_N) if produced else None
+    search = _Search(kin, obj if proxy is None else proxy.obj, settings.with_(stability="weak"), int(budget), options,
+                     progress, stop, object_shape(obj), probe)  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
     cands = distinct_best(search.tried, options.top, options.min_distance_m, L)
@@ -457,7 +473,6 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
             full.index = cand.index
             confirmed.append(full)
         cands = sorted(confirmed, key=lambda c: c.key, reverse=True)
-    produced = settings.stability == "produced"
     for cand in cands:  # the kept ones analysed again with the caller's epsilon / volume / stability settings
         ev = cand.evaluation
         if ev is not None and (produced or settings.compute_epsilon is not False or settings.compute_volume):
@@ -465,6 +480,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
                 break
             result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
             cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
+            cand.demoted = False  # judged in full now
     if produced:  # ranked again on the verdict of the forces the hand produces
         cands = sorted(cands, key=lambda c: c.key, reverse=True)
     robust_evals = 0
