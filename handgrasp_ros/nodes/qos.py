@@ -9,8 +9,9 @@ load ~10, none with 1,000; ``python -m bench.bench_bags --pipeline-only``). What
 subscription: ``KEEP_LAST`` with the depth in :data:`INPUT_DEPTH`. contact_node and
 grasp_node also work off their stream on a thread
 (:class:`~handgrasp_ros.nodes.input_queue.InputQueue`, :data:`STAGE_MAX_AGE_S`,
-:data:`STAGE_QUEUE_DEPTH`): their callbacks only queue (microseconds, so the subscription
-never overflows), and a stage that cannot keep up skips the inputs that waited longer than
+:data:`STAGE_QUEUE_DEPTH`): their callbacks only queue (microseconds; their subscriptions are
+1,000 deep so that an executor kept from the GIL for seconds on an overloaded machine still
+finds every input there), and a stage that cannot keep up skips the inputs that waited longer than
 :data:`STAGE_MAX_AGE_S` (counted, logged once, in the node's summary at exit): no backlog
 grows, the lag stays bounded by that age plus one input's time, and a short burst of fresh
 inputs (a bag player catching up) is worked off whole. A queue depth of 20 cut such bursts
@@ -19,14 +20,14 @@ to their tail: 23 of a replay's 201 verdicts were lost on this 2-core machine.
 ==============================  =====================  =====  =============================================
 topic                           subscriber             depth  why
 ==============================  =====================  =====  =============================================
-``/hand/wrist_angle``,          cable_node             100    ~0.1 ms per message: absorbs a stall
+``/hand/wrist_angle``,          cable_node             1000   ~0.1 ms per message: absorbs a stall
 ``/hand/cable_excursion``
-``/hand/joint_states``          contact_node           100    the callback only queues; the stage skips
+``/hand/joint_states``          contact_node           1000   the callback only queues; the stage skips
                                                               inputs older than STAGE_MAX_AGE_S (0.5 s)
-``/hand/joint_states``,         kinematics_node        100    FK ~0.2 ms per message: a burst after an
+``/hand/joint_states``,         kinematics_node        1000   FK ~0.2 ms per message: a burst after an
 ``/grasp/joint_states``                                       upstream stall (0.25 s seen) is taken whole
-``/grasp/contacts``             grasp_node             100    ~1-5 ms analysis per cloud; as contact_node
-``/grasp/joint_states``         grasp_node             100    cheap (kept to pair a cloud with the joint
+``/grasp/contacts``             grasp_node             1000   ~1-5 ms analysis per cloud; as contact_node
+``/grasp/joint_states``         grasp_node             1000   cheap (kept to pair a cloud with the joint
                                                               state of its stamp)
 ``/grasp/object``,              contact_node,          1      a state, not a stream: only the latest
 ``/grasp/object_pose``          grasp_node, rerun_node        object / pose matters
@@ -35,6 +36,12 @@ every topic                     rerun_node             10     callbacks only kee
 ``/robot_description``,         any                    1      latched (:data:`LATCHED`)
 ``/grasp/force_closure``
 ==============================  =====================  =====  =============================================
+
+Every stream subscription is 1,000 deep (3.3 s at 300 Hz; it was 100): on a machine busier than
+its cores a node's executor thread can wait for the GIL or the CPU past 0.33 s, and a KEEP_LAST
+reader overwrites what it has not taken with no count anywhere (in a full test run beside other
+work, 74 of 900 contact sets never reached grasp_node's callback, 7 of 900 wrist angles
+cable_node's).
 """
 
 from __future__ import annotations
@@ -59,13 +66,13 @@ LATCHED = QoSProfile(
 
 #: (node, topic) -> KEEP_LAST depth of that node's subscription (table in the module doc).
 INPUT_DEPTH: dict[tuple[str, str], int] = {
-    ("cable_node", topics.WRIST_ANGLE): 100,
-    ("cable_node", topics.CABLE_EXCURSION): 100,
-    ("contact_node", topics.JOINT_STATES): 100,
-    ("kinematics_node", topics.JOINT_STATES): 100,
-    ("kinematics_node", topics.GRASP_JOINT_STATES): 100,
-    ("grasp_node", topics.CONTACTS): 100,
-    ("grasp_node", topics.GRASP_JOINT_STATES): 100,
+    ("cable_node", topics.WRIST_ANGLE): 1000,
+    ("cable_node", topics.CABLE_EXCURSION): 1000,
+    ("contact_node", topics.JOINT_STATES): 1000,
+    ("kinematics_node", topics.JOINT_STATES): 1000,
+    ("kinematics_node", topics.GRASP_JOINT_STATES): 1000,
+    ("grasp_node", topics.CONTACTS): 1000,
+    ("grasp_node", topics.GRASP_JOINT_STATES): 1000,
 }
 #: contact_node's and grasp_node's work queues: inputs older than this are skipped, s.
 STAGE_MAX_AGE_S = 0.5
