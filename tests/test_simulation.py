@@ -67,8 +67,9 @@ def test_the_simulated_hand_is_the_suites_hand(kin):
 def test_the_readme_cup_holds_at_its_reported_pull_and_drops_unpulled(kin):
     ev = evaluate_grasp(kin, _cup(), GraspSettings(gravity_direction=THUMB_UP))
     assert ev.result.holds
-    pull, held = simulate_evaluation(kin, ev, transmission="independent")
+    pull, held = simulate_evaluation(kin, ev)  # the weak verdict's own tensions, whatever the transmission
     assert pull == pytest.approx(ev.result.tension.total_N)
+    assert held.tensions_N == pytest.approx({f: ev.result.tension.tensions_N.get(f, 0.0) for f in held.tensions_N})
     assert held.held and held.displacement_m < 0.01
     assert {c.link for c in held.contacts} >= {"thumb_distal", "index_distal"}
     _, dropped = simulate_evaluation(kin, ev, pull_N=0.0, transmission="independent")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from handgrasp_ros.evaluation import GraspEvaluation
 from handgrasp_ros.grasp.transmission import finger_tensions, transmission_shares
+from handgrasp_ros.holding import transmission_of
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.simulation.mjcf import SimOptions
 from handgrasp_ros.simulation.protocol import Protocol, SimulationResult, simulate_grasp
@@ -13,22 +14,27 @@ def tensions_for(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float
                  transmission: str | None = None) -> tuple[float, dict[str, float]]:
     """The wearer's pull and the per-finger tensions to simulate, N.
 
-    Without ``pull_N``: ``independent`` uses the least-tension solution's tensions (their sum is
-    the pull); ``whippletree`` the least pull at which the hand's produced forces hold
-    (``result.holding``, with ``stability: produced``) or, when none, the wearer's maximum. With ``pull_N`` the transmission's
-    shares split it (``independent``: in the least-tension solution's proportions).
+    Without ``pull_N``, what the verdict reports: with ``stability: produced`` the pull it tells
+    the wearer through its transmission (``result.holding``; the wearer's maximum where none
+    holds); with ``weak`` the least-tension solution's own tensions (their sum is the pull; the
+    wearer's maximum through the transmission where there is none). With ``pull_N`` the
+    transmission (``transmission``, else the settings') splits it (``independent``: in the
+    least-tension solution's proportions).
     """
     result = evaluation.result
     least = result.tension.tensions_N if result.tension is not None and result.tension.feasible else {}
-    kind = transmission or kin.config.transmission
-    shares = transmission_shares(kin.config, kind, least)
+    kind = transmission or transmission_of(kin, evaluation.settings)
+    p_max = evaluation.settings.wearer_max_cable_force_N
     if pull_N is None:
-        if kind == "independent" and least:
+        hv = result.holding
+        if hv is not None:
+            pull = hv.pull_N if hv.pull_N is not None else p_max
+            return float(pull), finger_tensions(hv.shares if transmission is None else
+                                                transmission_shares(kin.config, kind, least), pull)
+        if least and result.holds:
             return float(sum(least.values())), {f: float(least.get(f, 0.0)) for f in kin.config.finger_names}
-        produced = result.holding
-        pull_N = (produced.pull_N if produced is not None and produced.pull_N is not None
-                  else evaluation.settings.wearer_max_cable_force_N)
-    return float(pull_N), finger_tensions(shares, pull_N)
+        pull_N = p_max
+    return float(pull_N), finger_tensions(transmission_shares(kin.config, kind, least), pull_N)
 
 
 def simulate_evaluation(kin: HandKinematics, evaluation: GraspEvaluation, pull_N: float | None = None,
