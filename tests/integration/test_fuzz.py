@@ -182,8 +182,11 @@ def _answer(listener, kin, pub_wrist, procs, fold: float = 1.0, timeout: float =
     cable_node's joint state with that fold's angles."""
     q = kin.cable.joint_angles(fold)
     deadline = time.monotonic() + timeout
+    # cleared once: the answer is to a wrist angle sent from here on; not at every resend, which
+    # threw away a joint state whose verdict was still on its way when the first answers of a
+    # loaded start-up took longer than a resend period (no verdict in 30 s on a fresh clone)
+    listener.clear(topics.JOINT_STATES)
     while True:
-        listener.clear(topics.JOINT_STATES)
         pub_wrist.publish(Float64(data=float(kin.cable.wrist_angle_for_fold(fold))))
         end = min(deadline, time.monotonic() + 3.0)
         while time.monotonic() < end:
@@ -221,7 +224,7 @@ def test_fuzz_every_input_topic(start_node, listener, kin, repo, tmp_path):
     wrist = listener.publisher(topics.WRIST_ANGLE, Float64)
     listener.wait_for_subscribers(topics.WRIST_ANGLE)
     listener.wait_for_publishers(topics.VERDICT, topics.FINGERTIPS)
-    v0, tips0, _ = _answer(listener, kin, wrist, procs)
+    v0, tips0, _ = _answer(listener, kin, wrist, procs, timeout=60.0)  # six processes starting on a loaded machine
 
     fz = Fuzzer(kin, np.random.default_rng(SEED))
     gen = {
