@@ -53,3 +53,17 @@ def break_solvers(monkeypatch, module, broken) -> None:
     if "osqp" in broken:
         monkeypatch.setattr(module, "solve_osqp",
                             lambda P, q, A, l, u: QPSolution(np.full(len(q), np.nan), "maximum iterations reached", 0, 0.0))
+
+
+def three_verdicts():
+    """Three analysed grasps of the equator contacts, palm down: one that holds, one over a 0.5 N
+    cable limit (``tension_over_limit``) and a single contact that cannot hold."""
+    from handgrasp_ros.grasp import analyse_grasp
+
+    js = np.array([0.01 * c.normal for c in equator_contacts()])
+    dx = {"thumb": 0.02, "index": 0.02, "middle": 0.02}
+    held = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx)
+    over = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx,
+                         wearer_max_cable_force_N=0.5)
+    falls = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1, PALM_DOWN)
+    return held, over, falls

@@ -2,7 +2,7 @@ import json
 
 import numpy as np
 import pytest
-from grasp_helpers import PALM_DOWN, contact, equator_contacts, random_contacts
+from grasp_helpers import PALM_DOWN, contact, equator_contacts, random_contacts, three_verdicts
 
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.grasp import ReasonCode, analyse_grasp
@@ -116,12 +116,7 @@ def test_levels_and_the_one_cannot_hold_value():
     assert level(False, True, ReasonCode.TENSION_OVER_LIMIT) == "ERROR"
     assert verdict.plan_level(True) == "OK" and verdict.plan_level(False) == "ERROR"
     assert math.isnan(verdict.CANNOT_HOLD_N)
-    js = np.array([0.01 * c.normal for c in equator_contacts()])
-    dx = {"thumb": 0.02, "index": 0.02, "middle": 0.02}
-    held = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx)
-    over = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx,
-                         wearer_max_cable_force_N=0.5)
-    falls = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1, PALM_DOWN)
+    held, over, falls = three_verdicts()
     assert held.holds and held.cable_tension_N == held.required_cable_tension_N == held.tension.total_N
     assert over.reason_code is ReasonCode.TENSION_OVER_LIMIT and math.isnan(over.cable_tension_N)
     assert over.required_cable_tension_N == over.tension.total_N > over.tension.limit_N

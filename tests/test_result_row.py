@@ -2,11 +2,10 @@
 
 import math
 
-import numpy as np
-from grasp_helpers import PALM_DOWN, contact, equator_contacts
+from grasp_helpers import three_verdicts
 from std_msgs.msg import Header
 
-from handgrasp_ros.grasp import ReasonCode, analyse_grasp
+from handgrasp_ros.grasp import ReasonCode
 from handgrasp_ros.grasp.result_row import finite_or_none, result_fields
 from handgrasp_ros.ros.grasp_msgs import VERDICT_KEYS, key_value, verdict_msg
 
@@ -14,13 +13,7 @@ FINGER_LOADS = ("normal_force_thumb_N", "normal_force_index_N", "normal_force_mi
 
 
 def _grasps():
-    js = np.array([0.01 * c.normal for c in equator_contacts()])
-    dx = {"thumb": 0.02, "index": 0.02, "middle": 0.02}
-    held = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx)
-    over = analyse_grasp(equator_contacts(), np.zeros(3), 0.3, PALM_DOWN, j_s=js, dx_ds=dx,
-                         wearer_max_cable_force_N=0.5)
-    falls = analyse_grasp([contact([0.02, 0, 0], [-1, 0, 0])], np.zeros(3), 0.1, PALM_DOWN)
-    return held, over, falls
+    return three_verdicts()
 
 
 def test_the_fields_say_cannot_hold_once():

@@ -54,6 +54,27 @@ def _subscribe_outputs(listener):
     listener.subscribe(topics.MARKERS, MarkerArray)
 
 
+def _closed_hand_verdict(listener, kin, procs, grasp_params, timeout: float):
+    """Close the hand (a full fold on /hand/joint_states, resent until grasp_node answers, as it
+    may still be discovering contact_node) and return the last verdict with the contact cloud and
+    stopped joint state of its stamp, and the shipped object they were analysed on."""
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    stamp = listener.node.get_clock().now().to_msg()
+    deadline = time.monotonic() + timeout
+    while not listener.get(topics.VERDICT):
+        pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(1.0), stamp))
+        time.sleep(0.2)
+        assert time.monotonic() < deadline, "no verdict"
+        for p in procs:
+            assert p.alive(), p.log()
+    verdict = listener.wait_for(topics.VERDICT, procs=procs)[-1]
+    cloud = [c for c in listener.get(topics.CONTACTS) if c.header.stamp == verdict.header.stamp][-1]
+    js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
+    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
+    return verdict, cloud, js, obj
+
+
 #: The pipeline test's cone facets (not the default 8: the markers must draw the configured pyramid).
 FACETS = 6
 
@@ -67,22 +88,9 @@ def test_pipeline_verdict_matches_the_core(start_node, listener, kin, repo, gras
     # published once per input, and this loop stops at the first verdict (the tension's reader
     # matched after it once, under load, and got nothing).
     listener.wait_for_publishers(*OUTPUTS)
-    pub = listener.publisher(topics.JOINT_STATES, JointState)
-    listener.wait_for_subscribers(topics.JOINT_STATES)
-    stamp = listener.node.get_clock().now().to_msg()
-    deadline = time.monotonic() + 20
-    while not listener.get(topics.VERDICT):  # grasp_node may still be discovering contact_node
-        pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(1.0), stamp))
-        time.sleep(0.2)
-        assert time.monotonic() < deadline, "no verdict"
-        for p in procs:
-            assert p.alive(), p.log()
-    verdict = listener.wait_for(topics.VERDICT, procs=procs)[-1]
-    cloud = [c for c in listener.get(topics.CONTACTS) if c.header.stamp == verdict.header.stamp][-1]
-    js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
+    verdict, cloud, js, obj = _closed_hand_verdict(listener, kin, procs, grasp_params, timeout=20)
 
     # The core on the same (float32) contacts and stopped joint state.
-    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
     contacts = cloud_to_contacts(cloud, kin.link_names)
     settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"])
     core = analyse_contacts(kin, obj, contacts, np.array(js.position), replace(settings, cone_facets=FACETS))
@@ -207,20 +215,7 @@ def test_with_stability_produced_the_verdict_is_the_produced_forces(start_node, 
     listener.subscribe(topics.VERDICT, DiagnosticArray)
     listener.subscribe(topics.CABLE_TENSION, Float64)
     listener.wait_for_publishers(topics.VERDICT, topics.CONTACTS, topics.CABLE_TENSION)
-    pub = listener.publisher(topics.JOINT_STATES, JointState)
-    listener.wait_for_subscribers(topics.JOINT_STATES)
-    stamp = listener.node.get_clock().now().to_msg()
-    deadline = time.monotonic() + 30
-    while not listener.get(topics.VERDICT):
-        pub.publish(make_joint_state(kin.joint_names, kin.angles_from_folds(1.0), stamp))
-        time.sleep(0.3)
-        assert time.monotonic() < deadline, "no verdict"
-        for p in procs:
-            assert p.alive(), p.log()
-    verdict = listener.wait_for(topics.VERDICT, procs=procs)[-1]
-    cloud = [c for c in listener.get(topics.CONTACTS) if c.header.stamp == verdict.header.stamp][-1]
-    js = [j for j in listener.get(topics.GRASP_JOINT_STATES) if j.header.stamp == verdict.header.stamp][-1]
-    obj = load_object({k: grasp_params[k] for k in ("shape", "radius", "length", "mass", "density", "position", "orientation_rpy")})
+    verdict, cloud, js, obj = _closed_hand_verdict(listener, kin, procs, grasp_params, timeout=30)
     settings = GraspSettings(gravity_direction=tuple(grasp_params["gravity_direction"]), mu=grasp_params["mu"],
                              stability="produced")
     core = analyse_contacts(kin, obj, cloud_to_contacts(cloud, kin.link_names), np.array(js.position), settings)
