@@ -55,9 +55,9 @@ def fold_room(kin: HandKinematics, folds: dict[str, float]) -> dict[str, tuple[f
 
 
 def folds_of(kin: HandKinematics, angles: np.ndarray) -> dict[str, float]:
-    """Per finger its fold ``s = theta_mcp / (dtheta_mcp/ds)`` at joint angles ``angles`` (rad, suite order)."""
-    theta = dict(zip(kin.joint_names, (float(a) for a in angles)))
-    return {f.name: theta[f.joint_names[0]] / float(f.joint_per_fold[0]) for f in kin.config.fingers}
+    """Per finger its fold at joint angles ``angles`` (rad, suite order; on the cam line)."""
+    q = np.asarray(angles, dtype=float)
+    return {f: kin.cable.fold_from_joint_angles(f, q[kin.cable.finger_slice(f)])[0] for f in kin.config.finger_names}
 
 
 def transmission_of(kin: HandKinematics, settings: GraspSettings) -> str:

@@ -57,8 +57,9 @@ from handgrasp_ros.nodes.object_params import OBJECT_PARAMETERS, OBJECT_PARAMS, 
 from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object, pose_from_position_rpy
+from handgrasp_ros.objects.body import mesh_digest
 from handgrasp_ros.ros.input_limits import MAX_MESH_TRIANGLES
-from handgrasp_ros.ros.object_msgs import mesh_arrays, mesh_digest, object_pose_from_msg
+from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
 from handgrasp_ros.spatial import rpy_from_matrix
 
 #: s after which an unanswered request to the owner is sent again (a request sent before the

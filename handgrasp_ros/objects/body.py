@@ -146,6 +146,15 @@ def mass_given(mass: object) -> bool:
     return True
 
 
+def mesh_digest(vertices: np.ndarray, triangles: np.ndarray) -> str:
+    """A hash (16 hex digits) of a mesh's vertices (float64) and triangles (int64): the identity of
+    a ``/grasp/object`` mesh, by which a follower matches the owner's republished mesh; the key of
+    a mesh's convex decomposition in the dynamic check."""
+    h = hashlib.sha256(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(triangles, dtype=np.int64).tobytes())
+    return h.hexdigest()[:16]
+
+
 @dataclass(eq=False)
 class GraspObject:
     """A rigid object to be grasped.

@@ -7,7 +7,6 @@ Both raise :class:`~handgrasp_ros.exceptions.ObjectError` with the reason; the n
 
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
@@ -62,9 +61,3 @@ def mesh_arrays(msg: Mesh, max_triangles: int = MAX_MESH_TRIANGLES) -> tuple[np.
     return v, t
 
 
-def mesh_digest(vertices: np.ndarray, triangles: np.ndarray) -> str:
-    """A hash (16 hex digits) of a mesh's vertices (float64) and triangles (int64): the identity of
-    a ``/grasp/object`` mesh, by which a follower matches the owner's republished mesh."""
-    h = hashlib.sha256(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(triangles, dtype=np.int64).tobytes())
-    return h.hexdigest()[:16]

@@ -28,7 +28,6 @@ mechanism:
 
 from __future__ import annotations
 
-import hashlib
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -38,7 +37,7 @@ import trimesh
 
 from handgrasp_ros.exceptions import SimulationError
 from handgrasp_ros.kinematics.model import HandKinematics
-from handgrasp_ros.objects.body import GraspObject
+from handgrasp_ros.objects.body import GraspObject, mesh_digest
 from handgrasp_ros.spatial import quat_from_matrix, quat_from_rpy, quat_to_matrix
 
 #: standard gravity, m/s^2
@@ -185,8 +184,7 @@ def convex_parts(part: trimesh.Trimesh) -> list[np.ndarray]:
     hull = part.convex_hull
     if not part.is_watertight or float(hull.volume) <= (1.0 + NONCONVEX_HULL_EXCESS) * abs(float(part.volume)):
         return [np.asarray(hull.vertices, dtype=float)]
-    key = hashlib.sha1(np.ascontiguousarray(part.vertices, dtype=float).tobytes()
-                       + np.ascontiguousarray(part.faces, dtype=np.int64).tobytes()).hexdigest()
+    key = mesh_digest(part.vertices, part.faces)
     if key not in _CONVEX_PARTS:
         import coacd
 
