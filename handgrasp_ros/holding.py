@@ -117,7 +117,7 @@ def produced_holding(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, 
     r, s = result, settings
     kind = transmission_of(kin, s)
     shares = _shares(kin, r, kind)
-    limit = s.fatigue_free_fraction * s.wearer_max_cable_force_N
+    limit = s.limit_N
     p_max = s.wearer_max_cable_force_N
     contacts = r.contacts
     every: list[Contact] = list(contacts)
