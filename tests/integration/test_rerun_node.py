@@ -195,9 +195,25 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     from handgrasp_ros.tools.service_call import call_until_answered
 
     rrd = tmp_path / "thinned.rrd"
-    node = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=10.0")
+    node = start_node("rerun_node", f"save:={rrd}", "log_rate_hz:=1000.0")
     pub = listener.publisher(topics.CABLE_TENSION, Float64)
     listener.wait_for_subscribers(topics.CABLE_TENSION, timeout=20)
+    client = listener.create_client(SetParameters, "/rerun_node/set_parameters")
+
+    def set_rate(hz: float) -> None:
+        req = SetParameters.Request(parameters=[Parameter("log_rate_hz", value=hz).to_parameter_msg()])
+        assert call_until_answered(client, req, 30.0).results[0].successful
+
+    # Warm-up at 20 Hz, every one logged at 1000 Hz: our writer can match the node's reader before
+    # that reader matches our writer, and a volatile reader drops what comes from a writer it does
+    # not know yet, also a few after the first it takes (69 of a burst lost, then 5 more, on fresh
+    # clones under a full test run); the burst comes once both have matched.
+    n_warm = 40
+    for i in range(n_warm):
+        pub.publish(Float64(data=-1.0 - i))
+        time.sleep(0.05)
+    assert client.wait_for_service(timeout_sec=30.0)
+    set_rate(10.0)
     n_fast = 300
     for i in range(1, n_fast + 1):
         pub.publish(Float64(data=float(i)))
@@ -205,11 +221,8 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     # the last one waits out the period, then the writer logs it at its next pass (every
     # SAVE_WRITE_PERIOD_S when only saving); a message taken before that would skip it
     time.sleep(SAVE_WRITE_PERIOD_S + 0.5)
-    client = listener.create_client(SetParameters, "/rerun_node/set_parameters")
     try:
-        assert client.wait_for_service(timeout_sec=30.0)
-        req = SetParameters.Request(parameters=[Parameter("log_rate_hz", value=1000.0).to_parameter_msg()])
-        assert call_until_answered(client, req, 30.0).results[0].successful
+        set_rate(1000.0)
     finally:
         listener.destroy(client)
     n_slow = 30
@@ -222,7 +235,8 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     logged = rows(read_rrd(rrd), "plots/cable_tension", "Scalars", "scalars")
     t = np.array([t for t, _ in logged], dtype=float) * 1e-9
     v = [float(x[0]) for _, x in logged]
-    fast = [(ti, vi) for ti, vi in zip(t, v) if vi <= n_fast]
+    warm = [vi for vi in v if vi < 0.0]
+    fast = [(ti, vi) for ti, vi in zip(t, v) if 0.0 < vi <= n_fast]
     slow = [vi for vi in v if vi >= 1000.0]
     m = re.search(r"thinned to log_rate_hz \{([^}]*)\}", node.log())
     assert m, node.log()[-3000:]
@@ -233,11 +247,8 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     span = fast[-1][0] - fast[0][0]
     assert 3 <= len(fast) <= span / 0.1 + 2, (span, diag)  # ~2 s at 10 Hz, not 100 Hz
     assert slow == [1000.0 + i for i in range(n_slow)], diag  # 1000 Hz from the change on: every one
-    # The first message the node receives is always logged. Those published before its reader had
-    # matched ours are lost: our writer can match it before it matches our writer, and a volatile
-    # reader drops what comes from a writer it does not know yet (a prefix: 18 once, 69 on a fresh
-    # clone under a full test run), so it received from there on; half the burst is left to thin.
-    first = int(fast[0][1])
-    assert first <= n_fast // 2, diag
-    received = (n_fast - first + 1) + n_slow
-    assert len(fast) + len(slow) + int(thinned.get("cable tension", 0)) == received, diag
+    # after the warm-up (all of it that arrived logged: 20 Hz under 1000) every burst message
+    # arrives, logged or counted as thinned (the first few may fall in the period of the last
+    # warm-up message logged)
+    assert warm and warm == sorted(warm, reverse=True), diag
+    assert len(fast) + int(thinned.get("cable tension", 0)) == n_fast, diag
