@@ -111,5 +111,7 @@ def test_at_300_hz_under_recording_every_input_is_answered_or_counted(start_node
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     in_bag = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert in_bag.get(topics.VERDICT) == verdicts, (in_bag, report)
-    # the run is not vacuous: most inputs got a verdict on this 2-core machine
-    assert verdicts > 0.5 * n, report
+    # the run is not vacuous. How many inputs get a verdict rather than a counted skip is the
+    # machine's speed (on 2 cores: 0.37 to 0.8 of them, depending on the rest of the load), not
+    # a property of the nodes: a tenth is far below any run seen.
+    assert verdicts > 0.1 * n, report

@@ -247,8 +247,10 @@ def test_log_rate_hz_thins_each_stream_and_changes_at_run_time(start_node, liste
     span = fast[-1][0] - fast[0][0]
     assert 3 <= len(fast) <= span / 0.1 + 2, (span, diag)  # ~2 s at 10 Hz, not 100 Hz
     assert slow == [1000.0 + i for i in range(n_slow)], diag  # 1000 Hz from the change on: every one
-    # after the warm-up (all of it that arrived logged: 20 Hz under 1000) every burst message
-    # arrives, logged or counted as thinned (the first few may fall in the period of the last
-    # warm-up message logged)
+    # after the warm-up every burst message arrives, logged or counted as thinned. The counter
+    # is one per stream, so it also holds warm-up messages the node took back to back (a loaded
+    # machine delivers a backlog within 1 ms: -6..-9 thinned after -5, seen in CI): those are
+    # among the warm-up messages not logged, never more.
     assert warm and warm == sorted(warm, reverse=True), diag
-    assert len(fast) + int(thinned.get("cable tension", 0)) == n_fast, diag
+    thinned_warm = int(thinned.get("cable tension", 0)) - (n_fast - len(fast))
+    assert 0 <= thinned_warm <= n_warm - len(warm), (thinned_warm, diag)
