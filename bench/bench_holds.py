@@ -1,6 +1,6 @@
 """Does "holds" mean holds? The suite's verdicts against the dynamic check, side by side.
 
-``python -m bench.bench_holds [--quick] [--processes N] [--out out/bench_holds.json]``
+``python -m bench.bench_holds [--quick] [--processes N] [--out out/bench_holds.json] [--grasps EARLIER.json]``
 
 The grasps, from one seed base ``B`` (``--seed-base``; seeds of this benchmark only):
 
@@ -143,9 +143,14 @@ def _table(rows: list[dict], verdict: str) -> dict:
     return t
 
 
-def run(quick: bool = False, processes: int = 2, base: int = 9500, planner_stability: str = "weak") -> dict:
+GRASP_KEYS = ("source", "object", "rank", "position", "rpy")
+
+
+def run(quick: bool = False, processes: int = 2, base: int = 9500, planner_stability: str = "weak",
+        grasps: list[dict] | None = None) -> dict:
     t0 = time.perf_counter()
-    grasps = _grasp_set(quick, base, planner_stability)
+    if grasps is None:
+        grasps = _grasp_set(quick, base, planner_stability)
     t_plan = time.perf_counter() - t0
     ctx = mp.get_context("fork")
     with ctx.Pool(processes) as pool:
@@ -185,8 +190,15 @@ def main(argv=None) -> int:
                    help="the verdict the planner ranks its top 5 on (default weak: the grasps the suite used to pick)")
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--out", type=Path, default=REPO / "out" / "bench_holds.json")
+    p.add_argument("--grasps", type=Path, help="judge the grasps of an earlier result file again (no planning: "
+                                               "a verdict's change, measured on the same grasps)")
     a = p.parse_args(argv)
-    res = run(a.quick, a.processes, a.seed_base, a.planner_stability)
+    grasps = None
+    if a.grasps is not None:
+        earlier = json.loads(a.grasps.read_text())
+        grasps = [{k: r[k] for k in GRASP_KEYS} for r in earlier["rows"]]
+        a.seed_base, a.planner_stability = earlier["seed_base"], earlier["planner_stability"]
+    res = run(a.quick, a.processes, a.seed_base, a.planner_stability, grasps)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(res, indent=1, default=float))
     _print(res)

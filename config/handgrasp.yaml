@@ -68,12 +68,15 @@ grasp_planner_node:
     # The object it plans is contact_node's (object_source); its pose is what is planned.
     budget: 250                      # grasp evaluations of the search
     top: 20                          # distinct candidates kept
-    robust_top: 5                    # best candidates given a hold probability
-    robust_samples: 25               # perturbed presentations per hold probability
+    robust_top: 8                    # best candidates given a hold probability
+    robust_samples: 25               # perturbed presentations per hold probability the ranking uses
+    fresh_samples: 25                # independent perturbed presentations of each reported hold probability
+    probability_floor: 0.9           # rank wearer: the hold probability a grasp needs to rank as robust
+    push_out: true                   # perturbed presentations pushed out of the palm and thumb before judged
     sigma_position_m: 0.005          # m per axis, presentation noise
     sigma_rotation_rad: 0.05         # rad, orientation noise
     sigma_mu: 0.1                    # friction noise
-    rank: tension                    # tension | robust | epsilon
+    rank: wearer                     # wearer | tension | robust | epsilon
     plan_seed: 0                     # seed of the search's random draws
     plan_timeout_s: 0.0              # s of wall time, then the plan stops with the best so far (0: no limit)
     apply_best: false                # publish the best pose of a plan that holds on /grasp/object_pose

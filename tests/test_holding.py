@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+from handgrasp_ros.grasp.produced import SETTLE_LIMIT_M, SETTLE_LIMIT_RAD
 from handgrasp_ros.holding import NARROW_PULL_RANGE, SLIPS_AT_EVERY_PULL, forces_at_pull, near_links
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.spec import load_object, parse_object_string, pose_from_position_rpy
@@ -25,15 +26,15 @@ WEAK_ONLY = [
 HELD = ("polyhedron:seed=9003,scale=0.0427x0.0375x0.0245", (0.038461978179916825, 0.015133847718558191, -0.036135288157463266),
         (2.5589723847109216, 0.9134421838989707, -1.0790321442783988))
 
-#: The planner's #5 for the tuning set's polyhedron 9002: the produced forces hold it only between
-#: ~1.22 and ~1.32 N; the dynamic check drops it at every pull.
+#: The planner's #5 for the tuning set's polyhedron 9002: the produced forces used to hold it only
+#: between ~1.22 and ~1.32 N (before the settle limit: now nowhere); the dynamic check drops it at
+#: every pull.
 SLIVER = ("polyhedron:seed=9002,scale=0.0383x0.0345x0.0343", (0.04097746142671802, -0.001798807657647208, -0.04916632733704018),
           (1.3331309691758648, 0.9357625735915495, -2.534823149129126))
-
-
-@pytest.fixture(scope="module")
-def kin():
-    return HandKinematics()
+#: The planner's #4 for the tuning set's polyhedron 9014: held at its least pull (~4.41 N), not at
+#: 1.5x it, by the produced forces and by the dynamic check alike.
+NARROW = ("polyhedron:seed=9014,scale=0.0421x0.0336x0.0419", (0.045721599808696396, 0.0052805378870207625, -0.04119756037379549),
+          (1.3566252294795251, 0.23404058657769247, -1.1275041490511706))
 
 
 def _evaluate(kin, text, position, rpy, settings=PRODUCED):
@@ -88,15 +89,29 @@ def test_near_links_are_the_links_a_few_millimetres_from_the_object(kin):
     assert dict((c.link, g) for c, g in near)["thumb_proximal"] == pytest.approx(3e-4, abs=2e-4)
 
 
-def test_a_grasp_that_holds_only_in_a_sliver_of_pulls_does_not_hold(kin):
-    ev = _evaluate(kin, *SLIVER)
+def test_a_grasp_that_holds_only_near_its_least_pull_does_not_hold(kin):
+    """Held at its least pull but not at the 1.5x a wearer is told: narrow_pull_range, and the
+    dynamic check agrees at both pulls."""
+    ev = _evaluate(kin, *NARROW)
     verdict = ev.result.holding
     assert not verdict.holds and verdict.reason_code == NARROW_PULL_RANGE
-    assert verdict.least_pull_N == pytest.approx(1.22, abs=0.05) and verdict.most_pull_N < 1.5 * verdict.least_pull_N
+    assert verdict.least_pull_N == pytest.approx(4.41, abs=0.05)
     assert verdict.pull_N is None and "1.5x its least pull" in verdict.reason
     assert _at(kin, ev, verdict.least_pull_N).holds
     assert not _at(kin, ev, 1.5 * verdict.least_pull_N).holds
-    for pull in (verdict.least_pull_N, 1.5 * verdict.least_pull_N):
+    assert simulate_evaluation(kin, ev, verdict.least_pull_N, "whippletree")[1].held
+    assert not simulate_evaluation(kin, ev, 1.5 * verdict.least_pull_N, "whippletree")[1].held
+
+
+def test_a_sliver_that_settles_beyond_the_models_range_holds_nowhere(kin):
+    """The former sliver settles farther than the small-motion model vouches for at every pull:
+    it holds nowhere, and the dynamic check drops it."""
+    ev = _evaluate(kin, *SLIVER)
+    verdict = ev.result.holding
+    assert not verdict.holds and verdict.reason_code == SLIPS_AT_EVERY_PULL
+    for pull in (1.22, 1.3):
+        f = _at(kin, ev, pull)
+        assert not f.holds and (f.displacement_m > SETTLE_LIMIT_M or f.rotation_rad > SETTLE_LIMIT_RAD)
         assert not simulate_evaluation(kin, ev, pull, "whippletree")[1].held
 
 

@@ -66,7 +66,7 @@ def test_planned_cup_needs_less_pull_than_the_hand_tuned_demo_pose(kin):
 
 def test_candidates_are_ranked_and_distinct(kin):
     obj = load_object(BOX)
-    opts = PlanOptions(top=8, robust_top=0, min_distance_m=0.006)
+    opts = PlanOptions(top=8, robust_top=0, min_distance_m=0.006, rank="tension")
     plan = plan_grasps(kin, obj, THUMB_UP, 120, opts)
     keys = [c.key for c in plan.candidates]
     assert keys == sorted(keys, reverse=True)
@@ -83,21 +83,79 @@ def test_rank_robust_and_epsilon_reorder_the_same_kept_candidates(kin):
     """--rank robust / epsilon change only the order of the kept candidates: holding ones first,
     then by hold probability (robust) or by epsilon (epsilon)."""
     obj = load_object(CUP)
-    opts = {r: PlanOptions(top=6, robust_top=6, robust_samples=6, rank=r) for r in ("tension", "robust", "epsilon")}
+    opts = {r: PlanOptions(top=6, robust_top=6, robust_samples=6, fresh_samples=6, rank=r)
+            for r in ("tension", "robust", "epsilon", "wearer")}
     plans = {r: plan_grasps(kin, obj, THUMB_UP, 100, o) for r, o in opts.items()}
 
     def poses(plan):
         return sorted(tuple(np.round(c.pose, 12).ravel()) for c in plan.candidates)
 
-    assert poses(plans["robust"]) == poses(plans["tension"]) == poses(plans["epsilon"])
-    for rank, value in (("robust", lambda c: c.hold_probability),
+    assert poses(plans["robust"]) == poses(plans["tension"]) == poses(plans["epsilon"]) == poses(plans["wearer"])
+    for rank, value in (("robust", lambda c: c.selection_probability),
                         ("epsilon", lambda c: c.evaluation.result.epsilon or 0.0)):
         held = [c.holds for c in plans[rank].candidates]
         assert held == sorted(held, reverse=True), rank  # holding candidates first
         values = [value(c) for c in plans[rank].candidates if c.holds]
         assert len(values) >= 2 and values == sorted(values, reverse=True), (rank, values)
-    hp = [c.hold_probability for c in plans["robust"].candidates if c.holds]
-    assert hp[0] >= max(c.hold_probability for c in plans["tension"].candidates if c.holds)
+    hp = [c.selection_probability for c in plans["robust"].candidates if c.holds]
+    assert hp[0] >= max(c.selection_probability for c in plans["tension"].candidates if c.holds)
+
+
+def test_rank_wearer_puts_robust_grasps_first_then_the_least_safe_pull(kin):
+    """rank wearer: holding ones first; among them those whose hold probability reaches the floor,
+    by the worst pull among their perturbed presentations that hold (unbinned), then the rest by
+    probability; tension-rank order is a different order of the same candidates."""
+    obj = load_object(BOX)
+    floor = 0.7
+    plan = plan_grasps(kin, obj, THUMB_UP, 120, PlanOptions(top=8, robust_top=8, robust_samples=8, fresh_samples=8,
+                                                            rank="wearer", probability_floor=floor))
+    held = [c for c in plan.candidates if c.holds]
+    assert [c.holds for c in plan.candidates] == sorted((c.holds for c in plan.candidates), reverse=True)
+    robust = [c for c in held if c.selection_probability >= floor]
+    fragile = [c for c in held if c.selection_probability < floor]
+    assert robust and held[:len(robust)] == robust
+    safe = [c.selection_worst_tension_N for c in robust]
+    assert safe == sorted(safe)
+    p = [c.selection_probability for c in fragile]
+    assert p == sorted(p, reverse=True)
+    # the safe pull is the worst of the perturbed presentations, at least the nominal pull
+    assert all(c.selection_worst_tension_N >= c.tension_N - 1e-9 for c in robust)
+
+
+def test_reported_hold_probability_is_from_fresh_draws_with_its_wilson_interval(kin):
+    """The reported probability is not the one that ranked the candidate: it is recomputed on
+    independent draws (fresh_seed), with its 95 % Wilson interval."""
+    from handgrasp_ros.planning.robustness import fresh_seed, wilson_interval
+
+    obj = load_object(CUP)
+    opts = PlanOptions(top=4, robust_top=4, robust_samples=10, fresh_samples=12, seed=3)
+    plan = plan_grasps(kin, obj, THUMB_UP, 80, opts)
+    scored = [c for c in plan.candidates if c.holds and c.selection_probability is not None]
+    assert scored
+    for c in scored:
+        # the draws of one index i of the kept order: seed + i for the ranking, fresh_seed(seed + i) reported
+        matches = [i for i in range(4)
+                   if hold_probability(kin, obj, c, THUMB_UP, 10, seed=3 + i).probability == c.selection_probability
+                   and hold_probability(kin, obj, c, THUMB_UP, 12, seed=fresh_seed(3 + i)).probability == c.hold_probability]
+        assert matches, (c.selection_probability, c.hold_probability)
+        k = round(c.hold_probability * 12)
+        assert c.hold_probability_ci95 == pytest.approx(wilson_interval(k, 12))
+    # closed forms of the Wilson interval at the ends: n / (n + z^2) and z^2 / (n + z^2)
+    z2 = 1.959963984540054 ** 2
+    assert wilson_interval(25, 25)[0] == pytest.approx(25 / (25 + z2)) and wilson_interval(25, 25)[1] == pytest.approx(1.0)
+    assert wilson_interval(0, 25) == pytest.approx((0.0, z2 / (25 + z2)))
+    lo, hi = wilson_interval(18, 25)  # p = 0.72: textbook (0.524, 0.857)
+    assert (lo, hi) == pytest.approx((0.5242, 0.8572), abs=1e-3)
+
+
+def test_raw_samples_count_presentations_into_the_palm_as_not_holding(kin):
+    """push_out=False judges each perturbed presentation where it falls: a grasp against the palm
+    loses the samples that moved into it, which the push-out would have saved."""
+    obj = load_object(CUP)
+    plan = plan_grasps(kin, obj, THUMB_UP, 80, FAST)
+    pushed = hold_probability(kin, obj, plan.best, THUMB_UP, 20, seed=1)
+    raw = hold_probability(kin, obj, plan.best, THUMB_UP, 20, seed=1, push_out=False)
+    assert raw.probability < pushed.probability
 
 
 def _sphere(rot=None):
@@ -210,6 +268,8 @@ def test_hold_probability_one_when_robust_below_one_at_the_edge(kin):
     ({"budget": 0}, "budget"),
     ({"options": PlanOptions(sigma_mu=math.nan)}, "sigma_mu"),
     ({"options": PlanOptions(rank="best")}, "rank"),
+    ({"options": PlanOptions(probability_floor=1.5)}, "probability_floor"),
+    ({"options": PlanOptions(fresh_samples=0)}, "fresh_samples"),
     ({"options": PlanOptions(top=0)}, "top"),
 ])
 def test_bad_plan_input_is_refused(kin, kwargs, message):
@@ -232,14 +292,19 @@ def _cli(*args):
 
 def test_cli_json_plan_matches_the_core(kin):
     proc = _cli("box:size=0.05x0.09x0.05", "--gravity", "0", "-1", "0", "--budget", "60", "--top", "3",
-                "--robust-top", "1", "--robust-samples", "5", "--json")
+                "--robust-top", "1", "--robust-samples", "5", "--fresh-samples", "7", "--json")
     assert proc.returncode == 0, proc.stderr
     d = json.loads(proc.stdout)
-    assert d["holds"] and d["evaluations"] == 60 and d["robust_evaluations"] == 5 and len(d["candidates"]) == 3
+    # the ranking's 5 draws and the reported probability's 7 fresh ones
+    assert d["holds"] and d["evaluations"] == 60 and d["robust_evaluations"] == 5 + 7 and len(d["candidates"]) == 3
     best = d["candidates"][0]
     obj = load_object({**BOX, "position": best["position_m"], "orientation_rpy": best["rpy_rad"]})
     ev = evaluate_grasp(kin, obj, THUMB_UP)
     assert ev.result.tension.total_N == pytest.approx(best["cable_tension_N"], rel=1e-5)
+    # the forces behind the reported pull are the core's, contact by contact
+    assert [f["link"] for f in best["contact_forces"]] == [c.link for c in ev.result.contacts]
+    np.testing.assert_allclose([f["force_N"] for f in best["contact_forces"]], ev.result.contact_forces_N, atol=1e-6)
+    assert best["hold_probability_ci95"][0] <= best["hold_probability"] <= best["hold_probability_ci95"][1]
 
 
 def test_cli_table_says_why_nothing_holds():
@@ -253,6 +318,7 @@ def test_cli_table_says_why_nothing_holds():
     (("box:size=0.05x0.05x0.05", "--budget", "0"), "--budget"),
     (("box:size=0.05x0.05x0.05", "--sigma-mu", "nan"), "--sigma-mu"),
     (("box:size=0.05x0.05x0.05", "--top", "0"), "top"),
+    (("box:size=0.05x0.05x0.05", "--probability-floor", "1.5"), "probability_floor"),
 ])
 def test_cli_bad_input_is_one_line(args, message):
     proc = _cli(*args)

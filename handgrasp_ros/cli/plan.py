@@ -36,18 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="handgrasp plan", description="Plan how to present an object to the hand.")
     p.add_argument("object", help="cylinder:radius=R,length=L | box:size=XxYxZ | sphere:radius=R | capsule:... | "
                                   "polyhedron:seed=N[,n_points=K] | ycb:<Folder> | a mesh file (STL/OBJ/PLY)")
-    p.add_argument("--top", type=int, default=20, help="distinct candidates kept (default 20)")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET,
                    help=f"grasp evaluations of the search (default {DEFAULT_BUDGET})")
-    p.add_argument("--robust-samples", type=int, default=25,
-                   help="perturbed presentations per hold probability (default 25)")
-    p.add_argument("--robust-top", type=int, default=5, help="candidates given a hold probability (default 5)")
-    p.add_argument("--sigma-position", type=float, default=0.005, help="presentation noise, m (default 0.005)")
-    p.add_argument("--sigma-rotation", type=float, default=0.05, help="orientation noise, rad (default 0.05)")
-    p.add_argument("--sigma-mu", type=float, default=0.1, help="friction noise (default 0.1)")
-    p.add_argument("--rank", choices=("tension", "robust", "epsilon"), default="tension",
-                   help="tension: holds, in limit, least tension (default); robust: hold probability first; "
-                        "epsilon: epsilon before tension")
+    add_plan_options(p)
     p.add_argument("--strategy", choices=("ours", "random", "anneal"), default="ours",
                    help="search (default ours: geometric seeds + cross-entropy); random / anneal: the baselines")
     p.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
@@ -56,16 +47,57 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def add_plan_options(p: argparse.ArgumentParser, top: int = 20, robust_top: int = 8) -> None:
+    """The options of what a plan keeps, how it scores and ranks (``handgrasp plan`` and
+    ``handgrasp study``): :func:`plan_options` reads them."""
+    p.add_argument("--top", type=int, default=top, help=f"distinct candidates kept (default {top})")
+    p.add_argument("--robust-top", type=int, default=robust_top,
+                   help=f"candidates given a hold probability (default {robust_top})")
+    p.add_argument("--robust-samples", type=int, default=25,
+                   help="perturbed presentations per hold probability the ranking uses (default 25)")
+    p.add_argument("--fresh-samples", type=int, default=25,
+                   help="fresh perturbed presentations of each reported hold probability, independent of the "
+                        "ones that ranked it (default 25)")
+    p.add_argument("--probability-floor", type=float, default=0.9,
+                   help="with --rank wearer, the hold probability a grasp needs to rank as robust (default 0.9)")
+    p.add_argument("--raw-samples", action="store_true",
+                   help="judge each perturbed presentation where it falls (default: pushed out of the palm and thumb first)")
+    p.add_argument("--sigma-position", type=float, default=0.005, help="presentation noise, m (default 0.005)")
+    p.add_argument("--sigma-rotation", type=float, default=0.05, help="orientation noise, rad (default 0.05)")
+    p.add_argument("--sigma-mu", type=float, default=0.1, help="friction noise (default 0.1)")
+    p.add_argument("--rank", choices=("wearer", "tension", "robust", "epsilon"), default="wearer",
+                   help="wearer (default): holds in limit, hold probability >= the floor, the least pull safe "
+                        "under the perturbations, the least pull; tension: holds, in limit, least tension; "
+                        "robust: hold probability first; epsilon: epsilon before tension")
+
+
+def plan_options(args: argparse.Namespace, **more):
+    """The :class:`~handgrasp_ros.planning.PlanOptions` of :func:`add_plan_options`' options (and
+    ``more`` fields), checked: HandgraspError naming the first bad one."""
+    from handgrasp_ros.planning import PlanOptions
+
+    check_robustness_args(args)
+    options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
+                          fresh_samples=args.fresh_samples, sigma_position_m=args.sigma_position,
+                          sigma_rotation_rad=args.sigma_rotation, sigma_mu=args.sigma_mu, rank=args.rank,
+                          probability_floor=args.probability_floor, push_out=not args.raw_samples, **more)
+    options.check()
+    return options
+
+
 def format_plan(d: dict) -> str:
     """A readable table of a plan (the dict of GraspPlan.to_dict())."""
     lines = [f"object   {d['object']}: {d['evaluations']} poses tried + {d['robust_evaluations']} robustness samples "
              f"in {d['time_s']:.2f} s (first holding grasp after "
              + ("none" if d["first_hold_evaluation"] is None else str(d["first_hold_evaluation"])) + ")"]
     lines.append(f"{'#':>2} {'position m (palm frame)':<26} {'rpy rad':<22} {'holds':<5} {'tension N':>9} "
-                 f"{'% limit':>7} {'P(hold)':>7} {'epsilon':>8}  reason")
+                 f"{'% limit':>7} {'P(hold)':>7} {'95% CI':>9} {'epsilon':>8}  reason")
 
     def num(v, fmt):
         return "-" if v is None else format(v, fmt)
+
+    def ci(v):
+        return "-" if v is None else f"{v[0]:.2f}-{v[1]:.2f}"
 
     for i, c in enumerate(d["candidates"]):
         pos = " ".join(f"{v:+.4f}" for v in c["position_m"])
@@ -73,7 +105,8 @@ def format_plan(d: dict) -> str:
         ratio = None if c["cable_tension_ratio"] is None else 100 * c["cable_tension_ratio"]
         lines.append(f"{i + 1:>2} {pos:<26} {rpy:<22} {'yes' if c['holds'] else 'no':<5} "
                      f"{num(c['cable_tension_N'], '9.2f'):>9} {num(ratio, '7.0f'):>7} "
-                     f"{num(c['hold_probability'], '7.2f'):>7} {num(c['epsilon'], '8.4f'):>8}  {c['reason_code']}")
+                     f"{num(c['hold_probability'], '7.2f'):>7} {ci(c.get('hold_probability_ci95')):>9} "
+                     f"{num(c['epsilon'], '8.4f'):>8}  {c['reason_code']}")
     lines.append(f"plan     {'holds' if d['holds'] else 'NOTHING HOLDS'}: {d['reason']}")
     return "\n".join(lines)
 
@@ -129,13 +162,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         settings = from_args(args)
-        check_robustness_args(args)
         if args.budget < 1:
             raise HandgraspError(f"--budget must be >= 1 evaluation, got {args.budget}")
         from handgrasp_ros.hand.config import load_hand_config
         from handgrasp_ros.kinematics.model import HandKinematics
         from handgrasp_ros.objects.spec import load_object, parse_object_string
-        from handgrasp_ros.planning import PlanOptions, plan_grasps
+        from handgrasp_ros.planning import plan_grasps
 
         spec = parse_object_string(args.object, ycb_root=args.ycb_root)
         for key, value in (("mass", args.mass), ("density", args.density), ("mesh_scale", args.mesh_scale)):
@@ -143,9 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 spec[key] = value
         kin = HandKinematics(load_hand_config(args.hand_config))
         obj = load_object(spec, base_dir=Path.cwd())
-        options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top), robust_samples=args.robust_samples,
-                              sigma_position_m=args.sigma_position, sigma_rotation_rad=args.sigma_rotation,
-                              sigma_mu=args.sigma_mu, rank=args.rank, strategy=args.strategy, seed=args.seed)
+        options = plan_options(args, strategy=args.strategy, seed=args.seed)
         with Interrupt() as interrupt:
             plan = plan_grasps(kin, obj, settings, args.budget, options, progress=Progress(obj.name), stop=interrupt)
     except HandgraspError as e:

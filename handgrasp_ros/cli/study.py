@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from handgrasp_ros.cli.evaluate import add_grasp_options
-from handgrasp_ros.cli.plan import check_robustness_args
+from handgrasp_ros.cli.plan import add_plan_options, plan_options
 from handgrasp_ros.exceptions import HandgraspError, StudyError
 from handgrasp_ros.settings import from_args
 
@@ -50,14 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--address", help="address of an existing Ray cluster (with --engine ray)")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET,
                    help=f"grasp evaluations of each pair's search (default {DEFAULT_BUDGET})")
-    p.add_argument("--top", type=int, default=5, help="candidates kept per pair (default 5)")
-    p.add_argument("--robust-top", type=int, default=1, help="candidates per pair given a hold probability (default 1)")
-    p.add_argument("--robust-samples", type=int, default=25,
-                   help="perturbed presentations per hold probability (default 25)")
-    p.add_argument("--sigma-position", type=float, default=0.005, help="presentation noise, m (default 0.005)")
-    p.add_argument("--sigma-rotation", type=float, default=0.05, help="orientation noise, rad (default 0.05)")
-    p.add_argument("--sigma-mu", type=float, default=0.1, help="friction noise (default 0.1)")
-    p.add_argument("--rank", choices=("tension", "robust", "epsilon"), default="tension", help="ranking (as plan)")
+    add_plan_options(p, top=5, robust_top=1)
     p.add_argument("--seed", type=int, default=0, help="study seed; each pair's seed is derived from it (default 0)")
     add_grasp_options(p)
     bar = p.add_mutually_exclusive_group()
@@ -85,8 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         settings = from_args(args)
-        check_robustness_args(args)
-        for name, least in (("budget", 1), ("top", 1), ("robust_top", 0), ("robust_samples", 1)):
+        for name, least in (("budget", 1), ("top", 1), ("robust_top", 0), ("robust_samples", 1), ("fresh_samples", 1)):
             if getattr(args, name) < least:
                 raise StudyError(f"--{name.replace('_', '-')} must be >= {least}, got {getattr(args, name)}")
         if args.processes is not None and args.processes < 1:
@@ -94,7 +86,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.address and args.engine != "ray":
             raise StudyError("--address needs --engine ray")
         from handgrasp_ros.hand.variants import load_variants, make_variant
-        from handgrasp_ros.planning import PlanOptions
         from handgrasp_ros.study import make_tasks, run_study
         from handgrasp_ros.study.report import format_summary
 
@@ -117,9 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise StudyError(f"--variant {unknown[0]!r} is not in the variants file (known: {', '.join(known)})")
             variants = [v for v in variants if v.name in args.variant]
         objects = expand_objects(args.objects, args.ycb_root)
-        options = PlanOptions(top=args.top, robust_top=min(args.robust_top, args.top),
-                              robust_samples=args.robust_samples, sigma_position_m=args.sigma_position,
-                              sigma_rotation_rad=args.sigma_rotation, sigma_mu=args.sigma_mu, rank=args.rank)
+        options = plan_options(args)
         overrides = {k: v for k, v in (("mass", args.mass), ("density", args.density),
                                         ("mesh_scale", args.mesh_scale)) if v is not None}
         tasks = make_tasks(variants, objects, settings, args.budget, options, seed=args.seed,

@@ -24,9 +24,12 @@ Equilibrium of every free finger (``sum_{c on i} j_c . f_c = Q_i``) and of the o
 (:mod:`~handgrasp_ros.simulation.protocol`): the fingers squeeze the held object (``u = 0``) at the
 pull, then the holder lets go: its force is taken away in :data:`LOAD_STEPS` increments, each
 solved by Newton's method with the contacts' return mapping (the slip depends on the path). The
-grasp **holds at that pull** when every step balances and the object stays within
-:data:`MAX_DISPLACEMENT_M` and :data:`MAX_ROTATION_RAD` (the small-motion model ends there:
-beyond, it is reported as moving away). With a transmission's tensions ``T = sigma P`` (shares
+grasp **holds at that pull** when every step balances and the object settles within
+:data:`SETTLE_LIMIT_M` and :data:`SETTLE_LIMIT_RAD` of where it was held: the range over which
+the model's linearised contact geometry (fixed normals and points) still describes the grasp.
+A larger settle, onto links it was not touching, may well end in a hold, but the model cannot
+vouch for it (nor for one beyond the dynamic check's :data:`MAX_DISPLACEMENT_M` and
+:data:`MAX_ROTATION_RAD`, where the object is moving away). With a transmission's tensions ``T = sigma P`` (shares
 ``sigma`` of one wearer's pull ``P``) it holds on a range of pulls: :func:`pull_range`
 (squeezing harder can eject: the range may end below the wearer's maximum).
 """
@@ -63,6 +66,12 @@ MAX_DISPLACEMENT_M: float = 0.01
 MAX_ROTATION_RAD: float = 0.1
 #: Past this multiple of those thresholds the object is gone: the search along its path stops.
 _GONE: float = 1.5
+#: The settle (m, rad) within which the small-motion model vouches for a hold: ~10 % of a 3 cm
+#: object, where the contact normals and points it linearises about have visibly changed. On the
+#: agreement benchmark's tuning set (seeds 9000) every produced hold that settled less than this
+#: held in the dynamic check (28 of 28); 14 of the 36 that settled farther dropped.
+SETTLE_LIMIT_M: float = 0.003
+SETTLE_LIMIT_RAD: float = 0.05
 #: Finger that carries no cable (palm contacts).
 PALM = "palm"
 
@@ -236,9 +245,9 @@ class CompliantGrasp:
                 return z, new_slip, False
         return z, slip, False
 
-    def _moved(self, z: np.ndarray) -> bool:
-        return (float(np.linalg.norm(z[self.nf:self.nf + 3])) > MAX_DISPLACEMENT_M
-                or float(np.linalg.norm(z[self.nf + 3:])) > MAX_ROTATION_RAD)
+    def _moved(self, z: np.ndarray, limit_m: float, limit_rad: float) -> bool:
+        return (float(np.linalg.norm(z[self.nf:self.nf + 3])) > limit_m
+                or float(np.linalg.norm(z[self.nf + 3:])) > limit_rad)
 
     def forces_at(self, tensions_N: Mapping[str, float]) -> ProducedForces:
         """The forces the hand produces with cable tensions ``tensions_N`` (N per finger), after the
@@ -268,10 +277,14 @@ class CompliantGrasp:
         stops = tuple(f for f, l in zip(self.fingers, limit) if l != 0)
         if self.k == 0 or (state == 2).all():
             holds, reason = False, "no contact presses on the object"
-        elif not ok or self._moved(z):
+        elif not ok or self._moved(z, MAX_DISPLACEMENT_M, MAX_ROTATION_RAD):
             holds, reason = False, "the contact forces cannot balance the load: the object moves away"
             if sliding:
                 reason += f" ({len(sliding)} contact(s) sliding)"
+        elif self._moved(z, SETTLE_LIMIT_M, SETTLE_LIMIT_RAD):
+            holds = False
+            reason = (f"the object settles {1e3 * disp:.1f} mm and {rot:.3f} rad as it is let go: beyond the "
+                      f"{1e3 * SETTLE_LIMIT_M:g} mm / {SETTLE_LIMIT_RAD:g} rad the small-motion model vouches for")
         else:
             holds = True
             reason = (f"holds with {len(sliding)} contact(s) at their friction limit" if sliding

@@ -28,8 +28,10 @@ Parameters (declared through :mod:`handgrasp_ros.nodes.parameters`, code default
 ``wearer_max_cable_force_N``, ``fatigue_free_fraction`` (the grasp settings of
 :mod:`handgrasp_ros.settings`, the values contact_node and grasp_node use, so a planned grasp is
 judged as grasp_node will judge it), and its own ``budget`` (evaluations), ``top``,
-``robust_top``, ``robust_samples``, ``sigma_position_m``, ``sigma_rotation_rad``,
-``sigma_mu``, ``rank`` (tension/robust/epsilon), ``plan_seed`` (the search's random draws),
+``robust_top``, ``robust_samples`` (the draws the ranking uses), ``fresh_samples`` (the
+independent draws of each reported hold probability), ``probability_floor``, ``push_out``,
+``sigma_position_m``, ``sigma_rotation_rad``, ``sigma_mu``, ``rank``
+(wearer/tension/robust/epsilon: :func:`~handgrasp_ros.planning.planner.rerank`), ``plan_seed`` (the search's random draws),
 ``plan_timeout_s`` (s of wall time, 0: no limit), ``apply_best`` and ``plan_on_start`` (read-only). Every value is checked (range, choices,
 finite) at start-up (a bad one stops the node with one line, exit 2) and at run time (refused
 with the reason); an accepted change applies to the next plan (a plan reads them when it starts).
@@ -103,12 +105,17 @@ PARAMETERS = (
     TRANSMISSION,
     Param("budget", 250, "grasp evaluations of the search", low=1, high=100000),
     Param("top", 20, "distinct candidates kept", low=1, high=1000),
-    Param("robust_top", 5, "best candidates given a hold probability (at most top)", low=0, high=1000),
-    Param("robust_samples", 25, "perturbed presentations per hold probability", low=1, high=10000),
+    Param("robust_top", 8, "best candidates given a hold probability (at most top)", low=0, high=1000),
+    Param("robust_samples", 25, "perturbed presentations per hold probability the ranking uses", low=1, high=10000),
+    Param("fresh_samples", 25, "fresh perturbed presentations of each reported hold probability", low=1, high=10000),
+    Param("probability_floor", 0.9, "rank wearer: the hold probability a grasp needs to rank as robust",
+          low=0.0, high=1.0),
+    Param("push_out", True, "perturbed presentations are pushed out of the palm and thumb before they are judged"),
     Param("sigma_position_m", 0.005, "presentation noise of the hold probability, m per axis", low=0.0, high=0.1),
     Param("sigma_rotation_rad", 0.05, "orientation noise of the hold probability, rad", low=0.0, high=math.pi),
     Param("sigma_mu", 0.1, "friction noise of the hold probability (dimensionless)", low=0.0, high=10.0),
-    Param("rank", "tension", "ranking key: least tension, hold probability or epsilon", choices=RANKS),
+    Param("rank", "wearer", "ranking: for the wearer (robust, then the safe pull), least tension, hold "
+          "probability or epsilon", choices=RANKS),
     Param("plan_seed", 0, "seed of the search's random draws (plans are reproducible)", low=0, high=2**31 - 1),
     Param("plan_timeout_s", 0.0, "wall time after which a plan stops with the best so far, s (0: no limit)",
           low=0.0, high=86400.0),
@@ -130,7 +137,9 @@ def request_from_values(values) -> tuple[GraspSettings, int, PlanOptions]:
                           robust_samples=int(values["robust_samples"]),
                           sigma_position_m=float(values["sigma_position_m"]),
                           sigma_rotation_rad=float(values["sigma_rotation_rad"]), sigma_mu=float(values["sigma_mu"]),
-                          rank=str(values["rank"]), seed=int(values["plan_seed"]))
+                          rank=str(values["rank"]), seed=int(values["plan_seed"]),
+                          fresh_samples=int(values["fresh_samples"]),
+                          probability_floor=float(values["probability_floor"]), push_out=bool(values["push_out"]))
     options.check()
     return settings, int(values["budget"]), options
 

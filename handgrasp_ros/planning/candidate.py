@@ -135,10 +135,18 @@ class Candidate:
         evaluation: the hand closed on it (None when the evaluation raised on the geometry).
         index: which evaluation of the search it was (0-based).
         hold_probability: fraction of perturbed presentations that still hold within the
-            limit (None until computed).
-        worst_tension_N: the largest tension among the perturbed presentations that hold, N.
+            limit (None until computed), reported from fresh draws independent of those that
+            ranked it (:mod:`~handgrasp_ros.planning.robustness`).
+        hold_probability_ci95: its 95 % Wilson score interval.
+        worst_tension_N: the largest tension among those perturbed presentations that hold (the
+            pull a wearer needs to be safe), N.
+        selection_probability, selection_worst_tension_N: the same from the draws the plan
+            ranked it on (biased high for the winner: not reported as its probability).
         demoted: with stability produced, a weak hold that the forces the hand produces did not
             hold at the search's probe pull (ranked as no hold until judged in full).
+        probe_settle: how far the object settled at the probe pull, in units of the produced
+            verdict's settle limit (the larger of displacement and rotation over theirs); a
+            demoted candidate that settled less ranks higher.
     """
 
     position: np.ndarray
@@ -149,15 +157,20 @@ class Candidate:
     hold_probability: float | None = None
     worst_tension_N: float | None = None
     demoted: bool = False
+    probe_settle: float | None = None
+    hold_probability_ci95: tuple[float, float] | None = None
+    selection_probability: float | None = None
+    selection_worst_tension_N: float | None = None
 
     @property
     def key(self) -> tuple:
         """:func:`rank_key` of this candidate (larger is better); a ``demoted`` weak hold (the
         planner's produced-force probe did not hold it) ranks as no hold."""
         ev = self.evaluation
-        if self.demoted and ev is not None:
-            return (NO_HOLD, float(fingers_touching(ev)), float(ev.result.force_closure_margin), 0.0, 0.0)
-        return rank_key(ev, self.hold_probability)
+        if self.demoted and ev is not None:  # above every weak no-hold (at most 5 fingers touch), least settle first
+            settle = math.inf if self.probe_settle is None else self.probe_settle
+            return (NO_HOLD, 6.0, -min(settle, 9.9), float(ev.result.force_closure_margin), 0.0)
+        return rank_key(ev, self.selection_probability)
 
     @property
     def tier(self) -> int:
@@ -202,7 +215,10 @@ class Candidate:
     def to_dict(self) -> dict:
         """JSON-ready: the object pose (origin and rpy, as ``evaluate --position --rpy`` takes
         them), the centre of mass, the verdict fields
-        (:func:`~handgrasp_ros.grasp.result_row.result_fields`; NaN as null) and the robustness.
+        (:func:`~handgrasp_ros.grasp.result_row.result_fields`; NaN as null), the robustness,
+        and when it holds the force each contact applies to the object behind the reported
+        pull (``contact_forces``: link, point m and force N, palm frame; with stability produced
+        the forces the hand produces at the wearer's pull).
         ``cable_tension_N`` is the tension the pose needs, also over the limit
         (``required_cable_tension_N``: the plan ranks poses over the limit too)."""
         ev = self.evaluation
@@ -228,7 +244,12 @@ class Candidate:
             "force_closure": fields["force_closure"],
             "num_contacts": fields["contacts"],
             "hold_probability": self.hold_probability,
+            "hold_probability_ci95": None if self.hold_probability_ci95 is None else list(self.hold_probability_ci95),
             "worst_tension_N": finite_or_none(self.worst_tension_N),
+            "selection_probability": self.selection_probability,
+            "contact_forces": None if r is None or not self.holds else [
+                {"link": c.link, "point_m": [float(v) for v in c.point], "force_N": [float(v) for v in f]}
+                for c, f in zip(r.contacts, r.contact_forces_N)],
             "evaluation_index": self.index,
         }
 

@@ -4,13 +4,24 @@
 centre-of-mass position and orientation); for each pose tried the hand closes fully (each finger
 stops at its first contact) and :func:`~handgrasp_ros.evaluation.evaluate_grasp` judges the
 grasp under ``settings`` (gravity direction, friction, the wearer's cable limit). The object's
-own pose is ignored. Candidates are ranked by :func:`~handgrasp_ros.planning.candidate.rank_key`:
+own pose is ignored. The search ranks by :func:`~handgrasp_ros.planning.candidate.rank_key`:
 admissible (no overlap with the open hand) first, then holds (equilibrium with every cable
 tension ``T_i >= 0``), then within the wearer's fatigue-free cable limit, then the least total
-cable tension, then hold probability and epsilon. The best ``top`` distinct candidates (at least
-``min_distance_m`` apart in :func:`pose_distance`, as GraspIt! keeps its best 20 apart) are
-returned; the first ``robust_top`` of them get a hold probability
-(:mod:`~handgrasp_ros.planning.robustness`).
+cable tension. The best ``top`` distinct candidates (at least ``min_distance_m`` apart in
+:func:`pose_distance`, as GraspIt! keeps its best 20 apart) are kept; the first ``robust_top``
+of them get a hold probability (:mod:`~handgrasp_ros.planning.robustness`) and are ranked for the
+wearer (``rank="wearer"``, the default: :func:`rerank`):
+
+1. admissible, and holds within the fatigue-free limit;
+2. robust: hold probability at least ``probability_floor`` (0.9), the more probable first below it;
+3. the pull a wearer needs to be safe: the worst pull among the perturbed presentations that
+   hold within the limit (unbinned: no tension bin edge decides);
+4. the nominal pull.
+
+``rank="tension"`` keeps the search's order (least tension first, in bins of 1 % of the limit).
+The hold probability reported for a kept candidate comes from fresh draws, independent of the
+draws it was ranked on (:func:`~handgrasp_ros.planning.robustness.fresh_seed`), with its 95 %
+interval: the ranking's own estimate picks the lucky winner and would be biased high.
 
 Search (``strategy="ours"``), on ``budget`` evaluations:
 
@@ -33,8 +44,9 @@ When nothing holds, :func:`explain` says why from the verdicts over the whole se
 With ``settings.stability == "produced"`` the search ranks on the weak verdict (a necessary
 condition of the produced one with the same contacts, ~50x cheaper), and each weak hold is checked
 by one solve of the forces the hand produces at :data:`PRODUCED_PROBE_FRACTION` of the wearer's
-limit: one they do not hold there ranks as no hold (``Candidate.demoted``), so the search moves
-toward what the mechanism holds. The ``top`` kept candidates are then judged by the produced
+limit: one they do not hold there ranks as no hold (``Candidate.demoted``), above every weak
+no-hold and ordered by how far the object settled there (``Candidate.probe_settle``), so the
+search moves toward what the mechanism holds. The ``top`` kept candidates are then judged by the produced
 verdict in full (:mod:`handgrasp_ros.holding`: the pull scan) and ranked again on it, its pull in
 place of the least tension.
 
@@ -64,13 +76,14 @@ from scipy.spatial.transform import Rotation
 
 from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import PlanningError
+from handgrasp_ros.grasp.produced import SETTLE_LIMIT_M, SETTLE_LIMIT_RAD
 from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.holding import forces_at_pull
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.objects.proxy import collision_proxy
 from handgrasp_ros.planning.candidate import HOLDS, INADMISSIBLE, OVER_LIMIT, Candidate, energy, evaluate_presentation
 from handgrasp_ros.planning.geometry import GraspRegion, ObjectShape, grasp_region, object_shape, repair
-from handgrasp_ros.planning.robustness import hold_probability
+from handgrasp_ros.planning.robustness import fresh_seed, hold_probability
 from handgrasp_ros.settings import DEFAULTS, GraspSettings
 
 #: Called before every evaluation of a plan: None (or "") to go on, else why the plan stops.
@@ -81,7 +94,7 @@ StopCheck = Callable[[], "str | None"]
 PRODUCED_PROBE_FRACTION: float = 0.25
 
 STRATEGIES = ("ours", "random", "anneal")
-RANKS = ("tension", "robust", "epsilon")
+RANKS = ("wearer", "tension", "robust", "epsilon")
 
 
 @dataclass(frozen=True)
@@ -95,8 +108,15 @@ class PlanOptions:
         robust_samples: perturbed presentations per hold probability (N).
         sigma_position_m, sigma_rotation_rad, sigma_mu: the perturbations' standard deviations
             (position per axis, m; orientation, rad, about a random axis per component; friction).
-        rank: ``tension`` (the module ranking), ``robust`` (hold probability first among the
-            candidates that have one) or ``epsilon`` (epsilon before tension among holding ones).
+        rank: ``wearer`` (the module ranking, default), ``tension`` (the search's order: least
+            tension first), ``robust`` (hold probability first among the candidates that have
+            one) or ``epsilon`` (epsilon before tension among holding ones).
+        probability_floor: with ``wearer``, the hold probability a candidate needs to rank as
+            robust, in [0, 1].
+        push_out: perturbed presentations are pushed out of the palm and thumb before they are
+            judged (False: the raw mode, judged where they fall).
+        fresh_samples: perturbed presentations of the reported hold probability, drawn
+            independently of the ``robust_samples`` that ranked the candidate.
         strategy: ``ours``, ``random`` or ``anneal``.
         seed: seed of every random draw (plans are reproducible).
         stop_after_hold: stop the search at the first holding, in-limit grasp (for benchmarks
@@ -105,12 +125,15 @@ class PlanOptions:
 
     top: int = 20
     min_distance_m: float = 0.005
-    robust_top: int = 5
+    robust_top: int = 8
     robust_samples: int = 25
     sigma_position_m: float = 0.005
     sigma_rotation_rad: float = 0.05
     sigma_mu: float = 0.1
-    rank: str = "tension"
+    rank: str = "wearer"
+    probability_floor: float = 0.9
+    push_out: bool = True
+    fresh_samples: int = 25
     strategy: str = "ours"
     seed: int = 0
     stop_after_hold: bool = False
@@ -121,8 +144,13 @@ class PlanOptions:
             raise PlanningError(f"top must be an integer >= 1, got {self.top!r}")
         if not (isinstance(self.robust_top, int) and self.robust_top >= 0):
             raise PlanningError(f"robust_top must be an integer >= 0, got {self.robust_top!r}")
-        if not (isinstance(self.robust_samples, int) and self.robust_samples >= 1):
-            raise PlanningError(f"robust_samples must be an integer >= 1, got {self.robust_samples!r}")
+        for name in ("robust_samples", "fresh_samples"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise PlanningError(f"{name} must be an integer >= 1, got {v!r}")
+        f = self.probability_floor
+        if isinstance(f, bool) or not (isinstance(f, (int, float)) and 0.0 <= f <= 1.0):
+            raise PlanningError(f"probability_floor must be a number in [0, 1], got {f!r}")
         for name in ("min_distance_m", "sigma_position_m", "sigma_rotation_rad", "sigma_mu"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -286,7 +314,9 @@ class _Search:
         if self.probe is not None and ev is not None and cand.tier >= OVER_LIMIT:
             # a weak hold the forces the hand produces do not hold at the probe pull ranks as no hold
             settings, pull = self.probe
-            cand.demoted = not forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull).holds
+            f = forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull)
+            cand.demoted = not f.holds
+            cand.probe_settle = max(f.displacement_m / SETTLE_LIMIT_M, f.rotation_rad / SETTLE_LIMIT_RAD)
         cand.index = len(self.tried)
         self.tried.append(cand)
         if self.first_hold is None and cand.tier == HOLDS:
@@ -401,6 +431,9 @@ def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: flo
     best = plan_cands[0] if plan_cands else None
     if best is not None and best.holds:
         hp = "" if best.hold_probability is None else f", hold probability {best.hold_probability:.2f}"
+        if best.hold_probability_ci95 is not None:
+            lo, hi = best.hold_probability_ci95
+            hp += f" (95 % interval {lo:.2f}-{hi:.2f})"
         return (True, ReasonCode.OK.value, f"holds with {best.tension_N:.2f} N of cable tension "
                 f"({100 * best.tension_ratio:.0f}% of the fatigue-free limit {limit_N:.1f} N){hp}", None)
     n = len(tried)
@@ -484,21 +517,38 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     if produced:  # ranked again on the verdict of the forces the hand produces
         cands = sorted(cands, key=lambda c: c.key, reverse=True)
     robust_evals = 0
-    total = len(search.tried) + options.robust_top * options.robust_samples
-    for i, cand in enumerate(cands[: options.robust_top]):
+    total = len(search.tried) + options.robust_top * (options.robust_samples + options.fresh_samples)
+
+    def probability(cand: Candidate, samples: int, seed: int):
+        return hold_probability(kin, obj, cand, settings, samples, options.sigma_position_m, options.sigma_rotation_rad,
+                                options.sigma_mu, seed=seed, shape=search.shape, region=search.region,
+                                push_out=options.push_out)
+
+    scored = cands[: options.robust_top]
+    for i, cand in enumerate(scored):  # the draws the ranking uses
         if search.should_stop():
             break
         if cand.holds:
-            r = hold_probability(kin, obj, cand, settings, options.robust_samples, options.sigma_position_m,
-                                 options.sigma_rotation_rad, options.sigma_mu, seed=options.seed + i,
-                                 shape=search.shape, region=search.region)
-            cand.hold_probability, cand.worst_tension_N = r.probability, r.worst_tension_N
+            r = probability(cand, options.robust_samples, options.seed + i)
+            cand.selection_probability, cand.selection_worst_tension_N = r.probability, r.worst_tension_N
             robust_evals += options.robust_samples
         else:
-            cand.hold_probability = 0.0
+            cand.selection_probability = 0.0
         if progress is not None:
             progress(len(search.tried) + robust_evals, total)
-    cands = rerank(cands, options.rank)
+    cands = rerank(cands, options.rank, options.probability_floor)
+    for i, cand in enumerate(scored):  # the reported ones: fresh draws, independent of the ranking's
+        if search.should_stop() or cand.selection_probability is None:
+            continue
+        if cand.holds:
+            r = probability(cand, options.fresh_samples, fresh_seed(options.seed + i))
+            cand.hold_probability, cand.worst_tension_N = r.probability, r.worst_tension_N
+            cand.hold_probability_ci95 = r.interval_95
+            robust_evals += options.fresh_samples
+        else:
+            cand.hold_probability, cand.hold_probability_ci95 = 0.0, None
+        if progress is not None:
+            progress(len(search.tried) + robust_evals, total)
     limit = settings.fatigue_free_fraction * settings.wearer_max_cable_force_N
     holds, code, reason, over = explain(cands, search.tried, search.region.aperture_m, search.shape.min_width, limit)
     if search.stopped is not None:
@@ -517,17 +567,31 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     )
 
 
-def rerank(cands: list[Candidate], rank: str) -> list[Candidate]:
-    """Order kept candidates by ``rank``: ``tension`` (:attr:`Candidate.key`), ``robust`` (those
+def wearer_key(c: Candidate, floor: float) -> tuple:
+    """The ``wearer`` rank of a candidate (module doc; larger is better): holds within the limit,
+    hold probability at least ``floor`` (below it: the more probable first), the least pull a
+    wearer needs to be safe, the least nominal pull, then the search's key."""
+    p = -1.0 if c.selection_probability is None else c.selection_probability
+    safe = c.selection_worst_tension_N if c.selection_worst_tension_N is not None else c.tension_N
+    holds = c.holds
+    return (holds, holds and p >= floor, p if holds and p < floor else 0.0,
+            -safe if holds and math.isfinite(safe) else -math.inf, -c.tension_N if holds else 0.0, c.key)
+
+
+def rerank(cands: list[Candidate], rank: str, floor: float = 0.9) -> list[Candidate]:
+    """Order kept candidates by ``rank``: ``wearer`` (:func:`wearer_key`, with probability floor
+    ``floor``), ``tension`` (:attr:`Candidate.key`), ``robust`` (those
     with a hold probability first, by it, then the key) or ``epsilon`` (holding ones by epsilon,
     then tension)."""
+    if rank == "wearer":
+        return sorted(cands, key=lambda c: wearer_key(c, floor), reverse=True)
     if rank == "robust":
-        return sorted(cands, key=lambda c: (c.tier >= HOLDS, -1.0 if c.hold_probability is None
-                                            else c.hold_probability, c.key), reverse=True)
+        return sorted(cands, key=lambda c: (c.tier >= HOLDS, -1.0 if c.selection_probability is None
+                                            else c.selection_probability, c.key), reverse=True)
     if rank == "epsilon":
         return sorted(cands, key=lambda c: (c.tier, c.key[3] if c.tier >= OVER_LIMIT else 0.0, c.key), reverse=True)
     return sorted(cands, key=lambda c: c.key, reverse=True)
 
 
 __all__ = ["GraspPlan", "PlanOptions", "StopCheck", "plan_grasps", "pose_distance", "seed_presentations", "distinct_best",
-           "explain", "rerank", "STRATEGIES", "RANKS"]
+           "explain", "rerank", "wearer_key", "STRATEGIES", "RANKS"]

@@ -10,11 +10,22 @@ quality = probability of success under pose and friction noise):
 * ``mu' = mu + dmu`` clipped to mu's range [0, 10] (:mod:`handgrasp_ros.settings`),
   ``dmu ~ N(0, sigma_mu^2)``.
 
-A perturbed presentation that would overlap the palm or the thumb is first pushed out of them
-(:func:`~handgrasp_ros.planning.geometry.repair`: a palm pushes an object back), then judged;
-one still overlapping the open hand counts as not holding. Draws are seeded: the same
-arguments give the same probability. Also reported: the worst (largest) tension among the
-perturbed presentations that hold, N.
+**Push-out.** A perturbed presentation that would overlap the palm or the thumb is first pushed
+out of them (:func:`~handgrasp_ros.planning.geometry.repair`, as a palm pushes an object back:
+the centre of mass moves along -z until the object's hull is below the palm's surface, then,
+where the hull reaches the thumb's y and z span, along +x until it is in front of the thumb; 0.3 mm
+clearance, the rotation kept), then
+judged; one still overlapping the open hand counts as not holding. With ``push_out=False``
+(the raw mode) every sample is judged where it falls, so one that overlaps the hand counts as
+not holding. Draws are seeded: the same arguments give the same probability. Also reported:
+the worst (largest) tension among the perturbed presentations that hold, N (the pull a wearer
+needs to be safe), and the 95 % Wilson score interval of the probability.
+
+**An honest number.** A probability estimated from the samples that *chose* a candidate is
+biased high (the winner is the one whose draws were lucky). The planner ranks on one set of
+draws and reports, for the candidates it keeps, a second, independent set
+(:func:`fresh_seed`): the reported value is then an unbiased estimate of the candidate's hold
+probability.
 
 With ``stability: produced`` a perturbed presentation holds when the forces the hand produces
 hold it at the pull the presentation's own verdict tells the wearer (the wearer pulls what they
@@ -54,6 +65,7 @@ class HoldProbability:
         worst_tension_N: largest tension among those that held, N (None: none held).
         tensions_N: the tension of every sample (NaN where it did not hold physically:
             :data:`~handgrasp_ros.grasp.verdict.CANNOT_HOLD_N`).
+        interval_95: the 95 % Wilson score interval of ``probability``.
     """
 
     probability: float
@@ -61,6 +73,32 @@ class HoldProbability:
     holding: int
     worst_tension_N: float | None
     tensions_N: tuple[float, ...]
+    interval_95: tuple[float, float] = (0.0, 1.0)
+
+
+#: Seed offset of the fresh draws a reported probability is estimated from (far from the
+#: selection draws ``seed + i`` of a plan's candidates).
+FRESH_SEED_OFFSET: int = 1_000_003
+
+
+def fresh_seed(seed: int) -> int:
+    """The seed of the draws that report a probability whose candidate was chosen on ``seed``'s
+    draws: independent of them (module doc)."""
+    return int(seed) + FRESH_SEED_OFFSET
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion ``k / n`` (95 % for the default ``z``):
+    ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)``; it stays inside [0, 1] and is
+    not empty at ``k = 0`` or ``k = n`` (Wilson 1927)."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = k / n
+    zz = z * z
+    centre = p + zz / (2 * n)
+    half = z * math.sqrt(p * (1.0 - p) / n + zz / (4 * n * n))
+    d = 1.0 + zz / n
+    return (max(0.0, (centre - half) / d), min(1.0, (centre + half) / d))
 
 
 def _check_sigma(name: str, v: float) -> float:
@@ -72,7 +110,7 @@ def _check_sigma(name: str, v: float) -> float:
 def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: GraspSettings = DEFAULTS,
                      samples: int = 25, sigma_position_m: float = 0.005, sigma_rotation_rad: float = 0.05,
                      sigma_mu: float = 0.1, seed: int = 0, shape: ObjectShape | None = None,
-                     region: GraspRegion | None = None) -> HoldProbability:
+                     region: GraspRegion | None = None, push_out: bool = True) -> HoldProbability:
     """Hold probability of ``presentation`` (its ``position`` and ``rotation``), see the module docstring.
 
     ``shape`` / ``region``: ``object_shape(obj)`` and ``grasp_region(kin)`` when the caller has
@@ -99,7 +137,9 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
         w = rng.normal(0.0, sr, 3)
         dmu = rng.normal(0.0, sm)
         R = Rotation.from_rotvec(w).as_matrix() @ presentation.rotation
-        c = repair(presentation.position + dp, R, shape, region)
+        c = presentation.position + dp
+        if push_out:
+            c = repair(c, R, shape, region)
         s = settings.with_(mu=min(MU_HIGH, max(0.0, settings.mu + dmu)))
         if produced:  # judged at the nominal's pull: one solve of the produced forces, not a pull scan
             cand = evaluate_presentation(kin, obj, c, R, s.with_(stability="weak"))
@@ -114,4 +154,4 @@ def hold_probability(kin, obj: GraspObject, presentation: Candidate, settings: G
         if ok:
             held += 1
             worst = t if worst is None else max(worst, t)
-    return HoldProbability(held / samples, int(samples), held, worst, tuple(tensions))
+    return HoldProbability(held / samples, int(samples), held, worst, tuple(tensions), wilson_interval(held, int(samples)))

@@ -5,7 +5,10 @@
   (named in the layout's second dimension label, comma-separated); NaN where not computed;
 * verdicts: ``diagnostic_msgs/DiagnosticArray``, one status per candidate (name ``plan/<rank>``,
   level :func:`~handgrasp_ros.grasp.verdict.plan_level`: OK when it holds in limit, else ERROR;
-  message = its verdict reason) with key-values;
+  message = its verdict reason) with key-values, among them ``hold_probability`` (from fresh
+  draws) and ``hold_probability_ci95`` (its 95 % interval, ``lo hi``), ``worst_tension_N`` (the
+  pull a wearer needs to be safe) and ``contact_forces_N`` (the forces behind the reported pull,
+  ``link fx fy fz`` per contact, ``; ``-separated, palm frame; empty when it does not hold);
 * the best candidate's stopped hand: ``sensor_msgs/JointState``.
 """
 
@@ -60,7 +63,12 @@ def verdicts_msg(plan: GraspPlan, header: Header, object_keys=()) -> DiagnosticA
                               hardware_id=plan.object_name)
         values = {"rank": i + 1, "holds": c.holds, "admissible": c.admissible, "reason_code": d["reason_code"],
                   "cable_tension_N": _nan(d["cable_tension_N"]), "cable_tension_ratio": _nan(d["cable_tension_ratio"]),
-                  "hold_probability": _nan(d["hold_probability"]), "worst_tension_N": _nan(d["worst_tension_N"]),
+                  "hold_probability": _nan(d["hold_probability"]),
+                  "hold_probability_ci95": "nan nan" if d["hold_probability_ci95"] is None
+                  else " ".join(f"{v:.6f}" for v in d["hold_probability_ci95"]),
+                  "worst_tension_N": _nan(d["worst_tension_N"]),
+                  "contact_forces_N": "" if d["contact_forces"] is None else "; ".join(
+                      f"{f['link']} " + " ".join(f"{v:.6g}" for v in f["force_N"]) for f in d["contact_forces"]),
                   "epsilon": _nan(d["epsilon"]), "force_closure": d["force_closure"], "contacts": d["num_contacts"],
                   "position_m": " ".join(f"{v:.6f}" for v in d["position_m"]),
                   "orientation_rpy_rad": " ".join(f"{v:.6f}" for v in d["rpy_rad"]),
