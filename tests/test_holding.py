@@ -37,6 +37,11 @@ NARROW = ("polyhedron:seed=9014,scale=0.0421x0.0336x0.0419", (0.0457215998086963
           (1.3566252294795251, 0.23404058657769247, -1.1275041490511706))
 
 
+@pytest.fixture(scope="module")
+def kin():
+    return HandKinematics()
+
+
 def _evaluate(kin, text, position, rpy, settings=PRODUCED):
     obj = load_object(parse_object_string(text)).with_pose(pose_from_position_rpy(position, rpy))
     return evaluate_grasp(kin, obj, settings)
