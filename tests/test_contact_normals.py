@@ -92,7 +92,7 @@ def test_seed_21_grasp_holds(capsys):
     """The grasp of issue 13: with the capsule normals as cone axes it holds (the pinky's
     normal now gives j_s . n > 0 as its link moves into the object)."""
     rc = cli_main(["evaluate", "polyhedron:seed=21,scale=0.03x0.045x0.03", "--position", "0.05", "0", "-0.05",
-                   "--gravity", "0", "-1", "0", "--json"])
+                   "--gravity", "0", "-1", "0", "--stability", "weak", "--json"])
     d = json.loads(capsys.readouterr().out)
     assert d["holds"] is True and d["reason_code"] == "ok", d["reason"]
     assert rc == 0

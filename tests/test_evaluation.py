@@ -19,7 +19,7 @@ CUP = {"shape": "cylinder", "radius": 0.035, "length": 0.10, "position": [0.065,
 
 @pytest.fixture(scope="module")
 def cup_eval(kin):
-    return evaluate_grasp(kin, load_object(CUP), GraspSettings(gravity_direction=(0.0, -1.0, 0.0)))
+    return evaluate_grasp(kin, load_object(CUP), GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak"))
 
 
 def test_every_finger_stops_at_its_first_contact(cup_eval, kin):
@@ -63,8 +63,8 @@ def test_tensions_are_virtual_work_of_the_forces(cup_eval, kin):
 
 def test_lower_wearer_limit_flips_the_verdict(kin):
     obj = load_object(dict(CUP, mass=0.05))
-    strong = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=(0.0, -1.0, 0.0), wearer_max_cable_force_N=5000.0))
-    weak = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=(0.0, -1.0, 0.0), wearer_max_cable_force_N=1.0))
+    strong = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak", wearer_max_cable_force_N=5000.0))
+    weak = evaluate_grasp(kin, obj, GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak", wearer_max_cable_force_N=1.0))
     assert strong.result.holds
     assert not weak.result.holds and "fatigue-free limit" in weak.result.reason
 

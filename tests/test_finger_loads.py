@@ -54,7 +54,7 @@ def test_normal_force_closed_form():
 
 @pytest.fixture(scope="module")
 def two_link(kin):
-    settings = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+    settings = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak")
     ev = evaluate_grasp(kin, load_object(TWO_LINK_BOX), settings)
     r = ev.result
     ring = [(c, cf) for c, cf in zip(r.contacts, r.forces) if c.finger == "ring"]

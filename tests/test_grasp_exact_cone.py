@@ -125,7 +125,7 @@ def _evaluate(shape: str, mu: float, facets: int, gravity, cone: str, **kw):
     spec["position"] = [0.065, 0.0, -0.055]
     kin = HandKinematics(load_hand_config(None))
     return evaluate_grasp(kin, load_object(spec),
-                          GraspSettings(mu=mu, cone_facets=facets, gravity_direction=gravity, cone=cone, **kw)).result
+                          GraspSettings(mu=mu, cone_facets=facets, gravity_direction=gravity, cone=cone, stability="weak", **kw)).result
 
 
 def test_issue_sphere_least_tension_pyramid_over_limit_exact_holds():

@@ -81,7 +81,7 @@ def test_round_off_past_an_inactive_cone_row_is_polished_away(kin, repo):
     from handgrasp_ros.settings import GraspSettings
 
     demo = yaml.safe_load((Path(repo) / "config" / "demo.yaml").read_text())
-    settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"])
+    settings = GraspSettings(gravity_direction=tuple(demo["gravity_direction"]), mu=demo["mu"], stability="weak")
     box = load_object(dict(next(s for s in demo["objects"] if s["name"] == "box")))
     ev = evaluate_grasp(kin, box, settings)
     from handgrasp_ros.contacts.surface import nearest_surface_point

@@ -26,7 +26,7 @@ from handgrasp_ros.planning import PlanOptions, plan_grasps
 from handgrasp_ros.planning import geometry as plan_geometry
 from tests.conftest import REPO
 
-THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak")  # the search's own verdict
 BOX = {"shape": "box", "size": [0.05, 0.09, 0.05], "density": 1000.0}
 
 

@@ -21,8 +21,10 @@ from handgrasp_ros.planning import PlanOptions, hold_probability, plan_grasps, p
 from handgrasp_ros.settings import GraspSettings
 from tests.conftest import REPO
 
-THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))  # the demo's hand orientation
-PALM_DOWN = GraspSettings(gravity_direction=(0.0, 0.0, -1.0))
+# the planner's mechanics on the weak verdict (~5x faster to plan); the planner on the produced
+# verdict: test_holding
+THUMB_UP = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak")  # the demo's hand orientation
+PALM_DOWN = GraspSettings(gravity_direction=(0.0, 0.0, -1.0), stability="weak")
 FAST = PlanOptions(robust_top=0)
 
 CUP = {"shape": "cylinder", "radius": 0.035, "length": 0.10, "mass": 0.2, "name": "cup"}
@@ -292,7 +294,7 @@ def _cli(*args):
 
 def test_cli_json_plan_matches_the_core(kin):
     proc = _cli("box:size=0.05x0.09x0.05", "--gravity", "0", "-1", "0", "--budget", "60", "--top", "3",
-                "--robust-top", "1", "--robust-samples", "5", "--fresh-samples", "7", "--json")
+                "--robust-top", "1", "--robust-samples", "5", "--fresh-samples", "7", "--stability", "weak", "--json")
     assert proc.returncode == 0, proc.stderr
     d = json.loads(proc.stdout)
     # the ranking's 5 draws and the reported probability's 7 fresh ones

@@ -23,7 +23,8 @@ from handgrasp_ros import batch
 from handgrasp_ros.batch import TIMING_COLUMNS, evaluate_jobs, random_polyhedron_jobs
 from handgrasp_ros.settings import GraspSettings
 
-SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+#: The weak verdict: the solver path of issue 19 (its fallbacks, the exact-cone confirmation).
+SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="weak")
 #: The issue's job (seed 522 in a random presentation): solver_failure, then gravity_not_resistible.
 REPRO = {"shape": "polyhedron", "seed": 522, "n_points": 12, "scale": [0.03, 0.045, 0.03], "density": 1000.0,
          "position": [0.0685768788519401, 0.004499650669431601, -0.06163666132400876],
@@ -87,7 +88,7 @@ def test_reproducer_same_verdict_in_batch_twice_and_in_the_cli():
     assert rows[0]["reason_code"] != "solver_failure"
     cmd = [sys.executable, "-m", "handgrasp_ros.cli.evaluate", "polyhedron:seed=522,n_points=12,scale=0.03x0.045x0.03",
            "--position", *map(str, REPRO["position"]), "--rpy", *map(str, REPRO["orientation_rpy"]),
-           "--gravity", "0", "-1", "0", "--json"]
+           "--gravity", "0", "-1", "0", "--stability", "weak", "--json"]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=120)
     d = json.loads(out.stdout)
     assert (d["reason_code"], d["cone_decided"], d["solver"]) == (rows[0]["reason_code"], rows[0]["cone_decided"],

@@ -65,7 +65,7 @@ def test_the_simulated_hand_is_the_suites_hand(kin):
 
 
 def test_the_readme_cup_holds_at_its_reported_pull_and_drops_unpulled(kin):
-    ev = evaluate_grasp(kin, _cup(), GraspSettings(gravity_direction=THUMB_UP))
+    ev = evaluate_grasp(kin, _cup(), GraspSettings(gravity_direction=THUMB_UP, stability="weak"))
     assert ev.result.holds
     pull, held = simulate_evaluation(kin, ev)  # the weak verdict's own tensions, whatever the transmission
     assert pull == pytest.approx(ev.result.tension.total_N)
@@ -97,7 +97,7 @@ def test_the_cli_simulates_records_and_rejects_bad_input(tmp_path, repo):
     rrd = tmp_path / "cup.rrd"
     cmd = [sys.executable, "-m", "handgrasp_ros.cli.main", "simulate", "cylinder:radius=0.035,length=0.1",
            "--mass", "0.2", "--position", "0.045", "0", "-0.06", "--rpy", "1.5708", "0", "0",
-           "--gravity", "0", "-1", "0", "--transmission", "independent", "--json", "--record", str(rrd)]
+           "--gravity", "0", "-1", "0", "--stability", "weak", "--transmission", "independent", "--json", "--record", str(rrd)]
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=repo, timeout=120)
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)

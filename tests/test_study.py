@@ -36,6 +36,7 @@ OBJECTS = ["polyhedron:seed=3", "cylinder:radius=0.02,length=0.08", "box:size=0.
 VARIANTS = {"base": {"mu": 0.3}, "big_rubber": {"scale": 1.2, "mu": 0.8}}
 # the CLI's defaults with --top 3 --robust-top 1 --robust-samples 5 --budget 30
 SETTINGS = GraspSettings(gravity_direction=(0.0, -1.0, 0.0))
+WEAK = SETTINGS.with_(stability="weak")  # the closed form of T_i = tau_s / (dx/ds) is the weak verdict's least tension
 OPTIONS = PlanOptions(top=3, robust_top=1, robust_samples=5)
 BUDGET = 30
 CLI_ARGS = ["--budget", str(BUDGET), "--top", "3", "--robust-top", "1", "--robust-samples", "5", "--no-figure",
@@ -101,7 +102,7 @@ def test_full_fold_excursion_trades_wrist_range_for_pull(tmp_path):
     obj = load_object({"shape": "cylinder", "radius": 0.035, "length": 0.1, "mass": 0.2,
                        "position": [0.045, 0.0, -0.06], "orientation_rpy": [1.5708, 0.0, 0.0]})
     kb, kl = HandKinematics(base_v.config), HandKinematics(long_v.config)
-    eb, el = evaluate_grasp(kb, obj, SETTINGS), evaluate_grasp(kl, obj, SETTINGS)
+    eb, el = evaluate_grasp(kb, obj, WEAK), evaluate_grasp(kl, obj, WEAK)
     assert eb.result.holds and el.result.holds
     tb, tl = eb.result.tension, el.result.tension
     assert tl.total_N == pytest.approx(tb.total_N * 0.020 / 0.026, rel=2e-3)
