@@ -78,6 +78,18 @@ def test_plan_service_and_latched_results(start_node, listener, kin):
     assert ev.result.holds
     assert ev.result.tension.total_N == pytest.approx(rows[0, 0], rel=1e-5, abs=1e-7)
     assert np.allclose(np.array(joints.position), ev.angles, atol=1e-9)
+    # the forces behind the reported pull, contact by contact, are the core's; the reported hold
+    # probability lies in its 95 % interval
+    kv = {v.key: v.value for v in verdicts.status[0].values}
+    links, forces = [], []
+    for part in kv["contact_forces_N"].split("; "):
+        name, *f = part.split()
+        links.append(name)
+        forces.append([float(x) for x in f])
+    assert links == [c.link for c in ev.result.contacts]
+    np.testing.assert_allclose(forces, ev.result.contact_forces_N, atol=1e-5)
+    lo, hi = (float(x) for x in kv["hold_probability_ci95"].split())
+    assert lo <= rows[0, 2] <= hi
     # apply_best: the best pose went out on /grasp/object_pose
     applied = listener.wait_for(topics.OBJECT_POSE, procs=[node])[-1]
     assert np.allclose(_pose_matrix(applied.pose), T, atol=1e-9)
