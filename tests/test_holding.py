@@ -167,3 +167,17 @@ def test_the_produced_planner_finds_a_grasp_the_simulation_holds(kin):
     assert best.tension_ratio == pytest.approx(best.tension_N / PRODUCED.limit_N)
     pull, sim = simulate_evaluation(kin, ev)
     assert sim.held and pull == pytest.approx(best.tension_N)
+
+
+def test_a_produced_plan_that_holds_nothing_says_the_mechanism_holds_none_of_the_weak_holds(kin):
+    """The README cup, thumb up: the weak verdict holds many presentations, the forces the hand
+    produces through the whippletree none; the plan says so and quotes its best kept verdict."""
+    from handgrasp_ros.planning import PlanOptions, plan_grasps
+
+    cup = load_object(parse_object_string("cylinder:radius=0.035,length=0.1,mass=0.2"))
+    plan = plan_grasps(kin, cup, PRODUCED, budget=60, options=PlanOptions(top=3, robust_top=0))
+    assert not plan.holds and plan.reason_code == plan.best.evaluation.result.reason_code.value
+    weak_holds = plan.verdicts.get("ok", 0) + plan.verdicts.get("tension_over_limit", 0)
+    assert weak_holds > 0
+    assert f"hold none of the poses tried: some cone forces balance the load in {weak_holds} of 60" in plan.reason
+    assert plan.best.evaluation.result.reason in plan.reason

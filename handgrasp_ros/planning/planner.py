@@ -427,7 +427,11 @@ def _verdict_counts(tried: list[Candidate]) -> Counter:
 
 def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: float, min_width_m: float,
             limit_N: float) -> tuple[bool, str, str, float | None]:
-    """``(holds, reason_code, reason, best_over_limit_N)`` of a search (see :class:`GraspPlan`)."""
+    """``(holds, reason_code, reason, best_over_limit_N)`` of a search (see :class:`GraspPlan`).
+
+    With stability produced (the kept candidates judged by the forces the hand produces) and weak
+    holds among the poses tried, nothing holding means the mechanism holds none of them: the
+    reason says so, with the verdict of the best kept candidate."""
     best = plan_cands[0] if plan_cands else None
     if best is not None and best.holds:
         hp = "" if best.hold_probability is None else f", hold probability {best.hold_probability:.2f}"
@@ -438,19 +442,28 @@ def explain(plan_cands: list[Candidate], tried: list[Candidate], aperture_m: flo
                 f"({100 * best.tension_ratio:.0f}% of the fatigue-free limit {limit_N:.1f} N){hp}", None)
     n = len(tried)
     counts = _verdict_counts(tried)
-    over = [c.tension_N for c in tried if c.tier == OVER_LIMIT]
+    kept = [c for c in plan_cands if c.evaluation is not None and c.evaluation.result.stability == "produced"]
+    # with produced the kept candidates' pulls are the mechanism's (the search's are the weak verdict's)
+    over = [c.tension_N for c in (kept or tried) if c.tier == OVER_LIMIT]
     if best is None or not best.admissible:
         return (False, ReasonCode.OBJECT_OVERLAPS_HAND.value, f"the object overlaps the open hand in every one of the {n} poses "
                 f"tried: it cannot be presented to this hand (make it smaller or scale the hand up)", None)
+    weak_holds = counts[ReasonCode.OK.value] + counts[ReasonCode.TENSION_OVER_LIMIT.value]
+    if kept and weak_holds and not any(c.tier == OVER_LIMIT for c in kept):
+        b = kept[0].evaluation.result
+        return (False, b.reason_code.value, f"the forces the hand produces hold none of the poses tried: some cone forces "
+                f"balance the load in {weak_holds} of {n} (the weak verdict), but the mechanism's own do not; the best "
+                f"kept ({len(kept)} judged in full): {b.reason}", None)
     if min_width_m > aperture_m:
         return (False, ReasonCode.WIDER_THAN_APERTURE.value, f"object wider than the hand's aperture: its smallest width "
                 f"{min_width_m:.3f} m exceeds the maximum opening {aperture_m:.3f} m (thumb tip to fingertip, "
                 f"open hand); use a smaller object or scale the hand up", None)
     if over:
         b = min(over)
+        where = (f"{len(over)} of the {len(kept)} judged in full held over the limit" if kept else
+                 f"{counts[ReasonCode.TENSION_OVER_LIMIT.value]} of {n} poses held over the limit")
         return (False, ReasonCode.TENSION_OVER_LIMIT.value, f"every holding candidate needs more than the fatigue-free limit: best "
-                f"{b:.1f} N of {limit_N:.1f} N ({counts[ReasonCode.TENSION_OVER_LIMIT.value]} of {n} poses held over the "
-                f"limit); lighten the object, raise the limit or add friction", b)
+                f"{b:.1f} N of {limit_N:.1f} N ({where}); lighten the object, raise the limit or add friction", b)
     touching = n - counts[ReasonCode.OBJECT_OVERLAPS_HAND.value] - counts[ReasonCode.NO_CONTACT.value]
     if touching <= 0:
         return (False, ReasonCode.NO_CONTACT.value, f"no finger reaches the object in any of the {n} poses tried "
