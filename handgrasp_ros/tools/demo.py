@@ -338,8 +338,12 @@ def table_rows(runs: list[ObjectRun], limit_N: float) -> list[dict[str, Any]]:
 def simulate_rows(runs: list[ObjectRun], rows: list[dict[str, Any]], cfg: dict) -> None:
     """The dynamic check of every demo grasp (:mod:`handgrasp_ros.simulation`), as a column: a
     grasp the verdict says holds is simulated at the pull the verdict reports, one it says cannot
-    hold at the wearer's maximum pull; ``row["simulation"]`` is ``held`` or ``dropped``."""
+    hold at the wearer's maximum pull; ``row["simulation"]`` is ``held`` or ``dropped``. And the
+    verdict on the forces the hand produces (:mod:`handgrasp_ros.holding`, the hand's
+    transmission) beside it, with its own dynamic check: ``row["produced"]`` (its reason code,
+    ``produced_pull_N`` the pull it tells where it holds) and ``row["produced_simulation"]``."""
     from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
+    from handgrasp_ros.holding import produced_holding
     from handgrasp_ros.kinematics import HandKinematics
     from handgrasp_ros.objects.spec import load_object
     from handgrasp_ros.simulation.grasp_check import simulate_evaluation
@@ -355,6 +359,11 @@ def simulate_rows(runs: list[ObjectRun], rows: list[dict[str, Any]], cfg: dict) 
         row["simulation"] = "held" if sim.held else "dropped"
         row["simulation_pull_N"] = pull_N
         row["simulation_displacement_m"] = sim.displacement_m
+        hv = produced_holding(kin, ev.object, ev.angles, ev.result, settings.with_(stability="produced"))
+        row["produced"], row["produced_pull_N"] = hv.reason_code.value, hv.pull_N if hv.holds else None
+        _, sim_p = simulate_evaluation(kin, ev, hv.pull_N if hv.holds else settings.wearer_max_cable_force_N,
+                                       hv.transmission)
+        row["produced_simulation"] = "held" if sim_p.held else "dropped"
 
 
 def _per_finger(values: dict[str, str], prefix: str) -> dict[str, float]:
@@ -371,7 +380,8 @@ def _per_finger(values: dict[str, str], prefix: str) -> dict[str, float]:
 
 def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
     head = (f"{'object':<14} {'mass kg':>7} {'contacts':>8} {'holds':>5} {'closure':>7} {'epsilon':>8} {'tension N':>9} "
-            f"{'% limit':>7} {'pose':>7} {'P(hold)':>7} {'simulated':>9}  position m (palm frame)")
+            f"{'% limit':>7} {'pose':>7} {'P(hold)':>7} {'simulated':>9} {'produced':>9} {'simulated':>9}  "
+            "position m (palm frame)")
     lines = [head, "-" * len(head)]
     for r in rows:
         eps = "-" if r["epsilon"] is None else f"{r['epsilon']:.4f}"
@@ -379,13 +389,15 @@ def format_rows(rows: list[dict[str, Any]], limit_N: float) -> str:
         pct = "-" if r["percent_of_limit"] is None else f"{r['percent_of_limit']:.0f}%"
         hp = "-" if r.get("hold_probability") is None else f"{r['hold_probability']:.2f}"
         pos = " ".join(f"{x:+.4f}" for x in r.get("position_m", ()))
+        prod = "-" if "produced" not in r else ("no" if r["produced_pull_N"] is None else f"{r['produced_pull_N']:.2f} N")
         lines.append(f"{r['object']:<14} {r['mass_kg']:7.3f} {r['contacts']:8d} {'yes' if r['holds'] else 'no':>5} "
                      f"{'yes' if r['force_closure'] else 'no':>7} {eps:>8} {t:>9} {pct:>7} {r.get('pose', 'given'):>7} "
-                     f"{hp:>7} {r.get('simulation', '-'):>9}  {pos}")
+                     f"{hp:>7} {r.get('simulation', '-'):>9} {prod:>9} {r.get('produced_simulation', '-'):>9}  {pos}")
     lines.append(f"(% limit: of the wearer's fatigue-free cable force, {limit_N:.0f} N; pose planned by "
                  "handgrasp_ros.planning where config/demo.yaml gives none; P(hold): its hold probability;\n"
                  " simulated: the dynamic check (MuJoCo) at the reported pull, or at the wearer's maximum where it "
-                 "cannot hold)")
+                 "cannot hold;\n produced: the verdict on the forces the hand produces through its transmission, the "
+                 "pull it tells the wearer or no, and its dynamic check)")
     for r in rows:
         lines.append(f"  {r['object']}: {r['reason']}")
         normal, tension = r.get("normal_force_N") or {}, r.get("finger_tension_N") or {}

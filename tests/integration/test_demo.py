@@ -136,3 +136,15 @@ def test_demo_table_matches_handgrasp_evaluate(demo_run):
                 assert row["normal_force_N"][f] == pytest.approx(v, rel=1e-3, abs=1e-3), (name, f)
             for f, v in d["tension"]["tensions_N"].items():
                 assert row["finger_tension_N"][f] == pytest.approx(v, rel=1e-3, abs=1e-3), (name, f)
+        # the produced-force column is evaluate's --stability produced verdict and the pull it tells
+        pe = subprocess.run([sys.executable, "-m", "handgrasp_ros.cli.main", "evaluate", *_evaluate_args(spec, data["settings"]),
+                             "--stability", "produced"], capture_output=True, text=True, timeout=120,
+                            env=dict(os.environ, PYTHONPATH=str(REPO)))
+        assert pe.returncode == 0, pe.stderr
+        p = json.loads(pe.stdout)
+        assert row["produced"] == p["reason_code"], name
+        if p["holds"]:
+            assert row["produced_pull_N"] == pytest.approx(p["holding"]["pull_N"], rel=1e-6), name
+        else:
+            assert row["produced_pull_N"] is None, name
+        assert row["produced_simulation"] in ("held", "dropped"), name
