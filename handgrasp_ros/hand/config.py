@@ -8,6 +8,7 @@ frame): it starts straight along local +x and flexes about local +y, so that
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ import numpy as np
 import yaml
 
 from handgrasp_ros.exceptions import ConfigError
+from handgrasp_ros.hand.tendon import RETURN_TENSION_N, TendonModel, cam_tendon, check_reproduces_cam
 from handgrasp_ros.spatial import rpy_to_matrix
 
 #: Finger order used everywhere (fingertip PoseArray, joint-state order, tables).
@@ -52,6 +54,8 @@ class FingerConfig:
         cam_multipliers: each joint after the MCP turns this times the joint before it.
         cable_excursion: cable pulled for s = 0 -> 1 of this finger, m.
         meshes: optional mesh per link name.
+        tendon_given: the hand file's tendon (``fingers.<name>.tendon``), None: derived from the cam.
+        return_tension_N: the return cords' tension at the full fold of the free finger, N.
     """
 
     name: str
@@ -64,6 +68,16 @@ class FingerConfig:
     cam_multipliers: tuple[float, ...]
     cable_excursion: float
     meshes: Mapping[str, LinkMesh]
+    tendon_given: TendonModel | None = None
+    return_tension_N: float = RETURN_TENSION_N
+
+    @property
+    def tendon(self) -> TendonModel:
+        """The finger as printed (:mod:`handgrasp_ros.hand.tendon`): the hand file's tendon, or the
+        one whose free closing is this finger's cam."""
+        if self.tendon_given is not None:
+            return self.tendon_given
+        return cam_tendon(self.joint_per_fold, self.cable_excursion, self.return_tension_N)
 
     @property
     def n_joints(self) -> int:
@@ -201,6 +215,7 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
         raise fail(f"field 'cable.wrist_angle_range' must be [lower, upper] with lower < upper, got {list(wr)}")
     density = number(data.get("material_density", 1240.0), "material_density", positive=True)
 
+    return_tension = number(data.get("return_tension_N", RETURN_TENSION_N), "return_tension_N", positive=True)
     fingers_raw = need(data, "fingers", "")
     if not isinstance(fingers_raw, Mapping) or not fingers_raw:
         raise fail("field 'fingers' must map finger names to their description")
@@ -260,8 +275,12 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
                 cam_multipliers=cams,
                 cable_excursion=excursion,
                 meshes=meshes,
+                return_tension_N=return_tension,
             )
         )
+        if "tendon" in f:
+            tendon = _tendon(f["tendon"], fingers[-1], ctx + "tendon", fail, vector)
+            fingers[-1] = dataclasses.replace(fingers[-1], tendon_given=tendon)
         # The cam must keep every joint inside its limits over s in [0, 1].
         for k, (ratio, (lo, hi)) in enumerate(zip(fingers[-1].joint_per_fold, limits)):
             if not (lo <= 0.0 + 1e-12 and ratio <= hi + 1e-12):
@@ -283,6 +302,30 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
         transmission=transmission,
         transmission_shares=shares,
     )
+
+
+def _tendon(raw: Any, finger: FingerConfig, ctx: str, fail, vector) -> TendonModel:
+    """``fingers.<name>.tendon: {moment_arms: [m per joint], stiffness: [N m/rad per joint]}``; one
+    of the two alone takes the other from the cam (``r_j / k_j = (dtheta_j/ds) / T_full``). The
+    free closing must reproduce the cam (:func:`~handgrasp_ros.hand.tendon.check_reproduces_cam`)."""
+    if not isinstance(raw, Mapping) or not raw:
+        raise fail(f"field '{ctx}' must be a mapping with moment_arms and/or stiffness, got {raw!r}")
+    for key in raw:
+        if key not in ("moment_arms", "stiffness"):
+            raise fail(f"unknown field '{ctx}.{key}' (allowed: moment_arms, stiffness)")
+    n, a, T = finger.n_joints, finger.joint_per_fold, finger.return_tension_N
+    r = vector(raw["moment_arms"], n, ctx + ".moment_arms", positive=True) if "moment_arms" in raw else None
+    k = vector(raw["stiffness"], n, ctx + ".stiffness", positive=True) if "stiffness" in raw else None
+    if r is None:
+        r = tuple(float(v) for v in np.asarray(k) * a / T)
+    if k is None:
+        k = tuple(float(v) for v in np.asarray(r) * T / a)
+    tendon = TendonModel(tuple(r), tuple(k))
+    try:
+        check_reproduces_cam(tendon, a, finger.cable_excursion, ctx + (".stiffness" if "stiffness" in raw else ".moment_arms"))
+    except ConfigError as e:
+        raise fail(str(e)) from None
+    return tendon
 
 
 #: the transmissions a hand config may name

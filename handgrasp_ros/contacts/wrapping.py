@@ -1,0 +1,175 @@
+"""A tendon finger closing on an object: the links beyond the first that touches keep curling.
+
+With the tendon model (:mod:`handgrasp_ros.hand.tendon`) the wearer's wrist pulls the finger's
+tendon an excursion ``x`` from 0 to its ``cable_excursion``. Each joint whose distal links touch
+nothing balances its own torque, ``theta_j = (r_j / k_j) T``; the excursion is ``x = sum_j r_j
+theta_j``. Here a link that touches the object **stops** (its joint and every joint proximal to it
+keep their angles), and so does a joint that reaches its upper limit; the other joints share the
+rest of the excursion:
+
+    T = (x - x_stopped) / sum_{j free} r_j^2 / k_j,      theta_j = (r_j / k_j) T  (j free).
+
+Between two events the free joints move along a straight line in joint space, linear in ``x``.
+The search advances ``x`` in steps that are each a proof that no moving link can touch before the
+step's end (conservative advancement, as the coupled finger's first contact,
+:mod:`handgrasp_ros.contacts.sweep`): with ``d_i`` the distance of moving link ``i`` and
+``V_i = sum_{j <= i, j free} |dtheta_j/dx| (sum_{m=j}^{i} l_m + rho_i)`` a bound of its points'
+speed per metre of excursion (``l_m`` link lengths, ``rho_i`` its capsule radius), it cannot touch
+before ``x + (d_i - tol / 2) / V_i``. A link within ``tol`` (:data:`~handgrasp_ros.contacts.closure.GAP_TOL`,
+the coupled finger's tolerance) touches. Until every link touches, a stop at the last excursion
+reached is reported; the finger has then wrapped the object as far as the tendon could pull it.
+Palm frame, SI units; core (no rclpy).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handgrasp_ros.contacts.closure import GAP_TOL
+from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.objects.body import GraspObject
+
+#: Most advancement steps of one finger's closing (a bound, never reached on the suite's objects).
+MAX_STEPS: int = 20000
+
+
+@dataclass(frozen=True)
+class WrapEvent:
+    """One event of a closing: at excursion ``excursion_m`` (tension ``tension_N``) ``what``
+    (``touches`` or ``at_limit``) happened to ``name`` (a link or a joint)."""
+
+    excursion_m: float
+    tension_N: float
+    what: str
+    name: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "excursion_m", float(self.excursion_m))
+        object.__setattr__(self, "tension_N", float(self.tension_N))
+
+
+@dataclass(frozen=True)
+class WrapResult:
+    """How one tendon finger closed on the object.
+
+    Attributes:
+        finger: its name.
+        angles: its joint angles at the end, rad (MCP first).
+        excursion_m: the tendon excursion reached (its ``cable_excursion`` unless every link
+            stopped first), m.
+        tension_N: the tendon tension at the end of the free joints' motion, N (the last free
+            joints' return torque; once every joint has stopped it is the wearer's pull).
+        events: the closing sequence, in order.
+        touching: the links that touch the object, proximal first.
+        contacts: their contacts at the end (the same tolerance as the coupled finger's).
+        steps: advancement steps taken.
+    """
+
+    finger: str
+    angles: np.ndarray
+    excursion_m: float
+    tension_N: float
+    events: tuple[WrapEvent, ...]
+    touching: tuple[str, ...]
+    contacts: tuple[Contact, ...]
+    steps: int
+
+
+def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> WrapResult:
+    """Close ``finger`` of ``kin``'s hand on ``obj`` with its tendon (module doc)."""
+    from handgrasp_ros.contacts.search import solver_for
+
+    cfg = kin.config.finger(finger)
+    tendon = cfg.tendon
+    r, c = tendon.r, tendon.compliance
+    n = cfg.n_joints
+    links, joints = cfg.link_names, cfg.joint_names
+    hi = np.array([h for _, h in cfg.joint_limits])
+    lengths, radii = np.asarray(cfg.link_lengths), np.asarray(cfg.link_radii)
+    scene = solver_for(kin).scene(obj)
+    hand = scene.hand
+
+    theta = np.zeros(n)
+    free = np.ones(n, dtype=bool)  # joints still moving
+    touching: list[str] = []
+    events: list[WrapEvent] = []
+    x_full = float(cfg.cable_excursion)
+
+    def place(th: np.ndarray) -> None:
+        angles = dict(zip(joints, (float(v) for v in th)))
+        for link in links:
+            scene.place_link(link, *hand.link_pose(link, angles))
+
+    def state(x: float) -> tuple[np.ndarray, float]:
+        """Angles and tension at excursion ``x`` with the current free set."""
+        x_stop = float(r[~free] @ theta[~free])
+        S = float(r[free] @ c[free])
+        T = (x - x_stop) / S
+        th = theta.copy()
+        th[free] = c[free] * T
+        return th, T
+
+    def stop_through(i: int, x: float, T: float, th: np.ndarray) -> None:
+        """Link ``i`` touches: joints 0..i keep their angles."""
+        theta[:] = th
+        free[: i + 1] = False
+        touching.append(links[i])
+        events.append(WrapEvent(x, T, "touches", links[i]))
+
+    x, steps = 0.0, 0
+    th, T = state(0.0)
+    place(th)
+    for i in range(n):  # links already touching the open finger
+        if free[i] and scene.link_distance(links[i]) <= tol:
+            stop_through(i, 0.0, 0.0, th)
+    while free.any() and x < x_full and steps < MAX_STEPS:
+        steps += 1
+        th, T = state(x)
+        rate = np.where(free, c / float(r[free] @ c[free]), 0.0)  # dtheta/dx
+        # the excursion at which the next free joint reaches its upper limit
+        to_limit = np.where(free & (rate > 0), (hi - th) / np.maximum(rate, 1e-300), np.inf)
+        j_lim = int(np.argmin(to_limit))
+        dx_max = min(x_full - x, float(to_limit[j_lim]))
+        first_moving = int(np.argmax(free))
+        dx = dx_max
+        hit = -1
+        for i in range(first_moving, n):
+            d = scene.link_distance(links[i])
+            if d <= tol:
+                hit = i
+                break
+            V = sum(rate[j] * (lengths[j:i + 1].sum() + radii[i]) for j in range(i + 1) if free[j])
+            if V > 0:
+                dx = min(dx, (d - 0.5 * tol) / V)
+        if hit >= 0:
+            stop_through(hit, x, T, th)
+            continue
+        x = x + dx
+        th, T = state(x)
+        if dx == dx_max and dx_max == float(to_limit[j_lim]) and x < x_full:
+            th[j_lim] = hi[j_lim]
+            theta[:] = th
+            free[j_lim] = False
+            events.append(WrapEvent(x, T, "at_limit", joints[j_lim]))
+        place(th)
+    th, T = state(x) if free.any() else (theta.copy(), T)
+    place(th)
+    for i in range(n):  # a link the last step brought within the tolerance
+        if links[i] not in touching and scene.link_distance(links[i]) <= tol:
+            touching.append(links[i])
+            events.append(WrapEvent(x, T, "touches", links[i]))
+    contacts = tuple(ct for link in touching for ct in scene.link_contacts(link, margin=tol))
+    order = {l: k for k, l in enumerate(links)}
+    return WrapResult(finger, th, float(x), float(T), tuple(events), tuple(sorted(touching, key=order.get)),
+                      contacts, steps)
+
+
+def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL) -> dict[str, WrapResult]:
+    """Every finger of ``kin``'s hand closed on ``obj`` with its tendon."""
+    return {f: wrap_finger(kin, obj, f, tol) for f in kin.config.finger_names}
+
+
+__all__ = ["WrapEvent", "WrapResult", "wrap_finger", "wrap_hand", "MAX_STEPS"]
+
