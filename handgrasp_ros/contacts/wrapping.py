@@ -10,7 +10,9 @@ rest of the excursion:
     T = (x - x_stopped) / sum_{j free} r_j^2 / k_j,      theta_j = (r_j / k_j) T  (j free).
 
 Between two events the free joints move along a straight line in joint space, linear in ``x``.
-The search advances ``x`` in steps that are each a proof that no moving link can touch before the
+Until the first link touches, every joint is free and the path is the cam's, so the first event
+is the coupled finger's certified first contact (:mod:`handgrasp_ros.contacts.search`). After it,
+the search advances ``x`` in steps that are each a proof that no moving link can touch before the
 step's end (conservative advancement, as the coupled finger's first contact,
 :mod:`handgrasp_ros.contacts.sweep`): with ``d_i`` the distance of moving link ``i`` and
 ``V_i = sum_{j <= i, j free} |dtheta_j/dx| (sum_{m=j}^{i} l_m + rho_i)`` a bound of its points'
@@ -118,12 +120,19 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
         touching.append(links[i])
         events.append(WrapEvent(x, T, "touches", links[i]))
 
-    x, steps = 0.0, 0
-    th, T = state(0.0)
+    # Until the first link touches every joint is free: the tendon's free closing is the cam
+    # (checked when the hand is loaded), so the first event is the coupled finger's certified
+    # first contact, s = x / x_full (the compiled search).
+    first = solver_for(kin).first_contact(obj, finger)
+    x, steps = 0.0, first.evaluations
+    if first.status == "no_contact":
+        x = x_full
+    elif first.first_link is not None:
+        x = 0.0 if first.s_contact is None else float(first.s_contact) * x_full
+        th, T = state(x)
+        stop_through(links.index(first.first_link), x, T, th)
+    th, T = state(x) if free.any() else (theta.copy(), 0.0)
     place(th)
-    for i in range(n):  # links already touching the open finger
-        if free[i] and scene.link_distance(links[i]) <= tol:
-            stop_through(i, 0.0, 0.0, th)
     while free.any() and x < x_full and steps < MAX_STEPS:
         steps += 1
         th, T = state(x)
