@@ -92,6 +92,8 @@ StopCheck = Callable[[], "str | None"]
 #: With stability produced, the search checks each weak hold at this fraction of the wearer's
 #: fatigue-free limit (10 N of 40 N by default: a comfortable pull; most produced holds hold there).
 PRODUCED_PROBE_FRACTION: float = 0.25
+#: The probe pulls, as fractions of the fatigue-free limit, tried in order until one holds.
+PRODUCED_PROBE_FRACTIONS: tuple[float, ...] = (PRODUCED_PROBE_FRACTION,)
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("wearer", "tension", "robust", "epsilon")
@@ -277,7 +279,7 @@ class _Search:
 
     def __init__(self, kin, obj: GraspObject, settings: GraspSettings, budget: int, options: PlanOptions,
                  progress: Callable[[int, int], None] | None, stop: StopCheck | None = None,
-                 shape: ObjectShape | None = None, probe: tuple[GraspSettings, float] | None = None) -> None:
+                 shape: ObjectShape | None = None, probe: tuple[GraspSettings, tuple[float, ...]] | None = None) -> None:
         # epsilon only breaks ties among the kept candidates: computed for them at the end
         self.kin, self.obj, self.budget, self.options = kin, obj, budget, options
         self.settings = settings.with_(compute_epsilon=False, compute_volume=False)
@@ -289,7 +291,7 @@ class _Search:
         self.progress = progress
         self.rng = np.random.default_rng(options.seed)
         #: with stability produced: (settings, pull N) at which each weak hold is checked
-        self.probe: tuple[GraspSettings, float] | None = probe
+        self.probe: tuple[GraspSettings, tuple[float, ...]] | None = probe
 
     @property
     def left(self) -> int:
@@ -313,10 +315,15 @@ class _Search:
         ev = cand.evaluation
         if self.probe is not None and ev is not None and cand.tier >= OVER_LIMIT:
             # a weak hold the forces the hand produces do not hold at the probe pull ranks as no hold
-            settings, pull = self.probe
-            f = forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull)
+            settings, pulls = self.probe
+            settle = math.inf
+            for pull in pulls:  # held at any probe pull: not demoted (the least settle ranks the rest)
+                f = forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull)
+                settle = min(settle, max(f.displacement_m / SETTLE_LIMIT_M, f.rotation_rad / SETTLE_LIMIT_RAD))
+                if f.holds:
+                    break
             cand.demoted = not f.holds
-            cand.probe_settle = max(f.displacement_m / SETTLE_LIMIT_M, f.rotation_rad / SETTLE_LIMIT_RAD)
+            cand.probe_settle = settle
         cand.index = len(self.tried)
         self.tried.append(cand)
         if self.first_hold is None and cand.tier == HOLDS:
@@ -506,7 +513,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     # contacts, and ~50x cheaper), a weak hold checked by one solve of the produced forces at the
     # probe pull; with produced, the kept candidates are judged by it in full below
     produced = settings.stability == "produced"
-    probe = (settings, PRODUCED_PROBE_FRACTION * settings.limit_N) if produced else None
+    probe = (settings, tuple(f * settings.limit_N for f in PRODUCED_PROBE_FRACTIONS)) if produced else None
     search = _Search(kin, obj if proxy is None else proxy.obj, settings.with_(stability="weak"), int(budget), options,
                      progress, stop, object_shape(obj), probe)  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
