@@ -49,6 +49,7 @@ class Pipeline:
 
     def __init__(self, start_node, listener, kin, repo, extra: tuple[str, ...] = ()) -> None:
         self.listener, self.kin = listener, kin
+        self.sent = 0  # joint states answer() published
         self.procs = [start_node("contact_node", *extra, params_file=repo / "config" / "handgrasp.yaml"),
                       start_node("grasp_node", *extra, params_file=repo / "config" / "handgrasp.yaml")]
         for t, ty in ((topics.VERDICT, DiagnosticArray), (topics.WRENCH_NET, WrenchStamped),
@@ -76,6 +77,7 @@ class Pipeline:
         while True:
             stamp = self.listener.node.get_clock().now().to_msg()
             self.pub[topics.JOINT_STATES].publish(make_joint_state(self.kin.joint_names, self.kin.angles_from_folds(fold), stamp))
+            self.sent += 1
             end = min(deadline, time.monotonic() + 3.0)
             while time.monotonic() < end:
                 got = [v for v in self.listener.get(topics.VERDICT) if v.header.stamp == stamp]
@@ -262,10 +264,11 @@ def test_a_burst_is_skipped_not_queued(start_node, listener, kin, repo):
     m = re.search(r"processed (\d+) joint states.*skipped stale joint states (\d+)", contact_log)
     assert m, contact_log[-2000:]
     processed, skipped = int(m.group(1)), int(m.group(2))
-    # Not every message of the burst was worked off: the subscription (KEEP_LAST 100) drops some
-    # before the callback sees them (DDS does not count those for us), the stage skips what waited
-    # longer than 0.5 s (counted in `skipped`).
-    assert processed < 3000 and processed + skipped <= 3000 + 2, (processed, skipped)
+    # Not every message of the burst was worked off: the subscription drops some before the
+    # callback sees them when it overflows (DDS does not count those for us), the stage skips what
+    # waited longer than 0.5 s (counted in `skipped`). Besides the burst, contact_node got the good
+    # inputs of answer() (resent every 3 s until answered: more than two under load).
+    assert processed < 3000 and processed + skipped <= 3000 + pipe.sent, (processed, skipped, pipe.sent)
     assert burst < 3000, burst
     # No wall-clock bound: how long working off 0.5 s of stale inputs takes depends on the load
     # (6.2 s at a load of 24 on 2 cores); a backlog is shown by the counts above, a hang by this.
