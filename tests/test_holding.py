@@ -181,3 +181,21 @@ def test_a_produced_plan_that_holds_nothing_says_the_mechanism_holds_none_of_the
     assert weak_holds > 0
     assert f"hold none of the poses tried: some cone forces balance the load in {weak_holds} of 60" in plan.reason
     assert plan.best.evaluation.result.reason in plan.reason
+
+
+def test_when_no_kept_candidate_holds_a_second_batch_is_judged_in_full(kin, monkeypatch):
+    """A tuning polyhedron (9603) whose 20 kept weak holds all fail the produced verdict (the
+    search's one-pull probe passed none of its weak holds): the next 20 distinct weak holds, judged
+    in full, hold one; without that second batch the plan holds nothing."""
+    import handgrasp_ros.planning.planner as planner
+    from handgrasp_ros.planning import PlanOptions, plan_grasps
+
+    obj = load_object(parse_object_string("polyhedron:seed=9603,scale=0.0296x0.0281x0.0466"))
+    options = PlanOptions(seed=0, robust_top=0)
+    plan = plan_grasps(kin, obj, PRODUCED, 250, options)
+    assert plan.holds and plan.best.evaluation.result.stability == "produced"
+    assert len(plan.candidates) <= options.top and not any(c.demoted for c in plan.candidates)
+    ev = evaluate_grasp(kin, obj.with_pose(plan.best.pose), PRODUCED)
+    assert ev.result.holds and ev.result.cable_tension_N == pytest.approx(plan.best.tension_N, rel=1e-9)
+    monkeypatch.setattr(planner, "PRODUCED_SECOND_BATCH", 0)
+    assert not plan_grasps(kin, obj, PRODUCED, 250, options).holds

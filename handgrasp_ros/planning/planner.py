@@ -48,7 +48,10 @@ limit: one they do not hold there ranks as no hold (``Candidate.demoted``), abov
 no-hold and ordered by how far the object settled there (``Candidate.probe_settle``), so the
 search moves toward what the mechanism holds. The ``top`` kept candidates are then judged by the produced
 verdict in full (:mod:`handgrasp_ros.holding`: the pull scan) and ranked again on it, its pull in
-place of the least tension.
+place of the least tension; when none of them holds, the next ``top`` distinct weak holds are
+judged in full too (:data:`PRODUCED_SECOND_BATCH`: the one-pull probe misses holds that need
+another pull; on 30 tuning polyhedra of seeds 9601-9630 it found 18 plans that hold against 16,
+for ~0.9 s more CPU a plan).
 
 Large meshes (more than :data:`~handgrasp_ros.objects.proxy.PROXY_ABOVE_TRIANGLES` collision
 triangles) are searched on a coarser collision proxy (:func:`~handgrasp_ros.objects.proxy.collision_proxy`:
@@ -92,6 +95,9 @@ StopCheck = Callable[[], "str | None"]
 #: With stability produced, the search checks each weak hold at this fraction of the wearer's
 #: fatigue-free limit (10 N of 40 N by default: a comfortable pull; most produced holds hold there).
 PRODUCED_PROBE_FRACTION: float = 0.25
+#: With stability produced, when none of the kept candidates holds, this many times ``top`` more
+#: distinct weak holds are judged in full.
+PRODUCED_SECOND_BATCH: int = 1
 #: The probe pulls, as fractions of the fatigue-free limit, tried in order until one holds.
 PRODUCED_PROBE_FRACTIONS: tuple[float, ...] = (PRODUCED_PROBE_FRACTION,)
 
@@ -534,6 +540,22 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
             result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
             cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
             cand.demoted = False  # judged in full now
+    if produced and not any(c.holds for c in cands) and not search.should_stop():
+        # none of the kept holds by the mechanism's forces: judge the next best distinct weak
+        # holds in full too (the probe's one pull misses holds that need another)
+        judged = {id(c) for c in cands}
+        more = [c for c in distinct_best(search.tried, PRODUCED_SECOND_BATCH * options.top + len(cands),
+                                         options.min_distance_m, L)
+                if id(c) not in judged and c.evaluation is not None and c.evaluation.result.holds]
+        for cand in more[: PRODUCED_SECOND_BATCH * options.top]:
+            if search.should_stop():
+                break
+            ev = cand.evaluation
+            result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
+            cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
+            cand.demoted = False
+            cands.append(cand)
+        cands = distinct_best(cands, options.top, options.min_distance_m, L)
     if produced:  # ranked again on the verdict of the forces the hand produces
         cands = sorted(cands, key=lambda c: c.key, reverse=True)
     robust_evals = 0
