@@ -66,6 +66,10 @@ fingers:
     # meshes:
     #   pinky_distal: {path: ../../shared/data/raptor_hand/RaptorFingerTipShort_2.11.stl, scale: 0.001,
     #                  xyz: [0, 0, 0], rpy: [0, 0, 0]}
+    # Optional tendon (handgrasp_ros.hand.tendon): moment arms m and/or return-spring stiffness
+    # N m/rad per joint; its free closing must be the cam above. Default: equal moment arms, the
+    # full fold at cable_excursion and return_tension_N (top level, default 2 N), e.g.:
+    # tendon: {moment_arms: [0.0056, 0.0056, 0.0056]}
 
 # How the wearer's one pull reaches the fingers (handgrasp_ros.grasp.transmission): a printed
 # Raptor ties every finger's string to one tensioner block that the wrist pulls; modelled as a
