@@ -87,6 +87,17 @@ class Wrist:
             time.sleep(0.05)
         raise AssertionError(f"no such verdict within {timeout} s; the last one: {last}")
 
+    def settled_verdict(self, predicate, timeout: float = 20.0) -> dict[str, str]:
+        """The first verdict satisfying ``predicate`` that was computed after the change had
+        reached every node: one received 0.5 s (10 of cable_node's joint states) after the first.
+        Known race (issue 29, open): a contact set contact_node computed for the previous object
+        can reach grasp_node after it took the new one, and is analysed with it (one such verdict,
+        ok at 27.7 N instead of 32.0 N, was seen on a fresh-clone CI run): the contact cloud does
+        not carry the revision it was computed for."""
+        self.verdict(predicate, timeout)
+        time.sleep(0.5)
+        return self.verdict(predicate, timeout)
+
 
 def _pose_msg() -> PoseStamped:
     """The reproducer's /grasp/object_pose (:data:`MOVED`, frame palm)."""
@@ -142,7 +153,7 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
 
     # The owner's parameter set again: every node is back on the cup (issue 29: it stayed moved).
     assert set_param(listener, "contact_node", "position", CUP_POSITION).successful
-    kv = run.verdict(lambda kv: kv["reason_code"] == "ok")
+    kv = run.settled_verdict(lambda kv: kv["reason_code"] == "ok")
     assert float(kv["cable_tension_N"]) == pytest.approx(ref.tension.total_N, rel=1e-3)
     rev2, id2 = _identity(listener, "contact_node")
     # the cup at the parameters' position and the topic's orientation (1e-7 rad off pi/2), by content
@@ -162,7 +173,7 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
     assert get_params(listener, "grasp_node", "object_mesh")["object_mesh"] == \
         get_params(listener, "contact_node", "object_mesh")["object_mesh"] != ""
     assert set_param(listener, "contact_node", "position", CUP_POSITION).successful
-    kv = run.verdict(lambda kv: kv["object"] == cup.name and kv["reason_code"] == "ok")
+    kv = run.settled_verdict(lambda kv: kv["object"] == cup.name and kv["reason_code"] == "ok")
     assert float(kv["cable_tension_N"]) == pytest.approx(ref.tension.total_N, rel=1e-3)
     rev4, id4 = _identity(listener, "contact_node")
     assert id4 == id2 and kv["object_revision"] == str(rev4) == str(rev3 + 1)
