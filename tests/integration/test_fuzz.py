@@ -191,7 +191,8 @@ def _answer(listener, kin, pub_wrist, procs, fold: float = 1.0, timeout: float =
         end = min(deadline, time.monotonic() + 3.0)
         while time.monotonic() < end:
             for js in listener.get(topics.JOINT_STATES):
-                if np.allclose(js.position, q, atol=1e-9):
+                # the test's own fuzzed joint states (any length) may still arrive, late under load
+                if len(js.position) == len(q) and np.allclose(js.position, q, atol=1e-9):
                     v = [m for m in listener.get(topics.VERDICT) if m.header.stamp == js.header.stamp]
                     t = [m for m in listener.get(topics.FINGERTIPS) if m.header.stamp == js.header.stamp]
                     if v and t:
