@@ -77,6 +77,17 @@ def capsule_bounds(hand: HandGeometry, links: Sequence[str], joints: Sequence[Jo
     return out
 
 
+def lever_arms(hand: HandGeometry, links: Sequence[str]) -> list[list[float]]:
+    """``L[k][j]`` (``k <= j``, else 0): a bound of the distance from joint ``k`` of a chain of
+    ``links`` (proximal first) to any point of link ``j``'s collision shapes, m: the distances
+    joint to joint from ``k`` to ``j`` plus link ``j``'s reach. A point of link ``j`` moves at most
+    ``sum_k |dtheta_k| L[k][j]`` (the Lipschitz bound of the module doc)."""
+    joints = [hand.joints[l] for l in links]
+    lengths = [math.sqrt(sum(c * c for c in j.p)) for j in joints[1:]]
+    return [[sum(lengths[k:j]) + hand.reach(links[j]) if k <= j else 0.0 for j in range(len(links))]
+            for k in range(len(links))]
+
+
 class FingerSweep:
     """One finger closing along its cam path, on the tree's general chain.
 
@@ -100,13 +111,9 @@ class FingerSweep:
         self.base_p, self.base_q = hand.link_pose(self.joints[0].parent, {})
         self.rates = [float(r) for r in self.ratios]
         lengths = [math.sqrt(sum(c * c for c in j.p)) for j in self.joints[1:]]
-        speed = []
-        for jl in range(len(self.joints)):
-            v = 0.0
-            for k in range(jl + 1):
-                v += abs(self.ratios[k]) * (sum(lengths[k:jl]) + hand.reach(self.links[jl]))
-            speed.append(float(v))
-        self.speed: list[float] = speed
+        L = lever_arms(hand, self.links)
+        self.speed: list[float] = [float(sum(abs(self.ratios[k]) * L[k][jl] for k in range(jl + 1)))
+                                   for jl in range(len(self.joints))]
         self.capsules = capsule_bounds(hand, self.links, self.joints, self.ratios, lengths)
 
     # ---------------------------------------------------------------- kinematics

@@ -15,8 +15,9 @@ is the coupled finger's certified first contact (:mod:`handgrasp_ros.contacts.se
 the search advances ``x`` in steps that are each a proof that no moving link can touch before the
 step's end (conservative advancement, as the coupled finger's first contact,
 :mod:`handgrasp_ros.contacts.sweep`): with ``d_i`` the distance of moving link ``i`` and
-``V_i = sum_{j <= i, j free} |dtheta_j/dx| (sum_{m=j}^{i} l_m + rho_i)`` a bound of its points'
-speed per metre of excursion (``l_m`` link lengths, ``rho_i`` its capsule radius), it cannot touch
+``V_i = sum_{j <= i, j free} |dtheta_j/dx| L_ji`` a bound of its points' speed per metre of
+excursion (``L_ji``: :func:`~handgrasp_ros.contacts.sweep.lever_arms`, the coupled finger's
+bound: joint-to-joint distances plus the link's reach), it cannot touch
 before ``x + (d_i - tol / 2) / V_i``. A link within ``tol`` (:data:`~handgrasp_ros.contacts.closure.GAP_TOL`,
 the coupled finger's tolerance) touches. Until every link touches, a stop at the last excursion
 reached is reported; the finger has then wrapped the object as far as the tendon could pull it.
@@ -31,6 +32,7 @@ import numpy as np
 
 from handgrasp_ros.contacts.closure import GAP_TOL
 from handgrasp_ros.contacts.contact import Contact
+from handgrasp_ros.contacts.sweep import lever_arms
 from handgrasp_ros.objects.body import GraspObject
 
 #: Most advancement steps of one finger's closing (a bound, never reached on the suite's objects).
@@ -89,9 +91,9 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
     n = cfg.n_joints
     links, joints = cfg.link_names, cfg.joint_names
     hi = np.array([h for _, h in cfg.joint_limits])
-    lengths, radii = np.asarray(cfg.link_lengths), np.asarray(cfg.link_radii)
     scene = solver_for(kin).scene(obj)
     hand = scene.hand
+    lever = np.asarray(lever_arms(hand, links))  # lever[k, i]: joint k to any point of link i
 
     theta = np.zeros(n)
     free = np.ones(n, dtype=bool)  # joints still moving
@@ -99,9 +101,10 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
     events: list[WrapEvent] = []
     x_full = float(cfg.cable_excursion)
 
-    def place(th: np.ndarray) -> None:
+    def place(th: np.ndarray, start: int = 0) -> None:
+        """Place links ``start..`` (those proximal to the first joint that moved keep their pose)."""
         angles = dict(zip(joints, (float(v) for v in th)))
-        for link in links:
+        for link in links[start:]:
             scene.place_link(link, *hand.link_pose(link, angles))
 
     def state(x: float) -> tuple[np.ndarray, float]:
@@ -149,7 +152,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
             if d <= tol:
                 hit = i
                 break
-            V = sum(rate[j] * (lengths[j:i + 1].sum() + radii[i]) for j in range(i + 1) if free[j])
+            V = float(rate[: i + 1] @ lever[: i + 1, i])  # rate is 0 on the stopped joints
             if V > 0:
                 dx = min(dx, (d - 0.5 * tol) / V)
         if hit >= 0:
@@ -162,7 +165,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
             theta[:] = th
             free[j_lim] = False
             events.append(WrapEvent(x, T, "at_limit", joints[j_lim]))
-        place(th)
+        place(th, first_moving)
     th, T = state(x) if free.any() else (theta.copy(), T)
     place(th)
     for i in range(n):  # a link the last step brought within the tolerance
