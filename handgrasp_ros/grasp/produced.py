@@ -101,6 +101,12 @@ class ProducedForces:
     rotation_rad: float
     reason: str
 
+    @property
+    def settle_ratio(self) -> float:
+        """How far the object settled, over the limit a hold allows: the larger of
+        displacement / :data:`SETTLE_LIMIT_M` and rotation / :data:`SETTLE_LIMIT_RAD`."""
+        return max(self.displacement_m / SETTLE_LIMIT_M, self.rotation_rad / SETTLE_LIMIT_RAD)
+
 
 def _newton_step(H: np.ndarray, r: np.ndarray, tol_r: float) -> np.ndarray:
     """The step ``dz`` with ``H dz = r`` where the grasp is stiff, and along each free motion of

@@ -79,7 +79,6 @@ from scipy.spatial.transform import Rotation
 
 from handgrasp_ros.evaluation import analyse_contacts
 from handgrasp_ros.exceptions import PlanningError
-from handgrasp_ros.grasp.produced import SETTLE_LIMIT_M, SETTLE_LIMIT_RAD
 from handgrasp_ros.grasp.verdict import ReasonCode
 from handgrasp_ros.holding import forces_at_pull
 from handgrasp_ros.objects.body import GraspObject
@@ -98,8 +97,6 @@ PRODUCED_PROBE_FRACTION: float = 0.25
 #: With stability produced, when none of the kept candidates holds, this many times ``top`` more
 #: distinct weak holds are judged in full.
 PRODUCED_SECOND_BATCH: int = 1
-#: The probe pulls, as fractions of the fatigue-free limit, tried in order until one holds.
-PRODUCED_PROBE_FRACTIONS: tuple[float, ...] = (PRODUCED_PROBE_FRACTION,)
 
 STRATEGIES = ("ours", "random", "anneal")
 RANKS = ("wearer", "tension", "robust", "epsilon")
@@ -285,7 +282,7 @@ class _Search:
 
     def __init__(self, kin, obj: GraspObject, settings: GraspSettings, budget: int, options: PlanOptions,
                  progress: Callable[[int, int], None] | None, stop: StopCheck | None = None,
-                 shape: ObjectShape | None = None, probe: tuple[GraspSettings, tuple[float, ...]] | None = None) -> None:
+                 shape: ObjectShape | None = None, probe: tuple[GraspSettings, float] | None = None) -> None:
         # epsilon only breaks ties among the kept candidates: computed for them at the end
         self.kin, self.obj, self.budget, self.options = kin, obj, budget, options
         self.settings = settings.with_(compute_epsilon=False, compute_volume=False)
@@ -297,7 +294,7 @@ class _Search:
         self.progress = progress
         self.rng = np.random.default_rng(options.seed)
         #: with stability produced: (settings, pull N) at which each weak hold is checked
-        self.probe: tuple[GraspSettings, tuple[float, ...]] | None = probe
+        self.probe: tuple[GraspSettings, float] | None = probe
 
     @property
     def left(self) -> int:
@@ -321,15 +318,9 @@ class _Search:
         ev = cand.evaluation
         if self.probe is not None and ev is not None and cand.tier >= OVER_LIMIT:
             # a weak hold the forces the hand produces do not hold at the probe pull ranks as no hold
-            settings, pulls = self.probe
-            settle = math.inf
-            for pull in pulls:  # held at any probe pull: not demoted (the least settle ranks the rest)
-                f = forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull)
-                settle = min(settle, max(f.displacement_m / SETTLE_LIMIT_M, f.rotation_rad / SETTLE_LIMIT_RAD))
-                if f.holds:
-                    break
-            cand.demoted = not f.holds
-            cand.probe_settle = settle
+            settings, pull = self.probe
+            f = forces_at_pull(self.kin, ev.object, ev.angles, ev.result, settings, pull)
+            cand.demoted, cand.probe_settle = not f.holds, f.settle_ratio
         cand.index = len(self.tried)
         self.tried.append(cand)
         if self.first_hold is None and cand.tier == HOLDS:
@@ -519,43 +510,45 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
     # contacts, and ~50x cheaper), a weak hold checked by one solve of the produced forces at the
     # probe pull; with produced, the kept candidates are judged by it in full below
     produced = settings.stability == "produced"
-    probe = (settings, tuple(f * settings.limit_N for f in PRODUCED_PROBE_FRACTIONS)) if produced else None
+    probe = (settings, PRODUCED_PROBE_FRACTION * settings.limit_N) if produced else None
     search = _Search(kin, obj if proxy is None else proxy.obj, settings.with_(stability="weak"), int(budget), options,
                      progress, stop, object_shape(obj), probe)  # the full object's hull: the repair keeps the full mesh out of the palm
     getattr(search, f"run_{options.strategy}")()
     L = obj.characteristic_length
-    cands = distinct_best(search.tried, options.top, options.min_distance_m, L)
-    if proxy is not None:  # confirmed on the full mesh: every number reported is the full mesh's
-        confirmed = []
-        for cand in cands:
-            full = evaluate_presentation(kin, obj, cand.position, cand.rotation, search.settings)
-            full.index = cand.index
-            confirmed.append(full)
-        cands = sorted(confirmed, key=lambda c: c.key, reverse=True)
-    for cand in cands:  # the kept ones analysed again with the caller's epsilon / volume / stability settings
-        ev = cand.evaluation
-        if ev is not None and (produced or settings.compute_epsilon is not False or settings.compute_volume):
-            if search.should_stop():
-                break
-            result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
-            cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
-            cand.demoted = False  # judged in full now
+    reanalyse = produced or settings.compute_epsilon is not False or settings.compute_volume
+
+    def judged(picked: list[Candidate]) -> list[Candidate]:
+        """``picked`` as reported: confirmed on the full mesh where the search ran on its proxy
+        (every number reported is the full mesh's), then analysed again with the caller's epsilon
+        / volume / stability settings (until the plan is stopped)."""
+        if proxy is not None:
+            confirmed = []
+            for cand in picked:
+                full = evaluate_presentation(kin, obj, cand.position, cand.rotation, search.settings)
+                full.index = cand.index
+                confirmed.append(full)
+            picked = sorted(confirmed, key=lambda c: c.key, reverse=True)
+        for cand in picked:
+            ev = cand.evaluation
+            if ev is not None and reanalyse:
+                if search.should_stop():
+                    break
+                result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
+                cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
+                cand.demoted = False  # judged in full now
+        return picked
+
+    cands = judged(distinct_best(search.tried, options.top, options.min_distance_m, L))
     if produced and not any(c.holds for c in cands) and not search.should_stop():
         # none of the kept holds by the mechanism's forces: judge the next best distinct weak
         # holds in full too (the probe's one pull misses holds that need another)
-        judged = {id(c) for c in cands}
+        seen = {c.index for c in cands}
         more = [c for c in distinct_best(search.tried, PRODUCED_SECOND_BATCH * options.top + len(cands),
                                          options.min_distance_m, L)
-                if id(c) not in judged and c.evaluation is not None and c.evaluation.result.holds]
-        for cand in more[: PRODUCED_SECOND_BATCH * options.top]:
-            if search.should_stop():
-                break
-            ev = cand.evaluation
-            result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
-            cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
-            cand.demoted = False
-            cands.append(cand)
-        cands = distinct_best(cands, options.top, options.min_distance_m, L)
+                if c.index not in seen and c.evaluation is not None and c.evaluation.result.holds]
+        second = [c for c in judged(more[: PRODUCED_SECOND_BATCH * options.top])
+                  if c.evaluation is not None and c.evaluation.result.stability == "produced"]  # not cut by a stop
+        cands = distinct_best(cands + second, options.top, options.min_distance_m, L)
     if produced:  # ranked again on the verdict of the forces the hand produces
         cands = sorted(cands, key=lambda c: c.key, reverse=True)
     robust_evals = 0
