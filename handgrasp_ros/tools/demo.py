@@ -12,6 +12,7 @@ Exits non-zero, with the reason, if a node fails.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -343,7 +344,7 @@ def simulate_rows(runs: list[ObjectRun], rows: list[dict[str, Any]], cfg: dict) 
     transmission) beside it, with its own dynamic check: ``row["produced"]`` (its reason code,
     ``produced_pull_N`` the pull it tells where it holds) and ``row["produced_simulation"]``."""
     from handgrasp_ros.evaluation import GraspSettings, evaluate_grasp
-    from handgrasp_ros.holding import produced_holding
+    from handgrasp_ros.holding import judged_by_produced_forces
     from handgrasp_ros.kinematics import HandKinematics
     from handgrasp_ros.objects.spec import load_object
     from handgrasp_ros.simulation.grasp_check import simulate_evaluation
@@ -359,10 +360,12 @@ def simulate_rows(runs: list[ObjectRun], rows: list[dict[str, Any]], cfg: dict) 
         row["simulation"] = "held" if sim.held else "dropped"
         row["simulation_pull_N"] = pull_N
         row["simulation_displacement_m"] = sim.displacement_m
-        hv = produced_holding(kin, ev.object, ev.angles, ev.result, settings.with_(stability="produced"))
+        produced = settings.with_(stability="produced")
+        ev_p = dataclasses.replace(ev, settings=produced,
+                                   result=judged_by_produced_forces(kin, ev.object, ev.angles, ev.result, produced))
+        hv = ev_p.result.holding
         row["produced"], row["produced_pull_N"] = hv.reason_code.value, hv.pull_N if hv.holds else None
-        _, sim_p = simulate_evaluation(kin, ev, hv.pull_N if hv.holds else settings.wearer_max_cable_force_N,
-                                       hv.transmission)
+        _, sim_p = simulate_evaluation(kin, ev_p)  # at the pull it tells, or the wearer's maximum
         row["produced_simulation"] = "held" if sim_p.held else "dropped"
 
 
