@@ -92,10 +92,8 @@ def _rod_against_the_proximal_link(kin, radius=0.02, at_mcp=0.3):
 
 
 def _angles(kin, values: dict) -> np.ndarray:
-    q = np.zeros(len(kin.joint_names))
-    for name, v in values.items():
-        q[kin.joint_names.index(name)] = v
-    return q
+    """Suite-order angles with ``values`` by joint name, 0 elsewhere."""
+    return kin.angles_from_named(list(values), list(values.values()), require_all=False)
 
 
 def _axis_gap(kin, angles: np.ndarray, link: str, centre: np.ndarray, radius: float) -> float:
