@@ -23,12 +23,31 @@ POINT_FIELD_TYPES: dict[int, str] = {INT8: "i1", UINT8: "u1", INT16: "i2", UINT1
 #: The float datatypes (checked for NaN / inf before a cloud is published).
 FLOAT_TYPES = (FLOAT32, FLOAT64)
 
-#: One ``/grasp/contacts`` point, little-endian, 40 bytes (table in :mod:`handgrasp_ros.ros.contact_cloud`).
-CONTACT_DTYPE = np.dtype([
+#: The fields every ``/grasp/contacts`` point has, little-endian, 40 bytes (table in
+#: :mod:`handgrasp_ros.ros.contact_cloud`): the layout of a cloud that names no object revision.
+CONTACT_CORE_DTYPE = np.dtype([
     ("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
     ("normal_x", "<f4"), ("normal_y", "<f4"), ("normal_z", "<f4"),
     ("finger", "<i4"), ("link", "<i4"), ("face", "<i4"), ("depth", "<f4"),
 ])
+#: The field naming the object revision a contact was computed for (its low 32 bits).
+REVISION_FIELD = "object_revision"
+#: One ``/grasp/contacts`` point as contact_node publishes it, 44 bytes: the core fields and
+#: :data:`REVISION_FIELD`.
+CONTACT_DTYPE = np.dtype(CONTACT_CORE_DTYPE.descr + [(REVISION_FIELD, "<u4")])
+
+
+def wire_revision(revision: int) -> int:
+    """The :data:`REVISION_FIELD` value of an object revision (its low 32 bits)."""
+    return int(revision) & 0xFFFFFFFF
+
+
+def revisions_ahead(wire: int, revision: int) -> int:
+    """How many revisions the cloud's ``wire`` revision is ahead of ``revision`` (negative:
+    behind), compared modulo 2**32 as the field holds them (a follower's unconfirmed -1 is one
+    behind the owner's 0)."""
+    d = (int(wire) - wire_revision(revision)) & 0xFFFFFFFF
+    return d - (1 << 32) if d >= 1 << 31 else d
 
 
 def field_dtype(datatype: int, big_endian: bool = False) -> np.dtype:

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 poses:
 - position: {x: 0.0035766580751816013, y: 0.035, z: -0.08690810348152002}

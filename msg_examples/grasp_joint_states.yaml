@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: ''
 name: [thumb_mcp, thumb_ip, index_mcp, index_pip, index_dip, middle_mcp, middle_pip, middle_dip, ring_mcp, ring_pip, ring_dip,
   pinky_mcp, pinky_pip, pinky_dip]

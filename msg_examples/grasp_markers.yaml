@@ -1,6 +1,6 @@
 markers:
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: grasp
   id: 0
@@ -30,7 +30,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: contacts
   id: 0
@@ -65,7 +65,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: normals
   id: 0
@@ -97,7 +97,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: forces
   id: 0
@@ -129,7 +129,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: normals
   id: 1
@@ -161,7 +161,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: forces
   id: 1
@@ -193,7 +193,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: normals
   id: 2
@@ -225,7 +225,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: forces
   id: 2
@@ -257,7 +257,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: normals
   id: 3
@@ -289,7 +289,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: forces
   id: 3
@@ -321,7 +321,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: normals
   id: 4
@@ -353,7 +353,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: forces
   id: 4
@@ -385,7 +385,7 @@ markers:
     data: []
   mesh_use_embedded_materials: false
 - header:
-    stamp: {sec: 1798185170, nanosec: 754099051}
+    stamp: {sec: 1798204708, nanosec: 314807058}
     frame_id: palm
   ns: cones
   id: 0

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 status:
 - level: 0
@@ -25,7 +25,7 @@ status:
   - {key: mass_kg, value: '0.2'}
   - {key: object_revision, value: '0'}
   - {key: object_id, value: b6980e5dcc48d50e}
-  - {key: solve_time_ms, value: '3.232501'}
+  - {key: solve_time_ms, value: '5.861396'}
   - {key: normal_force_thumb_N, value: '2.71654134'}
   - {key: normal_force_index_N, value: '2.65020596'}
   - {key: normal_force_middle_N, value: '0'}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: -2.6445759547324146, y: 1.258625280806398, z: -0.23572850066401216}

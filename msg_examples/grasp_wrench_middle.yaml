@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: 1.4780706181199404e-15, y: 1.197632548688432e-15, z: -1.5907809314882496e-15}

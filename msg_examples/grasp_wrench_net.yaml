@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: 1.3183898417423734e-15, y: 1.9613299999999994, z: 9.159339953157541e-16}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: -0.058633673674409185, y: 0.02883083493864917, z: -0.06358494869684561}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: 2.1668981528765735e-15, y: -2.5585786267434687e-15, z: 2.0381954895078465e-15}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 wrench:
   force: {x: 2.7032096284068214, y: 0.6738738842549536, z: 0.29931344936085824}

@@ -1,5 +1,5 @@
 header:
-  stamp: {sec: 1798185170, nanosec: 754099051}
+  stamp: {sec: 1798204708, nanosec: 314807058}
   frame_id: palm
 poses:
 - position: {x: 0.05361551274825526, y: 0.034999999999999996, z: 0.020085895413362954}

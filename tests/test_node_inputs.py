@@ -12,21 +12,53 @@ from std_msgs.msg import Float64
 from handgrasp_ros import topics
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError, ObjectError
+from handgrasp_ros.point_cloud import revisions_ahead
 from handgrasp_ros.ros.contact_cloud import (
+    CONTACT_CORE_DTYPE,
     CONTACT_DTYPE,
     array_to_cloud,
     cloud_to_contacts,
     contacts_to_array,
+    read_contact_cloud,
 )
 from handgrasp_ros.ros.input_limits import MAX_CONTACTS
 from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
 from handgrasp_ros.ros.output_check import non_finite_fields, refuse_reason
 
 
-def _array(kin, n: int = 2) -> np.ndarray:
+def _array(kin, n: int = 2, revision: int | None = None) -> np.ndarray:
     cs = [Contact(point=np.array([0.1, 0.01 * i, -0.03]), normal=np.array([0.0, 0.0, 1.0]), finger="index",
                   link="index_distal") for i in range(n)]
-    return contacts_to_array(cs, kin.link_names)
+    return contacts_to_array(cs, kin.link_names, revision)
+
+
+def test_a_cloud_names_the_object_revision_of_its_contacts(kin):
+    """Issue 29: contact_node's clouds name the object revision (low 32 bits, every point); a
+    cloud without the field, or without points, names none."""
+    msg = array_to_cloud(_array(kin, 3, revision=7))
+    assert msg.point_step == 44 and [f.name for f in msg.fields][-1] == "object_revision"
+    got = read_contact_cloud(msg, kin.link_names)
+    assert got.object_revision == 7 and len(got.contacts) == 3
+    assert read_contact_cloud(array_to_cloud(_array(kin, 3, revision=2**40 + 5)), kin.link_names).object_revision == 5
+    core = array_to_cloud(_array(kin, 3))
+    assert core.point_step == 40 and _array(kin).dtype == CONTACT_CORE_DTYPE
+    assert read_contact_cloud(core, kin.link_names).object_revision is None
+    assert read_contact_cloud(array_to_cloud(_array(kin, 0, revision=7)), kin.link_names).object_revision is None
+    a = _array(kin, 3, revision=7)
+    a[2]["object_revision"] = 8
+    with pytest.raises(GraspInputError, match="point 2: object_revision differs from point 0's 7"):
+        cloud_to_contacts(array_to_cloud(a), kin.link_names)
+    msg = array_to_cloud(_array(kin, 3, revision=7))
+    msg.fields[-1] = PointField(name="object_revision", offset=40, datatype=PointField.FLOAT32, count=1)
+    with pytest.raises(GraspInputError, match="'object_revision' must be an integer type"):
+        cloud_to_contacts(msg, kin.link_names)
+
+
+@pytest.mark.parametrize("wire,revision,ahead", [
+    (5, 5, 0), (6, 5, 1), (4, 5, -1), (0, -1, 1), (0, 2**32 - 1, 1), (2**32 - 1, 0, -1), (3, 2**33 + 1, 2),
+])
+def test_revisions_are_compared_modulo_the_field(wire, revision, ahead):
+    assert revisions_ahead(wire, revision) == ahead
 
 
 def test_valid_cloud_round_trips(kin):
@@ -137,7 +169,7 @@ def test_non_finite_outputs_are_named(kin):
     # The one documented exception: /grasp/cable_tension NaN = cannot hold.
     assert refuse_reason(topics.CABLE_TENSION, Float64(data=float("nan"))) is None
     assert refuse_reason(topics.FOLD, Float64(data=float("nan"))) is not None
-    assert CONTACT_DTYPE.itemsize == 40
+    assert CONTACT_DTYPE.itemsize == 44 and CONTACT_CORE_DTYPE.itemsize == 40
 
 
 def test_object_mesh_logged_once_per_geometry(kin):

@@ -47,7 +47,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from handgrasp_ros import topics as suite
 from handgrasp_ros.bags import BagWriter, make_qos, message_definition
 from handgrasp_ros.exceptions import BagError, HandgraspError
-from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.node_main import drain_until_quiet, run_node
 from handgrasp_ros.nodes.parameters import Param, ParameterSet
 from handgrasp_ros.ros.msg_types import message_class, qos_numbers
 
@@ -249,16 +249,9 @@ class BagRecorder(Node):
                     self._write_error = e
                     self.get_logger().error(f"bag_recorder: writing {self.output} failed: {e}")
 
-    def drain(self, executor: Executor, quiet: float = 0.3, limit: float = 10.0) -> None:
-        """Take every message still queued: spin until nothing arrived for ``quiet`` seconds."""
-        deadline = time.monotonic() + limit
-        last, last_change = self.received, time.monotonic()
-        while time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-            if self.received != last:
-                last, last_change = self.received, time.monotonic()
-            elif time.monotonic() - last_change >= quiet:
-                break
+    def drain(self, executor: Executor) -> None:
+        """Take every message still queued (:func:`~handgrasp_ros.nodes.node_main.drain_until_quiet`)."""
+        drain_until_quiet(executor, lambda: self.received)
 
     def finish(self) -> None:
         """Write what is queued, finalise the bag and log the summary line."""

@@ -21,7 +21,7 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.hand.profiles import PROFILES, fold_profile
 from handgrasp_ros.hand.urdf import generate_urdf
 from handgrasp_ros.nodes.bad_input import BadInputLog
-from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.node_main import drain_until_quiet, run_node
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, STREAM, input_qos
 from handgrasp_ros.ros.joint_state_msg import make_joint_state
@@ -63,6 +63,7 @@ class CableNode(Node):
         self._t0 = self.get_clock().now()
         self._published_since_tick = False
         self.published = 0
+        self.received = 0  # wrist angles and cable excursions taken
         self._first_stamp = self._last_stamp = None
         self.timer = self.create_timer(1.0 / rate, self.on_timer)
         self.get_logger().info(
@@ -86,6 +87,7 @@ class CableNode(Node):
         return commit
 
     def _accept(self, kind: str, convert, value: float) -> None:
+        self.received += 1
         try:
             cmd = convert(value)
         except HandgraspError as e:
@@ -121,6 +123,10 @@ class CableNode(Node):
         self._last_stamp = now.nanoseconds
         if self._first_stamp is None:
             self._first_stamp = self._last_stamp
+
+    def drain(self, executor) -> None:
+        """At a stop: the inputs still queued are taken (:func:`drain_until_quiet`)."""
+        drain_until_quiet(executor, lambda: self.received)
 
     def finish(self) -> None:
         """At shutdown: how many joint states went out (benchmarks read this line), what was dropped."""

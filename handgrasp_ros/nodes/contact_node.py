@@ -9,7 +9,8 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
   (:meth:`CableModel.fold_from_joint_angles`); a finger that has not reached its contact keeps
   its incoming angles;
 * ``/grasp/contacts``: sensor_msgs/PointCloud2, one point per contact present at that fold
-  (layout in :mod:`handgrasp_ros.ros.contact_cloud`).
+  (layout in :mod:`handgrasp_ros.ros.contact_cloud`), each naming the ``object_revision`` of the
+  object it was computed for.
 
 First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
@@ -39,7 +40,7 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.input_queue import InputQueue
-from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.node_main import drain_until_quiet, run_node
 from handgrasp_ros.nodes.object_input import ObjectInput
 from handgrasp_ros.nodes.parameters import HAND_CONFIG, MODE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
@@ -120,7 +121,8 @@ class ContactNode(Node):
         except HandgraspError as e:
             self.bad.drop("joint state", str(e))
             return
-        obj = self.obj
+        state = self.object_input.state()  # the object and its revision, read together
+        obj = state.obj
         if obj is None:
             return
         # One local reference: a run-time mode / s_max change (executor thread) resets self.closure.
@@ -150,7 +152,7 @@ class ContactNode(Node):
         out = [(topics.GRASP_JOINT_STATES, self.pub_js,
                 make_joint_state(self.kin.joint_names, stopped, stamp, frame_id=msg.header.frame_id)),
                (topics.CONTACTS, self.pub_contacts,
-                contacts_to_cloud(contacts, self.kin.link_names, stamp, topics.PALM_FRAME))]
+                contacts_to_cloud(contacts, self.kin.link_names, stamp, topics.PALM_FRAME, state.revision))]
         for topic, _, m in out:
             reason = refuse_reason(topic, m)
             if reason is not None:
@@ -159,6 +161,10 @@ class ContactNode(Node):
         for _, pub, m in out:
             pub.publish(m)
         self.published += 1
+
+    def drain(self, executor) -> None:
+        """At a stop: the joint states still queued are taken (:func:`drain_until_quiet`)."""
+        drain_until_quiet(executor, lambda: self.queue.received)
 
     def finish(self) -> None:
         """Summary at exit: every joint state received is processed (published, dropped with a

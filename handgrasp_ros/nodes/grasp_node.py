@@ -5,7 +5,10 @@ Subscribes ``/grasp/contacts`` (PointCloud2, see :mod:`~handgrasp_ros.ros.contac
 (``object_source``, confirmed with it: :mod:`~handgrasp_ros.nodes.object_input`), and every
 verdict names it (``object_revision``, ``object_id``). While the owner's current object cannot
 be had here the verdict says so (ERROR, ``reason_code`` ``object_not_synchronised``) and
-nothing is analysed.
+nothing is analysed. Each cloud names the object revision its contacts were computed for: a
+cloud of an earlier revision (in flight when the object changed) is dropped and counted
+("contacts of an earlier object"), never analysed with the new object; one of a revision this
+node has not read yet waits for it (up to ``OBJECT_CHANGE_WAIT_S``, then the verdict says so).
 For every contact cloud it publishes, with the cloud's stamp:
 ``/grasp/wrench/<finger>`` (and ``/grasp/wrench/palm`` when the palm touches) and
 ``/grasp/wrench/net`` (WrenchStamped, palm frame, about the object centroid; min-norm forces),
@@ -49,7 +52,7 @@ from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
 from handgrasp_ros.nodes.bad_input import BadInputLog
 from handgrasp_ros.nodes.input_queue import InputQueue
-from handgrasp_ros.nodes.node_main import run_node
+from handgrasp_ros.nodes.node_main import drain_until_quiet, run_node
 from handgrasp_ros.nodes.object_input import OBJECT_CHANGE_WAIT_S, ObjectInput
 from handgrasp_ros.nodes.parameters import (
     CONE,
@@ -67,7 +70,8 @@ from handgrasp_ros.nodes.parameters import (
     ParameterSet,
 )
 from handgrasp_ros.nodes.qos import LATCHED, STAGE_MAX_AGE_S, STAGE_QUEUE_DEPTH, STREAM, input_qos
-from handgrasp_ros.ros.contact_cloud import cloud_to_contacts
+from handgrasp_ros.point_cloud import revisions_ahead
+from handgrasp_ros.ros.contact_cloud import ContactCloud, read_contact_cloud
 from handgrasp_ros.ros.grasp_msgs import (
     ResultOutputs,
     overlap_verdict_msg,
@@ -126,7 +130,7 @@ class GraspNode(Node):
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.joint_states: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
         self.latest_angles: np.ndarray | None = None
-        self.pending: deque[tuple[tuple[int, int], PointCloud2, list]] = deque()
+        self.pending: deque[tuple[tuple[int, int], PointCloud2, ContactCloud]] = deque()
         self._last_key: tuple | None = None
         self._last_out: tuple | None = None
         self.analysed = 0
@@ -174,8 +178,8 @@ class GraspNode(Node):
             self.joint_states.popitem(last=False)
         # Clouds that came before their joint state (or whose joint state was lost) go now, in order.
         while self.pending and self.pending[0][0] <= stamp:
-            _, cloud, contacts = self.pending.popleft()
-            self.queue.put((cloud, contacts))
+            _, msg, cloud = self.pending.popleft()
+            self.queue.put((msg, cloud))
 
     def on_contacts(self, msg: PointCloud2) -> None:
         self.received += 1
@@ -186,30 +190,40 @@ class GraspNode(Node):
             self.bad.drop("contacts frame", f"frame {msg.header.frame_id!r} is not {topics.PALM_FRAME!r}")
             return
         try:
-            contacts = cloud_to_contacts(msg, self.kin.link_names)
+            cloud = read_contact_cloud(msg, self.kin.link_names)
         except (HandgraspError, ValueError) as e:
             self.bad.drop("contacts cloud", f"malformed point cloud: {e}")
             return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        touching = any(c.finger != "palm" for c in contacts)
+        touching = any(c.finger != "palm" for c in cloud.contacts)
         if (touching and stamp not in self.joint_states and self.count_publishers(topics.GRASP_JOINT_STATES) > 0
                 and (self.latest_stamp is None or stamp > self.latest_stamp)):
             # contact_node publishes the stopped joint state and the cloud with the same stamp, but
             # they may be taken in either order: the cable statics need this cloud's joint state.
-            self.pending.append((stamp, msg, contacts))
+            self.pending.append((stamp, msg, cloud))
             while len(self.pending) > JOINT_STATE_HISTORY:
-                _, cloud, cs = self.pending.popleft()
-                self.queue.put((cloud, cs))
+                _, m, c = self.pending.popleft()
+                self.queue.put((m, c))
             return
-        self.queue.put((msg, contacts))
+        self.queue.put((msg, cloud))
 
     @property
     def latest_stamp(self) -> tuple[int, int] | None:
         return next(reversed(self.joint_states)) if self.joint_states else None
 
-    def _analyse(self, msg: PointCloud2, contacts) -> None:
+    def _analyse(self, msg: PointCloud2, cloud: ContactCloud) -> None:
+        contacts = cloud.contacts
         # A change the owner announced is read back before the next cloud is analysed (a few ms).
         state = self.object_input.state(wait_s=OBJECT_CHANGE_WAIT_S)
+        if cloud.object_revision is not None and state.ok:
+            ahead = revisions_ahead(cloud.object_revision, state.revision)
+            if ahead < 0:  # computed for an earlier object, in flight when the object changed
+                self.bad.drop("contacts of an earlier object",
+                              f"contact cloud computed for object revision {cloud.object_revision}, this "
+                              f"node has revision {state.revision}")
+                return
+            if ahead > 0:  # the owner has a newer object than this node has read
+                state = self.object_input.state_reaching(cloud.object_revision, OBJECT_CHANGE_WAIT_S)
         if not state.ok:
             self._send(self._unsynchronised_messages(msg.header, state, len(contacts)), msg.header.stamp)
             return
@@ -312,13 +326,17 @@ class GraspNode(Node):
             pub.publish(m)
         self.answered += 1
 
+    def drain(self, executor) -> None:
+        """At a stop: the contact clouds still queued are taken (:func:`drain_until_quiet`)."""
+        drain_until_quiet(executor, lambda: self.received)
+
     def finish(self) -> None:
         """Summary at exit: every contact cloud received is answered with a verdict (analysed, an
         unchanged set republished, or object not synchronised), skipped as stale or dropped with a
         reason; clouds still waiting for their joint state are answered now."""
         while self.pending:
-            _, cloud, contacts = self.pending.popleft()
-            self.queue.put((cloud, contacts))
+            _, msg, cloud = self.pending.popleft()
+            self.queue.put((msg, cloud))
         self.queue.close()
         self.get_logger().info(f"analysed {self.analysed} contact sets; dropped {dict(self.bad.counts)}; "
                                f"skipped stale contact clouds {self.queue.skipped}; received {self.received} "

@@ -4,18 +4,22 @@ rclpy's own signal handler shuts the context down while the executor may be taki
 message, which can end a node with a traceback and exit code 1; instead the signals set a
 flag (:mod:`~handgrasp_ros.nodes.stop_signal`) and the node stops between callbacks. The
 executor is rclpy's C++ events executor where available (:func:`make_executor`). A
-node may define ``drain(executor)`` (take what is still queued) and ``finish()`` (write
-files, log a summary); a :class:`HandgraspError` while building it is one line on stderr
-and exit code 2.
+node may define ``drain(executor)`` (take what is still queued, e.g. with
+:func:`drain_until_quiet`) and ``finish()`` (write files, log a summary); what it published
+last is then given up to :data:`ACK_WAIT_S` to reach its reliable readers before the node is
+destroyed (a destroyed writer drops what no reader has acknowledged yet). A
+:class:`HandgraspError` while building it is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -35,6 +39,38 @@ RCLError = _rclpy.RCLError
 #: input): the subscription queues overflowed uncounted, and the clouds queued late then skipped
 #: as stale. 0.5 ms serves ~4x as many; a switch costs microseconds.
 SWITCH_INTERVAL_S = 0.0005
+#: A stopping stage takes what is still queued for it until nothing has arrived for this long, s
+#: (:func:`drain_until_quiet`) ...
+DRAIN_QUIET_S = 0.3
+#: ... and for at most this long, s.
+DRAIN_LIMIT_S = 10.0
+#: s a stopping node waits, over all its publishers, for its reliable readers to acknowledge
+#: what it published last (the answers to a drained backlog).
+ACK_WAIT_S = 1.0
+
+
+def drain_until_quiet(executor: Executor, received: Callable[[], int], quiet_s: float = DRAIN_QUIET_S,
+                      limit_s: float = DRAIN_LIMIT_S) -> None:
+    """Spin ``executor`` until ``received()`` (the node's count of inputs taken) has not changed
+    for ``quiet_s``, or ``limit_s`` has passed: the inputs still in the middleware's queues when
+    a stop was asked for are taken (and so answered or counted) instead of lost with the node."""
+    deadline = time.monotonic() + limit_s
+    last, last_change = received(), time.monotonic()
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+        if received() != last:
+            last, last_change = received(), time.monotonic()
+        elif time.monotonic() - last_change >= quiet_s:
+            break
+
+
+def wait_for_acks(node: Node, timeout_s: float = ACK_WAIT_S) -> None:
+    """Give the node's reliable readers up to ``timeout_s`` (in all) to acknowledge what it published."""
+    deadline = time.monotonic() + timeout_s
+    for pub in list(node.publishers):
+        left = deadline - time.monotonic()
+        if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            return
 
 
 def make_executor(events: bool = True) -> Executor:
@@ -96,6 +132,7 @@ def run_node(name: str, factory: Callable[[], Node], args: list[str] | None = No
     finally:
         if hasattr(node, "finish"):
             node.finish()
+        wait_for_acks(node)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

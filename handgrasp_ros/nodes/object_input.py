@@ -58,6 +58,7 @@ from handgrasp_ros.nodes.parameters import OBJECT_SOURCE, Param, ParameterSet
 from handgrasp_ros.nodes.qos import LATCHED, input_qos
 from handgrasp_ros.objects import GraspObject, from_arrays, load_object, pose_from_position_rpy
 from handgrasp_ros.objects.body import mesh_digest
+from handgrasp_ros.point_cloud import revisions_ahead
 from handgrasp_ros.ros.input_limits import MAX_MESH_TRIANGLES
 from handgrasp_ros.ros.object_msgs import mesh_arrays, object_pose_from_msg
 from handgrasp_ros.spatial import rpy_from_matrix
@@ -193,6 +194,24 @@ class ObjectInput:
                         f"{self.source} announced an object change {asked:.2f} s ago and has not answered "
                         f"this node's request for it yet"))
             return self._state
+
+    def state_reaching(self, wire: int, wait_s: float) -> ObjectState:
+        """The state once it has the owner's revision ``wire`` (the 32 bits a contact cloud names,
+        :func:`~handgrasp_ros.point_cloud.revisions_ahead`): a follower behind it asks the owner
+        and waits up to ``wait_s``; past that the state says so (``ok`` False)."""
+        with self._cond:
+            if not self.source or revisions_ahead(wire, self._state.revision) <= 0:
+                return self._state
+            if self._hints == self._answered:
+                self._hint_time = time.monotonic()
+            self._hints += 1  # asked by the next tick of the executor's timer (_tick)
+            self._cond.wait_for(lambda: revisions_ahead(wire, self._state.revision) <= 0, timeout=wait_s)
+            s = self._state
+        if revisions_ahead(wire, s.revision) <= 0:
+            return s
+        return dataclasses.replace(s, ok=False, reason=(
+            f"the contacts were computed for {self.source}'s object revision {wire}, which this node has "
+            f"not read from it yet (it has revision {s.revision})"))
 
     @property
     def obj(self) -> GraspObject | None:

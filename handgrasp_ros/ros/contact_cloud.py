@@ -1,6 +1,6 @@
 """Contacts <-> sensor_msgs/PointCloud2 (``/grasp/contacts``), packed with numpy.
 
-One point per contact, little-endian, ``point_step`` 40 bytes, ``height`` 1, dense:
+One point per contact, little-endian, ``point_step`` 44 bytes, ``height`` 1, dense:
 
 =========  ======  =======  ==========================================================
 field      offset  type     meaning
@@ -14,12 +14,21 @@ finger     24      int32    finger index in thumb, index, middle, ring, pinky or
 link       28      int32    index into ``HandKinematics.link_names`` (``palm`` = 0)
 face       32      int32    object face (triangle) index, -1 when unknown
 depth      36      float32  penetration depth, m (0 when touching)
+object_    40      uint32   the object revision the contact was computed for (low 32
+revision                    bits of contact_node's ``object_revision`` parameter)
 =========  ======  =======  ==========================================================
+
+``object_revision`` is what lets grasp_node tell a contact set computed for the previous object,
+still in flight when the object changed, from one of the current object (issue 29): it skips the
+first (counted) and waits for the owner's new object on the second. A cloud from another
+publisher may leave the field out (the 40 bytes before it, :data:`CONTACT_CORE_DTYPE`); such a
+cloud, like an empty one, names no revision and is analysed with the object the node has.
 
 A received cloud is checked before anything is built from it (:func:`cloud_to_array`,
 :func:`cloud_to_contacts`; bounds in :mod:`~handgrasp_ros.ros.input_limits`): at most
 :data:`MAX_CONTACTS` points, every field above present with its datatype (no unknown
-datatype), ``data`` as long as ``width * height * point_step``; per point: finite
+datatype), ``data`` as long as ``width * height * point_step``, one ``object_revision`` for
+every point when the field is there; per point: finite
 coordinates within the workspace, a unit normal, ``finger`` in -1..4, ``link`` an index of
 the URDF's links, a finite depth in [0, :data:`MAX_CONTACT_DEPTH_M`]. Anything else raises
 :class:`~handgrasp_ros.exceptions.GraspInputError` naming the field and the point.
@@ -31,6 +40,7 @@ the URDF's links, a finite depth in [0, :data:`MAX_CONTACT_DEPTH_M`]. Anything e
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,7 +49,16 @@ from sensor_msgs.msg import PointCloud2, PointField
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.exceptions import GraspInputError
 from handgrasp_ros.hand.config import FINGER_NAMES
-from handgrasp_ros.point_cloud import CONTACT_DTYPE, POINT_FIELD_TYPES, cloud_dtype, field_dtype, layout_fields
+from handgrasp_ros.point_cloud import (
+    CONTACT_CORE_DTYPE,
+    CONTACT_DTYPE,
+    POINT_FIELD_TYPES,
+    REVISION_FIELD,
+    cloud_dtype,
+    field_dtype,
+    layout_fields,
+    wire_revision,
+)
 from handgrasp_ros.ros.input_limits import MAX_CONTACT_DEPTH_M, MAX_CONTACTS, WORKSPACE_RADIUS_M
 
 #: The ``finger`` value of a palm contact.
@@ -51,18 +70,24 @@ def finger_index(finger: str) -> int:
     return FINGER_NAMES.index(finger) if finger in FINGER_NAMES else PALM_FINGER_INDEX
 
 
-def contacts_to_array(contacts: Sequence[Contact], link_names: Sequence[str]) -> np.ndarray:
-    """A structured array (:data:`CONTACT_DTYPE`) of contacts; links indexed in ``link_names``."""
-    a = np.zeros(len(contacts), dtype=CONTACT_DTYPE)
+def contacts_to_array(contacts: Sequence[Contact], link_names: Sequence[str],
+                      object_revision: int | None = None) -> np.ndarray:
+    """A structured array of contacts; links indexed in ``link_names``: :data:`CONTACT_DTYPE`
+    with every point naming ``object_revision``, or :data:`CONTACT_CORE_DTYPE` when it is None."""
+    dtype = CONTACT_CORE_DTYPE if object_revision is None else CONTACT_DTYPE
+    a = np.zeros(len(contacts), dtype=dtype)
     index = {l: i for i, l in enumerate(link_names)}
     for i, c in enumerate(contacts):
-        a[i] = (*c.point, *c.normal, finger_index(c.finger), index.get(c.link, -1), c.face, c.depth)
+        core = (*c.point, *c.normal, finger_index(c.finger), index.get(c.link, -1), c.face, c.depth)
+        a[i] = core if object_revision is None else (*core, wire_revision(object_revision))
     return a
 
 
 def array_to_cloud(a: np.ndarray, stamp=None, frame_id: str = "palm") -> PointCloud2:
-    """Pack a :data:`CONTACT_DTYPE` array into a PointCloud2."""
-    a = np.ascontiguousarray(a, dtype=CONTACT_DTYPE)
+    """Pack a :data:`CONTACT_DTYPE` or :data:`CONTACT_CORE_DTYPE` array into a PointCloud2."""
+    if a.dtype not in (CONTACT_DTYPE, CONTACT_CORE_DTYPE):
+        raise ValueError(f"a contact array has the dtype CONTACT_DTYPE or CONTACT_CORE_DTYPE, got {a.dtype}")
+    a = np.ascontiguousarray(a)
     msg = PointCloud2()
     if stamp is not None:
         msg.header.stamp = stamp
@@ -70,9 +95,9 @@ def array_to_cloud(a: np.ndarray, stamp=None, frame_id: str = "palm") -> PointCl
     msg.height = 1
     msg.width = len(a)
     msg.fields = [PointField(name=name, offset=offset, datatype=datatype, count=1)
-                  for name, offset, datatype in layout_fields(CONTACT_DTYPE)]
+                  for name, offset, datatype in layout_fields(a.dtype)]
     msg.is_bigendian = False
-    msg.point_step = CONTACT_DTYPE.itemsize
+    msg.point_step = a.dtype.itemsize
     msg.row_step = msg.point_step * len(a)
     msg.data = a.tobytes()
     msg.is_dense = True
@@ -80,9 +105,9 @@ def array_to_cloud(a: np.ndarray, stamp=None, frame_id: str = "palm") -> PointCl
 
 
 def contacts_to_cloud(contacts: Sequence[Contact], link_names: Sequence[str], stamp=None,
-                      frame_id: str = "palm") -> PointCloud2:
-    """``/grasp/contacts`` message of a list of contacts."""
-    return array_to_cloud(contacts_to_array(contacts, link_names), stamp, frame_id)
+                      frame_id: str = "palm", object_revision: int | None = None) -> PointCloud2:
+    """``/grasp/contacts`` message of a list of contacts (naming ``object_revision`` unless None)."""
+    return array_to_cloud(contacts_to_array(contacts, link_names, object_revision), stamp, frame_id)
 
 
 def cloud_to_array(msg: PointCloud2, max_points: int = MAX_CONTACTS) -> np.ndarray:
@@ -128,10 +153,13 @@ def check_contact_array(a: np.ndarray, n_links: int) -> None:
     ``a`` has the fields of :data:`CONTACT_DTYPE` (by name, any datatype); ``n_links`` is the
     number of URDF links (``link`` indexes ``HandKinematics.link_names``).
     """
+    names = a.dtype.names or ()
     for name in CONTACT_DTYPE.names:
-        if name not in (a.dtype.names or ()):
+        if name not in names:
+            if name == REVISION_FIELD:
+                continue
             raise GraspInputError(f"contact cloud has no field {name!r}")
-        if name in ("finger", "link", "face"):
+        if name in ("finger", "link", "face", REVISION_FIELD):
             if a.dtype[name].kind not in "iu":
                 raise GraspInputError(f"contact cloud field {name!r} must be an integer type, got {a.dtype[name]}")
         elif a.dtype[name].kind != "f":
@@ -162,14 +190,38 @@ def check_contact_array(a: np.ndarray, n_links: int) -> None:
     depth = a["depth"].astype(float)
     bad(~np.isfinite(depth) | (depth < 0.0) | (depth > MAX_CONTACT_DEPTH_M),
         f"depth not finite or outside [0, {MAX_CONTACT_DEPTH_M}] m (bound MAX_CONTACT_DEPTH_M)")
+    if REVISION_FIELD in names:
+        revision = a[REVISION_FIELD].astype(np.int64)
+        bad(revision != revision[0], f"{REVISION_FIELD} differs from point 0's {int(revision[0])}: a contact "
+                                     f"set is computed for one object")
 
 
-def cloud_to_contacts(msg: PointCloud2, link_names: Sequence[str]) -> list[Contact]:
-    """Contacts back from a ``/grasp/contacts`` message (part is not transmitted: 0).
+@dataclasses.dataclass(frozen=True)
+class ContactCloud:
+    """A checked ``/grasp/contacts`` message: its contacts, and the object revision they were
+    computed for (the field's 32 bits; None: the cloud names none, e.g. it has no point)."""
+
+    contacts: list[Contact]
+    object_revision: int | None
+
+
+def read_contact_cloud(msg: PointCloud2, link_names: Sequence[str]) -> ContactCloud:
+    """The contacts and object revision of a ``/grasp/contacts`` message (part is not
+    transmitted: 0).
 
     Raises :class:`GraspInputError` for a cloud that is not one (see the module doc)."""
     a = cloud_to_array(msg)
     check_contact_array(a, len(link_names))
+    revision = int(a[REVISION_FIELD][0]) if len(a) and REVISION_FIELD in a.dtype.names else None
+    return ContactCloud(_contacts(a, link_names), revision)
+
+
+def cloud_to_contacts(msg: PointCloud2, link_names: Sequence[str]) -> list[Contact]:
+    """Contacts back from a ``/grasp/contacts`` message (see :func:`read_contact_cloud`)."""
+    return read_contact_cloud(msg, link_names).contacts
+
+
+def _contacts(a: np.ndarray, link_names: Sequence[str]) -> list[Contact]:
     out = []
     for r in a:
         fi = int(r["finger"])

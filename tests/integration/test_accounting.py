@@ -5,7 +5,9 @@ cable_node -> contact_node -> grasp_node, bag_recorder on every suite topic and 
 exit accounts for what it received (processed, skipped as stale, dropped with a reason), and
 the chain adds up: every joint state cable_node published reached contact_node, every contact
 set contact_node published reached grasp_node, and each of those has a verdict or is in a
-counter: inputs = verdicts + counted skips.
+counter: inputs = verdicts + counted skips. The stages are stopped in pipeline order; each
+takes what is still queued for it before it stops (``drain``) and waits for its readers'
+acknowledgments.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from std_msgs.msg import Float64
 
 from handgrasp_ros import topics
 from handgrasp_ros.hand.cable import CableModel
+from tests.integration.test_parameters import get_params
 
 RATE_HZ = 300.0
 SECONDS = 3.0
@@ -54,6 +57,14 @@ def test_at_300_hz_under_recording_every_input_is_answered_or_counted(start_node
                   for t in (topics.JOINT_STATES, topics.CONTACTS, topics.VERDICT, topics.MARKERS)):
         assert time.monotonic() < deadline and recorder.alive(), recorder.log()[-2000:]
         time.sleep(0.05)
+    # ... and grasp_node has found contact_node: it has read the owner's object (its service),
+    # so the two have discovered each other. Without this wait the first 0.1-0.2 s of contact
+    # sets could go out before contact_node's writer had matched grasp_node's reader (67 of 900
+    # in one run: grasp_node read the owner 0.3 s after the inputs began).
+    identity = ("object_revision", "object_id")
+    while get_params(listener, "grasp_node", *identity) != get_params(listener, "contact_node", *identity):
+        assert time.monotonic() < deadline and grasp.alive(), grasp.log()[-2000:]
+        time.sleep(0.05)
     time.sleep(0.5)
 
     # A sweep open -> closed -> open every 2 s, each value distinct: contact sets change as the
@@ -75,9 +86,12 @@ def test_at_300_hz_under_recording_every_input_is_answered_or_counted(start_node
         time.sleep(0.1)
         if len(listener.get(topics.VERDICT)) != count:
             count, quiet = len(listener.get(topics.VERDICT)), time.monotonic()
+    # Stopped upstream first, each stage once the one before it has exited: a stage's last
+    # answers (its drained backlog) reach the next before that one is asked to stop. Stopped
+    # side by side, a contact set contact_node published while stopping found grasp_node gone
+    # (1 of 900 in one overloaded run, in no counter).
     for p in procs:
         p.interrupt()
-    for p in procs:
         assert p.stop(60) == 0, f"{p.name}:\n{p.log()[-3000:]}"
 
     published = _number(r"published (\d+) joint states", cable.log())

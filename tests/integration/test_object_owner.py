@@ -87,17 +87,6 @@ class Wrist:
             time.sleep(0.05)
         raise AssertionError(f"no such verdict within {timeout} s; the last one: {last}")
 
-    def settled_verdict(self, predicate, timeout: float = 20.0) -> dict[str, str]:
-        """The first verdict satisfying ``predicate`` that was computed after the change had
-        reached every node: one received 0.5 s (10 of cable_node's joint states) after the first.
-        Known race (issue 29, open): a contact set contact_node computed for the previous object
-        can reach grasp_node after it took the new one, and is analysed with it (one such verdict,
-        ok at 27.7 N instead of 32.0 N, was seen on a fresh-clone CI run): the contact cloud does
-        not carry the revision it was computed for."""
-        self.verdict(predicate, timeout)
-        time.sleep(0.5)
-        return self.verdict(predicate, timeout)
-
 
 def _pose_msg() -> PoseStamped:
     """The reproducer's /grasp/object_pose (:data:`MOVED`, frame palm)."""
@@ -153,7 +142,7 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
 
     # The owner's parameter set again: every node is back on the cup (issue 29: it stayed moved).
     assert set_param(listener, "contact_node", "position", CUP_POSITION).successful
-    kv = run.settled_verdict(lambda kv: kv["reason_code"] == "ok")
+    kv = run.verdict(lambda kv: kv["reason_code"] == "ok")
     assert float(kv["cable_tension_N"]) == pytest.approx(ref.tension.total_N, rel=1e-3)
     rev2, id2 = _identity(listener, "contact_node")
     # the cup at the parameters' position and the topic's orientation (1e-7 rad off pi/2), by content
@@ -173,7 +162,7 @@ def test_an_object_set_by_topic_is_undone_by_the_owners_parameters(start_node, l
     assert get_params(listener, "grasp_node", "object_mesh")["object_mesh"] == \
         get_params(listener, "contact_node", "object_mesh")["object_mesh"] != ""
     assert set_param(listener, "contact_node", "position", CUP_POSITION).successful
-    kv = run.settled_verdict(lambda kv: kv["object"] == cup.name and kv["reason_code"] == "ok")
+    kv = run.verdict(lambda kv: kv["object"] == cup.name and kv["reason_code"] == "ok")
     assert float(kv["cable_tension_N"]) == pytest.approx(ref.tension.total_N, rel=1e-3)
     rev4, id4 = _identity(listener, "contact_node")
     assert id4 == id2 and kv["object_revision"] == str(rev4) == str(rev3 + 1)
@@ -320,3 +309,58 @@ def test_a_forged_parameter_event_is_not_followed(start_node, listener, kin, rep
 
 def _values_of(status) -> dict[str, str]:
     return {kv.key: kv.value for kv in status.values}
+
+
+def test_a_contact_set_of_another_object_revision_is_not_analysed_with_this_one(start_node, listener, kin, repo):
+    """Issue 29: a cloud naming an object revision before grasp_node's (one in flight when the
+    object changed) is dropped and counted, never analysed with the new object; one naming a
+    revision the owner has not reached is answered "not synchronised" after the wait; one naming
+    the current revision is analysed (ok, 32.0 N). Clouds in the revision field's 32 bits."""
+    from builtin_interfaces.msg import Time
+    from sensor_msgs.msg import JointState, PointCloud2
+
+    from handgrasp_ros.contacts import close_hand
+    from handgrasp_ros.ros.contact_cloud import contacts_to_cloud
+    from handgrasp_ros.ros.joint_state_msg import make_joint_state
+
+    shared = repo / "config" / "handgrasp.yaml"
+    contact = start_node("contact_node", params_file=shared)  # the owner; no joint state reaches it
+    grasp = start_node("grasp_node", params_file=shared)
+    rev, oid = _identity(listener, "contact_node")
+    _wait_identity(listener, "grasp_node", lambda got: got == (rev, oid))
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    js_pub = listener.publisher(topics.GRASP_JOINT_STATES, JointState)
+    cloud_pub = listener.publisher(topics.CONTACTS, PointCloud2)
+    listener.wait_for_subscribers(topics.GRASP_JOINT_STATES, topics.CONTACTS)
+    listener.wait_for_publishers(topics.VERDICT)
+    cup, ref, settings = _cup_reference(kin, shared)
+    closure = close_hand(kin, cup)
+    angles, contacts = closure.joint_angles(1.0), closure.contacts_at(1.0)
+    assert contacts
+
+    def send(sec: int, revision: int) -> None:
+        js_pub.publish(make_joint_state(kin.joint_names, angles, Time(sec=sec)))
+        time.sleep(0.05)
+        cloud_pub.publish(contacts_to_cloud(contacts, kin.link_names, Time(sec=sec), topics.PALM_FRAME, revision))
+
+    def verdict_of(sec: int) -> dict[str, str]:
+        got = listener.wait_for(topics.VERDICT, lambda m: any(v.header.stamp.sec == sec for v in m),
+                                procs=[contact, grasp])
+        return _values(next(v for v in got if v.header.stamp.sec == sec))
+
+    send(11, rev - 1)  # an earlier object's contacts: no verdict
+    send(12, rev)
+    kv = verdict_of(12)
+    assert kv["reason_code"] == "ok" and float(kv["cable_tension_N"]) == pytest.approx(32.0, abs=0.05), kv
+    assert (kv["object_revision"], kv["object_id"]) == (str(rev), oid)
+    send(13, rev + 1)  # a revision the owner does not have (yet)
+    kv = verdict_of(13)
+    assert kv["reason_code"] == "object_not_synchronised" and kv["cable_tension_N"] == "nan", kv
+    assert f"computed for /contact_node's object revision {rev + 1}" in listener.get(topics.VERDICT)[-1].status[0].message
+    send(14, rev + 2**32)  # the field holds the low 32 bits: this is the current revision
+    assert verdict_of(14)["reason_code"] == "ok"
+    assert not any(v.header.stamp.sec == 11 for v in listener.get(topics.VERDICT))
+    log = grasp.log()
+    assert log.count("dropped contacts of an earlier object: contact cloud computed for object revision "
+                     f"{(rev - 1) & 0xFFFFFFFF}, this node has revision {rev}") == 1, log[-3000:]
+    assert grasp.alive() and contact.alive()

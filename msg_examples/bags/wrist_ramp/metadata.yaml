@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2000291606
+    nanoseconds: 1999890893
   files:
   - duration:
-      nanoseconds: 2000291606
+      nanoseconds: 1999890893
     message_count: 201
     path: wrist_ramp.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798185168753659454
+      nanoseconds_since_epoch: 1798204706314653821
   message_count: 201
   relative_file_paths:
   - wrist_ramp.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1798185168753659454
+    nanoseconds_since_epoch: 1798204706314653821
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201

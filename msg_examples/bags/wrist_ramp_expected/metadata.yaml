@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 2003414992
+    nanoseconds: 2001743143
   files:
   - duration:
-      nanoseconds: 2003414992
+      nanoseconds: 2001743143
     message_count: 3015
     path: wrist_ramp_expected.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798185168754627307
+      nanoseconds_since_epoch: 1798204706317570718
   message_count: 3015
   relative_file_paths:
   - wrist_ramp_expected.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1798185168754627307
+    nanoseconds_since_epoch: 1798204706317570718
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 201
