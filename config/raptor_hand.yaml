@@ -71,6 +71,11 @@ fingers:
     # full fold at cable_excursion and return_tension_N (top level, default 2 N), e.g.:
     # tendon: {moment_arms: [0.0056, 0.0056, 0.0056]}
 
+# How a finger closes: coupled (one fold, the cam's fixed joint ratios above: Hwang 2025; the whole
+# finger stops at its first contact) | tendon (the finger as printed: a tendon over every joint
+# and return cords; the links beyond the first that touches keep curling: handgrasp_ros.contacts.wrapping).
+finger_model: coupled
+
 # How the wearer's one pull reaches the fingers (handgrasp_ros.grasp.transmission): a printed
 # Raptor ties every finger's string to one tensioner block that the wrist pulls; modelled as a
 # whippletree with equal shares (T_i = P / 5). `independent` (every tension free) is a lower bound.

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from handgrasp_ros.contacts.closure import IN_COLLISION_AT_OPEN
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
 from handgrasp_ros.holding import judged_by_produced_forces
@@ -33,10 +34,12 @@ class GraspEvaluation:
     Attributes:
         object: the object grasped.
         closure: first contact of every finger.
-        folds: stopped fold per finger, ``s_i = min(s, s_contact_i)``.
-        angles: stopped joint angles (rad, suite order).
+        folds: stopped fold per finger, ``s_i = min(s, s_contact_i)`` (its first contact).
+        angles: stopped joint angles (rad, suite order); with tendon fingers the wrapped ones.
         result: the grasp analysis (forces, tension, closure, quality, verdict).
         timings_s: wall time of ``close`` and ``analyse``, s.
+        wrapping: with ``finger_model: tendon``, how each finger closed on the object
+            (:class:`~handgrasp_ros.contacts.wrapping.WrapResult`: the closing sequence); else None.
     """
 
     object: GraspObject
@@ -46,6 +49,13 @@ class GraspEvaluation:
     angles: np.ndarray
     result: GraspResult
     timings_s: dict[str, float] = field(default_factory=dict)
+    wrapping: dict | None = None
+
+    @property
+    def contacts(self) -> list[Contact]:
+        """The contacts the hand made (those :attr:`result` analysed): the first contacts up to
+        the fold, or with tendon fingers the wrapped ones (:func:`closing_contacts`)."""
+        return closing_contacts(self.closure, self.settings.fold, self.wrapping)
 
     def to_dict(self) -> dict:
         """JSON-ready: object, settings, per-finger first contacts, and the analysis."""
@@ -111,16 +121,44 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
     return result
 
 
+def closing_contacts(closure: HandClosure, fold: float, wrapping: dict | None = None) -> list[Contact]:
+    """The contacts of a closed hand: ``closure``'s up to ``fold``; with ``wrapping`` (tendon
+    fingers) the palm's and every finger's wrapped contacts, but none of a finger that overlaps
+    the object at the open hand (as the coupled finger's). The first-contact ``mode``
+    (``tip_first``: Hwang 2025's rule for the coupled finger) does not apply to a finger that wraps."""
+    if wrapping is None:
+        return closure.contacts_at(fold)
+    out = list(closure.palm_contacts)
+    for f, w in wrapping.items():
+        if closure.results[f].status != IN_COLLISION_AT_OPEN:
+            out += w.contacts
+    return out
+
+
 def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = DEFAULTS) -> GraspEvaluation:
-    """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp."""
+    """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp.
+
+    With the hand config's ``finger_model: tendon`` each finger wraps the object
+    (:func:`~handgrasp_ros.contacts.wrapping.wrap_hand`: the links beyond the first that touches
+    keep curling) and the contacts and angles are the wrapped ones; a finger that overlaps the
+    object at the open hand keeps its overlapping contacts, as with the coupled finger."""
     t0 = time.perf_counter()
     from handgrasp_ros.contacts import close_hand
 
     closure = close_hand(kin, obj, s_max=settings.fold, mode=settings.mode)
     folds = closure.folds(settings.fold)
     angles = kin.angles_from_folds(folds)
-    contacts = closure.contacts_at(settings.fold)
+    wrapping = None
+    if kin.config.finger_model == "tendon":
+        from handgrasp_ros.contacts.wrapping import wrap_hand
+
+        wrapping = wrap_hand(kin, obj, fold=settings.fold)
+        for f, w in wrapping.items():
+            if closure.results[f].status != IN_COLLISION_AT_OPEN:
+                angles[kin.cable.finger_slice(f)] = w.angles
+    contacts = closing_contacts(closure, settings.fold, wrapping)
     t1 = time.perf_counter()
     result = analyse_contacts(kin, obj, contacts, angles, settings)
     t2 = time.perf_counter()
-    return GraspEvaluation(obj, settings, closure, folds, angles, result, {"close": t1 - t0, "analyse": t2 - t1, "total": t2 - t0})
+    return GraspEvaluation(obj, settings, closure, folds, angles, result, {"close": t1 - t0, "analyse": t2 - t1, "total": t2 - t0},
+                           wrapping)

@@ -19,7 +19,14 @@ import numpy as np
 
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp.analysis import GraspResult
-from handgrasp_ros.grasp.produced import CompliantGrasp, HoldingVerdict, ProducedForces, PullRange, pull_range
+from handgrasp_ros.grasp.produced import (
+    CompliantGrasp,
+    HoldingVerdict,
+    ProducedForces,
+    PullRange,
+    TendonJoints,
+    pull_range,
+)
 from handgrasp_ros.grasp.transmission import finger_tensions, transmission_shares
 from handgrasp_ros.grasp.verdict import MIN_GRASP_CONTACTS, ReasonCode
 from handgrasp_ros.kinematics.model import HandKinematics
@@ -82,17 +89,41 @@ def near_links(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, contac
     return out
 
 
+def tendon_joints(kin: HandKinematics, angles: np.ndarray, fingers) -> tuple[TendonJoints, np.ndarray]:
+    """The joints of ``fingers`` as the compliant grasp's coordinates (the finger as printed): each
+    its tendon's moment arm and return cord (:attr:`FingerConfig.tendon`), its angle in ``angles``
+    and its room within its limits; with their columns in the suite's joint order."""
+    names, owner, r, k, theta, room, cols = [], [], [], [], [], [], []
+    q = np.asarray(angles, dtype=float)
+    for f in kin.config.fingers:
+        if f.name not in fingers:
+            continue
+        t, sl = f.tendon, kin.cable.finger_slice(f.name)
+        for j, (name, (lo, hi)) in enumerate(zip(f.joint_names, f.joint_limits)):
+            th = float(q[sl][j])
+            names.append(name), owner.append(f.name), theta.append(th), room.append((lo - th, hi - th))
+            r.append(t.r[j]), k.append(t.k[j]), cols.append(range(len(q))[sl][j])
+    return TendonJoints(tuple(names), tuple(owner), r, k, theta, room), np.array(cols, dtype=int)
+
+
 def compliant_grasp(kin: HandKinematics, obj: GraspObject, angles: np.ndarray, result: GraspResult,
                     mu: float) -> tuple[CompliantGrasp, list[Contact]]:
     """The compliant system of the grasp ``result`` analysed at ``angles``: its contacts, and the
-    links within :data:`NEAR_GAP_M` of the object as gap elements; with every contact of it, in its order."""
+    links within :data:`NEAR_GAP_M` of the object as gap elements; with every contact of it, in its order.
+    With ``finger_model: tendon`` its coordinates are the touching fingers' joints, each balancing
+    its own torque (``J_j^T f = r_j T - k_j theta_j``); else one fold per finger."""
     contacts = list(result.contacts)
     near = near_links(kin, obj, angles, contacts)
     every = contacts + [c for c, _ in near]
-    j_s = kin.fold_jacobians([c.link for c in every], [c.point for c in every], angles)
+    gaps = [0.0] * len(contacts) + [g for _, g in near]
+    links, points = [c.link for c in every], [c.point for c in every]
+    if kin.config.finger_model == "tendon":
+        joints, cols = tendon_joints(kin, angles, {c.finger for c in every})
+        J = kin.joint_point_jacobians(links, points, angles)[:, :, cols]
+        return CompliantGrasp(every, obj.centroid_palm, J, {}, result.w_ext, mu, gaps=gaps, joints=joints), every
+    j_s = kin.fold_jacobians(links, points, angles)
     grasp = CompliantGrasp(every, obj.centroid_palm, j_s, {f.name: f.cable_excursion for f in kin.config.fingers},
-                           result.w_ext, mu, fold_room(kin, folds_of(kin, angles)),
-                           gaps=[0.0] * len(contacts) + [g for _, g in near])
+                           result.w_ext, mu, fold_room(kin, folds_of(kin, angles)), gaps=gaps)
     return grasp, every
 
 

@@ -93,3 +93,73 @@ def test_an_object_that_slips_settles_onto_a_link_a_gap_away():
     # without the palm below it the same pinch lets the object go
     alone = CompliantGrasp(contacts[:2], np.zeros(3), j_s[:2], {"index": X, "thumb": X}, w_ext, MU)
     assert not alone.forces_at({"index": T, "thumb": T}).holds
+
+
+# ---------------------------------------------------------------- the finger as printed (issue 27)
+def _two_link(theta, lengths=(0.045, 0.03)):
+    """A planar two-link finger in the palm's x-z plane, joint axes +y (flexion turns the links
+    from +x toward -z): the joint origins and the unit directions e_j of the links, and
+    m_j = y x e_j, the way flexion moves a link's points."""
+    y = np.array([0.0, 1.0, 0.0])
+    phi = np.cumsum(theta)
+    e = [np.array([math.cos(p), 0.0, -math.sin(p)]) for p in phi]
+    o = [np.zeros(3), lengths[0] * e[0]]
+    return o, e, [np.cross(y, ej) for ej in e]
+
+
+def _joint_jacobian(o, p, link):
+    """(3, 2): the velocity of point ``p`` on link ``link`` per radian of each joint (w_j x (p - o_j))."""
+    y = np.array([0.0, 1.0, 0.0])
+    return np.stack([np.cross(y, p - o[j]) if j <= link else np.zeros(3) for j in range(2)], axis=1)
+
+
+def _tendon(theta, r, k, room=None):
+    from handgrasp_ros.grasp.produced import TendonJoints
+
+    return TendonJoints(("index_mcp", "index_pip"), ("index", "index"), r, k, theta, room)
+
+
+def test_a_tendon_finger_pressing_a_wall_with_both_links_balances_each_joint():
+    """Closed form (mu 0, rigid contacts): the distal joint carries only the distal contact,
+    tau_2 = r_2 T - k_2 theta_2 = a_2 f_2; the proximal one both, tau_1 = a_1 f_1 + (L_1 cos
+    theta_2 + a_2) f_2."""
+    theta, r, k = np.array([0.3, 0.4]), np.array([0.02, 0.004]), np.array([0.01, 0.008])
+    L1, a1, a2, T = 0.045, 0.02, 0.015, 10.0
+    o, e, m = _two_link(theta, (L1, 0.03))
+    p1, p2 = a1 * e[0], o[1] + a2 * e[1]
+    contacts = [Contact(p1, m[0], "index", "index_proximal"), Contact(p2, m[1], "index", "index_middle")]
+    J = np.stack([_joint_jacobian(o, p1, 0), _joint_jacobian(o, p2, 1)])
+    grasp = CompliantGrasp(contacts, np.zeros(3), J, {}, np.zeros(6), mu=0.0, k_n=1e9, joints=_tendon(theta, r, k))
+    F, ok = grasp.squeeze({"index": T})
+    tau = r * T - k * theta
+    f2 = tau[1] / a2
+    f1 = (tau[0] - (L1 * math.cos(theta[1]) + a2) * f2) / a1
+    assert ok and f1 > 0 and f2 > 0
+    np.testing.assert_allclose(F, [f1 * m[0], f2 * m[1]], rtol=1e-5, atol=1e-9)
+    # each joint's own balance, J_j^T f = r_j T - k_j theta_j (the cords at the grasp's angles)
+    np.testing.assert_allclose(np.einsum("kij,ki->j", J, F), tau, rtol=1e-5)
+
+
+def test_a_tendon_finger_pressing_a_wall_with_its_tip_needs_friction_for_the_proximal_joint():
+    """Closed form: one contact on the distal link, f = f_n n + f_t e_2 with tau_2 = a_2 f_n and
+    tau_1 = L_1 sin(theta_2) f_t + (L_1 cos theta_2 + a_2) f_n; it sticks where |f_t| <= mu f_n,
+    and without friction the contact pushes the proximal joint open, to its stop."""
+    theta, r, k = np.array([0.2, 1.0]), np.array([0.0056, 0.0056]), np.array([0.011, 0.008])
+    L1, a2, T, mu = 0.045, 0.025, 12.0, 1.0
+    o, e, m = _two_link(theta, (L1, 0.03))
+    p = o[1] + a2 * e[1]
+    contact = [Contact(p, m[1], "index", "index_middle")]
+    J = _joint_jacobian(o, p, 1)[None]
+    tau = r * T - k * theta
+    f_n = tau[1] / a2
+    f_t = (tau[0] - (L1 * math.cos(theta[1]) + a2) * f_n) / (L1 * math.sin(theta[1]))
+    assert abs(f_t) <= mu * f_n
+    grasp = CompliantGrasp(contact, np.zeros(3), J, {}, np.zeros(6), mu=mu, k_n=1e9, joints=_tendon(theta, r, k))
+    F, ok = grasp.squeeze({"index": T})
+    assert ok
+    np.testing.assert_allclose(F[0], f_n * m[1] + f_t * e[1], rtol=1e-5, atol=1e-9)
+    # frictionless, the normal force that balances the distal joint over-balances the proximal one
+    slick = CompliantGrasp(contact, np.zeros(3), J, {}, np.zeros(6), mu=0.0, k_n=1e9,
+                           joints=_tendon(theta, r, k, room=[(-0.2, 0.3), (-1.0, 0.5)]))
+    res = slick.forces_at({"index": T})
+    assert "index_mcp" in res.at_limit

@@ -111,6 +111,12 @@ def test_full_fold_excursion_trades_wrist_range_for_pull(tmp_path):
     assert kl.cable.wrist_angle_for_fold(0.5) == pytest.approx(1.3 * kb.cable.wrist_angle_for_fold(0.5), rel=1e-12)
 
 
+def test_a_variant_may_string_its_fingers_as_printed(tmp_path):
+    """finger_model: tendon in a variant: its hand's fingers wrap (the base keeps the cam)."""
+    base_v, tendon_v = load_variants(_variants_file(tmp_path, {"b": {}, "t": {"finger_model": "tendon"}}))
+    assert (base_v.config.finger_model, tendon_v.config.finger_model) == ("coupled", "tendon")
+
+
 @pytest.mark.parametrize("changes, field", [
     ({"scal": 1.2}, "variants.bad.scal"),
     ({"scale": -1.0}, "variants.bad.scale"),
@@ -119,6 +125,7 @@ def test_full_fold_excursion_trades_wrist_range_for_pull(tmp_path):
     ({"link_lengths": {"index": [0.03, 0.02]}}, "fingers.index.link_lengths"),
     ({"link_lengths": {"wing": [0.03]}}, "variants.bad.link_lengths.wing"),
     ({"cam_multipliers": {"index": [3.0, 0.7]}}, "fingers.index.joint_limits[1]"),
+    ({"finger_model": "wrapped"}, "field 'finger_model'"),
 ])
 def test_a_bad_variant_field_is_one_error_naming_it(tmp_path, changes, field):
     with pytest.raises(ConfigError) as e:

@@ -142,3 +142,119 @@ def test_a_free_tendon_finger_closes_fully_and_stops_at_its_limits(kin):
     assert w.touching == () and w.events == ()
     np.testing.assert_allclose(w.angles, cfg.joint_per_fold, rtol=1e-9)  # s = 1, the cam's full fold
     assert w.tension_N == pytest.approx(RETURN_TENSION_N, rel=1e-9)
+
+
+def _tendon_kin(tmp_path) -> HandKinematics:
+    data = yaml.safe_load(default_hand_config().read_text())
+    data["finger_model"] = "tendon"
+    p = tmp_path / "tendon_hand.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return HandKinematics(load_hand_config(p))
+
+
+def test_finger_model_is_a_hand_config_field(tmp_path, kin):
+    assert kin.config.finger_model == "coupled"  # the Raptor's shipped file: Hwang 2025's cam
+    assert _tendon_kin(tmp_path).config.finger_model == "tendon"
+    data = yaml.safe_load(default_hand_config().read_text())
+    data["finger_model"] = "wrapped"
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError) as e:
+        load_hand_config(p)
+    assert "field 'finger_model' must be one of coupled, tendon, got 'wrapped'" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_tendon_hand_is_judged_on_the_wrapped_contacts_each_joint_balancing_its_own_torque(tmp_path, kin):
+    """evaluate_grasp with finger_model tendon: the rod is wrapped (the coupled hand touches it
+    with the proximal link only), and the produced verdict's compliant grasp has a coordinate per
+    joint of each touching finger, moved by ``r_j T - k_j theta_j`` (the tendon and its cord at the
+    wrapped angles), each contact's column its velocity per radian of that joint, from Pinocchio's
+    Jacobians (independent of the suite's planar chains). The statics of such a system are the
+    closed forms of tests/test_produced_forces.py."""
+    from handgrasp_ros.evaluation import evaluate_grasp
+    from handgrasp_ros.holding import compliant_grasp
+    from handgrasp_ros.settings import GraspSettings
+
+    tk = _tendon_kin(tmp_path)
+    obj, _ = _rod_against_the_proximal_link(kin, 0.02)
+    settings = GraspSettings(gravity_direction=(0.0, -1.0, 0.0), stability="produced")
+    coupled = evaluate_grasp(kin, obj, settings)
+    tendon = evaluate_grasp(tk, obj, settings)
+    index = lambda ev: {c.link for c in ev.result.contacts if c.finger == "index"}  # noqa: E731
+    assert index(coupled) == {"index_proximal"}
+    assert index(tendon) == {"index_proximal", "index_distal"}
+    assert tendon.wrapping["index"].touching == ("index_proximal", "index_distal")
+    np.testing.assert_allclose(tendon.angles[tk.cable.finger_slice("index")], tendon.wrapping["index"].angles)
+    assert tendon.result.holding is not None and tendon.result.stability == "produced"
+
+    grasp, every = compliant_grasp(tk, obj, tendon.angles, tendon.result, settings.mu)
+    touching = {c.finger for c in every if c.finger != "palm"}
+    want_names = [j for f in tk.config.fingers if f.name in touching for j in f.joint_names]
+    assert list(grasp.names) == want_names and "index_pip" in grasp.names
+    T = 7.0
+    for q, name in enumerate(grasp.names):
+        f = tk.config.finger(grasp.fingers[q])
+        j = f.joint_names.index(name)
+        theta = tendon.angles[tk.joint_names.index(name)]
+        assert grasp.per_tension[q] * T - grasp.preload[q] == pytest.approx(
+            f.tendon.moment_arms_m[j] * T - f.tendon.stiffness_Nm_per_rad[j] * theta, rel=1e-12)
+        assert grasp.stiffness[q] == f.tendon.stiffness_Nm_per_rad[j]
+        col = tk.joint_names.index(name)
+        for c, contact in enumerate(every):
+            want = tk.point_jacobian(contact.link, contact.point, tendon.angles)[:, col] \
+                if contact.link != "palm" else np.zeros(3)
+            np.testing.assert_allclose(grasp.B[c, :, q], want, atol=1e-12)
+
+
+def test_the_dynamic_check_of_a_tendon_hand_closes_a_free_finger_along_the_cam(tmp_path):
+    """MuJoCo's tendon finger (fixed tendon of moment arms r_j, joint springs k_j): with nothing
+    to touch it settles at theta_j = r_j T / k_j, the cam."""
+    import mujoco
+
+    from handgrasp_ros.simulation.mjcf import SimOptions, build_model
+
+    tk = _tendon_kin(tmp_path)
+    far = load_object({"shape": "sphere", "radius": 0.01, "mass": 0.01, "position": [0.0, 0.0, 0.5]})
+    sim = build_model(tk, far, SimOptions(gravity_direction=(0.0, -1.0, 0.0)))
+    m, d = sim.model, mujoco.MjData(sim.model)
+    assert m.neq == 1  # the weld that holds the object; no joint coupling
+    T = 1.2
+    d.ctrl[:] = T
+    mujoco.mj_step(m, d, nstep=4000)
+    for f in tk.config.fingers:
+        q = [d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]] for n in f.joint_names]
+        np.testing.assert_allclose(q, f.tendon.free_angles(T), atol=1e-3)  # gravity bends the links ~5e-4 rad
+
+
+def test_the_closing_path_read_at_any_pull_is_the_closing_to_that_pull(kin):
+    """WrapResult.angles_at / contacts_at (what contact_node publishes per joint state) equal a
+    closing run only that far (wrap_finger with that fold): the cam before the first contact,
+    the wrapped angles after."""
+    obj, _ = _rod_against_the_proximal_link(kin, 0.02)
+    cfg = kin.config.finger("index")
+    full = wrap_finger(kin, obj, "index")
+    touches = [e.excursion_m / cfg.cable_excursion for e in full.events]
+    assert len(touches) == 2
+    folds = [0.5 * touches[0], touches[0] + 1e-3, 0.5 * (touches[0] + touches[1]), touches[1] + 1e-3, 1.0]
+    for s in folds:
+        part = wrap_finger(kin, obj, "index", fold=s)
+        x = s * cfg.cable_excursion
+        np.testing.assert_allclose(full.angles_at(x, cfg.tendon), part.angles, atol=1e-9)
+        assert {c.link for c in full.contacts_at(x)} == {c.link for c in part.contacts}
+    np.testing.assert_allclose(full.angles_at(0.5 * touches[0] * cfg.cable_excursion, cfg.tendon),
+                               0.5 * touches[0] * np.asarray(cfg.joint_per_fold), rtol=1e-9)
+
+
+def test_a_tendon_hand_urdf_has_independent_joints(tmp_path, kin):
+    """With finger_model tendon no joint mimics another (robot_state_publisher would overwrite the
+    wrapped angles), and Pinocchio's model has every joint: FK follows angles off the cam."""
+    from handgrasp_ros.hand.urdf import generate_urdf
+
+    tk = _tendon_kin(tmp_path)
+    urdf = generate_urdf(tk.config)
+    assert "<mimic" not in urdf and generate_urdf(kin.config).count("<mimic") == 9
+    assert urdf.count('type="revolute"') == 14
+    q = tk.angles_from_folds(0.4)
+    q[tk.joint_names.index("index_pip")] += 0.3  # off the cam
+    assert not np.allclose(tk.fingertip_positions(q)[1], tk.fingertip_positions(tk.angles_from_folds(0.4))[1])
+    np.testing.assert_allclose(tk.fingertip_positions(q), kin.fingertip_positions(q), atol=1e-12)

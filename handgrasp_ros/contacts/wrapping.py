@@ -55,6 +55,16 @@ class WrapEvent:
 
 
 @dataclass(frozen=True)
+class WrapStage:
+    """From ``excursion_m`` on (to the next stage) the joints not ``free`` keep ``angles``; the
+    free ones share the rest of the excursion, ``theta_j = (r_j / k_j) T``."""
+
+    excursion_m: float
+    angles: np.ndarray
+    free: np.ndarray
+
+
+@dataclass(frozen=True)
 class WrapResult:
     """How one tendon finger closed on the object.
 
@@ -69,6 +79,8 @@ class WrapResult:
         touching: the links that touch the object, proximal first.
         contacts: their contacts at the end (the same tolerance as the coupled finger's).
         steps: advancement steps taken.
+        stages: the closing as a path in excursion: one :class:`WrapStage` from 0 and one after
+            each event (:meth:`angles_at` and :meth:`contacts_at` read it at any excursion).
     """
 
     finger: str
@@ -79,10 +91,30 @@ class WrapResult:
     touching: tuple[str, ...]
     contacts: tuple[Contact, ...]
     steps: int
+    stages: tuple[WrapStage, ...] = ()
+
+    def angles_at(self, excursion_m: float, tendon) -> np.ndarray:
+        """The finger's joint angles when the wrist has pulled ``excursion_m`` (m, at most
+        :attr:`excursion_m`) of ``tendon`` (its :class:`~handgrasp_ros.hand.tendon.TendonModel`):
+        piecewise linear in the excursion between events, the cam before the first."""
+        x = min(float(excursion_m), self.excursion_m)
+        stage = next(st for st in reversed(self.stages) if st.excursion_m <= x + 1e-15)
+        th, free = stage.angles.copy(), stage.free
+        if free.any():
+            r, c = tendon.r, tendon.compliance
+            th[free] = c[free] * max(x - float(r[~free] @ th[~free]), 0.0) / float(r[free] @ c[free])
+        return th
+
+    def contacts_at(self, excursion_m: float) -> list[Contact]:
+        """The contacts present at excursion ``excursion_m`` (m): those of the links that touched
+        by then (a link that touches stops, with every joint proximal to it)."""
+        since = {e.name: e.excursion_m for e in self.events if e.what == "touches"}
+        return [c for c in self.contacts if since.get(c.link, np.inf) <= float(excursion_m) + 1e-15]
 
 
-def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> WrapResult:
-    """Close ``finger`` of ``kin``'s hand on ``obj`` with its tendon (module doc)."""
+def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: float = 1.0) -> WrapResult:
+    """Close ``finger`` of ``kin``'s hand on ``obj`` with its tendon (module doc), up to the
+    excursion ``fold`` x its ``cable_excursion`` (the wearer's wrist at that fold)."""
     from handgrasp_ros.contacts.search import solver_for
 
     cfg = kin.config.finger(finger)
@@ -99,7 +131,8 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
     free = np.ones(n, dtype=bool)  # joints still moving
     touching: list[str] = []
     events: list[WrapEvent] = []
-    x_full = float(cfg.cable_excursion)
+    stages = [WrapStage(0.0, theta.copy(), free.copy())]
+    x_full = float(fold) * float(cfg.cable_excursion)
 
     def place(th: np.ndarray, start: int = 0) -> None:
         """Place links ``start..`` (those proximal to the first joint that moved keep their pose)."""
@@ -122,16 +155,17 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
         free[: i + 1] = False
         touching.append(links[i])
         events.append(WrapEvent(x, T, "touches", links[i]))
+        stages.append(WrapStage(float(x), theta.copy(), free.copy()))
 
     # Until the first link touches every joint is free: the tendon's free closing is the cam
     # (checked when the hand is loaded), so the first event is the coupled finger's certified
     # first contact, s = x / x_full (the compiled search).
     first = solver_for(kin).first_contact(obj, finger)
     x, steps = 0.0, first.evaluations
-    if first.status == "no_contact":
+    if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
         x = x_full
     elif first.first_link is not None:
-        x = 0.0 if first.s_contact is None else float(first.s_contact) * x_full
+        x = 0.0 if first.s_contact is None else float(first.s_contact) * float(cfg.cable_excursion)
         th, T = state(x)
         stop_through(links.index(first.first_link), x, T, th)
     th, T = state(x) if free.any() else (theta.copy(), 0.0)
@@ -165,6 +199,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
             theta[:] = th
             free[j_lim] = False
             events.append(WrapEvent(x, T, "at_limit", joints[j_lim]))
+            stages.append(WrapStage(float(x), theta.copy(), free.copy()))
         place(th, first_moving)
     th, T = state(x) if free.any() else (theta.copy(), T)
     place(th)
@@ -175,13 +210,13 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL) -> Wra
     contacts = tuple(ct for link in touching for ct in scene.link_contacts(link, margin=tol))
     order = {l: k for k, l in enumerate(links)}
     return WrapResult(finger, th, float(x), float(T), tuple(events), tuple(sorted(touching, key=order.get)),
-                      contacts, steps)
+                      contacts, steps, tuple(stages))
 
 
-def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL) -> dict[str, WrapResult]:
-    """Every finger of ``kin``'s hand closed on ``obj`` with its tendon."""
-    return {f: wrap_finger(kin, obj, f, tol) for f in kin.config.finger_names}
+def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL, fold: float = 1.0) -> dict[str, WrapResult]:
+    """Every finger of ``kin``'s hand closed on ``obj`` with its tendon, up to ``fold``."""
+    return {f: wrap_finger(kin, obj, f, tol, fold) for f in kin.config.finger_names}
 
 
-__all__ = ["WrapEvent", "WrapResult", "wrap_finger", "wrap_hand", "MAX_STEPS"]
+__all__ = ["WrapEvent", "WrapResult", "WrapStage", "wrap_finger", "wrap_hand", "MAX_STEPS"]
 

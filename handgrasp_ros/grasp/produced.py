@@ -9,7 +9,12 @@ analysis; Ciocarlie & Allen 2009 for underactuated hands):
 
 * each finger ``i`` is rigid but for its fold ``s_i``, which its cable drives with the constant
   generalised force ``Q_i = T_i dx_i/ds`` (a tension source: the cable adds no stiffness), between
-  the fold's joint limits (a finger pushed open to its stop is held there rigidly);
+  the fold's joint limits (a finger pushed open to its stop is held there rigidly); or, for the
+  finger as printed (a tendon over every joint, :mod:`~handgrasp_ros.hand.tendon`;
+  :class:`TendonJoints`), each of its joints ``j`` is a coordinate of its own, turned by
+  ``Q_j = r_j T_i - k_j theta_j`` (the tendon's moment arm, the return cord's stiffness ``k_j``,
+  which the tangent stiffness then includes): every joint balances its own torque,
+  ``J_j^T f = r_j T - k_j theta_j``, instead of one fold torque per finger;
 * each contact ``c`` is an elastic-plastic Coulomb contact between the finger (or the palm) and
   the object: normal force ``f_n = k_n max(d_n, 0)`` (it opens when the bodies separate),
   tangential force ``f_t = kappa k_n (d_t - s_c)`` while ``|f_t| <= mu f_n`` and sliding
@@ -20,7 +25,8 @@ analysis; Ciocarlie & Allen 2009 for underactuated hands):
 
 Equilibrium of every free finger (``sum_{c on i} j_c . f_c = Q_i``) and of the object
 (``sum_c A_c^T f_c = -w_ext``) is ``B^T f(B z) = [Q; w_ext]`` with ``z = (ds, u)`` and
-``B_c = [.. j_c .. | -A_c]``. The load follows the dynamic check's protocol
+``B_c = [.. j_c .. | -A_c]`` (with tendon joints ``z = (dtheta, u)``, ``j_c`` a contact's
+velocity per radian of each joint proximal to its link, and ``B^T f + K dtheta = [Q; w_ext]``). The load follows the dynamic check's protocol
 (:mod:`~handgrasp_ros.simulation.protocol`): the fingers squeeze the held object (``u = 0``) at the
 pull, then the holder lets go: its force is taken away in :data:`LOAD_STEPS` increments, each
 solved by Newton's method with the contacts' return mapping (the slip depends on the path). The
@@ -37,7 +43,7 @@ vouch for it (nor for one beyond the dynamic check's :data:`MAX_DISPLACEMENT_M` 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -86,7 +92,7 @@ class ProducedForces:
         normal_N: (k,) their normal components, N.
         open_contacts: indices of contacts that separated.
         slipping: indices of contacts at their friction limit (sliding).
-        at_limit: fingers held by a joint stop (pushed open or closed to it).
+        at_limit: fingers (or tendon joints) held by a joint stop (pushed open or closed to it).
         displacement_m, rotation_rad: how far the object moved from where it was held.
         reason: one line saying what happens.
     """
@@ -130,14 +136,45 @@ def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
 
+@dataclass(frozen=True)
+class TendonJoints:
+    """The joints of tendon fingers as the coordinates of a :class:`CompliantGrasp` (module doc).
+
+    Attributes:
+        names: the joints, in coordinate order.
+        finger: per joint the finger whose tendon turns it.
+        moment_arm_m: per joint the tendon's moment arm ``r_j``, m.
+        stiffness_Nm_per_rad: per joint the return cord's stiffness ``k_j``, N m/rad.
+        theta_rad: per joint its angle in the grasp, rad (the cord's torque there is ``k_j theta_j``).
+        room_rad: (n, 2) per joint how far it may open (< 0) and close (> 0) within its limits, rad.
+    """
+
+    names: tuple[str, ...]
+    finger: tuple[str, ...]
+    moment_arm_m: np.ndarray
+    stiffness_Nm_per_rad: np.ndarray
+    theta_rad: np.ndarray
+    room_rad: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        n = len(self.names)
+        for name in ("moment_arm_m", "stiffness_Nm_per_rad", "theta_rad"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float).reshape(n))
+        room = np.tile([-np.inf, np.inf], (n, 1)) if self.room_rad is None else self.room_rad
+        object.__setattr__(self, "room_rad", np.asarray(room, dtype=float).reshape(n, 2))
+        if len(self.finger) != n:
+            raise ValueError(f"TendonJoints: {len(self.finger)} fingers for {n} joints")
+
+
 class CompliantGrasp:
     """The compliant system of one grasp (module doc), built once and solved for many pulls.
 
     Args:
         contacts: the contacts (point on the object, inward normal, finger).
         centroid: the object's centre of mass, m, palm frame.
-        j_s: (k, 3) per contact its point's velocity per unit fold of its finger, m (0 on the palm).
-        dx_ds: per finger the cable excursion per unit fold, m.
+        j_s: (k, 3) per contact its point's velocity per unit fold of its finger, m (0 on the palm);
+            with ``joints``, (k, 3, n): per contact its velocity per radian of each joint, m/rad.
+        dx_ds: per finger the cable excursion per unit fold, m (unused with ``joints``).
         w_ext: (6,) the external wrench on the object (gravity), N and N m about the centroid.
         mu: Coulomb friction coefficient.
         fold_room: per finger how far it may open (< 0) and close (> 0) from where it touches,
@@ -146,33 +183,47 @@ class CompliantGrasp:
         k_n: normal contact stiffness, N/m.
         gaps: (k,) per contact the gap that must close before it presses, m (0 for a touching
             contact; > 0 for a link near the object, which the object may roll onto as it settles).
+        joints: the coordinates are these tendon joints instead of one fold per finger.
     """
 
     def __init__(self, contacts: Sequence[Contact], centroid: np.ndarray, j_s: np.ndarray,
                  dx_ds: Mapping[str, float], w_ext: np.ndarray, mu: float,
                  fold_room: Mapping[str, tuple[float, float]] | None = None,
                  kappa: float = TANGENTIAL_STIFFNESS_RATIO, k_n: float = CONTACT_STIFFNESS_N_PER_M,
-                 gaps: Sequence[float] | None = None) -> None:
+                 gaps: Sequence[float] | None = None, joints: TendonJoints | None = None) -> None:
         self.k = len(contacts)
         self.gaps = np.zeros(self.k) if gaps is None else np.maximum(np.asarray(gaps, dtype=float).reshape(self.k), 0.0)
         self.mu = float(mu)
         self.kappa = float(kappa)
         self.k_n = float(k_n)
         self.w_ext = np.asarray(w_ext, dtype=float)
-        self.fingers = tuple(dict.fromkeys(c.finger for c in contacts if c.finger != PALM))
-        nf = self.nf = len(self.fingers)
-        self.dx_ds = np.array([float(dx_ds[f]) for f in self.fingers])
         self.n = np.array([c.normal for c in contacts], dtype=float).reshape(self.k, 3)
-        B = np.zeros((self.k, 3, nf + 6))
         c_pt = np.asarray(centroid, dtype=float)
+        if joints is None:  # one fold per finger that touches: Q_i = T_i dx_i/ds, no stiffness
+            self.names = self.fingers = tuple(dict.fromkeys(c.finger for c in contacts if c.finger != PALM))
+            nf = self.nf = len(self.fingers)
+            self.per_tension = np.array([float(dx_ds[f]) for f in self.fingers])
+            self.stiffness = self.preload = np.zeros(nf)
+            B = np.zeros((self.k, 3, nf + 6))
+            for i, c in enumerate(contacts):
+                if c.finger != PALM:
+                    B[i, :, self.fingers.index(c.finger)] = j_s[i]
+            room = fold_room or {}
+            self.room = np.array([room.get(f, (-np.inf, np.inf)) for f in self.fingers], dtype=float).reshape(nf, 2)
+        else:  # every joint its own: Q_j = r_j T - k_j theta_j, stiffness k_j
+            self.names, self.fingers = tuple(joints.names), tuple(joints.finger)
+            nf = self.nf = len(self.names)
+            self.per_tension = joints.moment_arm_m.copy()
+            self.stiffness = joints.stiffness_Nm_per_rad.copy()
+            self.preload = self.stiffness * joints.theta_rad
+            B = np.zeros((self.k, 3, nf + 6))
+            B[:, :, :nf] = np.asarray(j_s, dtype=float).reshape(self.k, 3, nf)
+            self.room = joints.room_rad.copy()
         for i, c in enumerate(contacts):
-            if c.finger != PALM:
-                B[i, :, self.fingers.index(c.finger)] = j_s[i]
             B[i, :, nf:nf + 3] = -np.eye(3)
             B[i, :, nf + 3:] = _skew(np.asarray(c.point, dtype=float) - c_pt)  # -A_c = [-I, [r]x]
         self.B = B
-        room = fold_room or {}
-        self.room = np.array([room.get(f, (-np.inf, np.inf)) for f in self.fingers], dtype=float).reshape(nf, 2)
+        self._K = np.concatenate([self.stiffness, np.zeros(6)])  # the return cords' stiffness
         self._P_t = np.eye(3)[None] - np.einsum("ki,kj->kij", self.n, self.n)  # tangent-plane projectors
 
     # ------------------------------------------------------------------ contact law
@@ -218,7 +269,7 @@ class CompliantGrasp:
         tol_r = 1e-9 * max(float(np.linalg.norm(b)), 1e-9)
         for _ in range(_MAX_NEWTON):
             F, new_slip, state, D = self._contact_forces(z, slip)
-            r = b - np.einsum("kim,ki->m", self.B, F)
+            r = b - np.einsum("kim,ki->m", self.B, F) - self._K * z
             free = np.concatenate([limit == 0, np.full(6, released)])
             if float(np.linalg.norm(r[free])) <= tol_r:
                 R = -r[:nf]  # at a stop: the load its contacts put on it beyond the cable's
@@ -227,7 +278,7 @@ class CompliantGrasp:
                     return z, new_slip, True
                 limit[int(np.argmax(np.where(leaves, np.abs(R), -np.inf)))] = 0
                 continue
-            H = np.einsum("kim,kij,kjn->mn", self.B, D, self.B)
+            H = np.einsum("kim,kij,kjn->mn", self.B, D, self.B) + np.diag(self._K)
             dz = np.zeros(nf + 6)
             dz[free] = _newton_step(H[np.ix_(free, free)], r[free], tol_r)
             t = 1.0
@@ -255,24 +306,35 @@ class CompliantGrasp:
         return (float(np.linalg.norm(z[self.nf:self.nf + 3])) > limit_m
                 or float(np.linalg.norm(z[self.nf + 3:])) > limit_rad)
 
+    def _drive(self, tensions_N: Mapping[str, float]) -> np.ndarray:
+        """``Q`` per coordinate: ``T_i dx_i/ds`` per fold, ``r_j T_i - k_j theta_j`` per tendon joint."""
+        return np.array([float(tensions_N.get(f, 0.0)) for f in self.fingers]) * self.per_tension - self.preload
+
+    def _squeeze(self, tensions_N: Mapping[str, float]):
+        """The fingers pressing on the held object (``u = 0``): ``(b, z, slip, ok, limit)``."""
+        b = np.concatenate([self._drive(tensions_N), self.w_ext])
+        limit = np.zeros(self.nf, dtype=int)  # 0 free, -1 at the open stop, +1 at the closed stop
+        z, slip, ok = self._balance(np.zeros(self.nf + 6), np.zeros((self.k, 3)), b, False, limit)
+        return b, z, slip, ok, limit
+
+    def squeeze(self, tensions_N: Mapping[str, float]) -> tuple[np.ndarray, bool]:
+        """The forces (k, 3) the contacts apply to the object while it is still held in place
+        with cable tensions ``tensions_N`` (before the release), and whether the fingers balanced."""
+        _, z, slip, ok, _ = self._squeeze(tensions_N)
+        return self._contact_forces(z, slip)[0], ok
+
     def forces_at(self, tensions_N: Mapping[str, float]) -> ProducedForces:
         """The forces the hand produces with cable tensions ``tensions_N`` (N per finger), after the
         squeeze of the held object and its release under gravity (module doc)."""
         nf = self.nf
-        Q = np.array([float(tensions_N.get(f, 0.0)) for f in self.fingers]) * self.dx_ds
-        z = np.zeros(nf + 6)
-        slip = np.zeros((self.k, 3))
-        limit = np.zeros(nf, dtype=int)  # 0 free, -1 at the open stop, +1 at the closed stop
-        ok = True
         # squeeze the object while it is held, then take the holder's force away in increments
-        b = np.concatenate([Q, self.w_ext])
-        z, slip, ok = self._balance(z, slip, b, False, limit)
+        b, z, slip, ok, limit = self._squeeze(tensions_N)
         F = self._contact_forces(z, slip)[0]
         held = b[nf:] - np.einsum("kim,ki->m", self.B[:, :, nf:], F)  # what the holder does
         for s in range(LOAD_STEPS):
             if not ok:
                 break
-            b_s = np.concatenate([Q, self.w_ext - (1.0 - (s + 1) / LOAD_STEPS) * held])
+            b_s = np.concatenate([b[:nf], self.w_ext - (1.0 - (s + 1) / LOAD_STEPS) * held])
             z, slip, ok = self._balance(z, slip, b_s, True, limit)
         F, _, state, _ = self._contact_forces(z, slip)
         fn = np.einsum("ki,ki->k", F, self.n)
@@ -280,7 +342,7 @@ class CompliantGrasp:
         rot = float(np.linalg.norm(z[nf + 3:]))
         sliding = tuple(int(i) for i in np.flatnonzero(state == 1))
         opened = tuple(int(i) for i in np.flatnonzero(state == 2))
-        stops = tuple(f for f, l in zip(self.fingers, limit) if l != 0)
+        stops = tuple(f for f, l in zip(self.names, limit) if l != 0)
         if self.k == 0 or (state == 2).all():
             holds, reason = False, "no contact presses on the object"
         elif not ok or self._moved(z, MAX_DISPLACEMENT_M, MAX_ROTATION_RAD):

@@ -132,6 +132,11 @@ class HandConfig:
     transmission: str = "whippletree"
     #: whippletree shares ``((finger, fraction of the pull), ...)``, summing to 1; empty = equal
     transmission_shares: tuple[tuple[str, float], ...] = ()
+    #: how a finger closes: ``coupled`` (one fold, the cam's fixed joint ratios: Hwang 2025, the
+    #: URDF's mimic joints; it stops whole at its first contact) or ``tendon`` (the finger as
+    #: printed: a tendon over every joint and return cords, :mod:`~handgrasp_ros.hand.tendon`; the
+    #: links beyond the first that touches keep curling, :mod:`~handgrasp_ros.contacts.wrapping`)
+    finger_model: str = "coupled"
 
     def finger(self, name: str) -> FingerConfig:
         for f in self.fingers:
@@ -289,6 +294,9 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
                     f"[0, {ratio:.6g}] rad of s in [0, 1]"
                 )
     transmission, shares = _transmission(data.get("transmission", {}), [f.name for f in fingers], fail, number)
+    finger_model = data.get("finger_model", "coupled")
+    if finger_model not in FINGER_MODELS:
+        raise fail(f"field 'finger_model' must be one of {', '.join(FINGER_MODELS)}, got {finger_model!r}")
     return HandConfig(
         name=name,
         palm_size=palm_size,
@@ -301,6 +309,7 @@ def parse_hand_config(data: Any, source: Path | None = None) -> HandConfig:
         source=source,
         transmission=transmission,
         transmission_shares=shares,
+        finger_model=finger_model,
     )
 
 
@@ -328,6 +337,8 @@ def _tendon(raw: Any, finger: FingerConfig, ctx: str, fail, vector) -> TendonMod
     return tendon
 
 
+#: how a hand config's fingers may close (``HandConfig.finger_model``)
+FINGER_MODELS: tuple[str, ...] = ("coupled", "tendon")
 #: the transmissions a hand config may name
 TRANSMISSIONS: tuple[str, ...] = ("whippletree", "independent")
 

@@ -2,7 +2,9 @@
 
 The output is reproducible: the same config gives the same bytes. Coupled joints
 are ``<mimic>`` joints of the finger's MCP joint (never a mimic of a mimic, which
-is not portable: the DIP mimics the MCP with the product multiplier). Each link is
+is not portable: the DIP mimics the MCP with the product multiplier); with
+``finger_model: tendon`` every joint is an independent revolute joint (a finger that wraps
+an object leaves the cam, and a mimic would let robot_state_publisher overwrite its angles). Each link is
 a capsule (a cylinder plus two end spheres, all standard URDF) along its local +x,
 unless the config gives it a mesh.
 
@@ -98,7 +100,7 @@ def _link(name: str, length: float, radius: float, density: float, mesh: LinkMes
     return out
 
 
-def _finger(finger: FingerConfig, density: float) -> list[str]:
+def _finger(finger: FingerConfig, density: float, coupled: bool = True) -> list[str]:
     out: list[str] = [f"  <!-- {finger.name} -->"]
     parent = "palm"
     mimic = finger.mimic_multipliers
@@ -117,7 +119,7 @@ def _finger(finger: FingerConfig, density: float) -> list[str]:
             '    <axis xyz="0 1 0"/>',
             f'    <limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{_f(JOINT_EFFORT_NM)}" velocity="{_f(JOINT_VELOCITY_RAD_S)}"/>',
         ]
-        if k > 0:
+        if k > 0 and coupled:
             out.append(f'    <mimic joint="{finger.joint_names[0]}" multiplier="{_f(mimic[k])}" offset="0"/>')
         out.append("  </joint>")
         parent = link
@@ -157,7 +159,7 @@ def generate_urdf(config: HandConfig) -> str:
         ]
     lines.append("  </link>")
     for finger in config.fingers:
-        lines += _finger(finger, config.material_density)
+        lines += _finger(finger, config.material_density, config.finger_model == "coupled")
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
 

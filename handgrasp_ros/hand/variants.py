@@ -13,6 +13,7 @@ set-ups. A variants file names each such design as a set of changes to one base 
                                     # cable_excursion follows in proportion)
         link_lengths: {index: [0.04, 0.03, 0.03]}   # m, after scale (replaces the scaled ones)
         cam_multipliers: {index: [0.8, 0.7]}
+        finger_model: tendon        # coupled (the cam) | tendon (the finger as printed: it wraps)
 
 Changes are applied to the base YAML data, then the result is validated by
 :func:`~handgrasp_ros.hand.config.parse_hand_config` exactly as ``raptor_hand.yaml`` is, so a
@@ -40,7 +41,7 @@ from handgrasp_ros.hand.config import FINGER_NAMES, HandConfig, parse_hand_confi
 
 #: Fields a variant may set.
 VARIANT_FIELDS: tuple[str, ...] = ("scale", "mu", "full_fold_excursion", "link_lengths", "cam_multipliers",
-                                   "description")
+                                   "finger_model", "description")
 
 
 @dataclass(frozen=True)
@@ -171,6 +172,8 @@ def make_variant(name: str, changes: Mapping[str, Any], base_data: Mapping[str, 
             if not isinstance(values, list) or not all(_is_num(v) for v in values):
                 raise fail(f"field '{ctx}.{key}.{fname}' must be a list of numbers, got {values!r}")
             fingers[fname][key] = [float(v) for v in values]
+    if "finger_model" in changes:
+        data["finger_model"] = changes["finger_model"]  # checked with the hand below
     base_name = str(data.get("name", "hand"))
     data["name"] = f"{base_name}_{name}"
     try:

@@ -232,6 +232,25 @@ class HandKinematics:
                 out[c] = point_velocity(fr, points[c], self._fold_rates[finger])
         return out
 
+    def joint_point_jacobians(self, links: Sequence[str], points: np.ndarray,
+                              angles: Sequence[float] | np.ndarray) -> np.ndarray:
+        """(k, 3, n) velocity of each point fixed to its link per radian of every joint, m/rad,
+        suite joint order: ``w_j x (p - o_j)`` for the revolute joints on the link's chain, zero for
+        the others (and on the palm). The tendon finger's statics (``J_j^T f``, issue 27)."""
+        a = self._angle_vector(angles).tolist()
+        out = np.zeros((len(links), 3, len(self.joint_names)))
+        frames: dict[str, list] = {}
+        for c, link in enumerate(links):
+            if link not in self._finger_of_link:
+                continue
+            fr = frames.get(link)
+            if fr is None:
+                fr = frames[link] = self._frames(link, a)
+            p = np.asarray(points[c], dtype=float)
+            for name, o, w in fr:
+                out[c, :, self._name_to_suite[name]] = np.cross(np.asarray(w, dtype=float), p - np.asarray(o, dtype=float))
+        return out
+
     def fold_angular_jacobians(self, links: Sequence[str], angles: Sequence[float] | np.ndarray) -> np.ndarray:
         """(k, 3): angular velocity of each link per unit fold of its finger, rad, palm frame
         (zero on the palm): ``w_s = J_omega dtheta/ds = sum_k (dtheta_k/ds) w_k`` over the

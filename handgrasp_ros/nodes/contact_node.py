@@ -12,7 +12,12 @@ frame ``palm``). Publishes, for every accepted joint state (stamp copied):
   (layout in :mod:`handgrasp_ros.ros.contact_cloud`), each naming the ``object_revision`` of the
   object it was computed for.
 
-First contacts are recomputed only when the object or its pose changes. Parameters: the object
+With the hand config's ``finger_model: tendon`` (the finger as printed) each finger wraps the
+object instead of stopping whole: ``/grasp/joint_states`` carries the wrapped angles at the
+incoming fold (the links beyond the first that touches keep curling,
+:mod:`~handgrasp_ros.contacts.wrapping`; the closing is computed once per object, up to
+``s_max``, and read at each joint state's fold) and ``/grasp/contacts`` the links that touch by
+then. First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
 and the old object keeps serving: the first-contact search grows faster than linearly with the
@@ -35,6 +40,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts import IN_COLLISION_AT_OPEN, FirstContactSolver, HandClosure
+from handgrasp_ros.contacts.wrapping import wrap_hand
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -75,6 +81,7 @@ class ContactNode(Node):
         self.queue = InputQueue("joint state", self._process_joint_state,
                                 STAGE_QUEUE_DEPTH, self.bad, max_age_s=STAGE_MAX_AGE_S)
         self.closure: HandClosure | None = None
+        self.wraps: dict | None = None  # tendon fingers: how each closes on the object (with closure)
         self.published = 0
         self._closure_obj: GraspObject | None = None
         self.pub_js = self.create_publisher(JointState, topics.GRASP_JOINT_STATES, STREAM)
@@ -130,7 +137,9 @@ class ContactNode(Node):
         if closure is None or self._closure_obj is not obj:
             self._closure_obj = obj
             try:
-                closure = self.closure = self.solver.close_hand(obj, self.s_max, self.mode)
+                closure = self.solver.close_hand(obj, self.s_max, self.mode)
+                self.wraps = wrap_hand(self.kin, obj, fold=self.s_max) if self.kin.config.finger_model == "tendon" else None
+                self.closure = closure
             except HandgraspError as e:
                 self.closure = None
                 self.bad.drop("object", str(e))
@@ -141,11 +150,21 @@ class ContactNode(Node):
         # s_i = min(s, s_contact_i) (HandClosure.folds); a finger short of its contact keeps its
         # incoming angles, a stopped one takes the cam's angles at its stop.
         stopped = angles.copy()
-        for f, s_i in closure.folds(folds).items():
-            if s_i < folds[f]:
-                stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, s_i)
+        wraps = self.wraps
+        if wraps is None:
+            for f, s_i in closure.folds(folds).items():
+                if s_i < folds[f]:
+                    stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, s_i)
+            contacts = list(closure.contacts_at(folds))
+        else:  # tendon fingers: the wrapped angles and the links touching by this fold
+            contacts = list(closure.palm_contacts)
+            for f in self.kin.config.fingers:
+                if closure.results[f.name].status == IN_COLLISION_AT_OPEN:
+                    continue
+                x = folds[f.name] * f.cable_excursion
+                stopped[self.cable.finger_slice(f.name)] = wraps[f.name].angles_at(x, f.tendon)
+                contacts += wraps[f.name].contacts_at(x)
         stamp = msg.header.stamp
-        contacts = list(closure.contacts_at(folds))
         # A finger overlapping the object at the open hand has no accepted contact; its
         # overlapping contacts (depth > 0) go out so that grasp_node can say so.
         contacts += [c for r in closure.results.values() if r.status == IN_COLLISION_AT_OPEN for c in r.contacts]

@@ -533,7 +533,7 @@ def plan_grasps(kin, obj: GraspObject, settings: GraspSettings = DEFAULTS, budge
             if ev is not None and reanalyse:
                 if search.should_stop():
                     break
-                result = analyse_contacts(kin, ev.object, ev.closure.contacts_at(settings.fold), ev.angles, settings)
+                result = analyse_contacts(kin, ev.object, ev.contacts, ev.angles, settings)
                 cand.evaluation = dataclasses.replace(ev, settings=settings, result=result)
                 cand.demoted = False  # judged in full now
         return picked

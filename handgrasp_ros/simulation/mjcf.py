@@ -14,6 +14,11 @@ mechanism:
   ``c_j = (dx/ds) r_j / |r|^2`` (``r = dtheta/ds``), so that along the cam ``dx = (dx/ds) ds``:
   a tension ``T`` on it does the virtual work ``T dx`` of the suite's cable statics
   (``tau_s = T dx/ds``), and a motor actuator on it applies the tension (N).
+* **the finger as printed** (hand config ``finger_model: tendon``): no coupling; the fixed tendon
+  is the finger's own, ``x = sum_j r_j theta_j`` (its moment arms, :mod:`~handgrasp_ros.hand.tendon`),
+  so ``T`` turns joint ``j`` with ``r_j T``, and each joint carries its return cord as a joint
+  spring (``stiffness`` ``k_j`` about ``theta_j = 0``): a free finger settles at
+  ``theta_j = r_j T / k_j``, the cam.
 * **the object**: a free body at its pose with its mass, centre of mass and inertia; spheres,
   capsules, cylinders and boxes are MuJoCo's exact primitives, polyhedra and mesh parts are
   MuJoCo meshes (MuJoCo collides a mesh as its convex hull, so each part must be convex: a
@@ -256,6 +261,7 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
 
     inertials = _urdf_inertials(kin.urdf)
     tree = kin.tree
+    tendon_fingers = kin.config.finger_model == "tendon"
     palm = ET.SubElement(world, "body", name=tree.root)
     _link_geoms(palm, kin, tree.root)
     bodies = {tree.root: palm}
@@ -265,7 +271,11 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
             body = ET.SubElement(bodies[j.parent], "body", name=link, pos=_s(j.p), quat=_s(j.q))
             mass, com, inertia = inertials[link]
             _inertial(body, mass, com, inertia)
-            ET.SubElement(body, "joint", name=j.name, type="hinge", axis=_s(j.axis), range=_s([lo, hi]))
+            spring = {}
+            if tendon_fingers:
+                k_j = finger.tendon.k[finger.link_names.index(link)]
+                spring = {"stiffness": repr(float(k_j)), "springref": "0"}
+            ET.SubElement(body, "joint", name=j.name, type="hinge", axis=_s(j.axis), range=_s([lo, hi]), **spring)
             _link_geoms(body, kin, link)
             bodies[link] = body
     notes = _object_body(world, asset, obj, opts)
@@ -278,11 +288,14 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
     actuator = ET.SubElement(root, "actuator")
     for finger in kin.config.fingers:
         r = np.asarray(finger.joint_per_fold, dtype=float)
-        for name, rj in zip(finger.joint_names[1:], r[1:]):
-            ET.SubElement(equality, "joint", joint1=name, joint2=finger.joint_names[0],
-                          polycoef=_s([0.0, rj / r[0], 0.0, 0.0, 0.0]), solref=_s([opts.coupling_timeconst, 1.0]))
+        if tendon_fingers:
+            c = finger.tendon.r
+        else:
+            for name, rj in zip(finger.joint_names[1:], r[1:]):
+                ET.SubElement(equality, "joint", joint1=name, joint2=finger.joint_names[0],
+                              polycoef=_s([0.0, rj / r[0], 0.0, 0.0, 0.0]), solref=_s([opts.coupling_timeconst, 1.0]))
+            c = finger.cable_excursion * r / float(r @ r)
         fixed = ET.SubElement(tendon, "fixed", name=f"{finger.name}_cable")
-        c = finger.cable_excursion * r / float(r @ r)
         for name, cj in zip(finger.joint_names, c):
             ET.SubElement(fixed, "joint", joint=name, coef=repr(float(cj)))
         ET.SubElement(actuator, "motor", name=f"{finger.name}_pull", tendon=f"{finger.name}_cable", gear="1")

@@ -7,7 +7,9 @@
    the fingers arrive slowly, without an impact that would lock spurious internal forces into the
    soft contacts), or open (``s = 0``) when none is given;
 2. **close**: every cable pulls ``close_pull_N`` (1 N) for ``close_s`` (0.3 s): each finger folds
-   until its links touch the object (or reach their limits);
+   until its links touch the object (or reach their limits); a tendon finger (``finger_model:
+   tendon``) pulls at least :data:`TENDON_CLOSE_FACTOR` x its return cords' tension at the full
+   fold, or its springs would hold it short of the object;
 3. **pull**: each cable ramps linearly to its tension ``T_i`` over ``ramp_s`` (0.2 s), then holds it
    for ``settle_s`` (0.05 s);
 4. **release**: the weld is switched off and the object is free under gravity for ``hold_s``
@@ -32,6 +34,10 @@ from handgrasp_ros.exceptions import SimulationError
 from handgrasp_ros.kinematics.model import HandKinematics
 from handgrasp_ros.objects.body import GraspObject
 from handgrasp_ros.simulation.mjcf import SimModel, SimOptions, build_model
+
+#: A tendon finger closes with at least this multiple of its ``return_tension_N`` (the tendon's
+#: tension at the free finger's full fold).
+TENDON_CLOSE_FACTOR: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -166,6 +172,8 @@ def simulate_grasp(kin: HandKinematics, obj: GraspObject, tensions_N: Mapping[st
     mujoco.mj_forward(m, d)
     dt = float(m.opt.timestep)
     T_close = np.full(len(sim.fingers), protocol.close_pull_N)
+    if kin.config.finger_model == "tendon":
+        T_close = np.maximum(T_close, [TENDON_CLOSE_FACTOR * kin.config.finger(f).return_tension_N for f in sim.fingers])
     T_final = np.array([float(tensions_N.get(f, protocol.close_pull_N)) for f in sim.fingers])
     frames: list = []
     record_every = int(round(1.0 / (protocol.record_hz * dt))) if protocol.record_hz > 0 else 0

@@ -103,3 +103,67 @@ def test_joint_states_outside_the_urdf_limits_are_dropped(start_node, listener, 
     assert f"middle_mcp = -1 rad not in [0, {hi:.6g}]" in log
     assert log.count("dropped joint state (wrong array lengths): 14 joint names but 3 velocities") == 1, log
     assert node.alive()
+
+
+def test_a_tendon_hand_wraps_the_object_over_dds(start_node, listener, kin, repo, tmp_path):
+    """finger_model: tendon (issue 27): contact_node publishes the wrapped angles on
+    /grasp/joint_states (the index curls round a rod its proximal link touches: the core's
+    closing read at that fold) and the links touching by then on /grasp/contacts; grasp_node
+    judges them with the tendon's per-joint statics."""
+    import math
+
+    import yaml
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from handgrasp_ros.contacts.wrapping import wrap_finger
+    from handgrasp_ros.hand.config import load_hand_config
+    from handgrasp_ros.kinematics import HandKinematics
+    from handgrasp_ros.resources import default_hand_config
+    from tests.integration.test_parameters import get_params
+    from tests.test_tendon import _rod_against_the_proximal_link
+
+    data = yaml.safe_load(default_hand_config().read_text())
+    data["finger_model"] = "tendon"
+    hand = tmp_path / "tendon_hand.yaml"
+    hand.write_text(yaml.safe_dump(data))
+    tk = HandKinematics(load_hand_config(hand))
+    rod, centre = _rod_against_the_proximal_link(kin, 0.02)
+    shared = yaml.safe_load((repo / "config" / "handgrasp.yaml").read_text())
+    shared["/**"]["ros__parameters"].update(
+        hand_config=str(hand), shape="cylinder", radius=0.02, length=0.014, mass=0.05,
+        position=[float(v) for v in centre], orientation_rpy=[math.pi / 2, 0.0, 0.0], stability="produced")
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump(shared))
+    contact = start_node("contact_node", params_file=params)
+    grasp = start_node("grasp_node", params_file=params)
+    listener.subscribe(topics.GRASP_JOINT_STATES, JointState)
+    listener.subscribe(topics.CONTACTS, PointCloud2)
+    listener.subscribe(topics.VERDICT, DiagnosticArray)
+    pub = listener.publisher(topics.JOINT_STATES, JointState)
+    listener.wait_for_subscribers(topics.JOINT_STATES)
+    listener.wait_for_publishers(topics.GRASP_JOINT_STATES, topics.CONTACTS, topics.VERDICT)
+    # grasp_node has found contact_node (it read the owner's object): their endpoints have matched
+    identity = ("object_revision", "object_id")
+    deadline = time.monotonic() + 30
+    while get_params(listener, "grasp_node", *identity) != get_params(listener, "contact_node", *identity):
+        assert time.monotonic() < deadline and grasp.alive(), grasp.log()[-2000:]
+        time.sleep(0.05)
+    time.sleep(0.5)
+    cfg = tk.config.finger("index")
+    full = wrap_finger(tk, rod, "index")
+    s = 0.9
+    stamp = listener.node.get_clock().now().to_msg()
+    pub.publish(make_joint_state(tk.joint_names, tk.angles_from_folds(s), stamp))
+    js = listener.wait_for(topics.GRASP_JOINT_STATES, procs=[contact])[-1]
+    index = np.array(js.position)[tk.cable.finger_slice("index")]
+    np.testing.assert_allclose(index, full.angles_at(s * cfg.cable_excursion, cfg.tendon), atol=1e-9)
+    coupled = close_hand(kin, rod).joint_angles(s)[kin.cable.finger_slice("index")]
+    assert abs(index[0] - coupled[0]) < 1e-4  # stopped where it touched
+    assert index[1] > coupled[1] + 0.1  # ... and curled beyond it, where the coupled finger stops whole
+    cloud = listener.wait_for(topics.CONTACTS, procs=[contact])[-1]
+    links = {c.link for c in cloud_to_contacts(cloud, tk.link_names)}
+    assert {"index_proximal", "index_distal"} <= links
+    v = listener.wait_for(topics.VERDICT, lambda m: any(x.header.stamp == stamp for x in m), procs=[grasp])[-1]
+    kv = {x.key: x.value for x in v.status[0].values}
+    assert kv["stability"] == "produced" and int(kv["contacts"]) == cloud.width
+    assert contact.alive() and grasp.alive()
