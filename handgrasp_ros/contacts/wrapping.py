@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handgrasp_ros.contacts.closure import GAP_TOL
+from handgrasp_ros.contacts.closure import GAP_TOL, IN_COLLISION_AT_OPEN
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.contacts.sweep import lever_arms
 from handgrasp_ros.objects.body import GraspObject
@@ -123,16 +123,36 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     n = cfg.n_joints
     links, joints = cfg.link_names, cfg.joint_names
     hi = np.array([h for _, h in cfg.joint_limits])
-    scene = solver_for(kin).scene(obj)
-    hand = scene.hand
-    lever = np.asarray(lever_arms(hand, links))  # lever[k, i]: joint k to any point of link i
-
     theta = np.zeros(n)
     free = np.ones(n, dtype=bool)  # joints still moving
     touching: list[str] = []
     events: list[WrapEvent] = []
     stages = [WrapStage(0.0, theta.copy(), free.copy())]
     x_full = float(fold) * float(cfg.cable_excursion)
+
+    # Until the first link touches every joint is free: the tendon's free closing is the cam
+    # (checked when the hand is loaded), so the first event is the coupled finger's certified
+    # first contact, s = x / x_full (the compiled search). A finger that touches nothing up to
+    # the fold, or whose distal link touches first (every joint then stops), is the coupled
+    # finger's closing: no further search.
+    first = solver_for(kin).first_contact(obj, finger)
+    S_all = float(r @ c)
+    if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
+        T = x_full / S_all
+        return WrapResult(finger, c * T, x_full, T, (), (), (), first.evaluations, tuple(stages))
+    if first.status != IN_COLLISION_AT_OPEN and first.first_link == links[-1]:
+        x = float(first.s_contact) * float(cfg.cable_excursion)
+        T = x / S_all
+        order = {l: k for k, l in enumerate(links)}
+        touched = tuple(sorted({ct.link for ct in first.contacts} | {links[-1]}, key=order.get))
+        events = [WrapEvent(x, T, "touches", links[-1])] + [WrapEvent(x, T, "touches", l) for l in touched
+                                                             if l != links[-1]]
+        stages.append(WrapStage(x, c * T, np.zeros(n, dtype=bool)))
+        return WrapResult(finger, c * T, x, T, tuple(events), touched, tuple(first.contacts), first.evaluations,
+                          tuple(stages))
+    scene = solver_for(kin).scene(obj)
+    hand = scene.hand
+    lever = np.asarray(lever_arms(hand, links))  # lever[k, i]: joint k to any point of link i
 
     def place(th: np.ndarray, start: int = 0) -> None:
         """Place links ``start..`` (those proximal to the first joint that moved keep their pose)."""
@@ -157,14 +177,8 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
         events.append(WrapEvent(x, T, "touches", links[i]))
         stages.append(WrapStage(float(x), theta.copy(), free.copy()))
 
-    # Until the first link touches every joint is free: the tendon's free closing is the cam
-    # (checked when the hand is loaded), so the first event is the coupled finger's certified
-    # first contact, s = x / x_full (the compiled search).
-    first = solver_for(kin).first_contact(obj, finger)
     x, steps = 0.0, first.evaluations
-    if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
-        x = x_full
-    elif first.first_link is not None:
+    if first.first_link is not None:
         x = 0.0 if first.s_contact is None else float(first.s_contact) * float(cfg.cable_excursion)
         th, T = state(x)
         stop_through(links.index(first.first_link), x, T, th)
