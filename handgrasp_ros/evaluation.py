@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from handgrasp_ros.contacts.closure import IN_COLLISION_AT_OPEN
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
 from handgrasp_ros.holding import judged_by_produced_forces
@@ -40,6 +39,10 @@ class GraspEvaluation:
         timings_s: wall time of ``close`` and ``analyse``, s.
         wrapping: with ``finger_model: tendon``, how each finger closed on the object
             (:class:`~handgrasp_ros.contacts.wrapping.WrapResult`: the closing sequence); else None.
+        contacts: the contacts the hand made, those :attr:`result` analysed: the first contacts
+            up to the fold, or with tendon fingers the wrapped ones at the fold
+            (:func:`~handgrasp_ros.contacts.wrapping.wrapped_hand`; the first-contact ``mode``,
+            Hwang 2025's rule for the coupled finger, does not apply to a finger that wraps).
     """
 
     object: GraspObject
@@ -50,12 +53,7 @@ class GraspEvaluation:
     result: GraspResult
     timings_s: dict[str, float] = field(default_factory=dict)
     wrapping: dict | None = None
-
-    @property
-    def contacts(self) -> list[Contact]:
-        """The contacts the hand made (those :attr:`result` analysed): the first contacts up to
-        the fold, or with tendon fingers the wrapped ones (:func:`closing_contacts`)."""
-        return closing_contacts(self.closure, self.settings.fold, self.wrapping)
+    contacts: tuple[Contact, ...] = ()
 
     def to_dict(self) -> dict:
         """JSON-ready: object, settings, per-finger first contacts, and the analysis."""
@@ -121,27 +119,13 @@ def analyse_contacts(kin: HandKinematics, obj: GraspObject, contacts: Sequence[C
     return result
 
 
-def closing_contacts(closure: HandClosure, fold: float, wrapping: dict | None = None) -> list[Contact]:
-    """The contacts of a closed hand: ``closure``'s up to ``fold``; with ``wrapping`` (tendon
-    fingers) the palm's and every finger's wrapped contacts, but none of a finger that overlaps
-    the object at the open hand (as the coupled finger's). The first-contact ``mode``
-    (``tip_first``: Hwang 2025's rule for the coupled finger) does not apply to a finger that wraps."""
-    if wrapping is None:
-        return closure.contacts_at(fold)
-    out = list(closure.palm_contacts)
-    for f, w in wrapping.items():
-        if closure.results[f].status != IN_COLLISION_AT_OPEN:
-            out += w.contacts
-    return out
-
-
 def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSettings = DEFAULTS) -> GraspEvaluation:
     """Close every finger on ``obj`` up to ``settings.fold`` and analyse the grasp.
 
     With the hand config's ``finger_model: tendon`` each finger wraps the object
     (:func:`~handgrasp_ros.contacts.wrapping.wrap_hand`: the links beyond the first that touches
     keep curling) and the contacts and angles are the wrapped ones; a finger that overlaps the
-    object at the open hand keeps its overlapping contacts, as with the coupled finger."""
+    object at the open hand stays open with no contact, as the coupled finger does."""
     t0 = time.perf_counter()
     from handgrasp_ros.contacts import close_hand
 
@@ -150,15 +134,16 @@ def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSetting
     angles = kin.angles_from_folds(folds)
     wrapping = None
     if kin.config.finger_model == "tendon":
-        from handgrasp_ros.contacts.wrapping import wrap_hand
+        from handgrasp_ros.contacts.wrapping import wrap_hand, wrapped_hand
 
         wrapping = wrap_hand(kin, obj, fold=settings.fold)
-        for f, w in wrapping.items():
-            if closure.results[f].status != IN_COLLISION_AT_OPEN:
-                angles[kin.cable.finger_slice(f)] = w.angles
-    contacts = closing_contacts(closure, settings.fold, wrapping)
+        stopped, contacts = wrapped_hand(kin, closure, wrapping, dict.fromkeys(kin.config.finger_names, settings.fold))
+        for f, q in stopped.items():
+            angles[kin.cable.finger_slice(f)] = q
+    else:
+        contacts = closure.contacts_at(settings.fold)
     t1 = time.perf_counter()
     result = analyse_contacts(kin, obj, contacts, angles, settings)
     t2 = time.perf_counter()
     return GraspEvaluation(obj, settings, closure, folds, angles, result, {"close": t1 - t0, "analyse": t2 - t1, "total": t2 - t0},
-                           wrapping)
+                           wrapping, tuple(contacts))

@@ -258,3 +258,20 @@ def test_a_tendon_hand_urdf_has_independent_joints(tmp_path, kin):
     q[tk.joint_names.index("index_pip")] += 0.3  # off the cam
     assert not np.allclose(tk.fingertip_positions(q)[1], tk.fingertip_positions(tk.angles_from_folds(0.4))[1])
     np.testing.assert_allclose(tk.fingertip_positions(q), kin.fingertip_positions(q), atol=1e-12)
+
+
+def test_links_that_touch_at_the_same_pull_are_one_event_of_the_closing(kin):
+    """A rod where the index's middle link touches first with its proximal link within the
+    tolerance at the same pull (x 0.03 m, on the boundary between proximal-first and middle-first):
+    both touch at the first contact's excursion, so the closing read just after it (what
+    contact_node publishes) has both contacts, as a closing run only that far does."""
+    cfg = kin.config.finger("index")
+    rod = load_object({"shape": "cylinder", "radius": 0.02, "length": 0.1, "mass": 0.2,
+                       "position": [0.03, 0.0, -0.033135757068179374], "orientation_rpy": [math.pi / 2, 0.0, 0.0]})
+    full = wrap_finger(kin, rod, "index")
+    first = [(e.name, e.excursion_m) for e in full.events[:2]]
+    assert {n for n, _ in first} == {"index_proximal", "index_middle"} and first[0][1] == first[1][1]
+    s = first[0][1] / cfg.cable_excursion + 1e-3
+    part = wrap_finger(kin, rod, "index", fold=s)
+    assert {c.link for c in full.contacts_at(s * cfg.cable_excursion)} == {c.link for c in part.contacts} \
+        == {"index_proximal", "index_middle"}

@@ -77,7 +77,8 @@ class WrapResult:
             joints' return torque; once every joint has stopped it is the wearer's pull).
         events: the closing sequence, in order.
         touching: the links that touch the object, proximal first.
-        contacts: their contacts at the end (the same tolerance as the coupled finger's).
+        contacts: the contacts, at the end, of the links within ``tol`` of the object
+            (:data:`~handgrasp_ros.contacts.closure.GAP_TOL`, the coupled finger's touching tolerance).
         steps: advancement steps taken.
         stages: the closing as a path in excursion: one :class:`WrapStage` from 0 and one after
             each event (:meth:`angles_at` and :meth:`contacts_at` read it at any excursion).
@@ -133,23 +134,11 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     # Until the first link touches every joint is free: the tendon's free closing is the cam
     # (checked when the hand is loaded), so the first event is the coupled finger's certified
     # first contact, s = x / x_full (the compiled search). A finger that touches nothing up to
-    # the fold, or whose distal link touches first (every joint then stops), is the coupled
-    # finger's closing: no further search.
+    # the fold is the coupled finger's free closing: no further search.
     first = solver_for(kin).first_contact(obj, finger)
-    S_all = float(r @ c)
     if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
-        T = x_full / S_all
+        T = x_full / float(r @ c)
         return WrapResult(finger, c * T, x_full, T, (), (), (), first.evaluations, tuple(stages))
-    if first.status != IN_COLLISION_AT_OPEN and first.first_link == links[-1]:
-        x = float(first.s_contact) * float(cfg.cable_excursion)
-        T = x / S_all
-        order = {l: k for k, l in enumerate(links)}
-        touched = tuple(sorted({ct.link for ct in first.contacts} | {links[-1]}, key=order.get))
-        events = [WrapEvent(x, T, "touches", links[-1])] + [WrapEvent(x, T, "touches", l) for l in touched
-                                                             if l != links[-1]]
-        stages.append(WrapStage(x, c * T, np.zeros(n, dtype=bool)))
-        return WrapResult(finger, c * T, x, T, tuple(events), touched, tuple(first.contacts), first.evaluations,
-                          tuple(stages))
     scene = solver_for(kin).scene(obj)
     hand = scene.hand
     lever = np.asarray(lever_arms(hand, links))  # lever[k, i]: joint k to any point of link i
@@ -181,7 +170,13 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     if first.first_link is not None:
         x = 0.0 if first.s_contact is None else float(first.s_contact) * float(cfg.cable_excursion)
         th, T = state(x)
-        stop_through(links.index(first.first_link), x, T, th)
+        i = links.index(first.first_link)
+        stop_through(i, x, T, th)
+        place(th)
+        for j in range(i):  # a link proximal to it that touches at the same pull touches now too
+            if scene.link_distance(links[j]) <= tol:
+                touching.append(links[j])
+                events.append(WrapEvent(x, T, "touches", links[j]))
     th, T = state(x) if free.any() else (theta.copy(), 0.0)
     place(th)
     while free.any() and x < x_full and steps < MAX_STEPS:
@@ -227,10 +222,33 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
                       contacts, steps, tuple(stages))
 
 
+def wrapped_hand(kin, closure, wraps: dict[str, WrapResult],
+                 folds: dict[str, float]) -> tuple[dict[str, np.ndarray], list[Contact]]:
+    """The tendon hand at a commanded fold per finger (``folds``, the wrist's pull as a fraction of
+    each finger's ``cable_excursion``): the joint angles of every finger that has touched by then
+    (its wrapped ones, :meth:`WrapResult.angles_at`; a finger overlapping the object at the open
+    hand stays open, as the coupled finger does), and every contact then (the palm's, from
+    ``closure``, and the touching links'). A finger that has touched nothing is on the cam at its
+    fold: the caller keeps its angles."""
+    stopped: dict[str, np.ndarray] = {}
+    contacts = list(closure.palm_contacts)
+    for f in kin.config.fingers:
+        if closure.results[f.name].status == IN_COLLISION_AT_OPEN:
+            stopped[f.name] = np.zeros(f.n_joints)
+            continue
+        w = wraps[f.name]
+        x = float(folds[f.name]) * float(f.cable_excursion)
+        touches = [e.excursion_m for e in w.events if e.what == "touches"]
+        if touches and x >= min(touches) - 1e-15:
+            stopped[f.name] = w.angles_at(x, f.tendon)
+        contacts += w.contacts_at(x)
+    return stopped, contacts
+
+
 def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL, fold: float = 1.0) -> dict[str, WrapResult]:
     """Every finger of ``kin``'s hand closed on ``obj`` with its tendon, up to ``fold``."""
     return {f: wrap_finger(kin, obj, f, tol, fold) for f in kin.config.finger_names}
 
 
-__all__ = ["WrapEvent", "WrapResult", "WrapStage", "wrap_finger", "wrap_hand", "MAX_STEPS"]
+__all__ = ["WrapEvent", "WrapResult", "WrapStage", "wrap_finger", "wrap_hand", "wrapped_hand", "MAX_STEPS"]
 

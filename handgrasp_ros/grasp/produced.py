@@ -203,7 +203,7 @@ class CompliantGrasp:
             self.names = self.fingers = tuple(dict.fromkeys(c.finger for c in contacts if c.finger != PALM))
             nf = self.nf = len(self.fingers)
             self.per_tension = np.array([float(dx_ds[f]) for f in self.fingers])
-            self.stiffness = self.preload = np.zeros(nf)
+            self.stiffness, self.preload = np.zeros(nf), np.zeros(nf)
             B = np.zeros((self.k, 3, nf + 6))
             for i, c in enumerate(contacts):
                 if c.finger != PALM:

@@ -17,7 +17,8 @@ object instead of stopping whole: ``/grasp/joint_states`` carries the wrapped an
 incoming fold (the links beyond the first that touches keep curling,
 :mod:`~handgrasp_ros.contacts.wrapping`; the closing is computed once per object, up to
 ``s_max``, and read at each joint state's fold) and ``/grasp/contacts`` the links that touch by
-then. First contacts are recomputed only when the object or its pose changes. Parameters: the object
+then (a finger that has touched nothing keeps its incoming angles; ``mode`` does not apply to a
+finger that wraps). First contacts are recomputed only when the object or its pose changes. Parameters: the object
 (:mod:`handgrasp_ros.nodes.object_params`), ``mode`` (any_link | tip_first), ``s_max``,
 ``hand_config``, ``max_mesh_triangles`` (a larger ``/grasp/object`` is refused with the reason
 and the old object keeps serving: the first-contact search grows faster than linearly with the
@@ -40,7 +41,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from handgrasp_ros import topics
 from handgrasp_ros.contacts import IN_COLLISION_AT_OPEN, FirstContactSolver, HandClosure
-from handgrasp_ros.contacts.wrapping import wrap_hand
+from handgrasp_ros.contacts.wrapping import wrap_hand, wrapped_hand
 from handgrasp_ros.exceptions import HandgraspError
 from handgrasp_ros.hand.config import load_hand_config
 from handgrasp_ros.kinematics import HandKinematics
@@ -135,15 +136,15 @@ class ContactNode(Node):
         # One local reference: a run-time mode / s_max change (executor thread) resets self.closure.
         closure = self.closure
         if closure is None or self._closure_obj is not obj:
-            self._closure_obj = obj
+            mode, s_max = self.mode, self.s_max  # one value of each for both searches
             try:
-                closure = self.solver.close_hand(obj, self.s_max, self.mode)
-                self.wraps = wrap_hand(self.kin, obj, fold=self.s_max) if self.kin.config.finger_model == "tendon" else None
-                self.closure = closure
+                closure = self.solver.close_hand(obj, s_max, mode)
+                self.wraps = wrap_hand(self.kin, obj, fold=s_max) if self.kin.config.finger_model == "tendon" else None
             except HandgraspError as e:
                 self.closure = None
                 self.bad.drop("object", str(e))
                 return
+            self.closure, self._closure_obj = closure, obj
             for r in closure.results.values():
                 if r.status == IN_COLLISION_AT_OPEN:
                     self.bad.warn_once(f"{r.finger} in collision", r.message)
@@ -157,13 +158,9 @@ class ContactNode(Node):
                     stopped[self.cable.finger_slice(f)] = self.cable.finger_joint_angles(f, s_i)
             contacts = list(closure.contacts_at(folds))
         else:  # tendon fingers: the wrapped angles and the links touching by this fold
-            contacts = list(closure.palm_contacts)
-            for f in self.kin.config.fingers:
-                if closure.results[f.name].status == IN_COLLISION_AT_OPEN:
-                    continue
-                x = folds[f.name] * f.cable_excursion
-                stopped[self.cable.finger_slice(f.name)] = wraps[f.name].angles_at(x, f.tendon)
-                contacts += wraps[f.name].contacts_at(x)
+            wrapped, contacts = wrapped_hand(self.kin, closure, wraps, folds)
+            for f, q in wrapped.items():
+                stopped[self.cable.finger_slice(f)] = q
         stamp = msg.header.stamp
         # A finger overlapping the object at the open hand has no accepted contact; its
         # overlapping contacts (depth > 0) go out so that grasp_node can say so.

@@ -215,15 +215,18 @@ class GraspNode(Node):
         contacts = cloud.contacts
         # A change the owner announced is read back before the next cloud is analysed (a few ms).
         state = self.object_input.state(wait_s=OBJECT_CHANGE_WAIT_S)
-        if cloud.object_revision is not None and state.ok:
-            ahead = revisions_ahead(cloud.object_revision, state.revision)
-            if ahead < 0:  # computed for an earlier object, in flight when the object changed
+        # the revision a cloud names is its owner's: compared only while this node follows one
+        if cloud.object_revision is not None and state.ok and self.object_input.source:
+            if revisions_ahead(cloud.object_revision, state.revision) > 0:
+                # the owner has a newer object than this node has read: read it (up to the wait)
+                state = self.object_input.state_reaching(cloud.object_revision, OBJECT_CHANGE_WAIT_S)
+            if state.ok and revisions_ahead(cloud.object_revision, state.revision) < 0:
+                # computed for an earlier object (in flight when it changed, or overtaken by a
+                # second change during the wait): never analysed with this one
                 self.bad.drop("contacts of an earlier object",
                               f"contact cloud computed for object revision {cloud.object_revision}, this "
                               f"node has revision {state.revision}")
                 return
-            if ahead > 0:  # the owner has a newer object than this node has read
-                state = self.object_input.state_reaching(cloud.object_revision, OBJECT_CHANGE_WAIT_S)
         if not state.ok:
             self._send(self._unsynchronised_messages(msg.header, state, len(contacts)), msg.header.stamp)
             return

@@ -2,25 +2,26 @@
 
 One point per contact, little-endian, ``point_step`` 44 bytes, ``height`` 1, dense:
 
-=========  ======  =======  ==========================================================
-field      offset  type     meaning
-=========  ======  =======  ==========================================================
-x y z      0 4 8   float32  contact point on the object surface, m, frame ``palm``
-normal_x   12      float32  unit inward normal (into the object), palm frame
-normal_y   16      float32
-normal_z   20      float32
-finger     24      int32    finger index in thumb, index, middle, ring, pinky order
-                            (0..4); :data:`PALM_FINGER_INDEX` (-1) for the palm
-link       28      int32    index into ``HandKinematics.link_names`` (``palm`` = 0)
-face       32      int32    object face (triangle) index, -1 when unknown
-depth      36      float32  penetration depth, m (0 when touching)
-object_    40      uint32   the object revision the contact was computed for (low 32
-revision                    bits of contact_node's ``object_revision`` parameter)
-=========  ======  =======  ==========================================================
+===============  ======  =======  ====================================================
+field            offset  type     meaning
+===============  ======  =======  ====================================================
+x y z            0 4 8   float32  contact point on the object surface, m, frame ``palm``
+normal_x         12      float32  unit inward normal (into the object), palm frame
+normal_y         16      float32
+normal_z         20      float32
+finger           24      int32    finger index in thumb, index, middle, ring, pinky
+                                  order (0..4); :data:`PALM_FINGER_INDEX` (-1) for the palm
+link             28      int32    index into ``HandKinematics.link_names`` (``palm`` = 0)
+face             32      int32    object face (triangle) index, -1 when unknown
+depth            36      float32  penetration depth, m (0 when touching)
+object_revision  40      uint32   the object revision the contact was computed for (low
+                                  32 bits of contact_node's ``object_revision`` parameter)
+===============  ======  =======  ====================================================
 
 ``object_revision`` is what lets grasp_node tell a contact set computed for the previous object,
-still in flight when the object changed, from one of the current object (issue 29): it skips the
-first (counted) and waits for the owner's new object on the second. A cloud from another
+still in flight when the object changed, from one of the current object (issue 29): while it
+follows an owner (``object_source``) it skips the first (counted) and waits for the owner's new
+object on the second. A cloud from another
 publisher may leave the field out (the 40 bytes before it, :data:`CONTACT_CORE_DTYPE`); such a
 cloud, like an empty one, names no revision and is analysed with the object the node has.
 
@@ -150,8 +151,9 @@ def cloud_to_array(msg: PointCloud2, max_points: int = MAX_CONTACTS) -> np.ndarr
 def check_contact_array(a: np.ndarray, n_links: int) -> None:
     """Raise :class:`GraspInputError` unless every point of ``a`` is a contact the hand can have.
 
-    ``a`` has the fields of :data:`CONTACT_DTYPE` (by name, any datatype); ``n_links`` is the
-    number of URDF links (``link`` indexes ``HandKinematics.link_names``).
+    ``a`` has the fields of :data:`CONTACT_CORE_DTYPE` (by name, any datatype) and may have
+    ``object_revision`` (an integer, the same on every point); ``n_links`` is the number of URDF
+    links (``link`` indexes ``HandKinematics.link_names``).
     """
     names = a.dtype.names or ()
     for name in CONTACT_DTYPE.names:
