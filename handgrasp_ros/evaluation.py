@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from handgrasp_ros.contacts.closure import IN_COLLISION_AT_OPEN
 from handgrasp_ros.contacts.contact import Contact
 from handgrasp_ros.grasp import GraspResult, analyse_grasp
 from handgrasp_ros.holding import judged_by_produced_forces
@@ -54,6 +55,18 @@ class GraspEvaluation:
     timings_s: dict[str, float] = field(default_factory=dict)
     wrapping: dict | None = None
     contacts: tuple[Contact, ...] = ()
+
+    @property
+    def closing_folds(self) -> dict[str, float]:
+        """Per finger the fold the wrist must command for the grasp as analysed: its first contact
+        (:attr:`folds`), or with a tendon finger the pull at which its last link touched."""
+        if self.wrapping is None:
+            return dict(self.folds)
+        out = dict(self.folds)
+        for f, w in self.wrapping.items():
+            if w.last_touch_fold is not None and self.closure.results[f].status != IN_COLLISION_AT_OPEN:
+                out[f] = w.last_touch_fold
+        return out
 
     def to_dict(self) -> dict:
         """JSON-ready: object, settings, per-finger first contacts, and the analysis."""

@@ -184,6 +184,10 @@ def test_a_tendon_hand_is_judged_on_the_wrapped_contacts_each_joint_balancing_it
     assert index(coupled) == {"index_proximal"}
     assert index(tendon) == {"index_proximal", "index_distal"}
     assert tendon.wrapping["index"].touching == ("index_proximal", "index_distal")
+    # the wrist must pull on to where the distal link touched, beyond the proximal's first contact
+    last = max(e.excursion_m for e in tendon.wrapping["index"].events) / tk.config.finger("index").cable_excursion
+    assert tendon.closing_folds["index"] == pytest.approx(last, rel=1e-12) and last > tendon.folds["index"] + 0.05
+    assert coupled.closing_folds == coupled.folds
     np.testing.assert_allclose(tendon.angles[tk.cable.finger_slice("index")], tendon.wrapping["index"].angles)
     assert tendon.result.holding is not None and tendon.result.stability == "produced"
 

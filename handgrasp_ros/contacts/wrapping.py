@@ -82,6 +82,7 @@ class WrapResult:
         steps: advancement steps taken.
         stages: the closing as a path in excursion: one :class:`WrapStage` from 0 and one after
             each event (:meth:`angles_at` and :meth:`contacts_at` read it at any excursion).
+        full_excursion_m: the finger's ``cable_excursion`` (its excursion at fold 1), m.
     """
 
     finger: str
@@ -93,6 +94,14 @@ class WrapResult:
     contacts: tuple[Contact, ...]
     steps: int
     stages: tuple[WrapStage, ...] = ()
+    full_excursion_m: float = 0.0
+
+    @property
+    def last_touch_fold(self) -> float | None:
+        """The fold (excursion over :attr:`full_excursion_m`) at which the last link touched: what
+        the wrist must command for every contact of the closing (None: nothing touched)."""
+        touches = [e.excursion_m for e in self.events if e.what == "touches"]
+        return max(touches) / self.full_excursion_m if touches and self.full_excursion_m > 0 else None
 
     def angles_at(self, excursion_m: float, tendon) -> np.ndarray:
         """The finger's joint angles when the wrist has pulled ``excursion_m`` (m, at most
@@ -138,7 +147,8 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     first = solver_for(kin).first_contact(obj, finger)
     if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
         T = x_full / float(r @ c)
-        return WrapResult(finger, c * T, x_full, T, (), (), (), first.evaluations, tuple(stages))
+        return WrapResult(finger, c * T, x_full, T, (), (), (), first.evaluations, tuple(stages),
+                          float(cfg.cable_excursion))
     scene = solver_for(kin).scene(obj)
     hand = scene.hand
     lever = np.asarray(lever_arms(hand, links))  # lever[k, i]: joint k to any point of link i
@@ -219,7 +229,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     contacts = tuple(ct for link in touching for ct in scene.link_contacts(link, margin=tol))
     order = {l: k for k, l in enumerate(links)}
     return WrapResult(finger, th, float(x), float(T), tuple(events), tuple(sorted(touching, key=order.get)),
-                      contacts, steps, tuple(stages))
+                      contacts, steps, tuple(stages), float(cfg.cable_excursion))
 
 
 def wrapped_hand(kin, closure, wraps: dict[str, WrapResult],

@@ -108,7 +108,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("limit_N", "float64", "N", "fatigue-free cable limit = fatigue fraction x wearer's maximum cable force"),
     *_finger_columns(),
     Column("fold_at_contact", "float64", "1", "the fold the cable must reach for the grasp: the largest first-contact "
-           "fold s of the fingers that touch (0 when only the palm touches); null without contact"),
+           "fold s of the fingers that touch (with tendon fingers the fold at which a finger's last link "
+           "touched; 0 when only the palm touches); null without contact"),
     Column("wrist_angle_rad", "float64", "rad", "wrist flexion that commands fold_at_contact: "
            "s (dx/ds) / wrist_lever_arm; null without contact"),
     Column("wrist_angle_in_range", "bool", "-", "wrist_angle_rad lies within the variant's physical wrist range"),

@@ -302,7 +302,8 @@ def candidate_row(task: StudyTask, plan, rank: int, cand, kin) -> dict[str, Any]
         row[f"s_contact_{f}"] = None if fr is None or fr.s_contact is None else float(fr.s_contact)
     touching = {c.finger for c in r.contacts}
     if r.contacts:
-        s_star = max((float(ev.folds[f]) for f in touching if f in ev.folds), default=0.0)
+        folds = ev.closing_folds  # a tendon finger's last link touches later than its first
+        s_star = max((float(folds[f]) for f in touching if f in folds), default=0.0)
         wrist = kin.cable.wrist_angle_for_fold(s_star)
         lo, hi = v.config.wrist_angle_range
         row.update({"fold_at_contact": s_star, "wrist_angle_rad": wrist, "wrist_angle_in_range": bool(lo <= wrist <= hi)})
