@@ -60,10 +60,8 @@ class GraspEvaluation:
     def closing_folds(self) -> dict[str, float]:
         """Per finger the fold the wrist must command for the grasp as analysed: its first contact
         (:attr:`folds`), or with a tendon finger the pull at which its last link touched."""
-        if self.wrapping is None:
-            return dict(self.folds)
         out = dict(self.folds)
-        for f, w in self.wrapping.items():
+        for f, w in (self.wrapping or {}).items():
             if w.last_touch_fold is not None and self.closure.results[f].status != IN_COLLISION_AT_OPEN:
                 out[f] = w.last_touch_fold
         return out
@@ -149,7 +147,7 @@ def evaluate_grasp(kin: HandKinematics, obj: GraspObject, settings: GraspSetting
     if kin.config.finger_model == "tendon":
         from handgrasp_ros.contacts.wrapping import wrap_hand, wrapped_hand
 
-        wrapping = wrap_hand(kin, obj, fold=settings.fold)
+        wrapping = wrap_hand(kin, obj, fold=settings.fold, closure=closure)
         stopped, contacts = wrapped_hand(kin, closure, wrapping, dict.fromkeys(kin.config.finger_names, settings.fold))
         for f, q in stopped.items():
             angles[kin.cable.finger_slice(f)] = q

@@ -98,11 +98,12 @@ def tendon_joints(kin: HandKinematics, angles: np.ndarray, fingers) -> tuple[Ten
     for f in kin.config.fingers:
         if f.name not in fingers:
             continue
-        t, sl = f.tendon, kin.cable.finger_slice(f.name)
+        t = f.tendon
         for j, (name, (lo, hi)) in enumerate(zip(f.joint_names, f.joint_limits)):
-            th = float(q[sl][j])
+            col = kin.joint_names.index(name)
+            th = float(q[col])
             names.append(name), owner.append(f.name), theta.append(th), room.append((lo - th, hi - th))
-            r.append(t.r[j]), k.append(t.k[j]), cols.append(range(len(q))[sl][j])
+            r.append(t.r[j]), k.append(t.k[j]), cols.append(col)
     return TendonJoints(tuple(names), tuple(owner), r, k, theta, room), np.array(cols, dtype=int)
 
 

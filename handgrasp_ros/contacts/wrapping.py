@@ -97,11 +97,16 @@ class WrapResult:
     full_excursion_m: float = 0.0
 
     @property
+    def touched_at(self) -> dict[str, float]:
+        """Per link that touched, the excursion at which it touched, m."""
+        return {e.name: e.excursion_m for e in self.events if e.what == "touches"}
+
+    @property
     def last_touch_fold(self) -> float | None:
         """The fold (excursion over :attr:`full_excursion_m`) at which the last link touched: what
         the wrist must command for every contact of the closing (None: nothing touched)."""
-        touches = [e.excursion_m for e in self.events if e.what == "touches"]
-        return max(touches) / self.full_excursion_m if touches and self.full_excursion_m > 0 else None
+        touches = self.touched_at
+        return max(touches.values()) / self.full_excursion_m if touches and self.full_excursion_m > 0 else None
 
     def angles_at(self, excursion_m: float, tendon) -> np.ndarray:
         """The finger's joint angles when the wrist has pulled ``excursion_m`` (m, at most
@@ -118,13 +123,15 @@ class WrapResult:
     def contacts_at(self, excursion_m: float) -> list[Contact]:
         """The contacts present at excursion ``excursion_m`` (m): those of the links that touched
         by then (a link that touches stops, with every joint proximal to it)."""
-        since = {e.name: e.excursion_m for e in self.events if e.what == "touches"}
+        since = self.touched_at
         return [c for c in self.contacts if since.get(c.link, np.inf) <= float(excursion_m) + 1e-15]
 
 
-def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: float = 1.0) -> WrapResult:
+def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: float = 1.0,
+                first=None) -> WrapResult:
     """Close ``finger`` of ``kin``'s hand on ``obj`` with its tendon (module doc), up to the
-    excursion ``fold`` x its ``cable_excursion`` (the wearer's wrist at that fold)."""
+    excursion ``fold`` x its ``cable_excursion`` (the wearer's wrist at that fold). ``first``: the
+    finger's first contact when already searched (a :class:`HandClosure` result for ``obj``)."""
     from handgrasp_ros.contacts.search import solver_for
 
     cfg = kin.config.finger(finger)
@@ -144,7 +151,8 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
     # (checked when the hand is loaded), so the first event is the coupled finger's certified
     # first contact, s = x / x_full (the compiled search). A finger that touches nothing up to
     # the fold is the coupled finger's free closing: no further search.
-    first = solver_for(kin).first_contact(obj, finger)
+    if first is None:
+        first = solver_for(kin).first_contact(obj, finger)
     if first.status == "no_contact" or (first.s_contact is not None and first.s_contact >= fold):
         T = x_full / float(r @ c)
         return WrapResult(finger, c * T, x_full, T, (), (), (), first.evaluations, tuple(stages),
@@ -176,6 +184,13 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
         events.append(WrapEvent(x, T, "touches", links[i]))
         stages.append(WrapStage(float(x), theta.copy(), free.copy()))
 
+    def touches_within_tol(upto: int, x: float, T: float) -> None:
+        """Links ``0..upto-1`` not yet touching that are within ``tol`` now touch, at ``x``."""
+        for j in range(upto):
+            if links[j] not in touching and scene.link_distance(links[j]) <= tol:
+                touching.append(links[j])
+                events.append(WrapEvent(x, T, "touches", links[j]))
+
     x, steps = 0.0, first.evaluations
     if first.first_link is not None:
         x = 0.0 if first.s_contact is None else float(first.s_contact) * float(cfg.cable_excursion)
@@ -183,10 +198,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
         i = links.index(first.first_link)
         stop_through(i, x, T, th)
         place(th)
-        for j in range(i):  # a link proximal to it that touches at the same pull touches now too
-            if scene.link_distance(links[j]) <= tol:
-                touching.append(links[j])
-                events.append(WrapEvent(x, T, "touches", links[j]))
+        touches_within_tol(i, x, T)  # a link proximal to it that touches at the same pull
     th, T = state(x) if free.any() else (theta.copy(), 0.0)
     place(th)
     while free.any() and x < x_full and steps < MAX_STEPS:
@@ -222,10 +234,7 @@ def wrap_finger(kin, obj: GraspObject, finger: str, tol: float = GAP_TOL, fold: 
         place(th, first_moving)
     th, T = state(x) if free.any() else (theta.copy(), T)
     place(th)
-    for i in range(n):  # a link the last step brought within the tolerance
-        if links[i] not in touching and scene.link_distance(links[i]) <= tol:
-            touching.append(links[i])
-            events.append(WrapEvent(x, T, "touches", links[i]))
+    touches_within_tol(n, x, T)  # a link the last step brought within the tolerance
     contacts = tuple(ct for link in touching for ct in scene.link_contacts(link, margin=tol))
     order = {l: k for k, l in enumerate(links)}
     return WrapResult(finger, th, float(x), float(T), tuple(events), tuple(sorted(touching, key=order.get)),
@@ -248,16 +257,20 @@ def wrapped_hand(kin, closure, wraps: dict[str, WrapResult],
             continue
         w = wraps[f.name]
         x = float(folds[f.name]) * float(f.cable_excursion)
-        touches = [e.excursion_m for e in w.events if e.what == "touches"]
-        if touches and x >= min(touches) - 1e-15:
+        touches = w.touched_at
+        if touches and x >= min(touches.values()) - 1e-15:
             stopped[f.name] = w.angles_at(x, f.tendon)
         contacts += w.contacts_at(x)
     return stopped, contacts
 
 
-def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL, fold: float = 1.0) -> dict[str, WrapResult]:
-    """Every finger of ``kin``'s hand closed on ``obj`` with its tendon, up to ``fold``."""
-    return {f: wrap_finger(kin, obj, f, tol, fold) for f in kin.config.finger_names}
+def wrap_hand(kin, obj: GraspObject, tol: float = GAP_TOL, fold: float = 1.0,
+              closure=None) -> dict[str, WrapResult]:
+    """Every finger of ``kin``'s hand closed on ``obj`` with its tendon, up to ``fold``; with
+    ``closure`` (the hand's first contacts on ``obj``, searched up to at least ``fold``) the first
+    contacts are not searched again."""
+    first = closure.results if closure is not None else {}
+    return {f: wrap_finger(kin, obj, f, tol, fold, first.get(f)) for f in kin.config.finger_names}
 
 
 __all__ = ["WrapEvent", "WrapResult", "WrapStage", "wrap_finger", "wrap_hand", "wrapped_hand", "MAX_STEPS"]

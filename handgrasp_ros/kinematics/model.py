@@ -246,9 +246,8 @@ class HandKinematics:
             fr = frames.get(link)
             if fr is None:
                 fr = frames[link] = self._frames(link, a)
-            p = np.asarray(points[c], dtype=float)
-            for name, o, w in fr:
-                out[c, :, self._name_to_suite[name]] = np.cross(np.asarray(w, dtype=float), p - np.asarray(o, dtype=float))
+            for name, _, _ in fr:  # a unit rate of that joint alone
+                out[c, :, self._name_to_suite[name]] = point_velocity(fr, points[c], {name: 1.0})
         return out
 
     def fold_angular_jacobians(self, links: Sequence[str], angles: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -139,7 +139,8 @@ class ContactNode(Node):
             mode, s_max = self.mode, self.s_max  # one value of each for both searches
             try:
                 closure = self.solver.close_hand(obj, s_max, mode)
-                self.wraps = wrap_hand(self.kin, obj, fold=s_max) if self.kin.config.finger_model == "tendon" else None
+                self.wraps = (wrap_hand(self.kin, obj, fold=s_max, closure=closure)
+                              if self.kin.config.finger_model == "tendon" else None)
             except HandgraspError as e:
                 self.closure = None
                 self.bad.drop("object", str(e))

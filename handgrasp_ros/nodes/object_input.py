@@ -202,9 +202,7 @@ class ObjectInput:
         with self._cond:
             if not self.source or revisions_ahead(wire, self._state.revision) <= 0:
                 return self._state
-            if self._hints == self._answered:
-                self._hint_time = time.monotonic()
-            self._hints += 1  # asked by the next tick of the executor's timer (_tick)
+            self._count_hint()  # asked by the next tick of the executor's timer (_tick)
             self._cond.wait_for(lambda: revisions_ahead(wire, self._state.revision) <= 0, timeout=wait_s)
             s = self._state
         if revisions_ahead(wire, s.revision) <= 0:
@@ -304,11 +302,15 @@ class ObjectInput:
         self._timer = node.create_timer(0.1, self._tick)
         self._set_identity_params(self._state)
 
+    def _count_hint(self) -> None:
+        """One more announced change to read from the owner (called with ``_cond`` held)."""
+        if self._hints == self._answered:
+            self._hint_time = time.monotonic()
+        self._hints += 1
+
     def _hint(self) -> None:
         with self._cond:
-            if self._hints == self._answered:
-                self._hint_time = time.monotonic()
-            self._hints += 1
+            self._count_hint()
         self._tick()
 
     def _on_parameter_event(self, msg: ParameterEvent) -> None:

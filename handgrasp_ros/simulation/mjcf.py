@@ -266,15 +266,12 @@ def build_model(kin: HandKinematics, obj: GraspObject, opts: SimOptions = SimOpt
     _link_geoms(palm, kin, tree.root)
     bodies = {tree.root: palm}
     for finger in kin.config.fingers:
-        for link, (lo, hi) in zip(finger.link_names, finger.joint_limits):
+        for k, (link, (lo, hi)) in enumerate(zip(finger.link_names, finger.joint_limits)):
             j = tree.joints[link]
             body = ET.SubElement(bodies[j.parent], "body", name=link, pos=_s(j.p), quat=_s(j.q))
             mass, com, inertia = inertials[link]
             _inertial(body, mass, com, inertia)
-            spring = {}
-            if tendon_fingers:
-                k_j = finger.tendon.k[finger.link_names.index(link)]
-                spring = {"stiffness": repr(float(k_j)), "springref": "0"}
+            spring = {"stiffness": repr(float(finger.tendon.k[k])), "springref": "0"} if tendon_fingers else {}
             ET.SubElement(body, "joint", name=j.name, type="hinge", axis=_s(j.axis), range=_s([lo, hi]), **spring)
             _link_geoms(body, kin, link)
             bodies[link] = body
